@@ -1,0 +1,107 @@
+"""Command line: ``python -m motion_planner plan|validate ...``.
+
+Exit codes for ``plan``: 0 found, 3 no_path / budget / cancelled, 4 invalid problem, 2 usage error,
+1 internal error. For ``validate``: 0 valid, 1 invalid, 2 usage. One human line goes to stderr.
+"""
+
+import argparse
+import json
+import sys
+import time
+
+from .planner import Planner, invalid_plan
+from .problem import ProblemError, load_problem
+from .svg import render_svg
+from .validate import check_plan
+
+EXIT_FOUND, EXIT_INTERNAL, EXIT_USAGE, EXIT_NOT_FOUND, EXIT_INVALID = 0, 1, 2, 3, 4
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        print(f"error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def _write_json(path, data):
+    with open(path, "w", encoding="utf-8") as handle:
+        json.dump(data, handle, indent=1)
+        handle.write("\n")
+
+
+def _plan(args):
+    clock = time.perf_counter()
+    problem = None
+    try:
+        problem = load_problem(args.problem)
+        planner = Planner(problem)
+        result = planner.run()
+    except ProblemError as error:
+        result = invalid_plan(error, time.perf_counter() - clock)
+    except OSError as error:
+        print(f"error: cannot read {args.problem}: {error.strerror}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        _write_json(args.output, result)
+        if args.svg and problem is not None:
+            explored = None
+            if args.explored and result["status"] != "invalid_problem":
+                explored = list(zip(planner.sx, planner.sy))
+            with open(args.svg, "w", encoding="utf-8") as handle:
+                handle.write(render_svg(problem, result, explored))
+    except OSError as error:
+        print(f"error: cannot write {error.filename}: {error.strerror}", file=sys.stderr)
+        return EXIT_USAGE
+    status = result["status"]
+    if status == "found":
+        stats = result["stats"]
+        print(f"found: {result['message']}, cost {result['cost']:.3f}, {result['duration']:.2f} s of motion, "
+              f"{stats['expansions']} expansions in {stats['seconds'] * 1000:.1f} ms", file=sys.stderr)
+        return EXIT_FOUND
+    print(f"{status}: {result['message']}", file=sys.stderr)
+    return EXIT_INVALID if status == "invalid_problem" else EXIT_NOT_FOUND
+
+
+def _validate(args):
+    try:
+        problem = load_problem(args.problem)
+    except ProblemError as error:
+        print(f"invalid problem: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as error:
+        print(f"error: cannot read {args.problem}: {error.strerror}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        with open(args.plan, encoding="utf-8") as handle:
+            plan = json.load(handle)
+    except (OSError, json.JSONDecodeError) as error:
+        print(f"error: cannot read the plan {args.plan}: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    errors = check_plan(problem, plan)
+    if errors:
+        for line in errors:
+            print(line)
+        print(f"invalid: {len(errors)} problem(s), the first: {errors[0]}", file=sys.stderr)
+        return 1
+    print(f"valid: {len(plan.get('segments') or [])} segments, cost {plan['cost']:.3f}", file=sys.stderr)
+    return 0
+
+
+def main(argv=None):
+    parser = _Parser(prog="python -m motion_planner", description="Behaviour planning for character animation.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    plan = commands.add_parser("plan", help="plan a problem file and write the plan file")
+    plan.add_argument("problem", help="motion-planner-problem/1 JSON")
+    plan.add_argument("-o", "--output", required=True, help="where to write the motion-planner-plan/1 JSON")
+    plan.add_argument("--svg", help="also draw the problem and plan as SVG")
+    plan.add_argument("--explored", action="store_true", help="draw every generated state in the SVG")
+    check = commands.add_parser("validate", help="check a plan against its problem")
+    check.add_argument("problem")
+    check.add_argument("plan")
+    args = parser.parse_args(argv)
+    try:
+        return _plan(args) if args.command == "plan" else _validate(args)
+    except Exception as error:  # the promise is an exit code, not a traceback
+        print(f"internal error: {type(error).__name__}: {error}", file=sys.stderr)
+        return EXIT_INTERNAL

@@ -1,0 +1,71 @@
+"""Obstacles as arrays: oriented rectangles, static or moving along tracks."""
+
+import numpy as np
+
+
+class ObstacleSet:
+    """A group of obstacles with vectorised pose and clearance queries."""
+
+    def __init__(self, obstacles):
+        self.obstacles = list(obstacles)
+        n = len(self.obstacles)
+        self.half = np.array([[o.size[0] / 2.0, o.size[1] / 2.0] for o in self.obstacles], float).reshape(n, 2)
+        self.height = np.array([o.height for o in self.obstacles], float)
+        self.center = np.array([o.center for o in self.obstacles], float).reshape(n, 2)
+        self.angle = np.array([o.angle for o in self.obstacles], float)
+        self.bounding_radius = np.hypot(self.half[:, 0], self.half[:, 1])
+
+    def __len__(self):
+        return len(self.obstacles)
+
+    def poses_at(self, index, times):
+        """Centre x, y and angle of obstacle ``index`` at ``times`` (arrays)."""
+        obstacle = self.obstacles[index]
+        track = obstacle.track
+        times = np.asarray(times, float)
+        if track is None:
+            ones = np.ones_like(times)
+            return ones * obstacle.center[0], ones * obstacle.center[1], ones * obstacle.angle
+        t = times
+        if track.cycle:
+            period = track.times[-1] - track.times[0]
+            t = track.times[0] + np.mod(times - track.times[0], period)
+        return (np.interp(t, track.times, track.centers[:, 0]), np.interp(t, track.times, track.centers[:, 1]),
+                np.interp(t, track.times, track.angles))
+
+    def swept_circle(self, index):
+        """Centre and radius of a circle containing obstacle ``index`` at all times."""
+        obstacle = self.obstacles[index]
+        if obstacle.track is None:
+            return self.center[index], self.bounding_radius[index]
+        centers = obstacle.track.centers
+        lo, hi = centers.min(axis=0), centers.max(axis=0)
+        mid = (lo + hi) / 2.0
+        return mid, float(np.max(np.hypot(*(centers - mid).T))) + self.bounding_radius[index]
+
+
+def rect_distance(px, py, cx, cy, angle_deg, hx, hy):
+    """Distance from points to oriented rectangles (0 inside); all arguments broadcast."""
+    a = np.radians(angle_deg)
+    c, s = np.cos(a), np.sin(a)
+    dx, dy = px - cx, py - cy
+    qx = np.abs(c * dx + s * dy) - hx
+    qy = np.abs(-s * dx + c * dy) - hy
+    return np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+
+
+def rect_signed_distance(px, py, cx, cy, angle_deg, hx, hy):
+    """Signed distance from points to oriented rectangles (negative inside)."""
+    a = np.radians(angle_deg)
+    c, s = np.cos(a), np.sin(a)
+    dx, dy = px - cx, py - cy
+    qx = np.abs(c * dx + s * dy) - hx
+    qy = np.abs(-s * dx + c * dy) - hy
+    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+    return outside + np.minimum(np.maximum(qx, qy), 0.0)
+
+
+def disk_outside_bounds(px, py, radius, bounds):
+    """How far a disk pokes out of [xmin, ymin, xmax, ymax] (<= 0 when inside)."""
+    xmin, ymin, xmax, ymax = bounds
+    return np.maximum.reduce([xmin - (px - radius), ymin - (py - radius), (px + radius) - xmax, (py + radius) - ymax])

@@ -1,0 +1,442 @@
+"""The behaviour planner: A* over (position, heading, time, motion) after Lau & Kuffner (SCA 2005).
+
+Each state's children come from the behaviour graph; every child motion is tried at each of its turns
+and playback rates, along the clip's own root path, and checked against the obstacles at the time the
+character is there. States keep their exact pose; a lattice (position cell, heading bin, motion, and a
+time bin where obstacles move) only decides which of two states reaching the same cell survives.
+"""
+
+import heapq
+import math
+import time
+
+import numpy as np
+
+from . import trajectory
+from .geometry import ObstacleSet, disk_outside_bounds, rect_distance, rect_signed_distance
+from .heuristic import CoverageCost, DistanceHeuristic
+from .problem import Problem, ProblemError
+
+PLAN_FORMAT = "motion-planner-plan/1"
+COLLISION_MARGIN = 0.003  # metres added to the radius: covers the chord error between path samples
+SAMPLE_STEP_M = 0.025  # path samples at most this far apart ...
+SAMPLE_STEP_S = 1.0 / 60.0  # ... and, with moving obstacles, at most this far apart in real time
+
+
+class Primitives:
+    """One motion tried at all its turns: root samples relative to the parent's end pose and heading."""
+
+    def __init__(self, motion, dynamic):
+        self.motion = motion
+        self.turns = np.asarray(motion.turns, float)
+        max_step_s = SAMPLE_STEP_S * min(motion.speeds) if dynamic else math.inf
+        self.tau = trajectory.sample_times(motion, SAMPLE_STEP_M, max_step_s)
+        xs, ys, hs = [], [], []
+        for turn in motion.turns:
+            f, l, dh = trajectory.local_path(motion, turn, self.tau)
+            offset = turn if motion.turn_mode == "start" else 0.0
+            x, y = trajectory.rotate(f, l, offset)
+            xs.append(x)
+            ys.append(y)
+            hs.append(dh + offset)
+        self.x = np.asarray(xs)
+        self.y = np.asarray(ys)
+        self.end_heading = np.asarray(hs)[:, -1]
+        if motion.airborne is not None:
+            t0, t1 = motion.airborne
+            self.airborne = (self.tau > t0) & (self.tau < t1)
+        else:
+            self.airborne = np.zeros(self.tau.shape, bool)
+
+
+def _rate_order(speeds):
+    """Playback rates with the clip's own rate first: among equally good children it is kept."""
+    return sorted(speeds, key=lambda rate: (abs(math.log(rate)), rate))
+
+
+class ChildTable:
+    """Every child of a state in one motion, as padded arrays, so one expansion is a few array operations.
+
+    A row is (successor motion, turn); a variant is (row, playback rate). Rows of shorter clips are padded
+    with their last sample, which changes no collision result.
+    """
+
+    def __init__(self, successors, prims, motions, static, moving, time_weight):
+        rows = [(b, cost, j) for b, cost in successors for j in range(len(prims[b].turns))]
+        self.count = len(rows)
+        if not rows:
+            return
+        width = max(len(prims[b].tau) for b, _, _ in rows)
+
+        def pad(values):
+            return np.concatenate([values, np.repeat(values[-1:], width - len(values))])
+
+        self.x = np.array([pad(prims[b].x[j]) for b, _, j in rows])
+        self.y = np.array([pad(prims[b].y[j]) for b, _, j in rows])
+        self.tau = np.array([pad(prims[b].tau) for b, _, _ in rows])
+        self.airborne = np.array([pad(prims[b].airborne) for b, _, _ in rows])
+        self.motion = np.array([b for b, _, _ in rows])
+        self.turn = np.array([prims[b].turns[j] for b, _, j in rows])
+        self.end_x, self.end_y = self.x[:, -1].copy(), self.y[:, -1].copy()
+        self.end_heading = np.array([prims[b].end_heading[j] for b, _, j in rows])
+        self.reach = float(np.max(np.hypot(self.x, self.y)))
+        self.any_airborne = bool(self.airborne.any())
+        clearance = np.array([motions[b].clearance if motions[b].airborne else -1.0 for b, _, _ in rows])
+        self.jump_static = static.height[None, :] <= clearance[:, None]
+        self.jump_moving = moving.height[None, :] <= clearance[:, None]
+
+        variants = [(r, rate) for r, (b, _, _) in enumerate(rows) for rate in _rate_order(motions[b].speeds)]
+        self.var_row = np.array([r for r, _ in variants])
+        self.var_rate = np.array([rate for _, rate in variants])
+        self.var_duration = np.array([motions[rows[r][0]].duration / rate for r, rate in variants])
+        self.var_cost = np.array([rows[r][1] + motions[rows[r][0]].cost for r, _ in variants]) + (
+            time_weight * self.var_duration)
+
+
+class Planner:
+    """Incremental A*: call :meth:`step` until it returns a plan dict (or use :func:`plan`)."""
+
+    def __init__(self, problem: Problem, *, progress=None, cancel=None):
+        self._clock = time.perf_counter()
+        self.problem = p = problem
+        self.settings = s = problem.settings
+        self.progress = progress
+        self.cancel = cancel
+        self.radius_plan = p.radius + COLLISION_MARGIN
+        self.static = ObstacleSet([o for o in p.obstacles if o.track is None])
+        self.moving = ObstacleSet([o for o in p.obstacles if o.track is not None])
+        self.dynamic = len(self.moving) > 0
+        self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
+        self.names = [m.name for m in p.motions]
+        prims = [Primitives(m, self.dynamic) for m in p.motions]
+
+        self.successors = {}
+        for a in range(len(p.motions)):
+            self.successors[a] = [(self.names.index(dst), cost) for (src, dst), cost in sorted(
+                p.transitions.items(), key=lambda item: (self.names.index(item[0][0]), self.names.index(item[0][1])))
+                if src == self.names[a]]
+        if p.start_motion is None:
+            self.successors[-1] = [(b, 0.0) for b in range(len(p.motions))]
+        else:
+            self.successors[-1] = self.successors[self.names.index(p.start_motion)]
+        self.start_motion = -1 if p.start_motion is None else self.names.index(p.start_motion)
+        self.tables = {a: ChildTable(children, prims, p.motions, self.static, self.moving, s.time_weight)
+                       for a, children in self.successors.items()}
+
+        self._check_start_and_goal()
+        max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
+        self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
+        self.heuristic = DistanceHeuristic(p, self.blocking)
+        self.cost_per_metre = self._cost_per_metre()
+        self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
+        count = len(p.motions)
+        self.coverage = CoverageCost(
+            lengths=[trajectory.path_length(m) for m in p.motions],
+            step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
+            successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
+            goal_motions=self.goal_motions,
+            max_distance=self.heuristic.max_distance)
+        self.start_row = count if self.start_motion == -1 else self.start_motion
+
+        # State storage (parallel lists, index = state id).
+        self.sx, self.sy, self.sh, self.st, self.sm, self.sg = [], [], [], [], [], []
+        self.parent, self.sturn, self.sspeed = [], [], []
+        self.best = {}
+        self.open = []
+        self.counter = 0
+        self.expansions = 0
+        self.generated = 0
+        self.result = None
+        self.closest = (math.inf, 0)
+        self.res_p = s.position_resolution
+        self.res_h = s.heading_resolution
+        self.res_t = s.time_resolution
+        start = self._add_state(p.start_position[0], p.start_position[1], p.start_heading, 0.0, self.start_motion,
+                                0.0, -1, 0.0, 0.0)
+        h0, self.h_start = self._start_estimate()
+        if self._is_goal(start):
+            self.result = self._finish("found", start, "the character already stands in the goal")
+        elif not math.isfinite(self.h_start):
+            self.result = self._finish("no_path", start, "the goal cannot be reached: static obstacles (or the "
+                                       "bounds) wall it off from the start; move the goal or open a way")
+        else:
+            self.best[self._key(*p.start_position, p.start_heading, 0.0, self.start_motion)] = (self.h_start, start)
+            self._push(start, self.h_start, h0)
+        self.setup_seconds = time.perf_counter() - self._clock
+
+    # --- set-up ----------------------------------------------------------------------------------
+
+    def _check_start_and_goal(self):
+        p = self.problem
+        x, y = p.start_position
+        for i, obstacle in enumerate(p.obstacles):
+            group, index = (self.moving, self.moving.obstacles.index(obstacle)) if obstacle.track else (
+                self.static, self.static.obstacles.index(obstacle))
+            cx, cy, angle = group.poses_at(index, [0.0])
+            d = rect_distance(x, y, cx[0], cy[0], angle[0], group.half[index, 0], group.half[index, 1])
+            if d < p.radius:
+                raise ProblemError("character.position", f"the character's disk overlaps obstacle \"{obstacle.name}\" "
+                                   f"(obstacles[{i}]) at the start; move the character or the obstacle")
+        if p.bounds is not None and disk_outside_bounds(x, y, p.radius, p.bounds) > 0:
+            raise ProblemError("character.position", "the character's disk is not inside the bounds at the start")
+        gx, gy = p.goal_position
+        for i, obstacle in enumerate(p.obstacles):
+            if obstacle.track is not None:
+                continue
+            sd = rect_signed_distance(gx, gy, obstacle.center[0], obstacle.center[1], obstacle.angle,
+                                      obstacle.size[0] / 2, obstacle.size[1] / 2)
+            if sd + p.goal_radius < p.radius:
+                raise ProblemError("goal.position", f"the goal lies inside obstacle \"{obstacle.name}\" "
+                                   f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal")
+
+    def _cost_per_metre(self):
+        """Lower bound of cost per metre of root path over every motion that can be used at all."""
+        p = self.problem
+        incoming = {b: math.inf for b in range(len(p.motions))}
+        for a, children in self.successors.items():
+            for b, cost in children:
+                incoming[b] = min(incoming[b], cost)
+        best = math.inf
+        for b, motion in enumerate(p.motions):
+            length = trajectory.path_length(motion)
+            if length <= 0 or not math.isfinite(incoming[b]):
+                continue
+            step = incoming[b] + motion.cost + self.settings.time_weight * motion.duration / max(motion.speeds)
+            best = min(best, step / length)
+        return best if math.isfinite(best) else 0.0
+
+    # --- states ----------------------------------------------------------------------------------
+
+    def _start_estimate(self):
+        """(distance lower bound, cost-to-go lower bound) at the start; inf when walled off."""
+        x, y = self.problem.start_position
+        distance = float(self.heuristic.lower_bounds([x], [y])[0])
+        return distance, float(self._cost_to_go(self.start_row, np.array([distance]))[0])
+
+    def _cost_to_go(self, motion_rows, distances):
+        """Admissible cost-to-go for states in these motions (rows of the coverage table) at these distances."""
+        distances = np.asarray(distances, float)
+        return np.maximum(self.coverage.cost(motion_rows, distances), distances * self.cost_per_metre)
+
+    def _add_state(self, x, y, h, t, m, g, parent, turn, speed):
+        self.sx.append(x)
+        self.sy.append(y)
+        self.sh.append(h)
+        self.st.append(t)
+        self.sm.append(m)
+        self.sg.append(g)
+        self.parent.append(parent)
+        self.sturn.append(turn)
+        self.sspeed.append(speed)
+        return len(self.sx) - 1
+
+    def _push(self, state, h, distance):
+        """Queue by f; among equal f the deeper state, then the one nearer the goal, then the older.
+
+        (Children are queued inline in :meth:`_expand` with the same key.)
+        """
+        g = self.sg[state]
+        heapq.heappush(self.open, (g + self.settings.weight * h, -g, distance, self.counter, state))
+        self.counter += 1
+
+    def _key(self, x, y, h, t, m):
+        """The lattice cell of a state (must match the vectorised keys of :meth:`_expand`)."""
+        return (math.floor(x / self.res_p), math.floor(y / self.res_p), math.floor((h % 360.0) / self.res_h), m,
+                math.floor(t / self.res_t) if self.dynamic else 0)
+
+    def _is_goal(self, state):
+        p = self.problem
+        if math.hypot(self.sx[state] - p.goal_position[0], self.sy[state] - p.goal_position[1]) > p.goal_radius:
+            return False
+        if p.goal_heading is not None:
+            diff = (self.sh[state] - p.goal_heading + 180.0) % 360.0 - 180.0
+            if abs(diff) > p.goal_heading_tolerance + 1e-9:
+                return False
+        if self.goal_motions is not None and self.sm[state] not in self.goal_motions:
+            return False
+        return True
+
+    # --- search ----------------------------------------------------------------------------------
+
+    def step(self, max_expansions=1000):
+        """Expand up to ``max_expansions`` states; returns the plan dict when the search has ended."""
+        if self.result is not None:
+            return self.result
+        s = self.settings
+        deadline = self._clock + s.time_limit
+        for _ in range(max_expansions):
+            if not self.open:
+                self.result = self._finish("no_path", self.closest[1], f"no path within the horizon of "
+                                           f"{s.horizon:g} s: every reachable state was explored; move the goal, "
+                                           "remove an obstacle, or allow more motions or turns")
+                return self.result
+            state = heapq.heappop(self.open)[-1]
+            key = self._key(self.sx[state], self.sy[state], self.sh[state], self.st[state], self.sm[state])
+            if self.best[key][1] != state:
+                continue  # a cheaper state took this lattice cell after this one was queued
+            if self._is_goal(state):
+                self.result = self._finish("found", state, None)
+                return self.result
+            if self.st[state] > s.horizon:
+                continue
+            self._expand(state)
+            self.expansions += 1
+            if self.expansions >= s.max_expansions:
+                self.result = self._finish("budget", self.closest[1], f"stopped after {s.max_expansions} expansions "
+                                           "(settings.max_expansions); raise it, or raise the weight")
+                return self.result
+            if self.expansions % 64 == 0:
+                if time.perf_counter() > deadline:
+                    self.result = self._finish("budget", self.closest[1], f"stopped after the time limit of "
+                                               f"{s.time_limit:g} s (settings.time_limit); raise it, or raise the weight")
+                    return self.result
+                if self.cancel is not None and self.cancel():
+                    self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
+                    return self.result
+        if self.progress is not None:
+            self.progress(self.status())
+        if self.cancel is not None and self.cancel():
+            self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
+        return self.result
+
+    def status(self):
+        """Progress of a running search, for a status bar."""
+        return {"expansions": self.expansions, "generated": self.generated, "open": len(self.open),
+                "seconds": time.perf_counter() - self._clock, "closest_m": self.closest[0]}
+
+    def run(self):
+        while self.step(4096) is None:
+            pass
+        return self.result
+
+    def _expand(self, state):
+        table = self.tables[self.sm[state]]
+        if not table.count:
+            return
+        px, py, ph, pt, pg = self.sx[state], self.sy[state], self.sh[state], self.st[state], self.sg[state]
+        problem, static, moving = self.problem, self.static, self.moving
+        r = self.radius_plan
+        ca, sa = math.cos(math.radians(ph)), math.sin(math.radians(ph))
+        wx = px + ca * table.x - sa * table.y
+        wy = py + sa * table.x + ca * table.y
+        ok = np.ones(table.count, bool)
+        if problem.bounds is not None:
+            ok &= ~(disk_outside_bounds(wx, wy, r, problem.bounds) > 0).any(axis=1)
+        if len(static):
+            near = np.hypot(static.center[:, 0] - px, static.center[:, 1] - py) <= (
+                table.reach + r + static.bounding_radius)
+            if near.any():
+                idx = np.nonzero(near)[0]
+                hit = rect_distance(wx[:, :, None], wy[:, :, None], static.center[idx, 0], static.center[idx, 1],
+                                    static.angle[idx], static.half[idx, 0], static.half[idx, 1]) < r
+                if table.any_airborne:
+                    hit &= ~(table.airborne[:, :, None] & table.jump_static[:, None, idx])
+                ok &= ~hit.any(axis=(1, 2))
+        valid = ok[table.var_row]
+        for i, (center, reach) in enumerate(self.moving_circles):
+            if math.hypot(center[0] - px, center[1] - py) > table.reach + r + reach:
+                continue
+            v = np.nonzero(valid)[0]
+            if not len(v):
+                break
+            rows = table.var_row[v]
+            times = pt + table.tau[rows] / table.var_rate[v][:, None]
+            cx, cy, angle = moving.poses_at(i, times)
+            hit = rect_distance(wx[rows], wy[rows], cx, cy, angle, moving.half[i, 0], moving.half[i, 1]) < r
+            if table.any_airborne:
+                hit &= ~(table.airborne[rows] & table.jump_moving[rows, i][:, None])
+            valid[v[hit.any(axis=1)]] = False
+        v = np.nonzero(valid)[0]
+        if not len(v):
+            return
+        rows = table.var_row[v]
+        xs = px + ca * table.end_x[rows] - sa * table.end_y[rows]
+        ys = py + sa * table.end_x[rows] + ca * table.end_y[rows]
+        hs = ph + table.end_heading[rows]
+        ts = pt + table.var_duration[v]
+        gs = pg + table.var_cost[v]
+        motions = table.motion[rows]
+        distances = self.heuristic.lower_bounds(xs, ys)
+        bounds = self._cost_to_go(motions, distances)
+        fs = gs + bounds
+        kx = np.floor(xs / self.res_p).astype(np.int64).tolist()
+        ky = np.floor(ys / self.res_p).astype(np.int64).tolist()
+        kh = np.floor(np.mod(hs, 360.0) / self.res_h).astype(np.int64).tolist()
+        kt = np.floor(ts / self.res_t).astype(np.int64).tolist() if self.dynamic else [0] * len(v)
+        gx, gy = problem.goal_position
+        best, inf, weight = self.best, math.inf, self.settings.weight
+        closest = self.closest[0]
+        for k, (x, y, h, t, g, f, b, turn, rate, dist, bound) in enumerate(zip(
+                xs.tolist(), ys.tolist(), hs.tolist(), ts.tolist(), gs.tolist(), fs.tolist(), motions.tolist(),
+                table.turn[rows].tolist(), table.var_rate[v].tolist(), distances.tolist(), bounds.tolist())):
+            if f == inf:
+                continue
+            key = (kx[k], ky[k], kh[k], b, kt[k])
+            old = best.get(key)
+            if old is not None and old[0] <= f + 1e-12:
+                continue
+            child = self._add_state(x, y, h, t, b, g, state, turn, rate)
+            best[key] = (f, child)
+            self.generated += 1
+            goal_distance = math.hypot(x - gx, y - gy)
+            if goal_distance < closest:
+                closest = goal_distance
+                self.closest = (goal_distance, child)
+            heapq.heappush(self.open, (g + weight * bound, -g, dist, self.counter, child))
+            self.counter += 1
+
+    # --- result ----------------------------------------------------------------------------------
+
+    def segments(self, state):
+        chain = []
+        while self.parent[state] >= 0:
+            chain.append(state)
+            state = self.parent[state]
+        segments = []
+        for child in reversed(chain):
+            parent = self.parent[child]
+            motion = self.problem.motions[self.sm[child]]
+            turn = self.sturn[child]
+            segments.append({
+                "motion": motion.name,
+                "speed": self.sspeed[child],
+                "start_time": self.st[parent],
+                "position": [self.sx[parent], self.sy[parent]],
+                "heading": trajectory.segment_heading(self.sh[parent], motion, turn),
+                "turn": turn,
+            })
+        return segments
+
+    def _finish(self, status, state, message):
+        seconds = time.perf_counter() - self._clock
+        if status == "found" and message is None:
+            count = len(self.segments(state))
+            message = f"reached the goal in {count} motion{'s' if count != 1 else ''}"
+        return {
+            "format": PLAN_FORMAT,
+            "status": status,
+            "message": message,
+            "cost": self.sg[state],
+            "duration": self.st[state],
+            "segments": self.segments(state),
+            "end": {"time": self.st[state], "position": [self.sx[state], self.sy[state]], "heading": self.sh[state]},
+            "stats": {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
+                      "heuristic_start": self.h_start if hasattr(self, "h_start") else None},
+        }
+
+
+def invalid_plan(error, seconds=0.0):
+    """The plan file written for a problem that cannot be planned."""
+    return {"format": PLAN_FORMAT, "status": "invalid_problem", "message": str(error),
+            "path": getattr(error, "path", ""), "cost": 0.0, "duration": 0.0, "segments": [],
+            "end": None, "stats": {"expansions": 0, "generated": 0, "seconds": seconds}}
+
+
+def plan(problem, **kwargs):
+    """Plan a parsed problem to the end; bad input gives an ``invalid_problem`` plan, never an exception."""
+    clock = time.perf_counter()
+    try:
+        planner = Planner(problem, **kwargs)
+    except ProblemError as error:
+        return invalid_plan(error, time.perf_counter() - clock)
+    return planner.run()

@@ -1,0 +1,18 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The Blender side: operators that read the scene, run the planner and write results back."""
+
+import bpy
+
+from . import scene_edit
+
+_modules = (scene_edit,)
+
+
+def register():
+    for module in _modules:
+        module.register()
+
+
+def unregister():
+    for module in reversed(_modules):
+        module.unregister()

@@ -1,0 +1,154 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Settings saved with the .blend: the scene's planning setup and per-object obstacle data.
+
+The names are the scripting contract of ``shared/spec/blender-api.md``.
+"""
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+FORWARD_AXES = (
+    ('-Y', "-Y", "The character faces its local -Y axis (Blender's usual front view)"),
+    ('Y', "Y", "The character faces its local +Y axis"),
+    ('X', "X", "The character faces its local +X axis"),
+    ('-X', "-X", "The character faces its local -X axis"),
+)
+
+MOTION_KINDS = (
+    ('IDLE', "Idle", "Standing; also the way to wait"),
+    ('WALK', "Walk", "Walking locomotion"),
+    ('JOG', "Jog", "Jogging locomotion"),
+    ('RUN', "Run", "Running locomotion"),
+    ('JUMP', "Jump", "A jump that can clear low obstacles"),
+    ('TURN', "Turn", "Turning on the spot or while walking"),
+    ('OTHER', "Other", "Any other motion"),
+)
+
+TURN_MODES = (
+    ('START', "Start", "Apply the extra turn at once at the start of the clip"),
+    ('SPREAD', "Spread", "Spread the extra turn over the clip, walking an arc"),
+)
+
+
+def _is_armature(_self, obj):
+    return obj.type == 'ARMATURE'
+
+
+def _is_empty(_self, obj):
+    return obj.type == 'EMPTY'
+
+
+class MotionPlannerMotion(bpy.types.PropertyGroup):
+    """One entry of the motion library."""
+
+    action: PointerProperty(name="Action", type=bpy.types.Action,
+                            description="The user's action this motion was made from")
+    inplace_action: PointerProperty(name="In-place Action", type=bpy.types.Action,
+                                    description="Prepared copy with the root motion removed")
+    kind: EnumProperty(name="Kind", items=MOTION_KINDS, default='WALK')
+    cost: FloatProperty(name="Cost", default=1.0, min=0.0, description="Cost of one use of the motion")
+    speeds: StringProperty(name="Speeds", default="1",
+                           description="Playback-rate variants, separated by spaces (e.g. \"0.5 1 1.5\")")
+    turn_min: FloatProperty(name="Turn Min", default=0.0, min=-360.0, max=360.0,
+                            description="Smallest extra heading change in degrees")
+    turn_max: FloatProperty(name="Turn Max", default=0.0, min=-360.0, max=360.0,
+                            description="Largest extra heading change in degrees")
+    turn_step: FloatProperty(name="Turn Step", default=0.0, min=0.0, max=360.0,
+                             description="Step between tried turns in degrees (0: only Turn Min)")
+    turn_mode: EnumProperty(name="Turn Mode", items=TURN_MODES, default='START')
+    airborne_start: FloatProperty(name="Airborne Start", default=0.0, min=0.0, unit='TIME_ABSOLUTE',
+                                  description="Clip time (s) when both feet leave the ground")
+    airborne_end: FloatProperty(name="Airborne End", default=0.0, min=0.0, unit='TIME_ABSOLUTE',
+                                description="Clip time (s) when the first foot lands (equal to start: never airborne)")
+    clearance: FloatProperty(name="Clearance", default=0.0, min=0.0, unit='LENGTH',
+                             description="Height both feet stay above while airborne")
+
+
+class MotionPlannerTransition(bpy.types.PropertyGroup):
+    """An edge of the behaviour graph: ``target`` may follow ``source``."""
+
+    source: StringProperty(name="From", description="Name of the motion that plays first")
+    target: StringProperty(name="To", description="Name of the motion that may follow it")
+    cost: FloatProperty(name="Cost", default=0.0, min=0.0, description="Extra cost of taking this transition")
+
+
+class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
+    character: PointerProperty(name="Character", type=bpy.types.Object, poll=_is_armature,
+                               description="The armature to plan for; its pose at the start frame is the start")
+    forward_axis: EnumProperty(name="Forward Axis", items=FORWARD_AXES, default='-Y',
+                               description="Local axis of the character object that faces forward")
+    character_radius: FloatProperty(name="Radius", default=0.0, min=0.0, unit='LENGTH',
+                                    description="Collision disk radius (0: from the armature's width)")
+    start_motion: StringProperty(name="Start Motion", default="",
+                                 description="Motion the character is in at the start (empty: any)")
+
+    goal: PointerProperty(name="Goal", type=bpy.types.Object, poll=_is_empty,
+                          description="Empty marking where the character should go")
+    goal_radius: FloatProperty(name="Goal Radius", default=0.5, min=0.01, unit='LENGTH',
+                               description="How close the root must end to the goal")
+    goal_use_heading: BoolProperty(name="Arrive Facing Goal", default=False,
+                                   description="Arrive facing the way the goal empty faces")
+    goal_heading_tolerance: FloatProperty(name="Heading Tolerance", default=30.0, min=0.0, max=180.0,
+                                          description="Allowed difference to the goal heading in degrees")
+    goal_end_at_rest: BoolProperty(name="End at Rest", default=False,
+                                   description="The last motion must be an idle motion")
+
+    obstacles: PointerProperty(name="Obstacles", type=bpy.types.Collection,
+                               description="Every mesh object in this collection is an obstacle")
+    bounds: PointerProperty(name="Bounds", type=bpy.types.Object,
+                            description="Optional object whose footprint the character must stay inside")
+
+    motions: CollectionProperty(name="Motions", type=MotionPlannerMotion)
+    active_motion_index: IntProperty(name="Active Motion", default=0)
+    transitions: CollectionProperty(name="Transitions", type=MotionPlannerTransition)
+    active_transition_index: IntProperty(name="Active Transition", default=0)
+
+    weight: FloatProperty(name="Weight", default=1.0, min=1.0, max=10.0,
+                          description="Weighted A*: the plan costs at most this times the optimum, found faster")
+    time_limit: FloatProperty(name="Time Limit", default=10.0, min=0.1, unit='TIME_ABSOLUTE',
+                              description="Seconds of planning before giving up")
+    max_expansions: IntProperty(name="Max Expansions", default=1_000_000, min=1,
+                                description="Search states expanded before giving up")
+    time_weight: FloatProperty(name="Time Weight", default=0.0, min=0.0,
+                               description="Extra cost per second of planned motion")
+    horizon: FloatProperty(name="Horizon", default=120.0, min=1.0, unit='TIME_ABSOLUTE',
+                           description="Seconds of planned motion beyond which the search does not look")
+    crossfade_frames: IntProperty(name="Crossfade Frames", default=6, min=0, max=60,
+                                  description="NLA blend in/out between neighbouring strips")
+
+    last_plan: StringProperty(name="Last Plan", default="", description="The last plan as JSON")
+    last_report: StringProperty(name="Last Report", default="", description="The last bake's quality report as JSON")
+
+
+class MotionPlannerObjectSettings(bpy.types.PropertyGroup):
+    height_override: FloatProperty(name="Height Override", default=0.0, min=0.0, unit='LENGTH',
+                                   description="Obstacle height a jump must clear (0: the object's top)")
+
+
+_classes = (
+    MotionPlannerMotion,
+    MotionPlannerTransition,
+    MotionPlannerSceneSettings,
+    MotionPlannerObjectSettings,
+)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(_classes)
+
+
+def register():
+    _register_classes()
+    bpy.types.Scene.motion_planner = PointerProperty(type=MotionPlannerSceneSettings)
+    bpy.types.Object.motion_planner = PointerProperty(type=MotionPlannerObjectSettings)
+
+
+def unregister():
+    del bpy.types.Object.motion_planner
+    del bpy.types.Scene.motion_planner
+    _unregister_classes()

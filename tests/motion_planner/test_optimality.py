@@ -1,0 +1,135 @@
+"""Against an exhaustive uniform-cost search over exact states (no lattice merging) on small problems."""
+
+import heapq
+import math
+import random
+
+import numpy as np
+import pytest
+
+from motion_planner import examples as ex
+from motion_planner import trajectory
+from motion_planner.geometry import ObstacleSet
+from motion_planner.planner import Planner
+from motion_planner.problem import parse_problem
+from motion_planner.validate import _collisions, check_plan
+
+MAX_DEPTH = 4
+
+
+def small_motions():
+    root = lambda duration, distance: {"times": [0.0, duration / 2, duration], "forward": [0.0, distance / 2, distance],  # noqa: E731
+                                       "left": [0.0, 0.0, 0.0], "turn": [0.0, 0.0, 0.0]}
+    return [
+        {"name": "idle", "duration": 1.0, "cost": 0.5, "root": root(1.0, 0.0), "turns": [-90.0, 90.0, 90.0]},
+        {"name": "walk", "duration": 1.0, "cost": 1.0, "root": root(1.0, 1.3), "speeds": [1.0, 1.5],
+         "turns": [-30.0, 30.0, 15.0], "turn_mode": "spread"},
+        {"name": "jog", "duration": 0.8, "cost": 1.3, "root": root(0.8, 2.0), "turns": [-15.0, 15.0, 15.0],
+         "turn_mode": "spread"},
+    ]
+
+
+def small_transitions():
+    return [{"from": a, "to": b, "cost": c} for a, b, c in [
+        ("idle", "walk", 0.1), ("idle", "idle", 0.0), ("walk", "walk", 0.0), ("walk", "jog", 0.2),
+        ("jog", "jog", 0.0), ("jog", "walk", 0.1), ("walk", "idle", 0.1)]]
+
+
+def exhaustive_optimum(problem, max_depth=MAX_DEPTH):
+    """The cheapest plan of at most max_depth motions, by uniform-cost search over exact states."""
+    obstacles = ObstacleSet(problem.obstacles)
+    motions = {m.name: m for m in problem.motions}
+    successors = {}
+    for (a, b), cost in problem.transitions.items():
+        successors.setdefault(a, []).append((b, cost))
+    gx, gy = problem.goal_position
+    heap = [(0.0, 0, 0, problem.start_position[0], problem.start_position[1], problem.start_heading, 0.0,
+             problem.start_motion)]
+    counter = 1
+    while heap:
+        g, depth, _, x, y, h, t, current = heapq.heappop(heap)
+        if math.hypot(x - gx, y - gy) <= problem.goal_radius and (
+                problem.goal_motions is None or current in problem.goal_motions):
+            return g
+        if depth == max_depth:
+            continue
+        for name, transition_cost in successors.get(current, []):
+            motion = motions[name]
+            for turn in motion.turns:
+                heading = trajectory.segment_heading(h, motion, turn)
+                for speed in motion.speeds:
+                    duration = motion.duration / speed
+                    real = np.linspace(0.0, duration, max(2, int(math.ceil(duration * 60)) + 1))
+                    wx, wy, wh = trajectory.world_path(motion, turn, (x, y), heading, real * speed)
+                    if _collisions(problem, obstacles, motion, wx, wy, t + real, real * speed, ""):
+                        continue
+                    step = transition_cost + motion.cost + problem.settings.time_weight * duration
+                    heapq.heappush(heap, (g + step, depth + 1, counter, float(wx[-1]), float(wy[-1]), float(wh[-1]),
+                                          t + duration, name))
+                    counter += 1
+    return math.inf
+
+
+def small_problem(start_heading, goal, obstacles, weight=1.0, goal_motions=None):
+    return ex.problem((0.0, 0.0), goal, obstacles, heading=start_heading, motion="idle", goal_radius=0.6,
+                      motions=small_motions(), transitions=small_transitions(), goal_motions=goal_motions,
+                      settings={"weight": weight, "time_limit": 20.0})
+
+
+HAND_MADE = [
+    (0.0, (4.5, 0.0), []),
+    (0.0, (4.0, 1.5), [ex.box("crate", 2.0, 0.3, 0.6, 0.6)]),
+    (90.0, (3.0, 2.5), [ex.box("wall", 1.5, 1.5, 0.3, 1.5)]),
+    (0.0, (-2.0, 2.6), []),
+    (45.0, (3.5, 3.5), [ex.box("post", 1.4, 1.4, 0.4, 0.4)]),
+]
+
+
+def random_problems(count=10, seed=3):
+    rng = random.Random(seed)
+    problems = []
+    while len(problems) < count:
+        distance, bearing = rng.uniform(2.5, 5.5), rng.uniform(-math.pi, math.pi)
+        goal = (distance * math.cos(bearing), distance * math.sin(bearing))
+        boxes = []
+        for i in range(rng.randint(0, 3)):
+            bx, by = rng.uniform(-4, 4), rng.uniform(-4, 4)
+            if math.hypot(bx, by) < 1.2 or math.hypot(bx - goal[0], by - goal[1]) < 1.4:
+                continue
+            boxes.append(ex.box(f"box{i}", bx, by, rng.uniform(0.3, 1.2), rng.uniform(0.3, 1.2),
+                                angle=rng.uniform(0, 90)))
+        problems.append((rng.choice([0.0, 30.0, 90.0, -120.0]), goal, boxes))
+    return problems
+
+
+@pytest.mark.parametrize("case", HAND_MADE + random_problems(), ids=lambda c: f"h{c[0]:g}-goal{c[1][0]:.1f},{c[1][1]:.1f}")
+def test_weight_1_is_within_2_percent_of_exhaustive_and_heuristic_is_admissible(case):
+    problem = parse_problem(small_problem(*case))
+    optimum = exhaustive_optimum(problem)
+    planner = Planner(problem)
+    assert planner.h_start <= optimum + 1e-9, "the heuristic overestimates at the start"
+    result = planner.run()
+    if not math.isfinite(optimum):
+        assert result["status"] != "found" or len(result["segments"]) > MAX_DEPTH
+        return
+    assert result["status"] == "found", result["message"]
+    assert check_plan(problem, result) == []
+    assert result["cost"] <= optimum * 1.02 + 1e-9
+
+
+@pytest.mark.parametrize("weight", [1.5, 3.0])
+@pytest.mark.parametrize("case", HAND_MADE[1:3], ids=["crate", "wall"])
+def test_weighted_search_keeps_its_bound(case, weight):
+    problem = parse_problem(small_problem(*case, weight=weight))
+    optimum = exhaustive_optimum(problem)
+    result = Planner(problem).run()
+    assert result["status"] == "found" and check_plan(problem, result) == []
+    assert result["cost"] <= weight * optimum * 1.02 + 1e-9
+
+
+def test_arrive_at_rest_matches_exhaustive():
+    problem = parse_problem(small_problem(0.0, (3.0, 0.5), [], goal_motions=["idle"]))
+    optimum = exhaustive_optimum(problem)
+    result = Planner(problem).run()
+    assert result["segments"][-1]["motion"] == "idle"
+    assert result["cost"] <= optimum * 1.02 + 1e-9

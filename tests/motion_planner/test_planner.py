@@ -1,0 +1,185 @@
+"""The planner end to end on small problems: every plan it returns must pass the checker."""
+
+import math
+
+import numpy as np
+import pytest
+
+from motion_planner import examples as ex
+from motion_planner import trajectory
+from motion_planner.planner import Planner, plan
+from motion_planner.problem import parse_problem
+from motion_planner.validate import check_plan
+
+
+def solve(data):
+    problem = parse_problem(data)
+    result = plan(problem)
+    return problem, result
+
+
+def assert_valid(problem, result):
+    assert result["status"] == "found", result["message"]
+    assert check_plan(problem, result) == []
+
+
+def test_wall_right_in_front_of_the_start_is_walked_around():
+    problem, result = solve(ex.problem((0, 0), (6, 0), [ex.box("wall", 0.85, 0, 0.3, 4.0, height=2.0)]))
+    assert_valid(problem, result)
+    xs = [s["position"][0] for s in result["segments"]] + [result["end"]["position"][0]]
+    ys = [abs(s["position"][1]) for s in result["segments"]]
+    assert max(ys) > 2.0 - 0.01, "the path must leave the wall's span to get around it"
+    assert xs[-1] > 5.0
+
+
+def test_open_field_plan_is_valid_and_heuristic_is_admissible_at_the_start():
+    problem, result = solve(ex.problem((0, 0), (12, 3), [ex.box("crate", 5, 1, 1, 1)]))
+    assert_valid(problem, result)
+    assert result["stats"]["heuristic_start"] <= result["cost"] + 1e-9
+    segments = result["segments"]
+    assert segments[0]["motion"] in ("walk", "idle", "uturn")  # legal successors of the start motion idle
+    assert result["stats"]["expansions"] > 0 and result["stats"]["generated"] >= result["stats"]["expansions"]
+
+
+def test_plans_follow_the_clips_own_root_path():
+    """A curved clip ends where the clip ends: the U-turn comes back toward its start, turned by 180."""
+    problem = parse_problem(ex.problem((0, 0), (0, 1.6), [], motion=None, goal_radius=0.2,
+                                       goal_heading=180.0, transitions=[]))
+    result = plan(problem)
+    assert_valid(problem, result)
+    assert [s["motion"] for s in result["segments"]] == ["uturn"]
+    assert result["end"]["position"] == pytest.approx([0.0, 1.6], abs=1e-9)
+    assert result["end"]["heading"] == pytest.approx(180.0)
+
+
+def test_spread_turn_walks_an_arc_per_the_contract_formula():
+    walk = parse_problem(ex.problem((0, 0), (5, 0))).motions[1]
+    turn = 45.0
+    f, l, h = trajectory.local_path(walk, turn, walk.root.times)
+    root = walk.root
+    # p_k = sum over i < k of R(T (tau_i + tau_i+1) / 2D) (df_i, dl_i)
+    expected = np.zeros((len(root.times), 2))
+    for k in range(1, len(root.times)):
+        a = math.radians(turn * (root.times[k - 1] + root.times[k]) / (2 * walk.duration))
+        df, dl = root.forward[k] - root.forward[k - 1], root.left[k] - root.left[k - 1]
+        expected[k] = expected[k - 1] + (math.cos(a) * df - math.sin(a) * dl, math.sin(a) * df + math.cos(a) * dl)
+    assert np.allclose(np.c_[f, l], expected)
+    assert h[-1] == pytest.approx(turn)
+    assert math.hypot(f[-1], l[-1]) < 1.3  # an arc ends short of the straight stride
+
+
+def test_low_hurdles_are_jumped_and_tall_ones_block_the_jump():
+    corridor = (-2, -1.5, 14, 1.5)
+    low = [ex.box("hurdle", 6, 0, 0.2, 3.0, height=0.4)]
+    problem, result = solve(ex.problem((0, 0), (11, 0), low, bounds=corridor))
+    assert_valid(problem, result)
+    assert "jump" in [s["motion"] for s in result["segments"]]
+
+    tall = [ex.box("wall", 6, 0, 0.2, 3.0, height=0.6)]
+    problem, result = solve(ex.problem((0, 0), (11, 0), tall, bounds=corridor))
+    assert result["status"] == "no_path"
+
+
+def test_goal_walled_off_answers_no_path_at_once():
+    walls = [ex.box("n", 10, 2, 4.3, 0.3, height=2), ex.box("s", 10, -2, 4.3, 0.3, height=2),
+             ex.box("e", 12, 0, 0.3, 4.3, height=2), ex.box("w", 8, 0, 0.3, 4.3, height=2)]
+    problem, result = solve(ex.problem((0, 0), (10, 0), walls))
+    assert result["status"] == "no_path"
+    assert result["stats"]["expansions"] == 0
+    assert "wall" in result["message"]
+
+
+def test_budget_run_out_returns_the_best_partial_plan():
+    data = ex.problem((0, 0), (30, 10), [ex.box("a", 10, 3, 2, 2)], settings={"max_expansions": 25})
+    problem, result = solve(data)
+    assert result["status"] == "budget"
+    assert "max_expansions" in result["message"]
+    assert result["segments"], "the best partial plan is kept"
+    start_distance = math.hypot(30, 10)
+    end = result["end"]["position"]
+    assert math.hypot(end[0] - 30, end[1] - 10) < start_distance - 1.0
+    partial = dict(result, status="found")
+    errors = check_plan(problem, partial)
+    assert all(e.startswith(("end:", "cost:", "duration:")) for e in errors), errors  # legal, just not there
+
+
+def test_start_inside_goal_is_found_with_no_segments():
+    problem, result = solve(ex.problem((1, 1), (1.2, 1.0), []))
+    assert result["status"] == "found"
+    assert result["segments"] == [] and result["cost"] == 0.0 and result["duration"] == 0.0
+
+
+def test_same_problem_same_plan():
+    data = ex.problem((0, 0), (10, -4), [ex.box("a", 4, -1, 1, 2), ex.box("b", 7, -3, 2, 0.5)])
+    first = solve(data)[1]
+    second = solve(data)[1]
+    for result in (first, second):
+        del result["stats"]["seconds"]
+    assert first == second
+
+
+def test_cart_crossing_the_path_is_avoided_at_the_time_the_character_is_there():
+    bounds = (-2, -5, 12, 5)
+    free_problem, free_plan = solve(ex.problem((0, 0), (10, 0), [], bounds=bounds))
+    assert_valid(free_problem, free_plan)
+    collided = 0
+    for phase in (0.0, 0.25, 0.5, 0.75):
+        cart = ex.box("cart", 5, 0, 3.0, 1.0, track=ex.pingpong_track(5, -4, 0, 8, 4.0, phase=phase))
+        problem, result = solve(ex.problem((0, 0), (10, 0), [cart], bounds=bounds))
+        assert_valid(problem, result)
+        collided += any("cart" in e for e in check_plan(problem, free_plan))
+    assert collided, "the cart should cross the straight path for some phase, or this test proves nothing"
+
+
+def test_sliding_gate_is_passed_by_waiting_for_it():
+    gate_track = {"times": [0, 3.0, 4.0, 7.0, 8.0, 11.0], "centers": [[4, 0], [4, 0], [4, 2.4], [4, 2.4], [4, 0], [4, 0]],
+                  "angles": [0] * 6, "cycle": True}
+    obstacles = [ex.box("top", 4, 3.1, 0.3, 3.8, height=2.5), ex.box("bottom", 4, -3.1, 0.3, 3.8, height=2.5),
+                 ex.box("gate", 4, 0, 0.3, 2.4, height=2.5, track=gate_track)]
+    problem, result = solve(ex.problem((0, 0), (7, 0), obstacles, bounds=(-2, -5, 10, 5)))
+    assert_valid(problem, result)
+    assert result["duration"] > 3.0, "the gate is closed until t=3: the character must wait or dawdle"
+
+
+def test_a_short_horizon_with_a_closed_gate_exhausts_to_no_path():
+    gate_track = {"times": [0, 30.0, 31.0], "centers": [[4, 0], [4, 0], [4, 2.4]], "angles": [0] * 3, "cycle": False}
+    obstacles = [ex.box("top", 4, 3.1, 0.3, 3.8, height=2.5), ex.box("bottom", 4, -3.1, 0.3, 3.8, height=2.5),
+                 ex.box("gate", 4, 0, 0.3, 2.4, height=2.5, track=gate_track)]
+    data = ex.problem((0, 0), (7, 0), obstacles, bounds=(-1, -1.2, 9, 1.2), settings={"horizon": 3.0})
+    problem, result = solve(data)
+    assert result["status"] == "no_path"
+    assert "horizon" in result["message"]
+
+
+def test_incremental_interface_progress_and_cancel():
+    problem = parse_problem(ex.problem((0, 0), (14, 5), [ex.box("a", 6, 2, 1, 3)]))
+    seen = []
+    planner = Planner(problem, progress=seen.append)
+    steps = 0
+    while (result := planner.step(5)) is None:
+        steps += 1
+    assert result["status"] == "found" and steps >= 1
+    assert seen and seen[0]["expansions"] == 5
+    assert check_plan(problem, result) == []
+
+    cancelled = Planner(problem, cancel=lambda: True).step(3)
+    assert cancelled["status"] == "cancelled"
+
+
+def test_arrive_at_rest_and_facing():
+    problem, result = solve(ex.problem((0, 0), (6, -3), [], goal_motions=["idle"], goal_heading=-90.0))
+    assert_valid(problem, result)
+    assert result["segments"][-1]["motion"] == "idle"
+    assert abs((result["end"]["heading"] + 90.0 + 180) % 360 - 180) <= 30.0
+
+
+def test_time_weight_and_weight_change_the_cost_as_documented():
+    data = ex.problem((0, 0), (10, 2), [], settings={"time_weight": 0.5})
+    problem, result = solve(data)
+    assert_valid(problem, result)
+    assert all(s["speed"] >= 1.0 for s in result["segments"]), "time costs: no slow walking"
+    optimal = result["cost"]
+    weighted = dict(data, settings={"time_weight": 0.5, "weight": 2.0})
+    problem_w, result_w = solve(weighted)
+    assert_valid(problem_w, result_w)
+    assert result_w["cost"] <= 2.0 * optimal * 1.02

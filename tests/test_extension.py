@@ -1,0 +1,107 @@
+"""The extension registers, unregisters and installs the way Blender handles extensions."""
+
+import subprocess
+import sys
+
+import pytest
+
+from paths import EXTENSION_ID, REPO_ROOT
+
+pytestmark = pytest.mark.blender
+
+OPERATORS = ("add_goal", "add_obstacle")
+PANELS = ("MOTION_PLANNER_PT_main", "MOTION_PLANNER_PT_character", "MOTION_PLANNER_PT_goal",
+          "MOTION_PLANNER_PT_obstacles", "MOTION_PLANNER_PT_settings")
+
+
+def _registered(bpy):
+    """What the extension adds to Blender, as a comparable snapshot."""
+    return {
+        "scene_prop": hasattr(bpy.types.Scene, "motion_planner"),
+        "object_prop": hasattr(bpy.types.Object, "motion_planner"),
+        "operators": tuple(hasattr(bpy.types, f"MOTION_PLANNER_OT_{name}") for name in OPERATORS),
+        "panels": tuple(hasattr(bpy.types, name) for name in PANELS),
+        "handlers": {name: len(getattr(bpy.app.handlers, name))
+                     for name in dir(bpy.app.handlers) if not name.startswith("_")
+                     and isinstance(getattr(bpy.app.handlers, name), list)},
+    }
+
+
+def test_enabled_extension_provides_operators_panels_and_settings(blender):
+    bpy = blender
+    for name in OPERATORS:
+        assert hasattr(bpy.ops.motion_planner, name)
+    for name in PANELS:
+        assert getattr(bpy.types, name).bl_category == "Motion Planner"
+    settings = bpy.context.scene.motion_planner
+    assert settings.forward_axis == '-Y'
+    assert settings.goal_radius == pytest.approx(0.5)
+    assert settings.crossfade_frames == 6
+    assert settings.last_plan == ""
+
+
+def test_register_unregister_register_leaves_nothing_behind(blender):
+    import addon_utils
+    from conftest import extension_module_name
+
+    bpy = blender
+    module = extension_module_name()
+    enabled = _registered(bpy)
+    assert enabled["scene_prop"] and all(enabled["operators"]) and all(enabled["panels"])
+
+    addon_utils.disable(module, default_set=True)
+    disabled = _registered(bpy)
+    assert not disabled["scene_prop"] and not disabled["object_prop"]
+    assert not any(disabled["operators"]) and not any(disabled["panels"])
+
+    addon_utils.enable(module, default_set=True)
+    assert _registered(bpy) == enabled
+    addon_utils.disable(module, default_set=True)
+    assert _registered(bpy) == disabled
+    addon_utils.enable(module, default_set=True)
+
+
+def test_add_goal_and_obstacle_from_the_3d_cursor(blender):
+    bpy = blender
+    scene = bpy.context.scene
+    scene.cursor.location = (3.0, -2.0, 1.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    goal = scene.motion_planner.goal
+    assert goal is not None and goal.type == 'EMPTY'
+    assert tuple(goal.location) == pytest.approx((3.0, -2.0, 0.0))
+
+    assert bpy.ops.motion_planner.add_obstacle(size_x=2.0, size_y=0.5, height=1.5) == {'FINISHED'}
+    collection = scene.motion_planner.obstacles
+    assert collection is not None and collection.name in scene.collection.children
+    (obstacle,) = collection.objects
+    xs, ys, zs = zip(*(v.co for v in obstacle.data.vertices))
+    assert (max(xs) - min(xs), max(ys) - min(ys), min(zs), max(zs)) == pytest.approx((2.0, 0.5, 0.0, 1.5))
+
+    # A second obstacle goes into the same collection.
+    assert bpy.ops.motion_planner.add_obstacle() == {'FINISHED'}
+    assert len(collection.objects) == 2
+
+
+def test_built_zip_installs_with_blenders_operator(bpy_factory, tmp_path):
+    """Build and validate the zip, then install it into a fresh user repository as a user would."""
+    bpy = bpy_factory
+    build = subprocess.run([sys.executable, str(REPO_ROOT / "tools" / "build_extension.py"),
+                            "--output-dir", str(tmp_path / "dist")], capture_output=True, text=True)
+    assert build.returncode == 0, build.stdout + build.stderr
+    zip_path = build.stdout.strip().splitlines()[-1]
+
+    repo_dir = tmp_path / "user_repo"
+    repo_dir.mkdir()
+    bpy.context.preferences.extensions.repos.new(name="Installed", module="installed_repo",
+                                                 custom_directory=str(repo_dir), source='USER')
+    result = bpy.ops.extensions.package_install_files(filepath=zip_path, repo="installed_repo",
+                                                      enable_on_install=True)
+    assert result == {'FINISHED'}
+    assert (repo_dir / EXTENSION_ID / "blender_manifest.toml").is_file()
+    assert not (repo_dir / EXTENSION_ID / "tests").exists()
+    module = f"bl_ext.installed_repo.{EXTENSION_ID}"
+    assert module in bpy.context.preferences.addons
+    assert hasattr(bpy.ops.motion_planner, "add_goal")
+    assert hasattr(bpy.types, "MOTION_PLANNER_PT_main")
+    assert bpy.ops.preferences.addon_disable(module=module) == {'FINISHED'}
+    assert not hasattr(bpy.types.Scene, "motion_planner")
