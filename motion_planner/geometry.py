@@ -14,6 +14,8 @@ class ObstacleSet:
         self.center = np.array([o.center for o in self.obstacles], float).reshape(n, 2)
         self.angle = np.array([o.angle for o in self.obstacles], float)
         self.bounding_radius = np.hypot(self.half[:, 0], self.half[:, 1])
+        self.cos = np.cos(np.radians(self.angle))
+        self.sin = np.sin(np.radians(self.angle))
 
     def __len__(self):
         return len(self.obstacles)
@@ -32,6 +34,16 @@ class ObstacleSet:
             t = track.times[0] + np.mod(times - track.times[0], period)
         return (np.interp(t, track.times, track.centers[:, 0]), np.interp(t, track.times, track.centers[:, 1]),
                 np.interp(t, track.times, track.angles))
+
+    def max_speed(self, index):
+        """Fastest any point of obstacle ``index`` moves (m/s), from its track's straight pieces."""
+        track = self.obstacles[index].track
+        if track is None or len(track.times) < 2:
+            return 0.0
+        dt = np.diff(track.times)
+        linear = np.hypot(*np.diff(track.centers, axis=0).T) / dt
+        angular = np.radians(np.abs(np.diff(track.angles))) / dt * self.bounding_radius[index]
+        return float(np.max(linear + angular))
 
     def swept_circle(self, index):
         """Centre and radius of a circle containing obstacle ``index`` at all times."""
@@ -52,6 +64,17 @@ def rect_distance(px, py, cx, cy, angle_deg, hx, hy):
     qx = np.abs(c * dx + s * dy) - hx
     qy = np.abs(-s * dx + c * dy) - hy
     return np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+
+
+def rects_hit(px, py, cx, cy, cos, sin, hx, hy, radius):
+    """Whether points lie closer than ``radius`` to rectangles given by centre, cos/sin of angle and half
+    sizes; all arguments broadcast. The fast form of ``rect_distance(...) < radius``."""
+    dx, dy = px - cx, py - cy
+    qx = np.abs(cos * dx + sin * dy) - hx
+    qy = np.abs(cos * dy - sin * dx) - hy
+    np.maximum(qx, 0.0, out=qx)
+    np.maximum(qy, 0.0, out=qy)
+    return qx * qx + qy * qy < radius * radius
 
 
 def rect_signed_distance(px, py, cx, cy, angle_deg, hx, hy):

@@ -13,23 +13,38 @@ import time
 import numpy as np
 
 from . import trajectory
-from .geometry import ObstacleSet, disk_outside_bounds, rect_distance, rect_signed_distance
+from .geometry import ObstacleSet, disk_outside_bounds, rect_distance, rect_signed_distance, rects_hit
 from .heuristic import CoverageCost, DistanceHeuristic
 from .problem import Problem, ProblemError
 
 PLAN_FORMAT = "motion-planner-plan/1"
-COLLISION_MARGIN = 0.003  # metres added to the radius: covers the chord error between path samples
-SAMPLE_STEP_M = 0.025  # path samples at most this far apart ...
-SAMPLE_STEP_S = 1.0 / 60.0  # ... and, with moving obstacles, at most this far apart in real time
+SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
+SAMPLE_STEP_S = 1.0 / 60.0  # ... and, where obstacles move, at most this far apart in real time
+NUMERIC_MARGIN = 5e-4  # m
+
+
+def collision_margin(radius, max_obstacle_speed):
+    """What to add to the radius so that clear samples mean a clear path.
+
+    Between two samples s apart (relative to an obstacle) the disk's centre can dip at most
+    s^2 / (8 r) closer to a rectangle's corner than at the samples; flat sides give no dip.
+    """
+    step = SAMPLE_STEP_M + max_obstacle_speed * _moving_step(max_obstacle_speed)
+    return step * step / (8.0 * radius) + NUMERIC_MARGIN
+
+
+def _moving_step(max_obstacle_speed):
+    """Real-time sample spacing where obstacles move: 1/60 s, shorter for fast obstacles."""
+    return min(SAMPLE_STEP_S, SAMPLE_STEP_M / max_obstacle_speed) if max_obstacle_speed > 0 else SAMPLE_STEP_S
 
 
 class Primitives:
     """One motion tried at all its turns: root samples relative to the parent's end pose and heading."""
 
-    def __init__(self, motion, dynamic):
+    def __init__(self, motion, dynamic, max_obstacle_speed=0.0):
         self.motion = motion
         self.turns = np.asarray(motion.turns, float)
-        max_step_s = SAMPLE_STEP_S * min(motion.speeds) if dynamic else math.inf
+        max_step_s = _moving_step(max_obstacle_speed) * min(motion.speeds) if dynamic else math.inf
         self.tau = trajectory.sample_times(motion, SAMPLE_STEP_M, max_step_s)
         xs, ys, hs = [], [], []
         for turn in motion.turns:
@@ -102,13 +117,14 @@ class Planner:
         self.settings = s = problem.settings
         self.progress = progress
         self.cancel = cancel
-        self.radius_plan = p.radius + COLLISION_MARGIN
         self.static = ObstacleSet([o for o in p.obstacles if o.track is None])
         self.moving = ObstacleSet([o for o in p.obstacles if o.track is not None])
         self.dynamic = len(self.moving) > 0
+        obstacle_speed = max((self.moving.max_speed(i) for i in range(len(self.moving))), default=0.0)
+        self.radius_plan = p.radius + collision_margin(p.radius, obstacle_speed)
         self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
         self.names = [m.name for m in p.motions]
-        prims = [Primitives(m, self.dynamic) for m in p.motions]
+        prims = [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions]
 
         self.successors = {}
         for a in range(len(p.motions)):
@@ -212,6 +228,10 @@ class Planner:
         x, y = self.problem.start_position
         distance = float(self.heuristic.lower_bounds([x], [y])[0])
         return distance, float(self._cost_to_go(self.start_row, np.array([distance]))[0])
+
+    def _near_bounds(self, x, y, reach):
+        xmin, ymin, xmax, ymax = self.problem.bounds
+        return min(x - xmin, y - ymin, xmax - x, ymax - y) < reach
 
     def _cost_to_go(self, motion_rows, distances):
         """Admissible cost-to-go for states in these motions (rows of the coverage table) at these distances."""
@@ -320,15 +340,15 @@ class Planner:
         wx = px + ca * table.x - sa * table.y
         wy = py + sa * table.x + ca * table.y
         ok = np.ones(table.count, bool)
-        if problem.bounds is not None:
+        if problem.bounds is not None and self._near_bounds(px, py, table.reach + r):
             ok &= ~(disk_outside_bounds(wx, wy, r, problem.bounds) > 0).any(axis=1)
         if len(static):
             near = np.hypot(static.center[:, 0] - px, static.center[:, 1] - py) <= (
                 table.reach + r + static.bounding_radius)
             if near.any():
                 idx = np.nonzero(near)[0]
-                hit = rect_distance(wx[:, :, None], wy[:, :, None], static.center[idx, 0], static.center[idx, 1],
-                                    static.angle[idx], static.half[idx, 0], static.half[idx, 1]) < r
+                hit = rects_hit(wx[:, :, None], wy[:, :, None], static.center[idx, 0], static.center[idx, 1],
+                                static.cos[idx], static.sin[idx], static.half[idx, 0], static.half[idx, 1], r)
                 if table.any_airborne:
                     hit &= ~(table.airborne[:, :, None] & table.jump_static[:, None, idx])
                 ok &= ~hit.any(axis=(1, 2))
@@ -342,7 +362,8 @@ class Planner:
             rows = table.var_row[v]
             times = pt + table.tau[rows] / table.var_rate[v][:, None]
             cx, cy, angle = moving.poses_at(i, times)
-            hit = rect_distance(wx[rows], wy[rows], cx, cy, angle, moving.half[i, 0], moving.half[i, 1]) < r
+            a = np.radians(angle)
+            hit = rects_hit(wx[rows], wy[rows], cx, cy, np.cos(a), np.sin(a), moving.half[i, 0], moving.half[i, 1], r)
             if table.any_airborne:
                 hit &= ~(table.airborne[rows] & table.jump_moving[rows, i][:, None])
             valid[v[hit.any(axis=1)]] = False

@@ -23,7 +23,7 @@ MOVING_STEP_S = 0.1
 
 class SeedPlanner(Planner):
     def __init__(self, problem, **kwargs):
-        capped = dataclasses.replace(problem.settings, time_limit=min(SEED_TIME_CAP, problem.settings.time_limit))
+        capped = dataclasses.replace(problem.settings, time_limit=SEED_TIME_CAP)
         super().__init__(dataclasses.replace(problem, settings=capped), **kwargs)
 
     def _start_estimate(self):
