@@ -71,6 +71,24 @@ class MotionPlannerMotion(bpy.types.PropertyGroup):
     clearance: FloatProperty(name="Clearance", default=0.0, min=0.0, unit='LENGTH',
                              description="Height both feet stay above while airborne")
 
+    # What clip preparation found (read-only in the UI; saved with the .blend).
+    frame_start: FloatProperty(name="Start Frame", default=0.0, description="First frame of the motion in the action")
+    frame_end: FloatProperty(name="End Frame", default=0.0, description="Last frame of the motion in the action")
+    source_fps: FloatProperty(name="Source FPS", default=0.0, min=0.0, description="Frame rate of the action's keys")
+    root_bone: StringProperty(name="Root Bone", default="", description="The bone whose motion is the root motion")
+    duration: FloatProperty(name="Duration", default=0.0, min=0.0, unit='TIME_ABSOLUTE',
+                            description="Length of the motion at playback rate 1")
+    height_slope: FloatProperty(name="Height Drift", default=0.0, unit='VELOCITY',
+                                description="Root height drift per second removed from the in-place copy")
+    flight_start: FloatProperty(name="Lift-off", default=0.0, min=0.0, unit='TIME_ABSOLUTE',
+                                description="Clip time (s) when the second foot leaves the ground")
+    flight_end: FloatProperty(name="Touch-down", default=0.0, min=0.0, unit='TIME_ABSOLUTE',
+                              description="Clip time (s) when the first foot lands again")
+    root_json: StringProperty(name="Root Samples", default="",
+                              description="The root trajectory (times, forward, left, turn) as JSON")
+    contacts_json: StringProperty(name="Foot Contacts", default="",
+                                  description="Planted intervals per foot bone as JSON (action frames)")
+
 
 class MotionPlannerTransition(bpy.types.PropertyGroup):
     """An edge of the behaviour graph: ``target`` may follow ``source``."""

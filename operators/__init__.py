@@ -3,9 +3,9 @@
 
 import bpy
 
-from . import scene_edit
+from . import motions, scene_edit
 
-_modules = (scene_edit,)
+_modules = (scene_edit, motions)
 
 
 def register():

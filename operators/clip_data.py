@@ -1,0 +1,131 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Reading an action's bone channels into arrays, and writing arrays back as keyframes.
+
+Actions are slotted (layers, strips, channelbags): F-curves are reached through the channelbag of
+the slot that animates an object, never through ``Action.fcurves`` (gone in Blender 5.0).
+"""
+
+import re
+
+import bpy
+import numpy as np
+from bpy_extras import anim_utils
+
+from ..motion_planner import skeleton
+
+_BONE_PATH = re.compile(r'^pose\.bones\["((?:[^"\\]|\\.)*)"\]\.(location|rotation_quaternion|rotation_euler|'
+                        r'rotation_axis_angle|scale)$')
+
+
+def object_slot(action):
+    """The action's slot for objects (the first one), or None."""
+    for slot in action.slots:
+        if slot.target_id_type in {'OBJECT', 'UNSPECIFIED'}:
+            return slot
+    return None
+
+
+def channelbag(action, slot=None):
+    slot = slot or object_slot(action)
+    if slot is None:
+        return None
+    return anim_utils.action_get_channelbag_for_slot(action, slot)
+
+
+def ensure_channelbag(action, slot):
+    bag = channelbag(action, slot)
+    if bag is not None:
+        return bag
+    if not action.layers:
+        action.layers.new("Layer")
+    layer = action.layers[0]
+    if not layer.strips:
+        layer.strips.new(type='KEYFRAME')
+    return layer.strips[0].channelbag(slot, ensure=True)
+
+
+def bone_curves(action):
+    """{bone name: {property: {index: fcurve}}} for the action's pose-bone F-curves."""
+    bag = channelbag(action)
+    curves = {}
+    if bag is None:
+        return curves
+    for fcurve in bag.fcurves:
+        match = _BONE_PATH.match(fcurve.data_path)
+        if match and len(fcurve.keyframe_points):
+            name = match.group(1).replace('\\"', '"')
+            curves.setdefault(name, {}).setdefault(match.group(2), {})[fcurve.array_index] = fcurve
+    return curves
+
+
+def key_range(action):
+    """(first, last) keyed frame over the action's F-curves, or None for an action without keys."""
+    bag = channelbag(action)
+    if bag is None:
+        return None
+    ranges = [fc.range() for fc in bag.fcurves if len(fc.keyframe_points)]
+    if not ranges:
+        return None
+    return min(r[0] for r in ranges), max(r[1] for r in ranges)
+
+
+def _evaluate(channels, prop, size, default, frames):
+    values = np.tile(np.asarray(default, float), (len(frames), 1))
+    for index, fcurve in channels.get(prop, {}).items():
+        if index < size:
+            values[:, index] = [fcurve.evaluate(f) for f in frames]
+    return values
+
+
+def armature_pose(armature, action, frames):
+    """Bone names, parent indices, rest matrices and armature-space pose matrices (B, F, 4, 4) of the
+    armature played with ``action`` at ``frames`` (action frames), without touching the scene."""
+    bones = list(armature.data.bones)
+    names = [b.name for b in bones]
+    index = {n: i for i, n in enumerate(names)}
+    parents = [index[b.parent.name] if b.parent else -1 for b in bones]
+    rest = np.array([np.array(b.matrix_local) for b in bones])
+    curves = bone_curves(action)
+    frames = np.asarray(frames, float)
+    basis = np.empty((len(bones), len(frames), 4, 4))
+    for i, bone in enumerate(bones):
+        pose_bone = armature.pose.bones[bone.name]
+        channels = curves.get(bone.name, {})
+        location = _evaluate(channels, "location", 3, pose_bone.location, frames)
+        if bone.use_connect:
+            location[:] = 0.0  # Blender ignores a connected bone's location
+        scale = _evaluate(channels, "scale", 3, pose_bone.scale, frames)
+        mode = pose_bone.rotation_mode
+        if mode == 'QUATERNION':
+            rotation = skeleton.quaternion_to_matrix(
+                _evaluate(channels, "rotation_quaternion", 4, pose_bone.rotation_quaternion, frames))
+        elif mode == 'AXIS_ANGLE':
+            aa = _evaluate(channels, "rotation_axis_angle", 4, pose_bone.rotation_axis_angle, frames)
+            half = aa[:, 0] / 2.0
+            axis = aa[:, 1:] / np.maximum(np.linalg.norm(aa[:, 1:], axis=1, keepdims=True), 1e-12)
+            rotation = skeleton.quaternion_to_matrix(np.c_[np.cos(half), axis * np.sin(half)[:, None]])
+        else:
+            rotation = skeleton.euler_to_matrix(
+                _evaluate(channels, "rotation_euler", 3, pose_bone.rotation_euler, frames), mode)
+        basis[i] = skeleton.compose(location, rotation, scale)
+    return names, parents, rest, skeleton.forward_kinematics(rest, parents, basis)
+
+
+def write_curve(bag, data_path, index, frames, values, group=None):
+    """Replace (or create) one F-curve with linear keys at ``frames``."""
+    fcurve = bag.fcurves.find(data_path, index=index)
+    if fcurve is None:
+        fcurve = bag.fcurves.new(data_path, index=index)  # 4.5 takes no group name here
+        if group:
+            fcurve.group = bag.groups.get(group) or bag.groups.new(group)
+    points = fcurve.keyframe_points
+    points.clear()
+    points.add(len(frames))
+    co = np.empty(2 * len(frames))
+    co[0::2] = frames
+    co[1::2] = values
+    points.foreach_set("co", co)
+    points.foreach_set("interpolation", [bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value]
+                       * len(frames))
+    fcurve.update()
+    return fcurve

@@ -1,0 +1,292 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Registering actions as motions: clip preparation on the Blender side.
+
+Reads the take through :mod:`.clip_data`, analyses it with the bpy-free ``motion_planner.clips``, then
+writes an in-place copy of the action (root translation and yaw removed) and fills a motion item.
+The user's own action is never modified.
+"""
+
+import json
+import math
+import re
+
+import bpy
+import numpy as np
+from bpy.props import EnumProperty, FloatProperty, StringProperty
+from mathutils import Matrix
+
+from ..motion_planner import clips
+from ..properties import MOTION_KINDS
+from . import clip_data
+
+FORWARD_VECTORS = {'-Y': (0.0, -1.0, 0.0), 'Y': (0.0, 1.0, 0.0), 'X': (1.0, 0.0, 0.0), '-X': (-1.0, 0.0, 0.0)}
+
+# Defaults per kind: cost of one use, playback rates, turns [min, max, step] and how they are applied.
+KIND_DEFAULTS = {
+    'IDLE': (0.6, "1", (-90.0, 90.0, 45.0), 'START'),
+    'WALK': (1.0, "0.5 1 1.5", (-45.0, 45.0, 15.0), 'SPREAD'),
+    'JOG': (1.2, "1", (-30.0, 30.0, 15.0), 'SPREAD'),
+    'RUN': (1.4, "1", (-20.0, 20.0, 10.0), 'SPREAD'),
+    'JUMP': (2.5, "1", (0.0, 0.0, 0.0), 'START'),
+    'TURN': (1.5, "1", (0.0, 0.0, 0.0), 'START'),
+    'OTHER': (1.0, "1", (0.0, 0.0, 0.0), 'START'),
+}
+
+
+def forward_yaw(axis):
+    x, y, _ = FORWARD_VECTORS[axis]
+    return math.degrees(math.atan2(y, x))
+
+
+def scene_fps(scene):
+    return scene.render.fps / scene.render.fps_base
+
+
+def _side(name):
+    lower = name.lower()
+    if "left" in lower or re.match(r"^l[A-Z_.]", name) or re.search(r"[._ ]l$", lower) or lower.startswith("l_"):
+        return "L"
+    if "right" in lower or re.match(r"^r[A-Z_.]", name) or re.search(r"[._ ]r$", lower) or lower.startswith("r_"):
+        return "R"
+    return None
+
+
+def find_feet(armature):
+    """The lowest bone of each foot: a toe bone per side, else a foot bone."""
+    bones = armature.data.bones
+    for pattern in (r"toe|ball", r"foot|ankle"):
+        found = {}
+        for bone in bones:
+            side = _side(bone.name)
+            if side and re.search(pattern, bone.name, re.IGNORECASE) and side not in found:
+                found[side] = bone.name
+        if len(found) == 2:
+            return [found["L"], found["R"]]
+    leaves = sorted((b for b in bones if not b.children), key=lambda b: b.head_local.z)[:2]
+    return [b.name for b in leaves]
+
+
+def find_root_bone(names, parents, pose):
+    """The top-most bone that moves: the hips of a mocap skeleton (a static bone above them is skipped)."""
+    depth = []
+    for i in range(len(names)):
+        d, p = 0, parents[i]
+        while p >= 0:
+            d, p = d + 1, parents[p]
+        depth.append(d)
+    heads = pose[:, :, :3, 3]
+    for i in sorted(range(len(names)), key=lambda i: (depth[i], i)):
+        travel = np.ptp(heads[i], axis=0)
+        if max(travel[0], travel[1]) > 0.05 or travel[2] > 0.02:
+            return names[i]
+    return names[next(i for i in range(len(names)) if parents[i] < 0)]
+
+
+def _skips_leading_pose(joints):
+    """True when the first frame is a reference pose (a T-pose) and not part of the motion."""
+    if len(joints) < 4:
+        return False
+    steps = np.sqrt(np.mean(np.sum(np.diff(joints[:4], axis=0) ** 2, axis=-1), axis=-1))
+    return steps[0] > 5.0 * max(steps[1], steps[2], 1e-4) and steps[0] > 0.01
+
+
+def _object_matrices(armature, x, y, heading, axis):
+    """Where the character object stands at each frame when it follows the root track."""
+    location, rotation, scale = armature.matrix_world.decompose()
+    yaw0 = forward_yaw(axis)
+    out = np.empty((len(x), 4, 4))
+    for i in range(len(x)):
+        out[i] = np.array(Matrix.LocRotScale((x[i], y[i], location.z),
+                                             Matrix.Rotation(math.radians(heading[i] - yaw0), 3, 'Z'), scale))
+    return out
+
+
+def _write_root_channels(action, armature, bone_name, frames, root_space):
+    """Key the root bone of the in-place copy so that its armature-space matrices are ``root_space``."""
+    bone = armature.data.bones[bone_name]
+    pose_bone = armature.pose.bones[bone_name]
+    parent_space = Matrix.Identity(4)
+    if bone.parent is not None:  # static by construction: the root bone is the top-most that moves
+        parent_space = armature.pose.bones[bone.parent.name].matrix @ bone.parent.matrix_local.inverted()
+    to_basis = (parent_space @ bone.matrix_local).inverted()
+    mode = pose_bone.rotation_mode
+    slot = clip_data.object_slot(action)
+    bag = clip_data.ensure_channelbag(action, slot)
+    path = f'pose.bones["{bone_name}"]'
+    loc, rot, scl = [], [], []
+    previous = None
+    for m in root_space:
+        basis = to_basis @ Matrix(m.tolist())
+        t, q, s = basis.decompose()
+        loc.append(tuple(t))
+        scl.append(tuple(s))
+        if mode == 'QUATERNION':
+            if previous is not None and previous.dot(q) < 0:
+                q.negate()
+            rot.append(tuple(q))
+            previous = q
+        else:
+            order = mode if mode != 'AXIS_ANGLE' else 'XYZ'
+            e = q.to_euler(order, previous) if previous is not None else q.to_euler(order)
+            rot.append(tuple(e))
+            previous = e
+    prop = "rotation_quaternion" if mode == 'QUATERNION' else "rotation_euler"
+    if mode == 'AXIS_ANGLE':
+        pose_bone.rotation_mode = 'XYZ'  # cannot happen for imported mocap; keep the copy consistent
+    for name, values in (("location", loc), (prop, rot), ("scale", scl)):
+        values = np.asarray(values)
+        for index in range(values.shape[1]):
+            clip_data.write_curve(bag, f"{path}.{name}", index, frames, values[:, index], group=bone_name)
+
+
+def _unique_name(existing, base):
+    name, n = base, 1
+    while name in existing:
+        n += 1
+        name = f"{base}.{n:03d}"
+    return name
+
+
+def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source_fps=0.0, root_bone="",
+                   name=""):
+    """Register ``action`` as a motion of the scene's character; raises ClipError with what to change."""
+    scene = context.scene
+    settings = scene.motion_planner
+    armature = settings.character
+    if armature is None or armature.type != 'ARMATURE':
+        raise clips.ClipError("set the character (an armature) first")
+    if action is None:
+        raise clips.ClipError("choose an action")
+    keys = clip_data.key_range(action)
+    if keys is None:
+        raise clips.ClipError(f"action \"{action.name}\" has no keyframes")
+    curves = clip_data.bone_curves(action)
+    missing = sorted(set(curves) - set(armature.data.bones.keys()))
+    if not curves:
+        raise clips.ClipError(f"action \"{action.name}\" animates no bones: it is not an armature action")
+    if missing:
+        raise clips.ClipError(f"action \"{action.name}\" is for another skeleton: \"{armature.name}\" has no "
+                              f"bone{'s' if len(missing) > 1 else ''} {', '.join(missing[:4])}"
+                              f"{' ...' if len(missing) > 4 else ''}")
+    fps = source_fps if source_fps > 0 else scene_fps(scene)
+    first, last = int(math.floor(keys[0] + 1e-6)), int(math.ceil(keys[1] - 1e-6))
+    if frame_start or frame_end:
+        if not (keys[0] - 1e-6 <= frame_start < frame_end <= keys[1] + 1e-6):
+            raise clips.ClipError(f"the frame range {frame_start:g}-{frame_end:g} is outside the action's keys "
+                                  f"{keys[0]:g}-{keys[1]:g} (or empty)")
+    frames = np.arange(first, last + 1, dtype=float)
+    names, parents, rest, pose = clip_data.armature_pose(armature, action, frames)
+    world = np.asarray(armature.matrix_world)[None, None] @ pose
+    joints = np.transpose(world[:, :, :3, 3], (1, 0, 2))
+    if not (frame_start or frame_end) and _skips_leading_pose(joints):
+        frames, world, joints = frames[1:], world[:, 1:], joints[1:]
+    root_bone = root_bone or find_root_bone(names, parents, world)
+    if root_bone not in names:
+        raise clips.ClipError(f"the armature has no bone \"{root_bone}\"")
+    root_index = names.index(root_bone)
+    axis = np.asarray(FORWARD_VECTORS[settings.forward_axis])
+    forward_local = rest[root_index][:3, :3].T @ axis
+    feet = find_feet(armature)
+    samples = clips.ClipSamples(fps=fps, frames=frames, root=world[root_index], joints=joints,
+                                feet={f: world[names.index(f)][:, :3, 3] for f in feet},
+                                forward_local=forward_local)
+    start = end = None
+    if frame_start or frame_end:
+        start = int(np.argmin(np.abs(frames - frame_start)))
+        end = int(np.argmin(np.abs(frames - frame_end)))
+    clip = clips.prepare(samples, kind, start, end)
+
+    # All checks passed: from here on the scene is changed.
+    inplace = action.copy()
+    inplace.name = _unique_name(bpy.data.actions.keys(), f"{action.name}_inplace")
+    inplace.use_fake_user = True
+    objects = _object_matrices(armature, clip.x, clip.y, clip.heading, settings.forward_axis)
+    root_space = clips.inplace_root_matrices(samples, clip, objects)
+    _write_root_channels(inplace, armature, root_bone, frames, root_space)
+
+    item = settings.motions.add()
+    item.name = name or _unique_name([m.name for m in settings.motions if m != item], kind.lower())
+    item.action = action
+    item.inplace_action = inplace
+    item.kind = kind
+    cost, speeds, (tmin, tmax, tstep), mode = KIND_DEFAULTS[kind]
+    item.cost, item.speeds, item.turn_mode = cost, speeds, mode
+    item.turn_min, item.turn_max, item.turn_step = tmin, tmax, tstep
+    item.frame_start, item.frame_end = float(frames[clip.start]), float(frames[clip.end])
+    item.source_fps = fps
+    item.root_bone = root_bone
+    item.duration = (clip.end - clip.start) / fps
+    item.height_slope = clip.height_slope
+    root = clip.root_samples(fps)
+    root["start_position"] = [float(clip.x[clip.start]), float(clip.y[clip.start])]
+    root["start_heading"] = float(clip.heading[clip.start])
+    item.root_json = json.dumps(root)
+    item.contacts_json = json.dumps({foot: [[float(frames[a]), float(frames[b - 1])]
+                                            for a, b in clips._runs(mask)] for foot, mask in clip.contacts.items()})
+    if clip.airborne is not None:
+        item.airborne_start, item.airborne_end = clip.airborne
+        item.clearance = clip.clearance
+    if clip.flight is not None:
+        item.flight_start, item.flight_end = clip.flight
+    settings.active_motion_index = len(settings.motions) - 1
+
+    action.use_fake_user = True  # the user's take stays in the file even when nothing uses it
+    animation = armature.animation_data
+    if animation is not None and animation.action == action:
+        animation.action = None  # an active action would override the NLA strips of the bake
+        clip.notes.append(f"unassigned \"{action.name}\" from \"{armature.name}\" so it will not override the bake")
+    return item, clip.notes
+
+
+def motion_root(item):
+    """The motion's ``root`` samples as stored by clip preparation."""
+    return json.loads(item.root_json) if item.root_json else None
+
+
+class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
+    """Register an action as a motion: extract its root motion, make an in-place copy, find its cycle,
+    contacts and flight"""
+
+    bl_idname = "motion_planner.add_motion"
+    bl_label = "Add Motion"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    action: StringProperty(name="Action", description="Name of the action (empty: the character's active action)")
+    kind: EnumProperty(name="Kind", items=MOTION_KINDS, default='WALK')
+    frame_start: FloatProperty(name="Start Frame", default=0.0, description="0 and 0: find it automatically")
+    frame_end: FloatProperty(name="End Frame", default=0.0)
+    source_fps: FloatProperty(name="Source FPS", default=0.0, min=0.0,
+                              description="Frame rate the action's keys are at (0: the scene's)")
+    root_bone: StringProperty(name="Root Bone", default="", description="Empty: find the hips automatically")
+    name: StringProperty(name="Name", default="", description="Motion name (empty: from the kind)")
+
+    @classmethod
+    def poll(cls, context):
+        settings = context.scene.motion_planner
+        if settings.character is None:
+            cls.poll_message_set("Set the character (an armature) first")
+            return False
+        return True
+
+    def execute(self, context):
+        settings = context.scene.motion_planner
+        action = bpy.data.actions.get(self.action) if self.action else None
+        if self.action and action is None:
+            self.report({'ERROR'}, f"There is no action \"{self.action}\"")
+            return {'CANCELLED'}
+        if action is None and settings.character.animation_data is not None:
+            action = settings.character.animation_data.action
+        try:
+            item, notes = prepare_motion(context, action, self.kind, self.frame_start, self.frame_end,
+                                         self.source_fps, self.root_bone, self.name)
+        except clips.ClipError as error:
+            self.report({'ERROR'}, f"Cannot add the motion: {error}")
+            return {'CANCELLED'}
+        for note in notes:
+            self.report({'INFO'}, note)
+        self.report({'INFO'}, f"Added motion \"{item.name}\" ({item.kind.lower()}, {item.duration:.2f} s)")
+        return {'FINISHED'}
+
+
+_classes = (MOTION_PLANNER_OT_add_motion,)
+register, unregister = bpy.utils.register_classes_factory(_classes)

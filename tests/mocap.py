@@ -1,0 +1,28 @@
+"""Helpers for tests on the CMU clips in ../shared/mocap (see PROVENANCE.md there)."""
+
+import numpy as np
+
+from paths import MOCAP_DIR
+
+CMU_SCALE = 0.056444
+
+
+def import_bvh(bpy, name, scale=CMU_SCALE):
+    """Import a shared BVH take; returns (armature object, action)."""
+    before = set(bpy.data.objects)
+    result = bpy.ops.import_anim.bvh(filepath=str(MOCAP_DIR / name), global_scale=scale,
+                                     update_scene_fps=False, update_scene_duration=False)
+    assert result == {'FINISHED'}
+    (armature,) = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
+    return armature, armature.animation_data.action
+
+
+def bone_heads(bpy, armature, frames):
+    """World positions (F, B, 3) of every bone head as Blender evaluates them."""
+    scene = bpy.context.scene
+    out = []
+    for frame in frames:
+        scene.frame_set(int(frame))
+        world = np.array(armature.matrix_world)
+        out.append([(world @ np.r_[np.array(pb.head), 1.0])[:3] for pb in armature.pose.bones])
+    return np.array(out)

@@ -1,0 +1,157 @@
+"""Clip preparation on real CMU mocap (../shared/mocap, figures from its PROVENANCE.md)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mocap import bone_heads, import_bvh
+
+pytestmark = pytest.mark.blender
+
+FPS = 120.0005  # the CMU files' Frame Time .0083333
+
+
+def add(bpy, action, kind, **options):
+    result = bpy.ops.motion_planner.add_motion(action=action.name, kind=kind, source_fps=FPS, **options)
+    assert result == {'FINISHED'}
+    return bpy.context.scene.motion_planner.motions[-1]
+
+
+@pytest.fixture
+def character(blender):
+    """A scene whose character is the armature of a CMU take; returns a function to import more takes."""
+    bpy = blender
+
+    def load(name):
+        armature, action = import_bvh(bpy, name)
+        if bpy.context.scene.motion_planner.character is None:
+            bpy.context.scene.motion_planner.character = armature
+        return armature, action
+    return load
+
+
+def root_of(item):
+    return json.loads(item.root_json)
+
+
+@pytest.mark.parametrize("take, kind, measured", [
+    ("cmu_07_06_walk.bvh", 'WALK', 1.238),
+    ("cmu_06_01_walk.bvh", 'WALK', 1.038),
+    ("cmu_09_11_run.bvh", 'RUN', 3.496),
+])
+def test_speed_and_cycle_of_walks_and_runs(blender, character, take, kind, measured):
+    armature, action = character(take)
+    item = add(blender, action, kind)
+    root = root_of(item)
+    speed = math.hypot(root["forward"][-1], root["left"][-1]) / item.duration
+    assert speed == pytest.approx(measured, rel=0.10)
+    assert abs(root["left"][-1]) < 0.1 * root["forward"][-1], "the clip goes forward along its start heading"
+    if kind == 'WALK':
+        assert 1.1 <= item.duration <= 1.3, f"a gait cycle, found {item.frame_start:g}-{item.frame_end:g}"
+    assert item.inplace_action is not None and item.inplace_action != action
+    assert item.root_bone == "Hips"
+    assert armature.animation_data.action is None, "the take must not override the NLA later"
+    assert action.use_fake_user
+
+
+def test_user_action_is_left_untouched(blender, character):
+    armature, action = character("cmu_07_06_walk.bvh")
+    before = {(fc.data_path, fc.array_index): [tuple(k.co) for k in fc.keyframe_points]
+              for fc in action.layers[0].strips[0].channelbags[0].fcurves}
+    add(blender, action, 'WALK')
+    after = {(fc.data_path, fc.array_index): [tuple(k.co) for k in fc.keyframe_points]
+             for fc in action.layers[0].strips[0].channelbags[0].fcurves}
+    assert before == after
+
+
+# Airborne frames from PROVENANCE.md (both toes more than 4 cm above their standing height).
+JUMPS = [(229, 271), (430, 466), (597, 639), (785, 832), (1289, 1334), (1550, 1591), (1779, 1824),
+         (2217, 2259), (2433, 2479), (2634, 2680)]
+
+
+def test_each_forward_jump_cut_by_frame_range_finds_its_flight(blender, character):
+    armature, action = character("cmu_01_01_forward_jumps_turnaround.bvh")
+    for a, b in JUMPS:
+        item = add(blender, action, 'JUMP', frame_start=a - 60, frame_end=b + 60)
+        start = item.frame_start
+        lift_off, touch_down = start + item.flight_start * FPS, start + item.flight_end * FPS
+        assert abs(lift_off - a) <= 3 and abs(touch_down - b) <= 3, (a, b, lift_off, touch_down)
+        # airborne: both feet above the clearance, inside the flight
+        t0, t1 = start + item.airborne_start * FPS, start + item.airborne_end * FPS
+        assert a - 1 <= t0 < t1 <= b + 1 and t0 - a <= 8 and b - t1 <= 8, (a, b, t0, t1)
+        assert 0.05 <= item.clearance <= 0.2
+
+
+def test_u_turn_heading_change(blender, character):
+    armature, action = character("cmu_09_12_navigate_walk_uturn.bvh")
+    item = add(blender, action, 'TURN', frame_start=2, frame_end=850)
+    turn = root_of(item)["turn"][-1]
+    assert turn == pytest.approx(200.0, abs=10.0)
+
+
+def _object_matrix(x, y, heading, yaw0=-90.0):
+    a = math.radians(heading - yaw0)
+    m = np.eye(4)
+    m[:2, :2] = [[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]]
+    m[:2, 3] = x, y
+    return m
+
+
+def test_inplace_copy_and_replay_reproduce_the_take(blender, character):
+    bpy = blender
+    armature, action = character("cmu_07_06_walk.bvh")
+    item = add(bpy, action, 'WALK')
+    frames = np.arange(item.frame_start, item.frame_end + 1, 7)
+    armature.animation_data.action = action  # add_motion unassigned the take; evaluate it as imported
+    original = bone_heads(bpy, armature, frames)
+
+    armature.animation_data.action = item.inplace_action
+    hips = armature.pose.bones.find("Hips")
+    inplace = bone_heads(bpy, armature, frames)
+    assert np.abs(inplace[:, hips, :2]).max() < 0.01, "the hips stay above the object's origin"
+
+    root = root_of(item)
+    x0, y0 = root["start_position"]
+    h0 = math.radians(root["start_heading"])
+    times = np.asarray(root["times"])
+    replayed = []
+    for frame in frames:
+        t = (frame - item.frame_start) / item.source_fps
+        f, l, turn = (np.interp(t, times, root[key]) for key in ("forward", "left", "turn"))
+        x = x0 + math.cos(h0) * f - math.sin(h0) * l
+        y = y0 + math.sin(h0) * f + math.cos(h0) * l
+        armature.matrix_world = _object_matrix(x, y, root["start_heading"] + turn).T.tolist()
+        bpy.context.view_layer.update()
+        replayed.append(bone_heads(bpy, armature, [frame])[0])
+    replayed = np.array(replayed)
+    drift = item.height_slope * (frames - item.frame_start) / item.source_fps
+    replayed[:, :, 2] += drift[:, None]
+    assert np.abs(replayed - original).max() < 0.01
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(kind='WALK', frame_start=2, frame_end=150), "hardly travels"),
+    (dict(kind='JUMP', frame_start=5000, frame_end=5100), "outside the action"),
+])
+def test_bad_takes_are_refused_with_a_reason(blender, character, change, message):
+    bpy = blender
+    armature, action = character("cmu_01_01_forward_jumps_turnaround.bvh")
+    actions_before = set(bpy.data.actions)
+    with pytest.raises(RuntimeError, match=message):
+        bpy.ops.motion_planner.add_motion(action=action.name, source_fps=FPS, **change)
+    assert len(bpy.context.scene.motion_planner.motions) == 0
+    assert set(bpy.data.actions) == actions_before
+
+
+def test_empty_action_and_other_skeleton_are_refused(blender, character):
+    bpy = blender
+    character("cmu_09_11_run.bvh")
+    empty = bpy.data.actions.new("Empty")
+    with pytest.raises(RuntimeError, match="no keyframes"):
+        bpy.ops.motion_planner.add_motion(action=empty.name, kind='WALK')
+    _, daz_action = import_bvh(bpy, "cmu_13_11_standing_long_jump_dazskel.bvh", scale=0.01)
+    with pytest.raises(RuntimeError, match="another skeleton"):
+        bpy.ops.motion_planner.add_motion(action=daz_action.name, kind='JUMP')
+    assert len(bpy.context.scene.motion_planner.motions) == 0
