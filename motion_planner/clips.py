@@ -78,6 +78,24 @@ def _moving_average(values, window):
     return np.convolve(padded, kernel, mode="valid")
 
 
+def _cycle_average(yaw, first, last):
+    """Heading of a gait cycle: the pelvis yaw averaged over exactly one period around each frame.
+
+    The cycle [first, last] is extended periodically (each period turned by the cycle's own net turn),
+    so a periodic sway averages out exactly and frames outside the cycle do not leak in.
+    """
+    n = last - first
+    cycle = yaw[first:last + 1]
+    turn = cycle[-1] - cycle[0]
+    index = np.arange(-n, len(yaw) + n) - first
+    periods = np.floor_divide(index, n)
+    extended = cycle[np.mod(index, n)] + periods * turn
+    weights = np.ones(n + 1)
+    weights[0] = weights[-1] = 0.5
+    averaged = np.convolve(extended, weights / n, mode="same")
+    return averaged[n:n + len(yaw)]
+
+
 def facing_yaw(samples):
     """Unwrapped yaw (degrees) the pelvis faces, per frame."""
     direction = samples.root[:, :3, :3] @ samples.forward_local
@@ -95,12 +113,15 @@ def root_track(samples, kind, first=0, last=None):
     x, y = samples.root[:, 0, 3].copy(), samples.root[:, 1, 3].copy()
     yaw = facing_yaw(samples)
     locomotion = kind in CYCLIC_KINDS or kind == "TURN"
-    window = max(1, int(round(samples.fps * (0.5 if locomotion else 0.25))))
-    heading = _moving_average(yaw, 2 * window)
-    inside = _moving_average(yaw[first:last + 1], min(2 * window, last - first + 1))
-    heading[:first] += inside[0] - heading[first]
-    heading[last + 1:] += inside[-1] - heading[last]
-    heading[first:last + 1] = inside
+    if kind in CYCLIC_KINDS and last > first:
+        heading = _cycle_average(yaw, first, last)
+    else:
+        window = max(1, int(round(samples.fps * (1.0 if locomotion else 0.5))))
+        heading = _moving_average(yaw, window)
+        inside = _moving_average(yaw[first:last + 1], min(window, last - first + 1))
+        heading[:first] += inside[0] - heading[first]
+        heading[last + 1:] += inside[-1] - heading[last]
+        heading[first:last + 1] = inside
     if locomotion:
         s = slice(first, last + 1)
         vx, vy = np.gradient(x[s]) * samples.fps, np.gradient(y[s]) * samples.fps

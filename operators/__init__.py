@@ -3,9 +3,9 @@
 
 import bpy
 
-from . import motions, scene_edit
+from . import demo_character, motions, scene_edit
 
-_modules = (scene_edit, motions)
+_modules = (scene_edit, motions, demo_character)
 
 
 def register():
