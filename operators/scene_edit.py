@@ -2,7 +2,8 @@
 """Helpers that build a planning scene from the panel: a goal and obstacles at the 3D cursor."""
 
 import bpy
-from bpy.props import FloatProperty
+from bpy.props import EnumProperty, FloatProperty
+from mathutils import Vector
 
 OBSTACLES_COLLECTION_NAME = "Obstacles"
 
@@ -90,5 +91,72 @@ class MOTION_PLANNER_OT_add_obstacle(bpy.types.Operator):
         return {'FINISHED'}
 
 
-_classes = (MOTION_PLANNER_OT_add_goal, MOTION_PLANNER_OT_add_obstacle)
+def key_pingpong(obj, axis, speed, distance, frame_start, fps):
+    """Cyclic location keys: out ``distance`` along the axis at ``speed`` and back, repeating forever."""
+    if axis == 'LOCAL_X':
+        direction = obj.matrix_world.to_3x3().normalized() @ Vector((1.0, 0.0, 0.0))
+        direction.z = 0.0
+        direction.normalize()
+    else:
+        direction = Vector((1.0, 0.0, 0.0))
+    if obj.parent is not None:  # keys are in the parent's space
+        direction = obj.parent.matrix_world.to_3x3().inverted() @ direction
+    from .clip_data import channelbag
+    animation = obj.animation_data
+    if animation is not None and animation.action is not None:
+        bag = channelbag(animation.action, getattr(animation, "action_slot", None))
+        for fcurve in [fc for fc in (bag.fcurves if bag else []) if fc.data_path == "location"]:
+            bag.fcurves.remove(fcurve)
+    half = distance / speed * fps
+    start = obj.location.copy()
+    for frame, offset in ((frame_start, 0.0), (frame_start + half, distance), (frame_start + 2 * half, 0.0)):
+        obj.location = start + direction * offset
+        obj.keyframe_insert("location", frame=frame)
+    obj.location = start
+    animation = obj.animation_data
+    bag = channelbag(animation.action, getattr(animation, "action_slot", None))
+    for fcurve in bag.fcurves:
+        if fcurve.data_path == "location":
+            for point in fcurve.keyframe_points:
+                point.interpolation = 'LINEAR'
+            if not any(m.type == 'CYCLES' for m in fcurve.modifiers):
+                fcurve.modifiers.new('CYCLES')
+
+
+class MOTION_PLANNER_OT_make_pingpong(bpy.types.Operator):
+    """Key the selected obstacles to move back and forth, cyclically"""
+
+    bl_idname = "motion_planner.make_pingpong"
+    bl_label = "Move Back and Forth"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    axis: EnumProperty(name="Axis", items=(('GLOBAL_X', "Global X", "Along the world's X axis"),
+                                           ('LOCAL_X', "Local X", "Along the obstacle's own X axis")),
+                       default='GLOBAL_X')
+    speed: FloatProperty(name="Speed", default=1.0, min=0.01, unit='VELOCITY')
+    distance: FloatProperty(name="Distance", default=4.0, min=0.01, unit='LENGTH')
+
+    @classmethod
+    def poll(cls, context):
+        if not [o for o in context.selected_objects if o.type == 'MESH']:
+            cls.poll_message_set("Select the obstacles (mesh objects) to move")
+            return False
+        return True
+
+    def execute(self, context):
+        scene = context.scene
+        fps = scene.render.fps / scene.render.fps_base
+        moved = []
+        for obj in context.selected_objects:
+            if obj.type != 'MESH':
+                continue
+            if obj.animation_data is not None and obj.animation_data.action is not None:
+                self.report({'WARNING'}, f"\"{obj.name}\" is already animated; its location keys are replaced")
+            key_pingpong(obj, self.axis, self.speed, self.distance, scene.frame_start, fps)
+            moved.append(obj.name)
+        self.report({'INFO'}, f"{len(moved)} obstacle(s) now move back and forth: {', '.join(moved)}")
+        return {'FINISHED'}
+
+
+_classes = (MOTION_PLANNER_OT_add_goal, MOTION_PLANNER_OT_add_obstacle, MOTION_PLANNER_OT_make_pingpong)
 register, unregister = bpy.utils.register_classes_factory(_classes)

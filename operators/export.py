@@ -1,0 +1,126 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Export the baked character as one animation (FBX or glTF binary) that a game engine takes as is.
+
+The NLA strips and root-motion track are flattened into a single action first: game engines expect
+one clip, and glTF's NLA-track export loses strip placement. The scene is restored afterwards.
+"""
+
+import os
+
+import bpy
+from bpy.props import EnumProperty, StringProperty
+from bpy_extras import anim_utils
+
+from .bake import BAKE_PREFIX, ROOT_TRACK
+
+
+class ExportError(ValueError):
+    pass
+
+
+def _baked(armature):
+    animation = armature.animation_data
+    return animation is not None and any(t.name == ROOT_TRACK for t in animation.nla_tracks)
+
+
+def export_character(context, filepath, file_format):
+    """Write the baked result; raises ExportError with what to change."""
+    scene = context.scene
+    armature = scene.motion_planner.character
+    if armature is None:
+        raise ExportError("set the character first")
+    if not _baked(armature):
+        raise ExportError("nothing is baked yet: press Bake to Timeline first")
+    if not filepath:
+        raise ExportError("choose a file to export to")
+    path = bpy.path.abspath(filepath)
+    directory = os.path.dirname(path) or "."
+    if not os.path.isdir(directory):
+        raise ExportError(f"the folder {directory} does not exist")
+    animation = armature.animation_data
+    muted = {track.name: track.mute for track in animation.nla_tracks}
+    selected = [obj for obj in context.view_layer.objects if obj.select_get()]
+    active = context.view_layer.objects.active
+    flat = None
+    try:
+        options = anim_utils.BakeOptions(
+            only_selected=False, do_pose=True, do_object=True, do_visual_keying=True, do_constraint_clear=False,
+            do_parents_clear=False, do_clean=False, do_location=True, do_rotation=True, do_scale=True,
+            do_bbone=False, do_custom_props=False)
+        flat = anim_utils.bake_action(armature, action=None, frames=range(scene.frame_start, scene.frame_end + 1),
+                                      bake_options=options)
+        flat.name = f"{BAKE_PREFIX} {armature.name}"
+        for track in animation.nla_tracks:
+            track.mute = True
+        for obj in selected:
+            obj.select_set(False)
+        parts = [armature] + [child for child in armature.children_recursive if child.type == 'MESH']
+        for obj in parts:
+            obj.select_set(True)
+        context.view_layer.objects.active = armature
+        if file_format == 'GLTF':
+            result = bpy.ops.export_scene.gltf(
+                filepath=path, export_format='GLB', use_selection=True, export_animations=True,
+                export_animation_mode='ACTIVE_ACTIONS', export_force_sampling=True, export_frame_range=True,
+                export_apply=False)
+        else:
+            result = bpy.ops.export_scene.fbx(
+                filepath=path, use_selection=True, object_types={'ARMATURE', 'MESH'}, bake_anim=True,
+                bake_anim_use_all_bones=True, bake_anim_use_nla_strips=False, bake_anim_use_all_actions=False,
+                bake_anim_force_startend_keying=True, bake_anim_simplify_factor=0.0, add_leaf_bones=False)
+        if result != {'FINISHED'}:
+            raise ExportError(f"the {file_format} exporter did not finish ({result})")
+    finally:
+        if flat is not None:
+            animation.action = None
+            bpy.data.actions.remove(flat)
+        for track in animation.nla_tracks:
+            track.mute = muted.get(track.name, track.mute)
+        for obj in context.view_layer.objects:
+            obj.select_set(obj in selected)
+        context.view_layer.objects.active = active
+    return path
+
+
+class MOTION_PLANNER_OT_export(bpy.types.Operator):
+    """Export the baked character with the whole result as one animation"""
+
+    bl_idname = "motion_planner.export"
+    bl_label = "Export"
+    bl_options = {'REGISTER'}
+
+    filepath: StringProperty(subtype='FILE_PATH', default="")
+    format: EnumProperty(name="Format", items=(('GLTF', "glTF Binary", "A .glb file"),
+                                               ('FBX', "FBX", "An .fbx file")), default='GLTF')
+
+    @classmethod
+    def poll(cls, context):
+        armature = context.scene.motion_planner.character
+        if armature is None:
+            cls.poll_message_set("Set the character first")
+            return False
+        if not _baked(armature):
+            cls.poll_message_set("Bake to the timeline first")
+            return False
+        return True
+
+    def execute(self, context):
+        try:
+            path = export_character(context, self.filepath, self.format)
+        except ExportError as error:
+            self.report({'ERROR'}, f"Cannot export: {error}")
+            return {'CANCELLED'}
+        self.report({'INFO'}, f"Exported {path}")
+        return {'FINISHED'}
+
+    def invoke(self, context, event):
+        if not self.filepath:
+            extension = ".glb" if self.format == 'GLTF' else ".fbx"
+            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(
+                context.scene.motion_planner.character.name), extension)
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+
+_classes = (MOTION_PLANNER_OT_export,)
+register, unregister = bpy.utils.register_classes_factory(_classes)

@@ -1,0 +1,274 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Plan Path: the scene becomes a problem, the core plans it, the result is kept and drawn."""
+
+import json
+import time
+
+import bpy
+import numpy as np
+from bpy.props import StringProperty
+
+from ..motion_planner import Planner, ProblemError, parse_problem, trajectory
+from .scene_problem import SceneError, build_problem, unit_scale
+
+PREVIEW_COLLECTION = "Motion Planner Preview"
+PREVIEW_PREFIX = "MP Preview"
+PALETTE = [(0.12, 0.47, 0.71, 1), (0.84, 0.15, 0.16, 1), (0.17, 0.63, 0.17, 1), (0.58, 0.4, 0.74, 1),
+           (1.0, 0.5, 0.05, 1), (0.09, 0.75, 0.81, 1), (0.55, 0.34, 0.29, 1), (0.89, 0.47, 0.76, 1)]
+STEP_SECONDS = 0.05  # planning time per modal step, so the UI stays responsive
+
+
+def remove_preview(scene):
+    """Delete the preview collection with everything in it (all of it is ours)."""
+    collection = bpy.data.collections.get(PREVIEW_COLLECTION)
+    if collection is None:
+        return
+    for obj in list(collection.objects):
+        data = obj.data
+        bpy.data.objects.remove(obj)
+        if data is not None and data.users == 0:
+            (bpy.data.curves if isinstance(data, bpy.types.Curve) else bpy.data.meshes).remove(data)
+    bpy.data.collections.remove(collection)
+
+
+def _preview_materials(motions):
+    materials = []
+    for i, motion in enumerate(motions):
+        name = f"{PREVIEW_PREFIX} {motion.name}"
+        material = bpy.data.materials.get(name) or bpy.data.materials.new(name)
+        material.diffuse_color = PALETTE[i % len(PALETTE)]
+        materials.append(material)
+    return materials
+
+
+def draw_preview(scene, problem, plan):
+    """The planned root path, one curve per segment coloured by motion, and a mark at every state."""
+    remove_preview(scene)
+    if not plan.get("segments"):
+        return None
+    collection = bpy.data.collections.new(PREVIEW_COLLECTION)
+    scene.collection.children.link(collection)
+    scale = unit_scale(scene)
+    motions = {m.name: (i, m) for i, m in enumerate(problem.motions)}
+    materials = _preview_materials(problem.motions)
+
+    curve = bpy.data.curves.new(f"{PREVIEW_PREFIX} Path", 'CURVE')
+    curve.dimensions = '3D'
+    curve.bevel_depth = 0.02 / scale
+    for material in materials:
+        curve.materials.append(material)
+    marks, mark_materials = [], []
+    for segment in plan["segments"]:
+        index, motion = motions[segment["motion"]]
+        tau = np.linspace(0.0, motion.duration, max(2, int(motion.duration * 20) + 1))
+        x, y, _ = trajectory.world_path(motion, segment["turn"], segment["position"], segment["heading"], tau)
+        spline = curve.splines.new('POLY')
+        spline.points.add(len(tau) - 1)
+        co = np.c_[x / scale, y / scale, np.full(len(tau), 0.03 / scale), np.ones(len(tau))]
+        spline.points.foreach_set("co", co.ravel())
+        spline.material_index = index
+        marks.append((segment["position"][0] / scale, segment["position"][1] / scale))
+        mark_materials.append(index)
+    end = plan["end"]["position"]
+    marks.append((end[0] / scale, end[1] / scale))
+    mark_materials.append(mark_materials[-1])
+    path = bpy.data.objects.new(f"{PREVIEW_PREFIX} Path", curve)
+    collection.objects.link(path)
+
+    half = 0.08 / scale
+    verts, faces = [], []
+    for x, y in marks:
+        base = len(verts)
+        verts += [(x + dx, y + dy, z) for z in (0.0, 2 * half) for dx, dy in
+                  ((-half, -half), (half, -half), (half, half), (-half, half))]
+        faces += [(base + a, base + b, base + c, base + d) for a, b, c, d in
+                  ((0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))]
+    mesh = bpy.data.meshes.new(f"{PREVIEW_PREFIX} States")
+    mesh.from_pydata(verts, [], faces)
+    for material in materials:
+        mesh.materials.append(material)
+    mesh.polygons.foreach_set("material_index", np.repeat(mark_materials, 6))
+    mesh.update()
+    states = bpy.data.objects.new(f"{PREVIEW_PREFIX} States", mesh)
+    collection.objects.link(states)
+    return collection
+
+
+def summary(plan):
+    stats = plan.get("stats", {})
+    text = (f"{plan['status']}: {plan['message']} - cost {plan.get('cost', 0):.2f}, "
+            f"{plan.get('duration', 0):.2f} s of motion, {stats.get('expansions', 0)} expansions in "
+            f"{stats.get('seconds', 0) * 1000:.0f} ms")
+    return text
+
+
+def prepare(context):
+    """(problem dict, parsed problem) for the scene; raises SceneError / ProblemError."""
+    data = build_problem(context)
+    try:
+        problem = parse_problem(data)
+    except ProblemError as error:
+        raise SceneError(f"the scene gives an invalid problem at {error.path}: {error.detail}") from None
+    return data, problem
+
+
+def finish(context, problem, plan):
+    settings = context.scene.motion_planner
+    settings.last_plan = json.dumps(plan)
+    if plan["status"] == "found":
+        draw_preview(context.scene, problem, plan)
+    else:
+        remove_preview(context.scene)
+
+
+class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
+    """Plan a path for the character to the goal around the obstacles"""
+
+    bl_idname = "motion_planner.plan_path"
+    bl_label = "Plan Path"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    _timer = None
+    _planner = None
+    _problem = None
+
+    @classmethod
+    def poll(cls, context):
+        settings = context.scene.motion_planner
+        if settings.character is None:
+            cls.poll_message_set("Set the character (an armature) first")
+            return False
+        if settings.goal is None:
+            cls.poll_message_set("Set the goal (an empty) first")
+            return False
+        if not len(settings.motions):
+            cls.poll_message_set("Add motions to the library first")
+            return False
+        return True
+
+    def _start(self, context):
+        try:
+            _, problem = prepare(context)
+            return problem, Planner(problem)
+        except (SceneError, ProblemError) as error:
+            self.report({'ERROR'}, f"Cannot plan: {error}")
+            return None, None
+
+    def _end(self, context, plan):
+        finish(context, self._problem, plan)
+        if plan["status"] == "found":
+            self.report({'INFO'}, summary(plan))
+            return {'FINISHED'}
+        self.report({'ERROR'}, summary(plan))
+        return {'CANCELLED'}
+
+    def execute(self, context):
+        self._problem, planner = self._start(context)
+        if planner is None:
+            return {'CANCELLED'}
+        return self._end(context, planner.run())
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        self._problem, self._planner = self._start(context)
+        if self._planner is None:
+            return {'CANCELLED'}
+        if self._planner.result is not None:
+            return self._end(context, self._planner.result)
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.01, window=context.window)
+        wm.progress_begin(0, 100)
+        wm.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def _cleanup(self, context):
+        wm = context.window_manager
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+
+    def modal(self, context, event):
+        if event.type == 'ESC':
+            self._cleanup(context)
+            self.report({'WARNING'}, "Planning cancelled; the scene is as it was")
+            return {'CANCELLED'}
+        if event.type != 'TIMER':
+            return {'PASS_THROUGH'}
+        planner = self._planner
+        deadline = time.perf_counter() + STEP_SECONDS
+        result = None
+        while result is None and time.perf_counter() < deadline:
+            result = planner.step(64)
+        if result is None:
+            status = planner.status()
+            limit = planner.settings.time_limit
+            context.window_manager.progress_update(min(99, int(100 * status["seconds"] / limit)))
+            context.workspace.status_text_set(
+                f"Planning: {status['expansions']} expansions, {status['seconds']:.1f} s, "
+                f"{status['closest_m']:.1f} m from the goal at best (Esc to cancel)")
+            return {'RUNNING_MODAL'}
+        self._cleanup(context)
+        return self._end(context, result)
+
+
+class MOTION_PLANNER_OT_clear(bpy.types.Operator):
+    """Remove the plan preview and the bake, leaving everything you made"""
+
+    bl_idname = "motion_planner.clear"
+    bl_label = "Clear"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def execute(self, context):
+        from .bake import clear_bake
+        settings = context.scene.motion_planner
+        remove_preview(context.scene)
+        if settings.character is not None:
+            clear_bake(settings.character)
+        settings.last_plan = ""
+        settings.last_report = ""
+        self.report({'INFO'}, "Removed the plan preview and the bake")
+        return {'FINISHED'}
+
+
+class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
+    """Write the scene's planning problem as JSON (for bug reports and benchmarks)"""
+
+    bl_idname = "motion_planner.export_problem"
+    bl_label = "Export Problem"
+    bl_options = {'REGISTER'}
+
+    filepath: StringProperty(subtype='FILE_PATH', default="")
+    filter_glob: StringProperty(default="*.json", options={'HIDDEN'})
+
+    def execute(self, context):
+        if not self.filepath:
+            self.report({'ERROR'}, "Choose a file to write the problem to")
+            return {'CANCELLED'}
+        try:
+            data = build_problem(context)
+        except SceneError as error:
+            self.report({'ERROR'}, f"Cannot export the problem: {error}")
+            return {'CANCELLED'}
+        path = bpy.path.abspath(self.filepath)
+        try:
+            with open(path, "w", encoding="utf-8") as handle:
+                json.dump(data, handle, indent=1)
+        except OSError as error:
+            self.report({'ERROR'}, f"Cannot write {path}: {error.strerror}")
+            return {'CANCELLED'}
+        self.report({'INFO'}, f"Wrote the problem to {path}")
+        return {'FINISHED'}
+
+    def invoke(self, context, event):
+        if not self.filepath:
+            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(context.scene.name) + "_problem",
+                                                ".json")
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+
+_classes = (MOTION_PLANNER_OT_plan_path, MOTION_PLANNER_OT_clear, MOTION_PLANNER_OT_export_problem)
+register, unregister = bpy.utils.register_classes_factory(_classes)

@@ -1,0 +1,285 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Reading the scene into a ``motion-planner-problem/1`` dict (shared/spec/formats.md).
+
+Time 0 is the scene's start frame; positions are in metres whatever the scene's unit scale.
+Everything that is wrong is a :class:`SceneError` that says what to change.
+"""
+
+import json
+import math
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+from ..motion_planner.problem import PROBLEM_FORMAT
+from .motions import FORWARD_VECTORS, forward_yaw, scene_fps
+
+
+class SceneError(ValueError):
+    """The scene cannot be planned as it is; the message says what to change."""
+
+
+def unit_scale(scene):
+    return scene.unit_settings.scale_length if scene.unit_settings.system != 'NONE' else 1.0
+
+
+def heading_of(matrix, axis):
+    """World yaw in degrees of an object's forward axis."""
+    direction = matrix.to_3x3() @ Vector(FORWARD_VECTORS[axis])
+    if math.hypot(direction.x, direction.y) < 1e-6:
+        return None
+    return math.degrees(math.atan2(direction.y, direction.x))
+
+
+def character_radius(settings):
+    """The collision disk in scene units: the setting, or the armature's horizontal reach at rest."""
+    if settings.character_radius > 0:
+        return settings.character_radius
+    armature = settings.character
+    scale = max(abs(v) for v in armature.matrix_world.to_scale()[:2])
+    reach = max(math.hypot(p.x, p.y) for b in armature.data.bones for p in (b.head_local, b.tail_local))
+    return max(0.1, reach * scale)
+
+
+def parse_speeds(text, name):
+    try:
+        speeds = [float(part) for part in text.replace(",", " ").split()]
+    except ValueError:
+        raise SceneError(f"motion \"{name}\": speeds must be numbers separated by spaces (got \"{text}\")") from None
+    if not speeds or any(not math.isfinite(s) or s <= 0 for s in speeds):
+        raise SceneError(f"motion \"{name}\": speeds must be positive numbers (got \"{text}\")")
+    return speeds
+
+
+def motion_entry(item):
+    if item.action is None:
+        raise SceneError(f"motion \"{item.name}\" has no action: register it again with Add Motion")
+    if item.inplace_action is None or not item.root_json:
+        raise SceneError(f"motion \"{item.name}\" was not prepared: register it again with Add Motion")
+    root = json.loads(item.root_json)
+    if item.turn_step == 0 and item.turn_min != item.turn_max:
+        raise SceneError(f"motion \"{item.name}\": a turn step of 0 needs Turn Min equal to Turn Max")
+    if item.turn_max < item.turn_min:
+        raise SceneError(f"motion \"{item.name}\": Turn Max is below Turn Min")
+    # the duration is the last root time (a FloatProperty is single precision)
+    entry = {"name": item.name, "duration": root["times"][-1], "cost": item.cost,
+             "root": {key: root[key] for key in ("times", "forward", "left", "turn")},
+             "speeds": parse_speeds(item.speeds, item.name),
+             "turns": [item.turn_min, item.turn_max, item.turn_step], "turn_mode": item.turn_mode.lower()}
+    if item.airborne_end > item.airborne_start:
+        entry["airborne"] = [item.airborne_start, item.airborne_end]
+        entry["clearance"] = item.clearance
+    return entry
+
+
+def _matrix_tilted(matrix):
+    z = matrix.to_3x3().normalized() @ Vector((0.0, 0.0, 1.0))
+    return abs(z.z) < 1.0 - 1e-4
+
+
+def _footprint(obj, matrix, scale):
+    """Centre, size, angle and top of an object's bounding box standing on the ground."""
+    corners = [Vector(c) for c in obj.bound_box]
+    lo = Vector((min(c.x for c in corners), min(c.y for c in corners), min(c.z for c in corners)))
+    hi = Vector((max(c.x for c in corners), max(c.y for c in corners), max(c.z for c in corners)))
+    sx, sy, _ = matrix.to_scale()
+    centre = matrix @ ((lo + hi) / 2.0)
+    axis_x = matrix.to_3x3() @ Vector((1.0, 0.0, 0.0))
+    top = max((matrix @ c).z for c in corners)
+    return ([centre.x * scale, centre.y * scale], [abs(hi.x - lo.x) * sx * scale, abs(hi.y - lo.y) * sy * scale],
+            math.degrees(math.atan2(axis_x.y, axis_x.x)), top * scale)
+
+
+def _is_animated(obj):
+    while obj is not None:
+        animation = obj.animation_data
+        if animation is not None and (animation.action is not None or len(animation.drivers) or any(
+                not track.mute and len(track.strips) for track in animation.nla_tracks)):
+            return True
+        if len(obj.constraints):
+            return True
+        obj = obj.parent
+    return False
+
+
+def _cycle_period(obj):
+    """Frames in one period when every transform F-curve of the object cycles, else None."""
+    from . import clip_data
+    animation = obj.animation_data
+    if obj.parent is not None or len(obj.constraints) or animation is None or animation.action is None or len(
+            animation.drivers):
+        return None
+    bag = clip_data.channelbag(animation.action, getattr(animation, "action_slot", None))
+    if bag is None:
+        return None
+    curves = [fc for fc in bag.fcurves if fc.data_path in ("location", "rotation_euler", "rotation_quaternion",
+                                                            "scale", "delta_location", "delta_rotation_euler")]
+    if not curves or not all(any(m.type == 'CYCLES' for m in fc.modifiers) for fc in curves):
+        return None
+    ranges = {tuple(round(v, 6) for v in fc.range()) for fc in curves if len(fc.keyframe_points) > 1}
+    if len(ranges) != 1:
+        return None
+    start, end = next(iter(ranges))
+    return (start, end) if end > start else None
+
+
+def _last_key(obj):
+    from . import clip_data
+    animation = obj.animation_data
+    if obj.parent is not None or len(obj.constraints) or animation is None or len(animation.drivers):
+        return None
+    if animation.action is None or any(len(t.strips) for t in animation.nla_tracks):
+        return None
+    keys = clip_data.key_range(animation.action)
+    return keys[1] if keys else None
+
+
+def read_obstacles(context, settings, horizon, scale):
+    """Obstacle entries; moving ones get a track sampled at the scene's frame rate."""
+    scene = context.scene
+    if settings.obstacles is None:
+        return []
+    fps = scene_fps(scene)
+    start = scene.frame_start
+    meshes = sorted((o for o in settings.obstacles.all_objects if o.type == 'MESH'), key=lambda o: o.name)
+    static, moving = [], []
+    for obj in meshes:
+        (moving if _is_animated(obj) else static).append(obj)
+    entries = {}
+    depsgraph = context.evaluated_depsgraph_get()
+    for obj in static:
+        evaluated = obj.evaluated_get(depsgraph)
+        if _matrix_tilted(evaluated.matrix_world):
+            raise SceneError(f"obstacle \"{obj.name}\" is tilted: obstacles may only be rotated about Z")
+        centre, size, angle, top = _footprint(evaluated, evaluated.matrix_world, scale)
+        entries[obj.name] = (obj, centre, size, angle, top, None)
+
+    if moving:
+        plans = {}
+        for obj in moving:
+            period = _cycle_period(obj)
+            if period is not None:
+                first, last = period
+                frames = np.arange(math.floor(first), math.ceil(last) + 1, dtype=float)
+                plans[obj.name] = (frames, True)
+            else:
+                last_key = _last_key(obj)
+                end = start + horizon * fps
+                if last_key is not None:
+                    end = min(end, max(start, last_key))
+                plans[obj.name] = (np.arange(start, math.ceil(end) + 1, dtype=float), False)
+        wanted = sorted({f for frames, _ in plans.values() for f in frames})
+        poses = {obj.name: {} for obj in moving}
+        current = scene.frame_current, scene.frame_subframe
+        try:
+            for frame in wanted:
+                scene.frame_set(int(frame))
+                for obj in moving:
+                    if frame in plans[obj.name][0]:
+                        poses[obj.name][frame] = obj.matrix_world.copy()
+        finally:
+            scene.frame_set(current[0], subframe=current[1])
+        for obj in moving:
+            frames, cyclic = plans[obj.name]
+            matrices = [poses[obj.name][f] for f in frames]
+            scales = np.array([tuple(m.to_scale()) for m in matrices])
+            if np.ptp(scales, axis=0).max() > 1e-4:
+                raise SceneError(f"obstacle \"{obj.name}\" changes its scale over time: only moving and turning "
+                                 "obstacles are supported")
+            if any(_matrix_tilted(m) for m in matrices):
+                raise SceneError(f"obstacle \"{obj.name}\" tilts while it moves: obstacles may only turn about Z")
+            prints = [_footprint(obj, m, scale) for m in matrices]
+            centre, size, angle, top = prints[0]
+            angles = np.degrees(np.unwrap(np.radians([p[2] for p in prints])))
+            # times count from the scene's start frame, also for a cycle keyed elsewhere (that is its phase)
+            track = {"times": ((frames - start) / fps).tolist(), "centers": [p[0] for p in prints],
+                     "angles": angles.tolist(), "cycle": bool(cyclic)}
+            entries[obj.name] = (obj, centre, size, float(angles[0]), max(p[3] for p in prints), track)
+
+    obstacles = []
+    for name in sorted(entries):
+        obj, centre, size, angle, top, track = entries[name]
+        height = obj.motion_planner.height_override * scale if obj.motion_planner.height_override > 0 else top
+        if height <= 0:
+            raise SceneError(f"obstacle \"{obj.name}\" does not rise above the ground (its top is at "
+                             f"{top:.2f} m): move it up or set its height override")
+        if min(size) <= 0:
+            raise SceneError(f"obstacle \"{obj.name}\" has no footprint: it is flat in X or Y")
+        entry = {"name": obj.name, "center": centre, "size": size, "angle": angle, "height": height}
+        if track is not None:
+            entry["track"] = track
+        obstacles.append(entry)
+    return obstacles
+
+
+def character_start(context, settings):
+    """Root position (m) and heading (degrees) of the character at the scene's start frame."""
+    scene = context.scene
+    armature = settings.character
+    current = scene.frame_current, scene.frame_subframe
+    try:
+        scene.frame_set(scene.frame_start)
+        matrix = armature.matrix_world.copy()
+    finally:
+        scene.frame_set(current[0], subframe=current[1])
+    heading = heading_of(matrix, settings.forward_axis)
+    if heading is None:
+        raise SceneError(f"the character's forward axis ({settings.forward_axis}) points straight up or down; "
+                         "set Forward Axis to the axis the character faces")
+    return matrix, heading
+
+
+def build_problem(context):
+    """The scene's planning problem as a dict; raises SceneError."""
+    scene = context.scene
+    settings = scene.motion_planner
+    scale = unit_scale(scene)
+    if settings.character is None or settings.character.type != 'ARMATURE':
+        raise SceneError("set the character (an armature) in the Motion Planner panel")
+    if settings.goal is None:
+        raise SceneError("set the goal (an empty) in the Motion Planner panel")
+    if not len(settings.motions):
+        raise SceneError("the motion library is empty: add motions (or the demo character) first")
+    matrix, heading = character_start(context, settings)
+    motions = [motion_entry(item) for item in settings.motions]
+    names = {m["name"] for m in motions}
+    transitions = []
+    for edge in settings.transitions:
+        for label, name in (("from", edge.source), ("to", edge.target)):
+            if name not in names:
+                raise SceneError(f"a transition {edge.source or '?'} -> {edge.target or '?'} names no motion "
+                                 f"\"{name}\" ({label}); fix or remove it in the behaviour graph")
+        transitions.append({"from": edge.source, "to": edge.target, "cost": edge.cost})
+    if settings.start_motion and settings.start_motion not in names:
+        raise SceneError(f"the start motion \"{settings.start_motion}\" is not in the motion library")
+    goal = settings.goal.matrix_world
+    goal_entry = {"position": [goal.translation.x * scale, goal.translation.y * scale],
+                  "radius": settings.goal_radius * scale, "heading": None,
+                  "heading_tolerance": settings.goal_heading_tolerance, "motions": None}
+    if settings.goal_use_heading:
+        goal_entry["heading"] = heading_of(goal, settings.forward_axis)
+        if goal_entry["heading"] is None:
+            raise SceneError("the goal's forward axis points straight up or down; rotate the goal about Z only")
+    if settings.goal_end_at_rest:
+        idle = [item.name for item in settings.motions if item.kind == 'IDLE']
+        if not idle:
+            raise SceneError("End at Rest needs an idle motion in the library")
+        goal_entry["motions"] = idle
+    problem = {
+        "format": PROBLEM_FORMAT,
+        "character": {"position": [matrix.translation.x * scale, matrix.translation.y * scale], "heading": heading,
+                      "radius": character_radius(settings) * scale,
+                      "motion": settings.start_motion or None},
+        "goal": goal_entry,
+        "motions": motions,
+        "transitions": transitions,
+        "obstacles": read_obstacles(context, settings, settings.horizon, scale),
+        "settings": {"time_limit": settings.time_limit, "max_expansions": settings.max_expansions,
+                     "weight": settings.weight, "time_weight": settings.time_weight, "horizon": settings.horizon},
+    }
+    if settings.bounds is not None:
+        corners = [settings.bounds.matrix_world @ Vector(c) for c in settings.bounds.bound_box]
+        problem["bounds"] = [min(c.x for c in corners) * scale, min(c.y for c in corners) * scale,
+                             max(c.x for c in corners) * scale, max(c.y for c in corners) * scale]
+    return problem

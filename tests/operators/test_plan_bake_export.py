@@ -1,0 +1,233 @@
+"""The whole loop in background Blender: scene -> problem -> plan -> bake -> report -> export -> re-import."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mocap import import_bvh
+from motion_planner import parse_problem
+from motion_planner.validate import check_plan
+
+pytestmark = pytest.mark.blender
+
+
+def box(bpy, x, y, sx=1.0, sy=1.0, height=1.2):
+    bpy.context.scene.cursor.location = (x, y, 0.0)
+    assert bpy.ops.motion_planner.add_obstacle(size_x=sx, size_y=sy, height=height) == {'FINISHED'}
+    return bpy.context.scene.motion_planner.obstacles.objects[-1]
+
+
+def goal_at(bpy, x, y):
+    bpy.context.scene.cursor.location = (x, y, 0.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    return bpy.context.scene.motion_planner.goal
+
+
+@pytest.fixture
+def demo_scene(blender):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    goal_at(bpy, 9.0, 3.0)
+    box(bpy, 4.0, 1.0, 1.0, 2.0)
+    return bpy
+
+
+def problem_of(bpy, tmp_path):
+    path = tmp_path / "problem.json"
+    assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
+    return parse_problem(json.loads(path.read_text()))
+
+
+def plan_and_bake(bpy):
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    settings = bpy.context.scene.motion_planner
+    return json.loads(settings.last_plan), json.loads(settings.last_report)
+
+
+def bake_state(bpy):
+    armature = bpy.context.scene.motion_planner.character
+    tracks = [(t.name, [(s.name, s.action.name, round(s.frame_start, 4), round(s.frame_end, 4), s.blend_in,
+                         s.blend_out) for s in t.strips]) for t in armature.animation_data.nla_tracks]
+    return tracks, sorted(a.name for a in bpy.data.actions)
+
+
+def test_plan_bake_report_on_the_demo_character_with_a_moving_obstacle(demo_scene, tmp_path):
+    bpy = demo_scene
+    cart = box(bpy, 6.5, -3.0, 1.5, 1.0, height=1.0)
+    bpy.ops.object.select_all(action='DESELECT')
+    cart.select_set(True)
+    assert bpy.ops.motion_planner.make_pingpong(axis='GLOBAL_X', speed=1.5, distance=3.0) == {'FINISHED'}
+    cart.location.y = -1.0
+    cart.keyframe_insert("location", index=1, frame=1)  # a user's own key: the cart sits in the way
+    problem = problem_of(bpy, tmp_path)
+    moving = [o for o in problem.obstacles if o.track is not None]
+    assert [o.name for o in moving] == [cart.name]
+
+    plan, report = plan_and_bake(bpy)
+    assert plan["status"] == "found"
+    assert check_plan(problem, plan) == []
+    preview = bpy.data.collections["Motion Planner Preview"]
+    assert {o.type for o in preview.objects} == {'CURVE', 'MESH'}
+    assert len(preview.objects["MP Preview Path"].data.splines) == len(plan["segments"])
+
+    assert report["strips"] == len(plan["segments"])
+    assert report["plan_deviation_max_m"] < 0.001
+    assert report["min_clearance_m"] >= -0.01
+    assert 0.0 <= report["foot_skate_ratio"] <= 1.0 and len(report["per_strip"]) == report["strips"]
+    scene = bpy.context.scene
+    fps = scene.render.fps / scene.render.fps_base
+    assert scene.frame_end == math.ceil(scene.frame_start + plan["duration"] * fps - 1e-6)
+
+    armature = scene.motion_planner.character
+    strips = [s for t in armature.animation_data.nla_tracks if t.name in ("MP Bake A", "MP Bake B") for s in t.strips]
+    assert len(strips) == len(plan["segments"])
+    for strip in strips:
+        assert strip.blend_type == 'REPLACE' and strip.extrapolation == 'NOTHING' and not strip.use_auto_blend
+        if hasattr(strip, "action_slot"):
+            assert strip.action_slot is not None
+        assert strip.action.name.endswith("_inplace")
+
+
+def test_rebake_replaces_only_the_bake_and_clear_removes_it(demo_scene):
+    bpy = demo_scene
+    armature = bpy.context.scene.motion_planner.character
+    mine = bpy.data.actions.new("My own take")
+    mine.use_fake_user = True
+    track = armature.animation_data_create().nla_tracks.new()
+    track.name = "My track"
+    track.mute = True
+    track.strips.new("mine", 500, bpy.context.scene.motion_planner.motions["idle"].action)
+
+    plan_and_bake(bpy)
+    first = bake_state(bpy)
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    assert bake_state(bpy) == first
+    assert bpy.ops.motion_planner.clear() == {'FINISHED'}
+    tracks = [t.name for t in armature.animation_data.nla_tracks]
+    assert tracks == ["My track"] and len(armature.animation_data.nla_tracks["My track"].strips) == 1
+    assert "My own take" in bpy.data.actions
+    assert "Motion Planner Preview" not in bpy.data.collections
+    assert bpy.context.scene.motion_planner.last_plan == ""
+
+
+def test_scene_changing_operators_are_undoable(blender):
+    """Undo needs a window, which background Blender lacks: check that every operator that edits the
+    scene registers an undo step."""
+    bpy = blender
+    for name in ("add_goal", "add_obstacle", "add_motion", "setup_demo_character", "make_pingpong", "plan_path",
+                 "bake", "clear"):
+        cls = getattr(bpy.types, f"MOTION_PLANNER_OT_{name}")
+        assert 'UNDO' in cls.bl_options, name
+
+
+def _reimport(bpy, path, fmt):
+    before = set(bpy.data.objects)
+    if fmt == 'GLTF':
+        assert bpy.ops.import_scene.gltf(filepath=str(path)) == {'FINISHED'}
+    else:
+        # FBX stores frame f at time f / fps; the importer adds anim_offset (default 1) on the way in
+        assert bpy.ops.import_scene.fbx(filepath=str(path), anim_offset=0.0) == {'FINISHED'}
+    (armature,) = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
+    return armature
+
+
+@pytest.mark.parametrize("fmt, extension", [('GLTF', "glb"), ('FBX', "fbx")])
+def test_export_and_reimport_keep_the_root_path(demo_scene, tmp_path, fmt, extension):
+    bpy = demo_scene
+    plan_and_bake(bpy)
+    scene = bpy.context.scene
+    armature = scene.motion_planner.character
+    frames = list(range(scene.frame_start, scene.frame_end + 1, 7)) + [scene.frame_end]
+    hips = armature.pose.bones["hips"]
+    baked = []
+    for frame in frames:
+        scene.frame_set(frame)
+        baked.append((tuple(armature.matrix_world.translation), tuple(armature.matrix_world @ hips.head)))
+    path = tmp_path / f"result.{extension}"
+    assert bpy.ops.motion_planner.export(filepath=str(path), format=fmt) == {'FINISHED'}
+    assert armature.animation_data.action is None, "the flattened action is not left behind"
+    assert not any(t.mute for t in armature.animation_data.nla_tracks if t.name.startswith("MP Bake"))
+
+    imported = _reimport(bpy, path, fmt)
+    action = imported.animation_data.action
+    keyed = action.frame_range
+    assert keyed[1] - keyed[0] == pytest.approx(scene.frame_end - scene.frame_start, abs=1.0)
+    names = [b.name for b in imported.pose.bones]
+    hips_name = next(n for n in names if n.endswith("hips"))
+    for frame, (origin, hips_world) in zip(frames, baked):
+        scene.frame_set(frame)
+        got = imported.matrix_world @ imported.pose.bones[hips_name].head
+        assert np.allclose(tuple(got), hips_world, atol=0.01), (frame, tuple(got), hips_world)
+
+
+@pytest.mark.parametrize("breakage, message", [
+    ("no character", "(?i)set the character"),
+    ("no goal", "(?i)set the goal"),
+    ("motion without action", "has no action"),
+    ("goal unreachable", "wall"),
+    ("tilted obstacle", "tilted"),
+])
+def test_error_paths_report_and_change_nothing(demo_scene, breakage, message):
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    if breakage == "no character":
+        settings.character = None
+    elif breakage == "no goal":
+        settings.goal = None
+    elif breakage == "motion without action":
+        settings.motions["jog"].action = None
+    elif breakage == "goal unreachable":
+        for x, y, sx, sy in ((9, 4.2, 2.6, 0.2), (9, 1.8, 2.6, 0.2), (7.8, 3, 0.2, 2.6), (10.2, 3, 0.2, 2.6)):
+            box(bpy, x, y, sx, sy, height=2.0)
+    elif breakage == "tilted obstacle":
+        settings.obstacles.objects[0].rotation_euler.x = 0.3
+    objects = sorted(o.name for o in bpy.data.objects)
+    with pytest.raises(RuntimeError, match=message):
+        bpy.ops.motion_planner.plan_path()
+    assert sorted(o.name for o in bpy.data.objects) == objects
+    assert "Motion Planner Preview" not in bpy.data.collections
+    with pytest.raises(RuntimeError):
+        bpy.ops.motion_planner.bake()
+
+
+def test_empty_obstacle_collection_is_fine(blender):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    goal_at(bpy, 5.0, 0.0)
+    collection = bpy.data.collections.new("Nothing here")
+    bpy.context.scene.collection.children.link(collection)
+    bpy.context.scene.motion_planner.obstacles = collection
+    plan, report = plan_and_bake(bpy)
+    assert plan["status"] == "found" and report["min_clearance_m"] is None
+
+
+def test_cmu_subject_9_run_and_walk_on_one_armature(blender, tmp_path):
+    bpy = blender
+    armature, run = import_bvh(bpy, "cmu_09_11_run.bvh")
+    _, walk_take = import_bvh(bpy, "cmu_09_12_navigate_walk_uturn.bvh")
+    settings = bpy.context.scene.motion_planner
+    settings.character = armature
+    fps = 120.0005
+    assert bpy.ops.motion_planner.add_motion(action=walk_take.name, kind='WALK', source_fps=fps, frame_start=2,
+                                             frame_end=180, name="walk") == {'FINISHED'}
+    assert bpy.ops.motion_planner.add_motion(action=run.name, kind='RUN', source_fps=fps, name="run") == {'FINISHED'}
+    for source, target in (("walk", "walk"), ("walk", "run"), ("run", "run"), ("run", "walk")):
+        edge = settings.transitions.add()
+        edge.source, edge.target, edge.cost = source, target, 0.1
+    settings.start_motion = "walk"
+    settings.character_radius = 0.3
+    start = armature.matrix_world.translation
+    goal_at(bpy, start.x - 3.0, start.y - 12.0)
+    box(bpy, start.x - 1.0, start.y - 6.0, 1.0, 1.0)
+    problem = problem_of(bpy, tmp_path)
+    plan, report = plan_and_bake(bpy)
+    assert check_plan(problem, plan) == []
+    assert report["plan_deviation_max_m"] < 0.001
+    assert report["min_clearance_m"] >= -0.01
+    # Turning (spread turns pivot the root under a planted foot) and crossfades between different clips
+    # add skate; the product's target of +0.02 needs foot locking in the bake, which is not built yet.
+    assert report["clip_skate_ratio"] < 0.25
+    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.25
