@@ -5,7 +5,7 @@ VENV45 := .venv-bpy45
 PY := $(VENV)/bin/python
 PY45 := $(VENV45)/bin/python
 
-.PHONY: venv venv45 demo test test45 build bench ci clean
+.PHONY: venv venv45 demo test test45 build bench samples ci clean
 
 venv: $(VENV)/.installed
 $(VENV)/.installed: requirements.txt
@@ -33,6 +33,9 @@ build: venv
 
 bench: venv
 	$(PY) -m motion_planner.bench
+
+samples: venv
+	$(PY) sample_blends/build_samples.py
 
 ci: test build test45
 

@@ -142,6 +142,11 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     crossfade_frames: IntProperty(name="Crossfade Frames", default=6, min=0, max=60,
                                   description="NLA blend in/out between neighbouring strips")
 
+    new_motion_action: PointerProperty(name="Action", type=bpy.types.Action,
+                                       description="The action Add Motion registers (empty: the character's active one)")
+    new_motion_kind: EnumProperty(name="Kind", items=MOTION_KINDS, default='WALK',
+                                  description="What kind of motion Add Motion registers")
+
     last_plan: StringProperty(name="Last Plan", default="", description="The last plan as JSON")
     last_report: StringProperty(name="Last Report", default="", description="The last bake's quality report as JSON")
 

@@ -3,9 +3,9 @@
 
 import bpy
 
-from . import bake, demo_character, export, motions, planning, scene_edit
+from . import bake, demo_character, export, library, motions, planning, scene_edit
 
-_modules = (scene_edit, motions, demo_character, planning, bake, export)
+_modules = (scene_edit, motions, library, demo_character, planning, bake, export)
 
 
 def register():

@@ -11,6 +11,8 @@ from mathutils import Matrix, Vector
 
 from ..motion_planner import clips
 from . import clip_data, demo_rig
+from .library import default_graph
+from .planning import colour_material
 from .motions import prepare_motion
 
 DEMO_NAME = "MP Demo Character"
@@ -21,9 +23,6 @@ DEMO_MOTIONS = {  # motion: (kind, cost)
     "jog": ('JOG', 1.2),
     "jump": ('JUMP', 2.5),
 }
-DEMO_GRAPH = [("idle", "idle", 0.0), ("idle", "walk", 0.1), ("walk", "walk", 0.0), ("walk", "idle", 0.1),
-              ("walk", "jog", 0.1), ("jog", "jog", 0.0), ("jog", "walk", 0.1), ("jog", "jump", 0.2),
-              ("jump", "jog", 0.1), ("jump", "walk", 0.2)]
 
 
 def _build_armature(context, name):
@@ -67,9 +66,7 @@ def _build_skin(context, armature):
     mesh = bpy.data.meshes.new(f"{armature.name} Body")
     mesh.from_pydata(verts, [], faces)
     mesh.update()
-    material = bpy.data.materials.new(f"{armature.name} Skin")
-    material.diffuse_color = (0.85, 0.55, 0.3, 1.0)
-    mesh.materials.append(material)
+    mesh.materials.append(colour_material(f"{armature.name} Skin", (0.85, 0.55, 0.3, 1.0)))
     body = bpy.data.objects.new(f"{armature.name} Body", mesh)
     context.collection.objects.link(body)
     for name, indices in groups:
@@ -143,7 +140,7 @@ def setup_demo_character(context):
                                  root_bone="hips", name=name)
         item.cost = cost
     settings.transitions.clear()
-    for source, target, cost in DEMO_GRAPH:
+    for source, target, cost in default_graph(settings.motions):
         edge = settings.transitions.add()
         edge.source, edge.target, edge.cost = source, target, cost
     settings.start_motion = "idle"

@@ -31,14 +31,21 @@ def remove_preview(scene):
     bpy.data.collections.remove(collection)
 
 
+def colour_material(name, rgba):
+    """A material of one colour in the viewport and in renders (its Principled BSDF's base colour)."""
+    material = bpy.data.materials.get(name) or bpy.data.materials.new(name)
+    material.diffuse_color = rgba
+    if material.node_tree is None:
+        material.use_nodes = True
+    for node in material.node_tree.nodes:
+        if node.type == 'BSDF_PRINCIPLED':
+            node.inputs["Base Color"].default_value = rgba
+    return material
+
+
 def _preview_materials(motions):
-    materials = []
-    for i, motion in enumerate(motions):
-        name = f"{PREVIEW_PREFIX} {motion.name}"
-        material = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-        material.diffuse_color = PALETTE[i % len(PALETTE)]
-        materials.append(material)
-    return materials
+    return [colour_material(f"{PREVIEW_PREFIX} {motion.name}", PALETTE[i % len(PALETTE)])
+            for i, motion in enumerate(motions)]
 
 
 def draw_preview(scene, problem, plan):
@@ -54,7 +61,7 @@ def draw_preview(scene, problem, plan):
 
     curve = bpy.data.curves.new(f"{PREVIEW_PREFIX} Path", 'CURVE')
     curve.dimensions = '3D'
-    curve.bevel_depth = 0.02 / scale
+    curve.bevel_depth = 0.04 / scale
     for material in materials:
         curve.materials.append(material)
     marks, mark_materials = [], []
@@ -221,6 +228,14 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
     bl_label = "Clear"
     bl_options = {'REGISTER', 'UNDO'}
 
+    @classmethod
+    def poll(cls, context):
+        settings = context.scene.motion_planner
+        if not (settings.last_plan or settings.last_report or PREVIEW_COLLECTION in bpy.data.collections):
+            cls.poll_message_set("There is no plan or bake to clear")
+            return False
+        return True
+
     def execute(self, context):
         from .bake import clear_bake
         settings = context.scene.motion_planner
@@ -242,6 +257,14 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
 
     filepath: StringProperty(subtype='FILE_PATH', default="")
     filter_glob: StringProperty(default="*.json", options={'HIDDEN'})
+
+    @classmethod
+    def poll(cls, context):
+        settings = context.scene.motion_planner
+        if settings.character is None or settings.goal is None:
+            cls.poll_message_set("Set the character and the goal first")
+            return False
+        return True
 
     def execute(self, context):
         if not self.filepath:

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The N-panel (3D viewport sidebar, tab "Motion Planner")."""
 
+import json
+
 import bpy
 
 PANEL_CATEGORY = "Motion Planner"
@@ -12,14 +14,43 @@ class _MotionPlannerPanel:
     bl_category = PANEL_CATEGORY
 
 
+class MOTION_PLANNER_UL_motions(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
+        row = layout.row(align=True)
+        row.prop(item, "name", text="", emboss=False, icon='ACTION' if item.inplace_action else 'ERROR')
+        row.label(text=item.kind.title())
+        row.prop(item, "cost", text="")
+
+
+class MOTION_PLANNER_UL_transitions(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
+        settings = context.scene.motion_planner
+        row = layout.row(align=True)
+        row.prop_search(item, "source", settings, "motions", text="")
+        row.label(icon='FORWARD')
+        row.prop_search(item, "target", settings, "motions", text="")
+        row.prop(item, "cost", text="")
+
+
 class MOTION_PLANNER_PT_main(_MotionPlannerPanel, bpy.types.Panel):
     bl_label = "Motion Planner"
 
     def draw(self, context):
         layout = self.layout
+        col = layout.column(align=True)
+        col.scale_y = 1.3
+        col.operator("motion_planner.plan_path", icon='TRACKING')
+        col.operator("motion_planner.bake", icon='NLA')
+        row = layout.row(align=True)
+        row.operator("motion_planner.clear", icon='TRASH')
+        row = layout.row(align=True)
+        row.operator("motion_planner.export", text="Export FBX", icon='EXPORT').format = 'FBX'
+        row.operator("motion_planner.export", text="Export glTF", icon='EXPORT').format = 'GLTF'
         row = layout.row(align=True)
         row.operator("motion_planner.add_goal", icon='EMPTY_SINGLE_ARROW')
         row.operator("motion_planner.add_obstacle", icon='MESH_CUBE')
+        if context.scene.motion_planner.character is None:
+            layout.operator("motion_planner.setup_demo_character", icon='ARMATURE_DATA')
 
 
 class MOTION_PLANNER_PT_character(_MotionPlannerPanel, bpy.types.Panel):
@@ -33,7 +64,7 @@ class MOTION_PLANNER_PT_character(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "character")
         layout.prop(settings, "forward_axis")
         layout.prop(settings, "character_radius")
-        layout.prop(settings, "start_motion")
+        layout.prop_search(settings, "start_motion", settings, "motions")
 
 
 class MOTION_PLANNER_PT_goal(_MotionPlannerPanel, bpy.types.Panel):
@@ -64,8 +95,72 @@ class MOTION_PLANNER_PT_obstacles(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "obstacles")
         layout.prop(settings, "bounds")
         obj = context.active_object
-        if obj is not None and obj.type == 'MESH':
-            layout.prop(obj.motion_planner, "height_override", text=f"{obj.name} Height")
+        if obj is not None and obj.type == 'MESH' and settings.obstacles is not None and (
+                obj.name in settings.obstacles.all_objects):
+            box = layout.box()
+            box.label(text=obj.name, icon='MESH_CUBE')
+            box.prop(obj.motion_planner, "height_override")
+            box.operator("motion_planner.make_pingpong", icon='ARROW_LEFTRIGHT')
+
+
+class MOTION_PLANNER_PT_motions(_MotionPlannerPanel, bpy.types.Panel):
+    bl_label = "Motions"
+    bl_parent_id = "MOTION_PLANNER_PT_main"
+
+    def draw(self, context):
+        settings = context.scene.motion_planner
+        layout = self.layout
+        row = layout.row()
+        row.template_list("MOTION_PLANNER_UL_motions", "", settings, "motions", settings, "active_motion_index",
+                          rows=3)
+        col = row.column(align=True)
+        col.operator("motion_planner.remove_motion", icon='REMOVE', text="")
+        add = layout.box()
+        add.prop(settings, "new_motion_action")
+        add.prop(settings, "new_motion_kind")
+        op = add.operator("motion_planner.add_motion", icon='ADD')
+        op.kind = settings.new_motion_kind
+        op.action = settings.new_motion_action.name if settings.new_motion_action else ""
+        if not 0 <= settings.active_motion_index < len(settings.motions):
+            return
+        item = settings.motions[settings.active_motion_index]
+        col = layout.column()
+        col.use_property_split = True
+        col.prop(item, "action")
+        col.prop(item, "kind")
+        col.prop(item, "cost")
+        col.prop(item, "speeds")
+        sub = col.column(align=True)
+        sub.prop(item, "turn_min")
+        sub.prop(item, "turn_max")
+        sub.prop(item, "turn_step")
+        col.prop(item, "turn_mode")
+        sub = col.column(align=True)
+        sub.prop(item, "airborne_start")
+        sub.prop(item, "airborne_end")
+        col.prop(item, "clearance")
+        info = layout.box().column(align=True)
+        info.label(text=f"In-place: {item.inplace_action.name if item.inplace_action else 'not prepared'}")
+        info.label(text=f"Frames {item.frame_start:g}-{item.frame_end:g} at {item.source_fps:g} fps, "
+                        f"{item.duration:.2f} s")
+        info.label(text=f"Root bone: {item.root_bone or '-'}")
+
+
+class MOTION_PLANNER_PT_graph(_MotionPlannerPanel, bpy.types.Panel):
+    bl_label = "Behaviour Graph"
+    bl_parent_id = "MOTION_PLANNER_PT_main"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        settings = context.scene.motion_planner
+        layout = self.layout
+        row = layout.row()
+        row.template_list("MOTION_PLANNER_UL_transitions", "", settings, "transitions", settings,
+                          "active_transition_index", rows=4)
+        col = row.column(align=True)
+        col.operator("motion_planner.add_transition", icon='ADD', text="")
+        col.operator("motion_planner.remove_transition", icon='REMOVE', text="")
+        layout.operator("motion_planner.default_graph", icon='NODETREE')
 
 
 class MOTION_PLANNER_PT_settings(_MotionPlannerPanel, bpy.types.Panel):
@@ -79,13 +174,60 @@ class MOTION_PLANNER_PT_settings(_MotionPlannerPanel, bpy.types.Panel):
         layout.use_property_split = True
         for name in ("weight", "time_limit", "max_expansions", "time_weight", "horizon", "crossfade_frames"):
             layout.prop(settings, name)
+        layout.operator("motion_planner.export_problem", icon='FILE_TEXT')
+
+
+class MOTION_PLANNER_PT_status(_MotionPlannerPanel, bpy.types.Panel):
+    bl_label = "Status"
+    bl_parent_id = "MOTION_PLANNER_PT_main"
+
+    def draw(self, context):
+        settings = context.scene.motion_planner
+        layout = self.layout
+        col = layout.column(align=True)
+        if not settings.last_plan:
+            col.label(text="No plan yet", icon='INFO')
+        else:
+            plan = json.loads(settings.last_plan)
+            stats = plan.get("stats", {})
+            found = plan.get("status") == "found"
+            col.label(text=plan.get("status", "?").replace("_", " ").title(), icon='CHECKMARK' if found else 'ERROR')
+            for line in _wrap(plan.get("message") or "", 40):
+                col.label(text=line)
+            if found:
+                col.label(text=f"Cost {plan['cost']:.2f}, {plan['duration']:.2f} s of motion")
+            col.label(text=f"{stats.get('expansions', 0)} expansions in {stats.get('seconds', 0) * 1000:.0f} ms")
+        if settings.last_report:
+            report = json.loads(settings.last_report)
+            box = layout.box().column(align=True)
+            box.label(text=f"Baked {report['strips']} strips, {report['frames']} frames", icon='NLA')
+            box.label(text=f"Deviation {report['plan_deviation_max_m'] * 1000:.2f} mm")
+            clearance = report.get("min_clearance_m")
+            box.label(text="Clearance " + (f"{clearance:.3f} m" if clearance is not None else "(no obstacles)"))
+            box.label(text=f"Foot skate {report['foot_skate_ratio']:.3f} (clips alone {report['clip_skate_ratio']:.3f})")
+
+
+def _wrap(text, width):
+    lines, line = [], ""
+    for word in text.split():
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = f"{line} {word}".strip()
+    return lines + ([line] if line else [])
 
 
 _classes = (
+    MOTION_PLANNER_UL_motions,
+    MOTION_PLANNER_UL_transitions,
     MOTION_PLANNER_PT_main,
     MOTION_PLANNER_PT_character,
     MOTION_PLANNER_PT_goal,
     MOTION_PLANNER_PT_obstacles,
+    MOTION_PLANNER_PT_motions,
+    MOTION_PLANNER_PT_graph,
     MOTION_PLANNER_PT_settings,
+    MOTION_PLANNER_PT_status,
 )
 register, unregister = bpy.utils.register_classes_factory(_classes)

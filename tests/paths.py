@@ -6,4 +6,3 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 SHARED_DIR = REPO_ROOT.parent / "shared"
 MOCAP_DIR = SHARED_DIR / "mocap"
 EXTENSION_ID = "character_motion_planner"
-DEV_REPO_MODULE = "motion_planner_dev"

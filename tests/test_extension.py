@@ -42,10 +42,10 @@ def test_enabled_extension_provides_operators_panels_and_settings(blender):
 
 def test_register_unregister_register_leaves_nothing_behind(blender):
     import addon_utils
-    from conftest import extension_module_name
+    import blender_env
 
     bpy = blender
-    module = extension_module_name()
+    module = blender_env.module_name()
     enabled = _registered(bpy)
     assert enabled["scene_prop"] and all(enabled["operators"]) and all(enabled["panels"])
 

@@ -1,48 +1,181 @@
-"""The README's first command (``make demo``): the main job on the built-in examples.
+"""The README's first command (``make demo``): the whole job on an example scene, headless.
 
-Today this plans the shipped example problems with the planning core, checks every plan with the
-outside checker and draws each one as SVG into demo_output/. The Blender half of the demo (the
-built-in character in an example scene: plan, bake, export .glb/.fbx, render) is not built yet; this
-script says so at the end rather than pretending.
+Opens sample_blends/<scene>.blend with the built-in demo character, plans, bakes, exports .glb and
+.fbx, writes the problem, the plan and its SVG, renders a top view with the path and a strip of
+frames of the character moving (Cycles on the CPU: no GPU or OpenGL driver needed), and prints a
+summary. Everything goes to demo_output/.
+
+Usage: python tools/demo.py [--scene NAME] [--output DIR] [--no-render]
 """
 
+import argparse
 import json
+import math
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO_ROOT))
+sys.path.insert(0, str(REPO_ROOT / "tools"))
 
-from motion_planner import check_plan, load_problem, plan  # noqa: E402
-from motion_planner.bench import suite_files  # noqa: E402
-from motion_planner.svg import render_svg  # noqa: E402
+import blender_env  # noqa: E402
 
-DEMO_PROBLEMS = ("02_wall_in_front", "04_hurdles", "10_sliding_gate", "12_arrive_at_rest")
+
+def _camera(bpy, name, location, target, ortho_scale=None, lens=35.0):
+    scene = bpy.context.scene
+    camera = bpy.data.objects.new(name, bpy.data.cameras.new(name))
+    scene.collection.objects.link(camera)
+    camera.location = location
+    if ortho_scale:
+        camera.data.type = 'ORTHO'
+        camera.data.ortho_scale = ortho_scale
+    camera.data.lens = lens
+    aim = bpy.data.objects.new(f"{name} Target", None)
+    scene.collection.objects.link(aim)
+    aim.location = target
+    constraint = camera.constraints.new('TRACK_TO')
+    constraint.target = aim
+    constraint.track_axis, constraint.up_axis = 'TRACK_NEGATIVE_Z', 'UP_Y'
+    return camera
+
+
+def _render(bpy, camera, frame, path, size=(640, 480)):
+    scene = bpy.context.scene
+    scene.camera = camera
+    scene.frame_set(frame)
+    scene.render.resolution_x, scene.render.resolution_y = size
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    return path
+
+
+def _pixels(bpy, path):
+    import numpy as np
+    image = bpy.data.images.load(str(path))
+    width, height = image.size
+    pixels = np.empty(width * height * 4, dtype=np.float32)
+    image.pixels.foreach_get(pixels)
+    bpy.data.images.remove(image)
+    return pixels.reshape(height, width, 4)
+
+
+def render_pictures(bpy, problem, plan, out):
+    """A top view with the path and a strip of frames of the character moving; returns the files."""
+    import numpy as np
+    scene = bpy.context.scene
+    scene.render.engine = 'CYCLES'
+    scene.cycles.device = 'CPU'
+    scene.cycles.samples = 12
+    scene.cycles.use_denoising = False
+    scene.render.film_transparent = False
+    world = bpy.data.worlds.new("Demo World")
+    world.color = (0.55, 0.6, 0.65)
+    if hasattr(world, "use_nodes"):
+        world.use_nodes = False
+    scene.world = world
+    sun = bpy.data.objects.new("Demo Sun", bpy.data.lights.new("Demo Sun", 'SUN'))
+    sun.data.energy = 3.0
+    sun.rotation_euler = (math.radians(35), math.radians(15), math.radians(30))
+    scene.collection.objects.link(sun)
+
+    colour = sys.modules[f"{blender_env.module_name()}.operators.planning"].colour_material
+    tallest = max([o["height"] for o in problem["obstacles"]] + [1.0])
+    for obj in scene.motion_planner.obstacles.all_objects if scene.motion_planner.obstacles else []:
+        shade = 0.75 - 0.5 * min(1.0, obj.dimensions.z / tallest)
+        obj.data.materials.clear()
+        obj.data.materials.append(colour(f"Demo Obstacle {obj.name}", (shade, shade * 0.9, shade * 0.8, 1.0)))
+    goal = problem["goal"]
+    bpy.ops.mesh.primitive_cylinder_add(radius=goal["radius"], depth=0.02, location=(*goal["position"], 0.01))
+    bpy.context.active_object.data.materials.append(colour("Demo Goal", (0.2, 0.8, 0.35, 1.0)))
+    points = [problem["character"]["position"], problem["goal"]["position"]]
+    points += [s["position"] for s in plan["segments"]] + [o["center"] for o in problem["obstacles"]]
+    xs, ys = [p[0] for p in points], [p[1] for p in points]
+    cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
+    extent = max(max(xs) - min(xs), (max(ys) - min(ys)) * 4 / 3) + 4.0
+    top = _camera(bpy, "Demo Top", (cx, cy, 40.0), (cx, cy, 0.0), ortho_scale=extent)
+    files = [_render(bpy, top, scene.frame_start, out / "top_view.png", (800, 600))]
+
+    frames = [round(scene.frame_start + k * (scene.frame_end - scene.frame_start) / 3) for k in range(4)]
+    character = scene.motion_planner.character
+    shots = []
+    for f in frames:  # a camera beside the character at each frame
+        scene.frame_set(f)
+        at = character.matrix_world.translation
+        camera = _camera(bpy, f"Demo Side {f}", (at.x + 5.0, at.y + 2.0, 1.8), (at.x, at.y, 0.8), lens=40.0)
+        shots.append(_render(bpy, camera, f, out / f"frame_{f:04d}.png", (480, 360)))
+    strip = np.concatenate([_pixels(bpy, p) for p in shots], axis=1)
+    image = bpy.data.images.new("Demo Strip", strip.shape[1], strip.shape[0], alpha=True)
+    image.pixels.foreach_set(strip.ravel())
+    image.filepath_raw = str(out / "frames_strip.png")
+    image.file_format = 'PNG'
+    image.save()
+    for p in shots:
+        p.unlink()
+    return files + [out / "frames_strip.png"]
 
 
 def main():
-    out = REPO_ROOT / "demo_output"
-    out.mkdir(exist_ok=True)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scene", default="hurdles", help="an example scene in sample_blends/ (default hurdles)")
+    parser.add_argument("--output", default=str(REPO_ROOT / "demo_output"))
+    parser.add_argument("--no-render", action="store_true", help="skip the pictures")
+    args = parser.parse_args()
     clock = time.perf_counter()
-    failures = 0
-    for path in suite_files():
-        if path.stem not in DEMO_PROBLEMS:
-            continue
-        problem = load_problem(path)
-        result = plan(problem)
-        errors = check_plan(problem, result) if result["status"] == "found" else [result["message"]]
-        failures += bool(errors)
-        (out / f"{path.stem}.plan.json").write_text(json.dumps(result, indent=1))
-        (out / f"{path.stem}.svg").write_text(render_svg(problem, result))
-        motions = " ".join(s["motion"] for s in result["segments"])
-        print(f"{path.stem:<20} {result['status']:<8} cost {result['cost']:6.2f}  {result['duration']:5.1f} s  "
-              f"planned in {result['stats']['seconds'] * 1000:6.1f} ms  {'valid' if not errors else errors[0]}")
-        print(f"{'':<20} {motions}")
-    print(f"\nwrote plans and SVG pictures to {out} in {time.perf_counter() - clock:.1f} s")
-    print("note: the Blender part of the demo (built-in character, bake, export, render) is not built yet.")
-    return 1 if failures else 0
+    out = Path(args.output).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    blend = REPO_ROOT / "sample_blends" / f"{args.scene}.blend"
+    if not blend.is_file():
+        sys.exit(f"error: no example scene {blend}; choose one of "
+                 f"{sorted(p.stem for p in (REPO_ROOT / 'sample_blends').glob('*.blend'))}")
+
+    import bpy
+    from motion_planner import parse_problem
+    from motion_planner.svg import render_svg
+
+    blender_env.enable_extension(bpy, tempfile.mkdtemp(prefix="mp_demo_"))
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    settings = bpy.context.scene.motion_planner
+    written = []
+    problem_path = out / "problem.json"
+    bpy.ops.motion_planner.export_problem(filepath=str(problem_path))
+    written.append(problem_path)
+    if bpy.ops.motion_planner.plan_path() != {'FINISHED'}:
+        sys.exit(f"error: planning failed: {json.loads(settings.last_plan)['message']}")
+    plan = json.loads(settings.last_plan)
+    (out / "plan.json").write_text(json.dumps(plan, indent=1))
+    problem_data = json.loads(problem_path.read_text())
+    (out / "plan.svg").write_text(render_svg(parse_problem(problem_data), plan))
+    written += [out / "plan.json", out / "plan.svg"]
+    bpy.ops.motion_planner.bake()
+    report = json.loads(settings.last_report)
+    for fmt, extension in (("GLTF", "glb"), ("FBX", "fbx")):
+        path = out / f"{args.scene}.{extension}"
+        bpy.ops.motion_planner.export(filepath=str(path), format=fmt)
+        written.append(path)
+    baked_blend = out / f"{args.scene}_baked.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(baked_blend), compress=True, copy=True)
+    written.append(baked_blend)
+    if not args.no_render:
+        written += render_pictures(bpy, problem_data, plan, out)
+
+    stats = plan["stats"]
+    print("\n== Motion Planner demo:", args.scene, "==")
+    print(f"plan: {plan['status']} - {plan['message']}")
+    print(f"  cost {plan['cost']:.2f}, {plan['duration']:.2f} s of motion, motions: "
+          f"{' '.join(s['motion'] for s in plan['segments'])}")
+    print(f"  planned in {stats['seconds'] * 1000:.0f} ms ({stats['expansions']} expansions)")
+    clearance = report["min_clearance_m"]
+    print(f"bake: {report['strips']} strips, {report['frames']} frames; deviation from the plan "
+          f"{report['plan_deviation_max_m'] * 1000:.3f} mm; min clearance "
+          f"{'n/a' if clearance is None else f'{clearance:.3f} m'}; foot skate {report['foot_skate_ratio']:.3f} "
+          f"(the clips alone {report['clip_skate_ratio']:.3f})")
+    print("files:")
+    for path in written:
+        print(f"  {path}")
+    print(f"done in {time.perf_counter() - clock:.1f} s")
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

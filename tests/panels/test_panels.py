@@ -1,0 +1,153 @@
+"""Every panel draws for empty and fully set-up scenes, and every button that cannot run says why."""
+
+import types
+
+import pytest
+
+pytestmark = pytest.mark.blender
+
+PANELS = ("MOTION_PLANNER_PT_main", "MOTION_PLANNER_PT_character", "MOTION_PLANNER_PT_goal",
+          "MOTION_PLANNER_PT_obstacles", "MOTION_PLANNER_PT_motions", "MOTION_PLANNER_PT_graph",
+          "MOTION_PLANNER_PT_settings", "MOTION_PLANNER_PT_status")
+
+
+class RecordingLayout:
+    """Stands in for UILayout (background Blender has no regions): checks every path it is given."""
+
+    def __init__(self, bpy, record):
+        self._bpy, self.record = bpy, record
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+
+    def _sub(self, *args, **kwargs):
+        return RecordingLayout(self._bpy, self.record)
+
+    row = column = box = split = column_flow = grid_flow = _sub
+
+    def _check(self, data, prop):
+        assert data is not None, f"drawing a property of None: {prop}"
+        assert prop in data.bl_rna.properties, f"{data.bl_rna.identifier} has no property {prop}"
+        self.record.append(("prop", data.bl_rna.identifier, prop))
+
+    def prop(self, data, prop, **kwargs):
+        self._check(data, prop)
+
+    def prop_search(self, data, prop, search_data, search_prop, **kwargs):
+        self._check(data, prop)
+        self._check(search_data, search_prop)
+
+    def label(self, **kwargs):
+        assert isinstance(kwargs.get("text", ""), str)
+        self.record.append(("label", kwargs.get("text", "")))
+
+    def separator(self, **kwargs):
+        pass
+
+    def template_list(self, list_type, list_id, data, prop, active_data, active_prop, **kwargs):
+        assert hasattr(self._bpy.types, list_type), list_type
+        self._check(data, prop)
+        self._check(active_data, active_prop)
+
+    def operator(self, idname, **kwargs):
+        module, name = idname.split(".")
+        op = getattr(getattr(self._bpy.ops, module), name)
+        rna = op.get_rna_type()
+        self.record.append(("operator", idname))
+
+        class Properties:
+            def __setattr__(self, key, value):
+                assert key in rna.properties, f"{idname} has no property {key}"
+
+        return Properties()
+
+
+def draw_all(bpy):
+    record = []
+    for name in PANELS:
+        panel = getattr(bpy.types, name)
+        if hasattr(panel, "poll") and not panel.poll(bpy.context):
+            continue
+        panel.draw(types.SimpleNamespace(layout=RecordingLayout(bpy, record)), bpy.context)
+    return record
+
+
+def test_panels_draw_for_an_empty_scene(blender):
+    record = draw_all(blender)
+    assert ("operator", "motion_planner.plan_path") in record
+    assert ("operator", "motion_planner.setup_demo_character") in record
+    assert ("label", "No plan yet") in record
+
+
+def test_panels_draw_for_a_set_up_scene(blender):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    bpy.context.scene.cursor.location = (6, 2, 0)
+    bpy.ops.motion_planner.add_goal()
+    bpy.context.scene.cursor.location = (3, 0.5, 0)
+    bpy.ops.motion_planner.add_obstacle()
+    obstacle = bpy.context.scene.motion_planner.obstacles.objects[0]
+    bpy.context.view_layer.objects.active = obstacle
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    record = draw_all(bpy)
+    props = {(kind, owner, prop) for kind, owner, prop in (r for r in record if r[0] == "prop")}
+    assert ("prop", "MotionPlannerMotion", "turn_mode") in props  # the active motion's details
+    assert ("prop", "MotionPlannerObjectSettings", "height_override") in props  # the active obstacle
+    assert ("operator", "motion_planner.make_pingpong") in record
+    labels = [r[1] for r in record if r[0] == "label"]
+    assert "Found" in labels and any(label.startswith("Baked") for label in labels)
+
+
+@pytest.mark.parametrize("operator, message", [
+    ("plan_path", "Set the character (an armature) first"),
+    ("bake", "Set the character first"),
+    ("export", "Set the character first"),
+    ("add_motion", "Set the character (an armature) first"),
+    ("remove_motion", "The motion library is empty"),
+    ("add_transition", "Add motions to the library first"),
+    ("remove_transition", "The behaviour graph has no transitions"),
+    ("default_graph", "Add motions to the library first"),
+    ("clear", "There is no plan or bake to clear"),
+    ("make_pingpong", "Select the obstacles (mesh objects) to move"),
+    ("export_problem", "Set the character and the goal first"),
+])
+def test_poll_messages_on_an_empty_scene(blender, operator, message):
+    with pytest.raises(RuntimeError) as error:
+        getattr(blender.ops.motion_planner, operator)()
+    assert message in str(error.value)
+
+
+def test_poll_messages_step_by_step(blender):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+
+    def message(operator):
+        with pytest.raises(RuntimeError) as error:
+            getattr(bpy.ops.motion_planner, operator)()
+        return str(error.value)
+
+    assert "Set the goal (an empty) first" in message("plan_path")
+    assert "Plan a path first" in message("bake")
+    assert "Bake to the timeline first" in message("export")
+    bpy.context.scene.cursor.location = (5, 0, 0)
+    bpy.ops.motion_planner.add_goal()
+    bpy.context.scene.motion_planner.last_plan = '{"status": "no_path"}'
+    assert "The last plan did not reach the goal" in message("bake")
+
+
+def test_settings_are_saved_with_the_blend_and_restored(blender, tmp_path):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    settings = bpy.context.scene.motion_planner
+    settings.weight, settings.crossfade_frames, settings.goal_radius = 1.5, 9, 0.75
+    settings.motions["walk"].speeds = "1 1.25"
+    path = tmp_path / "saved.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert len(bpy.context.scene.motion_planner.motions) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    settings = bpy.context.scene.motion_planner
+    assert (settings.weight, settings.crossfade_frames, settings.goal_radius) == (1.5, 9, 0.75)
+    assert settings.motions["walk"].speeds == "1 1.25" and settings.character.name == "MP Demo Character"
+    assert [t.source for t in settings.transitions][:2] == ["idle", "idle"]

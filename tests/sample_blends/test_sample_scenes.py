@@ -1,0 +1,37 @@
+"""Each example scene opens ready to press Plan Path, plans, bakes and gives a sound report."""
+
+import json
+
+import pytest
+
+from motion_planner import parse_problem
+from motion_planner.validate import check_plan
+from paths import REPO_ROOT
+
+pytestmark = pytest.mark.blender
+
+SCENES = ["open_field", "obstacle_in_front", "hurdles", "moving_carts", "sliding_gate"]
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_sample_scene_plans_and_bakes(blender, tmp_path, name):
+    bpy = blender
+    path = REPO_ROOT / "sample_blends" / f"{name}.blend"
+    assert bpy.ops.wm.open_mainfile(filepath=str(path)) == {'FINISHED'}
+    settings = bpy.context.scene.motion_planner
+    assert settings.character is not None and settings.goal is not None and len(settings.motions) == 4
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    problem_file = tmp_path / "problem.json"
+    assert bpy.ops.motion_planner.export_problem(filepath=str(problem_file)) == {'FINISHED'}
+    problem = parse_problem(json.loads(problem_file.read_text()))
+    plan = json.loads(settings.last_plan)
+    assert check_plan(problem, plan) == []
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    report = json.loads(settings.last_report)
+    assert report["plan_deviation_max_m"] < 0.001
+    assert report["min_clearance_m"] is None or report["min_clearance_m"] >= -0.01
+    motions = [s["motion"] for s in plan["segments"]]
+    if name == "hurdles":
+        assert motions.count("jump") == 3
+    if name in ("moving_carts", "sliding_gate"):
+        assert any(o.track is not None for o in problem.obstacles)
