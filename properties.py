@@ -139,6 +139,9 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
                                description="Extra cost per second of planned motion")
     horizon: FloatProperty(name="Horizon", default=120.0, min=1.0, unit='TIME_ABSOLUTE',
                            description="Seconds of planned motion beyond which the search does not look")
+    lock_feet: BoolProperty(name="Lock Feet", default=True,
+                            description="Keep planted feet still in the bake (two-bone IK on the legs) where "
+                                        "turns and crossfades would make them slide")
     crossfade_frames: IntProperty(name="Crossfade Frames", default=6, min=0, max=60,
                                   description="NLA blend in/out between neighbouring strips")
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..motion_planner import trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
-from . import clip_data
+from . import clip_data, foot_lock
 from .motions import forward_yaw, scene_fps
 from .planning import prepare
 from .scene_problem import SceneError, unit_scale
@@ -21,20 +21,28 @@ ROOT_TRACK = f"{BAKE_PREFIX} Root"
 SKATE_SPEED = 0.3  # m/s: a planted foot moving faster than this skates
 
 
+FEET_TRACK = f"{BAKE_PREFIX} Feet"
+
+
 def root_action_name(armature):
     return f"{BAKE_PREFIX} Root {armature.name}"
 
 
+def feet_action_name(armature):
+    return f"{BAKE_PREFIX} Feet {armature.name}"
+
+
 def clear_bake(armature):
-    """Remove our NLA tracks and root action from the character; nothing else."""
+    """Remove our NLA tracks and actions from the character; nothing else."""
     animation = armature.animation_data
     if animation is not None:
         for track in list(animation.nla_tracks):
             if track.name.startswith(BAKE_PREFIX):
                 animation.nla_tracks.remove(track)
-    action = bpy.data.actions.get(root_action_name(armature))
-    if action is not None:
-        bpy.data.actions.remove(action)
+    for name in (root_action_name(armature), feet_action_name(armature)):
+        action = bpy.data.actions.get(name)
+        if action is not None:
+            bpy.data.actions.remove(action)
 
 
 class Segment:
@@ -185,6 +193,12 @@ def bake(context):
             strip.blend_out = after[i] + (before[i + 1] if i + 1 < len(segments) else 0.0)
     _, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale)
     scene.frame_end = frame_end
+    if settings.lock_feet:
+        frames = planned[0]
+        index = playing_segments(segments, (frames - frame0) / fps)
+        feet = sorted({foot for s in segments for foot in _foot_contacts(s.item)})
+        masks = {foot: planted_mask(segments, index, (frames - frame0) / fps, foot) for foot in feet}
+        foot_lock.lock_feet(context, armature, frames, masks, feet_action_name(armature), FEET_TRACK)
     report = quality_report(context, problem, segments, planned)
     settings.last_report = json.dumps(report)
     return report
@@ -200,6 +214,23 @@ def _planted(intervals, frames):
     if not len(intervals):
         return np.zeros(frames.shape, bool)
     return ((frames[:, None] >= intervals[None, :, 0] - 1e-6) & (frames[:, None] <= intervals[None, :, 1] + 1e-6)).any(1)
+
+
+def playing_segments(segments, t):
+    """Index of the segment playing at each time (crossfades belong to the segment they lead into)."""
+    index = np.searchsorted([s.start_time for s in segments], np.asarray(t) + 1e-9, side="right") - 1
+    return np.clip(index, 0, len(segments) - 1)
+
+
+def planted_mask(segments, index, t, foot):
+    """Per time, whether the playing clip has ``foot`` planted."""
+    mask = np.zeros(len(t), bool)
+    for n, s in enumerate(segments):
+        rows = index == n
+        contacts = _foot_contacts(s.item)
+        if foot in contacts and rows.any():
+            mask[rows] = _planted(contacts[foot], s.action_frame(np.asarray(t)[rows]))
+    return mask
 
 
 def _clip_skate(armature, s, frames_count, fps):
@@ -242,8 +273,7 @@ def quality_report(context, problem, segments, planned):
         scene.frame_set(current)
     deviation = float(np.max(np.hypot(origin[:, 0] - px, origin[:, 1] - py)))
 
-    index = np.searchsorted([s.start_time for s in segments], t + 1e-9, side="right") - 1
-    index = np.clip(index, 0, len(segments) - 1)
+    index = playing_segments(segments, t)
     obstacles = ObstacleSet(problem.obstacles)
     clearance = math.inf
     for i, obstacle in enumerate(obstacles.obstacles):

@@ -172,7 +172,8 @@ class MOTION_PLANNER_PT_settings(_MotionPlannerPanel, bpy.types.Panel):
         settings = context.scene.motion_planner
         layout = self.layout
         layout.use_property_split = True
-        for name in ("weight", "time_limit", "max_expansions", "time_weight", "horizon", "crossfade_frames"):
+        for name in ("weight", "time_limit", "max_expansions", "time_weight", "horizon", "crossfade_frames",
+                     "lock_feet"):
             layout.prop(settings, name)
         layout.operator("motion_planner.export_problem", icon='FILE_TEXT')
 

@@ -76,7 +76,8 @@ def test_plan_bake_report_on_the_demo_character_with_a_moving_obstacle(demo_scen
     assert report["strips"] == len(plan["segments"])
     assert report["plan_deviation_max_m"] < 0.001
     assert report["min_clearance_m"] >= -0.01
-    assert 0.0 <= report["foot_skate_ratio"] <= 1.0 and len(report["per_strip"]) == report["strips"]
+    assert len(report["per_strip"]) == report["strips"]
+    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
     scene = bpy.context.scene
     fps = scene.render.fps / scene.render.fps_base
     assert scene.frame_end == math.ceil(scene.frame_start + plan["duration"] * fps - 1e-6)
@@ -89,6 +90,20 @@ def test_plan_bake_report_on_the_demo_character_with_a_moving_obstacle(demo_scen
         if hasattr(strip, "action_slot"):
             assert strip.action_slot is not None
         assert strip.action.name.endswith("_inplace")
+
+
+def test_foot_locking_holds_planted_feet(demo_scene):
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    settings.lock_feet = False
+    _, loose = plan_and_bake(bpy)
+    settings.lock_feet = True
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    locked = json.loads(settings.last_report)
+    assert locked["foot_skate_ratio"] < loose["foot_skate_ratio"]
+    assert locked["plan_deviation_max_m"] < 0.001
+    tracks = [t.name for t in settings.character.animation_data.nla_tracks]
+    assert "MP Bake Feet" in tracks
 
 
 def test_rebake_replaces_only_the_bake_and_clear_removes_it(demo_scene):
@@ -227,7 +242,5 @@ def test_cmu_subject_9_run_and_walk_on_one_armature(blender, tmp_path):
     assert check_plan(problem, plan) == []
     assert report["plan_deviation_max_m"] < 0.001
     assert report["min_clearance_m"] >= -0.01
-    # Turning (spread turns pivot the root under a planted foot) and crossfades between different clips
-    # add skate; the product's target of +0.02 needs foot locking in the bake, which is not built yet.
-    assert report["clip_skate_ratio"] < 0.25
-    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.25
+    # with foot locking the bake adds little to the take's own skate (turns and crossfades would)
+    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
