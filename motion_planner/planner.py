@@ -69,6 +69,17 @@ def _rate_order(speeds):
     return sorted(speeds, key=lambda rate: (abs(math.log(rate)), rate))
 
 
+def _useful_rates(speeds, dynamic, time_weight):
+    """The playback rates worth trying. Where nothing moves, rates of one clip and turn end in the same
+    pose and only time differs, so one rate dominates the others: the fastest when time costs, else the
+    clip's own (all cost the same). Where obstacles move, timing matters and every rate is tried."""
+    if dynamic:
+        return _rate_order(speeds)
+    if time_weight > 0:
+        return [max(speeds)]
+    return _rate_order(speeds)[:1]
+
+
 class ChildTable:
     """Every child of a state in one motion, as padded arrays, so one expansion is a few array operations.
 
@@ -76,7 +87,7 @@ class ChildTable:
     with their last sample, which changes no collision result.
     """
 
-    def __init__(self, successors, prims, motions, static, moving, time_weight):
+    def __init__(self, successors, prims, motions, static, moving, time_weight, dynamic):
         rows = [(b, cost, j) for b, cost in successors for j in range(len(prims[b].turns))]
         self.count = len(rows)
         if not rows:
@@ -100,7 +111,8 @@ class ChildTable:
         self.jump_static = static.height[None, :] <= clearance[:, None]
         self.jump_moving = moving.height[None, :] <= clearance[:, None]
 
-        variants = [(r, rate) for r, (b, _, _) in enumerate(rows) for rate in _rate_order(motions[b].speeds)]
+        variants = [(r, rate) for r, (b, _, _) in enumerate(rows) for rate in _useful_rates(motions[b].speeds, dynamic,
+                                                                                              time_weight)]
         self.var_row = np.array([r for r, _ in variants])
         self.var_rate = np.array([rate for _, rate in variants])
         self.var_duration = np.array([motions[rows[r][0]].duration / rate for r, rate in variants])
@@ -136,7 +148,7 @@ class Planner:
         else:
             self.successors[-1] = self.successors[self.names.index(p.start_motion)]
         self.start_motion = -1 if p.start_motion is None else self.names.index(p.start_motion)
-        self.tables = {a: ChildTable(children, prims, p.motions, self.static, self.moving, s.time_weight)
+        self.tables = {a: ChildTable(children, prims, p.motions, self.static, self.moving, s.time_weight, self.dynamic)
                        for a, children in self.successors.items()}
 
         self._check_start_and_goal()
