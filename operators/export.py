@@ -18,13 +18,83 @@ class ExportError(ValueError):
     pass
 
 
+def root_bone_of(armature, settings):
+    """The parentless bone above the motions' root bone (the hips), where the armature has one."""
+    names = {m.root_bone for m in settings.motions if m.root_bone}
+    for name in names:
+        bone = armature.data.bones.get(name)
+        while bone is not None and bone.parent is not None:
+            bone = bone.parent
+        if bone is not None and bone.name not in names:
+            return bone
+    return None
+
+
+def _move_root_motion_to_bone(armature, action, bone, frames):
+    """Key the object's motion on ``bone`` instead, relative to the object's pose at the first frame."""
+    import numpy as np
+    from mathutils import Matrix
+
+    from . import clip_data
+    bag = clip_data.channelbag(action, clip_data.object_slot(action))
+    curves = {(fc.data_path, fc.array_index): fc for fc in bag.fcurves}
+    transform = ("location", "rotation_euler", "rotation_quaternion", "scale")
+    mode = armature.rotation_mode
+
+    def object_matrix(frame):
+        loc = [curves[("location", i)].evaluate(frame) if ("location", i) in curves else armature.location[i]
+               for i in range(3)]
+        if mode == 'QUATERNION':
+            from mathutils import Quaternion
+            rot = Quaternion([curves[("rotation_quaternion", i)].evaluate(frame) for i in range(4)]).to_matrix()
+        else:
+            from mathutils import Euler
+            rot = Euler([curves[("rotation_euler", i)].evaluate(frame) if ("rotation_euler", i) in curves
+                         else armature.rotation_euler[i] for i in range(3)], mode).to_matrix()
+        scl = [curves[("scale", i)].evaluate(frame) if ("scale", i) in curves else armature.scale[i] for i in range(3)]
+        return Matrix.LocRotScale(loc, rot, scl)
+
+    start = object_matrix(frames[0])
+    rest = bone.matrix_local
+    pose_bone = armature.pose.bones[bone.name]
+    locations, rotations, previous = [], [], None
+    for frame in frames:
+        basis = rest.inverted() @ start.inverted() @ object_matrix(frame) @ rest
+        loc, quat, _ = basis.decompose()
+        locations.append(tuple(loc))
+        if pose_bone.rotation_mode == 'QUATERNION':
+            if previous is not None and previous.dot(quat) < 0:
+                quat.negate()
+            previous = quat
+            rotations.append(tuple(quat))
+        else:
+            euler = quat.to_euler(pose_bone.rotation_mode, previous) if previous else quat.to_euler(
+                pose_bone.rotation_mode)
+            previous = euler
+            rotations.append(tuple(euler))
+    start_values = {key: fc.evaluate(frames[0]) for key, fc in curves.items() if key[0] in transform}
+    for key, fcurve in curves.items():
+        if key[0] in transform:
+            clip_data.write_curve(bag, key[0], key[1], [frames[0], frames[-1]], [start_values[key]] * 2)
+    path = f'pose.bones["{bone.name}"]'
+    prop = "rotation_quaternion" if pose_bone.rotation_mode == 'QUATERNION' else "rotation_euler"
+    for name, values in (("location", locations), (prop, rotations)):
+        values = np.asarray(values)
+        for index in range(values.shape[1]):
+            clip_data.write_curve(bag, f"{path}.{name}", index, frames, values[:, index], bone.name)
+
+
 def _baked(armature):
     animation = armature.animation_data
     return animation is not None and any(t.name == ROOT_TRACK for t in animation.nla_tracks)
 
 
-def export_character(context, filepath, file_format):
-    """Write the baked result; raises ExportError with what to change."""
+def export_character(context, filepath, file_format, root_motion='OBJECT'):
+    """Write the baked result; raises ExportError with what to change.
+
+    ``root_motion``: 'OBJECT' keys it on the armature object; 'BONE' on the root bone above the hips
+    (Unreal-style root motion), the object then standing still at its start pose.
+    """
     scene = context.scene
     armature = scene.motion_planner.character
     if armature is None:
@@ -33,6 +103,12 @@ def export_character(context, filepath, file_format):
         raise ExportError("nothing is baked yet: press Bake to Timeline first")
     if not filepath:
         raise ExportError("choose a file to export to")
+    root = None
+    if root_motion == 'BONE':
+        root = root_bone_of(armature, scene.motion_planner)
+        if root is None:
+            raise ExportError(f"\"{armature.name}\" has no root bone above the hips to carry the root motion; "
+                              "export it on the object instead")
     path = bpy.path.abspath(filepath)
     directory = os.path.dirname(path) or "."
     if not os.path.isdir(directory):
@@ -50,6 +126,8 @@ def export_character(context, filepath, file_format):
         flat = anim_utils.bake_action(armature, action=None, frames=range(scene.frame_start, scene.frame_end + 1),
                                       bake_options=options)
         flat.name = f"{BAKE_PREFIX} {armature.name}"
+        if root is not None:
+            _move_root_motion_to_bone(armature, flat, root, list(range(scene.frame_start, scene.frame_end + 1)))
         for track in animation.nla_tracks:
             track.mute = True
         for obj in selected:
@@ -92,6 +170,9 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
     filepath: StringProperty(subtype='FILE_PATH', default="")
     format: EnumProperty(name="Format", items=(('GLTF', "glTF Binary", "A .glb file"),
                                                ('FBX', "FBX", "An .fbx file")), default='GLTF')
+    root_motion: EnumProperty(name="Root Motion", default='OBJECT', items=(
+        ('OBJECT', "On the Object", "The armature object carries the root motion"),
+        ('BONE', "On the Root Bone", "The root bone above the hips carries it (Unreal-style root motion)")))
 
     @classmethod
     def poll(cls, context):
@@ -106,7 +187,7 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            path = export_character(context, self.filepath, self.format)
+            path = export_character(context, self.filepath, self.format, self.root_motion)
         except ExportError as error:
             self.report({'ERROR'}, f"Cannot export: {error}")
             return {'CANCELLED'}

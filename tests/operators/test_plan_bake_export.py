@@ -244,3 +244,41 @@ def test_cmu_subject_9_run_and_walk_on_one_armature(blender, tmp_path):
     assert report["min_clearance_m"] >= -0.01
     # with foot locking the bake adds little to the take's own skate (turns and crossfades would)
     assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
+
+
+def test_root_motion_on_a_root_bone_for_game_engines(demo_scene, tmp_path):
+    bpy = demo_scene
+    scene = bpy.context.scene
+    armature = scene.motion_planner.character
+    plan_and_bake(bpy)
+    with pytest.raises(RuntimeError, match="no root bone above the hips"):
+        bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.glb"), root_motion='BONE')
+    # Give the rig a root bone above the hips, as Unreal-style skeletons have (at rest it changes nothing).
+    bpy.context.view_layer.objects.active = armature
+    bpy.ops.object.mode_set(mode='EDIT')
+    root = armature.data.edit_bones.new("root")
+    root.head, root.tail = (0.0, 0.0, 0.0), (0.0, 0.3, 0.0)
+    armature.data.edit_bones["hips"].parent = root
+    bpy.ops.object.mode_set(mode='OBJECT')
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    frames = list(range(scene.frame_start, scene.frame_end + 1, 9))
+    baked = []
+    for frame in frames:
+        scene.frame_set(frame)
+        baked.append(tuple(armature.matrix_world @ armature.pose.bones["hips"].head))
+    path = tmp_path / "rooted.glb"
+    assert bpy.ops.motion_planner.export(filepath=str(path), format='GLTF', root_motion='BONE') == {'FINISHED'}
+    imported = _reimport(bpy, path, 'GLTF')
+    names = [b.name for b in imported.pose.bones]
+    hips = next(n for n in names if n.endswith("hips"))
+    root_name = next(n for n in names if n.endswith("root"))
+    start = None
+    for frame, expected in zip(frames, baked):
+        scene.frame_set(frame)
+        start = start or tuple(imported.matrix_world.translation)
+        assert tuple(imported.matrix_world.translation) == pytest.approx(start, abs=1e-4), "the object stays put"
+        got = imported.matrix_world @ imported.pose.bones[hips].head
+        assert np.allclose(tuple(got), expected, atol=0.01), (frame, tuple(got), expected)
+    scene.frame_set(frames[-1])
+    moved = imported.matrix_world @ imported.pose.bones[root_name].head
+    assert math.hypot(moved.x - start[0], moved.y - start[1]) > 1.0, "the root bone carries the motion"
