@@ -10,6 +10,7 @@ import re
 import bpy
 import numpy as np
 from bpy_extras import anim_utils
+from mathutils import Matrix
 
 from ..motion_planner import skeleton
 
@@ -129,3 +130,38 @@ def write_curve(bag, data_path, index, frames, values, group=None):
                        * len(frames))
     fcurve.update()
     return fcurve
+
+
+def write_bone_keys(bag, pose_bone, frames, bases, location=True, scale=False):
+    """Key a pose bone from basis matrices (one per frame), in the bone's own rotation mode, keeping
+    quaternion signs and Euler angles continuous from frame to frame."""
+    mode = pose_bone.rotation_mode
+    locations, rotations, scales, previous = [], [], [], None
+    for basis in bases:
+        loc, quat, scl = Matrix(np.asarray(basis).tolist()).decompose()
+        locations.append(tuple(loc))
+        scales.append(tuple(scl))
+        if mode in {'QUATERNION', 'AXIS_ANGLE'}:
+            if previous is not None and previous.dot(quat) < 0:
+                quat.negate()
+            previous = quat
+            if mode == 'QUATERNION':
+                rotations.append(tuple(quat))
+            else:
+                axis, angle = quat.to_axis_angle()
+                rotations.append((angle, *axis))
+        else:
+            euler = quat.to_euler(mode, previous) if previous is not None else quat.to_euler(mode)
+            previous = euler
+            rotations.append(tuple(euler))
+    prop = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(mode, "rotation_euler")
+    channels = [(prop, rotations)]
+    if location:
+        channels.append(("location", locations))
+    if scale:
+        channels.append(("scale", scales))
+    path = f'pose.bones["{pose_bone.name}"]'
+    for name, values in channels:
+        values = np.asarray(values)
+        for index in range(values.shape[1]):
+            write_curve(bag, f"{path}.{name}", index, frames, values[:, index], pose_bone.name)

@@ -7,7 +7,7 @@ as a user's mocap, so the demo exercises the real path.
 
 import bpy
 import numpy as np
-from mathutils import Matrix, Vector
+from mathutils import Vector
 
 from ..motion_planner import clips
 from . import clip_data, demo_rig
@@ -87,26 +87,12 @@ def _write_action(armature, name, times, frames):
     keys = first + np.round(np.asarray(times) * demo_rig.FPS)
     for bone in armature.data.bones:
         parent = bone.parent.name if bone.parent else None
-        locations, rotations = [], []
-        previous = None
-        for pose in frames:
-            if parent is None:
-                basis = np.linalg.inv(rest[bone.name]) @ pose[bone.name]
-            else:
-                carried = pose[parent] @ np.linalg.inv(rest[parent]) @ rest[bone.name]
-                basis = np.linalg.inv(carried) @ pose[bone.name]
-            t, q, _ = Matrix(basis.tolist()).decompose()
-            if previous is not None and previous.dot(q) < 0:
-                q.negate()
-            previous = q
-            locations.append(tuple(t))
-            rotations.append(tuple(q))
-        path = f'pose.bones["{bone.name}"]'
         if parent is None:
-            for i in range(3):
-                clip_data.write_curve(bag, f"{path}.location", i, keys, np.array(locations)[:, i], bone.name)
-        for i in range(4):
-            clip_data.write_curve(bag, f"{path}.rotation_quaternion", i, keys, np.array(rotations)[:, i], bone.name)
+            bases = [np.linalg.inv(rest[bone.name]) @ pose[bone.name] for pose in frames]
+        else:
+            offset = np.linalg.inv(rest[parent]) @ rest[bone.name]
+            bases = [np.linalg.inv(pose[parent] @ offset) @ pose[bone.name] for pose in frames]
+        clip_data.write_bone_keys(bag, armature.pose.bones[bone.name], keys, bases, location=parent is None)
     action.use_fake_user = True
     return action, first
 

@@ -8,9 +8,11 @@ one clip, and glTF's NLA-track export loses strip placement. The scene is restor
 import os
 
 import bpy
+import numpy as np
 from bpy.props import EnumProperty, StringProperty
 from bpy_extras import anim_utils
 
+from . import clip_data
 from .bake import BAKE_PREFIX, ROOT_TRACK
 
 
@@ -30,58 +32,26 @@ def root_bone_of(armature, settings):
     return None
 
 
-def _move_root_motion_to_bone(armature, action, bone, frames):
+def _move_root_motion_to_bone(context, armature, action, bone, frames):
     """Key the object's motion on ``bone`` instead, relative to the object's pose at the first frame."""
-    import numpy as np
-    from mathutils import Matrix
-
-    from . import clip_data
-    bag = clip_data.channelbag(action, clip_data.object_slot(action))
-    curves = {(fc.data_path, fc.array_index): fc for fc in bag.fcurves}
-    transform = ("location", "rotation_euler", "rotation_quaternion", "scale")
-    mode = armature.rotation_mode
-
-    def object_matrix(frame):
-        loc = [curves[("location", i)].evaluate(frame) if ("location", i) in curves else armature.location[i]
-               for i in range(3)]
-        if mode == 'QUATERNION':
-            from mathutils import Quaternion
-            rot = Quaternion([curves[("rotation_quaternion", i)].evaluate(frame) for i in range(4)]).to_matrix()
-        else:
-            from mathutils import Euler
-            rot = Euler([curves[("rotation_euler", i)].evaluate(frame) if ("rotation_euler", i) in curves
-                         else armature.rotation_euler[i] for i in range(3)], mode).to_matrix()
-        scl = [curves[("scale", i)].evaluate(frame) if ("scale", i) in curves else armature.scale[i] for i in range(3)]
-        return Matrix.LocRotScale(loc, rot, scl)
-
-    start = object_matrix(frames[0])
+    scene = context.scene
+    current = scene.frame_current
+    try:
+        poses = []
+        for frame in frames:
+            scene.frame_set(frame)
+            poses.append(armature.matrix_basis.copy())
+    finally:
+        scene.frame_set(current)
     rest = bone.matrix_local
-    pose_bone = armature.pose.bones[bone.name]
-    locations, rotations, previous = [], [], None
-    for frame in frames:
-        basis = rest.inverted() @ start.inverted() @ object_matrix(frame) @ rest
-        loc, quat, _ = basis.decompose()
-        locations.append(tuple(loc))
-        if pose_bone.rotation_mode == 'QUATERNION':
-            if previous is not None and previous.dot(quat) < 0:
-                quat.negate()
-            previous = quat
-            rotations.append(tuple(quat))
-        else:
-            euler = quat.to_euler(pose_bone.rotation_mode, previous) if previous else quat.to_euler(
-                pose_bone.rotation_mode)
-            previous = euler
-            rotations.append(tuple(euler))
-    start_values = {key: fc.evaluate(frames[0]) for key, fc in curves.items() if key[0] in transform}
-    for key, fcurve in curves.items():
-        if key[0] in transform:
-            clip_data.write_curve(bag, key[0], key[1], [frames[0], frames[-1]], [start_values[key]] * 2)
-    path = f'pose.bones["{bone.name}"]'
-    prop = "rotation_quaternion" if pose_bone.rotation_mode == 'QUATERNION' else "rotation_euler"
-    for name, values in (("location", locations), (prop, rotations)):
-        values = np.asarray(values)
-        for index in range(values.shape[1]):
-            clip_data.write_curve(bag, f"{path}.{name}", index, frames, values[:, index], bone.name)
+    start = poses[0].inverted()
+    bases = [np.array(rest.inverted() @ start @ pose @ rest) for pose in poses]
+    bag = clip_data.channelbag(action, clip_data.object_slot(action))
+    for fcurve in bag.fcurves:  # the object stands still at its start pose
+        if fcurve.data_path in ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale"):
+            value = fcurve.evaluate(frames[0])
+            clip_data.write_curve(bag, fcurve.data_path, fcurve.array_index, [frames[0], frames[-1]], [value] * 2)
+    clip_data.write_bone_keys(bag, armature.pose.bones[bone.name], frames, bases)
 
 
 def _baked(armature):
@@ -127,7 +97,8 @@ def export_character(context, filepath, file_format, root_motion='OBJECT'):
                                       bake_options=options)
         flat.name = f"{BAKE_PREFIX} {armature.name}"
         if root is not None:
-            _move_root_motion_to_bone(armature, flat, root, list(range(scene.frame_start, scene.frame_end + 1)))
+            _move_root_motion_to_bone(context, armature, flat, root,
+                                      list(range(scene.frame_start, scene.frame_end + 1)))
         for track in animation.nla_tracks:
             track.mute = True
         for obj in selected:

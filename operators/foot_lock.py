@@ -11,7 +11,6 @@ import math
 
 import bpy
 import numpy as np
-from mathutils import Matrix
 
 from . import clip_data
 
@@ -131,36 +130,15 @@ def lock_feet(context, armature, frames, planted, action_name, track_name):
     bag = clip_data.ensure_channelbag(action, slot)
     for name in (n for n in bones if any(n in chain[:3] for chain in chains.values())):
         bone = armature.data.bones[name]
-        pose_bone = armature.pose.bones[name]
         rest = np.array(bone.matrix_local)
-        parent = bone.parent.name if bone.parent else None
-        locations, rotations, previous = [], [], None
-        for f in range(len(frames)):
-            carried = rest if parent is None else (
-                new_pose[parent][f] if parent in new_pose else pose[parent][f]) @ np.linalg.inv(
-                np.array(bone.parent.matrix_local)) @ rest
-            basis = Matrix((np.linalg.inv(carried) @ new_pose[name][f]).tolist())
-            loc, quat, _ = basis.decompose()
-            locations.append(tuple(loc))
-            if pose_bone.rotation_mode == 'QUATERNION':
-                if previous is not None and previous.dot(quat) < 0:
-                    quat.negate()
-                previous = quat
-                rotations.append(tuple(quat))
-            else:
-                order = pose_bone.rotation_mode if pose_bone.rotation_mode != 'AXIS_ANGLE' else 'XYZ'
-                euler = quat.to_euler(order, previous) if previous is not None else quat.to_euler(order)
-                previous = euler
-                rotations.append(tuple(euler))
-        path = f'pose.bones["{name}"]'
-        prop = "rotation_quaternion" if pose_bone.rotation_mode == 'QUATERNION' else "rotation_euler"
-        rotations = np.asarray(rotations)
-        for index in range(rotations.shape[1]):
-            clip_data.write_curve(bag, f"{path}.{prop}", index, frames, rotations[:, index], name)
-        if not bone.use_connect:
-            locations = np.asarray(locations)
-            for index in range(3):
-                clip_data.write_curve(bag, f"{path}.location", index, frames, locations[:, index], name)
+        if bone.parent is None:
+            carried = np.repeat(rest[None], len(frames), axis=0)
+        else:
+            parent = bone.parent.name
+            parent_pose = new_pose[parent] if parent in new_pose else pose[parent]
+            carried = parent_pose @ (np.linalg.inv(np.array(bone.parent.matrix_local)) @ rest)
+        bases = np.linalg.inv(carried) @ new_pose[name]
+        clip_data.write_bone_keys(bag, armature.pose.bones[name], frames, bases, location=not bone.use_connect)
 
     track = armature.animation_data.nla_tracks.new()
     track.name = track_name

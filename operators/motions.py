@@ -104,39 +104,12 @@ def _object_matrices(armature, x, y, heading, axis):
 def _write_root_channels(action, armature, bone_name, frames, root_space):
     """Key the root bone of the in-place copy so that its armature-space matrices are ``root_space``."""
     bone = armature.data.bones[bone_name]
-    pose_bone = armature.pose.bones[bone_name]
     parent_space = Matrix.Identity(4)
     if bone.parent is not None:  # static by construction: the root bone is the top-most that moves
         parent_space = armature.pose.bones[bone.parent.name].matrix @ bone.parent.matrix_local.inverted()
-    to_basis = (parent_space @ bone.matrix_local).inverted()
-    mode = pose_bone.rotation_mode
-    slot = clip_data.object_slot(action)
-    bag = clip_data.ensure_channelbag(action, slot)
-    path = f'pose.bones["{bone_name}"]'
-    loc, rot, scl = [], [], []
-    previous = None
-    for m in root_space:
-        basis = to_basis @ Matrix(m.tolist())
-        t, q, s = basis.decompose()
-        loc.append(tuple(t))
-        scl.append(tuple(s))
-        if mode == 'QUATERNION':
-            if previous is not None and previous.dot(q) < 0:
-                q.negate()
-            rot.append(tuple(q))
-            previous = q
-        else:
-            order = mode if mode != 'AXIS_ANGLE' else 'XYZ'
-            e = q.to_euler(order, previous) if previous is not None else q.to_euler(order)
-            rot.append(tuple(e))
-            previous = e
-    prop = "rotation_quaternion" if mode == 'QUATERNION' else "rotation_euler"
-    if mode == 'AXIS_ANGLE':
-        pose_bone.rotation_mode = 'XYZ'  # cannot happen for imported mocap; keep the copy consistent
-    for name, values in (("location", loc), (prop, rot), ("scale", scl)):
-        values = np.asarray(values)
-        for index in range(values.shape[1]):
-            clip_data.write_curve(bag, f"{path}.{name}", index, frames, values[:, index], group=bone_name)
+    to_basis = np.array((parent_space @ bone.matrix_local).inverted())
+    bag = clip_data.ensure_channelbag(action, clip_data.object_slot(action))
+    clip_data.write_bone_keys(bag, armature.pose.bones[bone_name], frames, to_basis[None] @ root_space, scale=True)
 
 
 def _unique_name(existing, base):

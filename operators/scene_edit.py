@@ -30,12 +30,8 @@ def _box_mesh(name, size_x, size_y, height):
     return mesh
 
 
-class MOTION_PLANNER_OT_add_goal(bpy.types.Operator):
-    """Add an empty at the 3D cursor and make it the planning goal"""
-
-    bl_idname = "motion_planner.add_goal"
-    bl_label = "Add Goal"
-    bl_options = {'REGISTER', 'UNDO'}
+class _AddAtCursor:
+    """Adding objects needs a scene in Object Mode."""
 
     @classmethod
     def poll(cls, context):
@@ -46,6 +42,15 @@ class MOTION_PLANNER_OT_add_goal(bpy.types.Operator):
             cls.poll_message_set("Switch to Object Mode first")
             return False
         return True
+
+
+class MOTION_PLANNER_OT_add_goal(_AddAtCursor, bpy.types.Operator):
+    """Add an empty at the 3D cursor and make it the planning goal"""
+
+    bl_idname = "motion_planner.add_goal"
+    bl_label = "Add Goal"
+    bl_options = {'REGISTER', 'UNDO'}
+
 
     def execute(self, context):
         goal = bpy.data.objects.new("Goal", None)
@@ -59,7 +64,7 @@ class MOTION_PLANNER_OT_add_goal(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class MOTION_PLANNER_OT_add_obstacle(bpy.types.Operator):
+class MOTION_PLANNER_OT_add_obstacle(_AddAtCursor, bpy.types.Operator):
     """Add a box obstacle at the 3D cursor to the obstacles collection (made if missing)"""
 
     bl_idname = "motion_planner.add_obstacle"
@@ -70,15 +75,6 @@ class MOTION_PLANNER_OT_add_obstacle(bpy.types.Operator):
     size_y: FloatProperty(name="Depth", default=1.0, min=0.01, unit='LENGTH')
     height: FloatProperty(name="Height", default=1.0, min=0.01, unit='LENGTH')
 
-    @classmethod
-    def poll(cls, context):
-        if context.scene is None:
-            cls.poll_message_set("No active scene")
-            return False
-        if context.mode != 'OBJECT':
-            cls.poll_message_set("Switch to Object Mode first")
-            return False
-        return True
 
     def execute(self, context):
         collection = _obstacle_collection(context)
