@@ -233,14 +233,14 @@ def planted_mask(segments, index, t, foot):
     return mask
 
 
-def _clip_skate(armature, s, frames_count, fps):
+def _clip_skate(armature, s, frames_count, fps, scale):
     """Skate of the take itself played at the segment's rate: (skating pairs, planted pairs)."""
     t = s.start_time + np.arange(frames_count + 1) / fps
     action_frames = s.action_frame(t)
     names, _, _, pose = clip_data.armature_pose(armature, s.item.action, action_frames)
     skating = planted = 0
     for foot, intervals in _foot_contacts(s.item).items():
-        position = pose[names.index(foot)][:, :3, 3]
+        position = pose[names.index(foot)][:, :3, 3] * scale
         speed = np.hypot(*np.diff(position[:, :2], axis=0).T) * fps
         mask = _planted(intervals, action_frames[:-1])
         planted += int(mask.sum())
@@ -301,7 +301,7 @@ def quality_report(context, problem, segments, planned):
             mask = _planted(contacts[foot], s.action_frame(t[rows]))
             planted += int(mask.sum())
             skating += int((mask & (speed > SKATE_SPEED)).sum())
-        clip_skating, clip_planted = _clip_skate(armature, s, len(rows), fps)
+        clip_skating, clip_planted = _clip_skate(armature, s, len(rows), fps, scale)
         total_skate, total_planted = total_skate + skating, total_planted + planted
         clip_total_skate, clip_total_planted = clip_total_skate + clip_skating, clip_total_planted + clip_planted
         per_strip.append({"motion": s.item.name, "start_frame": s.start, "frames": len(rows),

@@ -42,6 +42,11 @@ def scene_fps(scene):
     return scene.render.fps / scene.render.fps_base
 
 
+def unit_scale(scene):
+    """Metres per Blender unit in this scene."""
+    return scene.unit_settings.scale_length if scene.unit_settings.system != 'NONE' else 1.0
+
+
 def _side(name):
     lower = name.lower()
     if "left" in lower or re.match(r"^l[A-Z_.]", name) or re.search(r"[._ ]l$", lower) or lower.startswith("l_"):
@@ -90,9 +95,10 @@ def _skips_leading_pose(joints):
     return steps[0] > 5.0 * max(steps[1], steps[2], 1e-4) and steps[0] > 0.01
 
 
-def _object_matrices(armature, x, y, heading, axis):
-    """Where the character object stands at each frame when it follows the root track."""
+def _object_matrices(armature, x, y, heading, axis, unit):
+    """Where the character object stands at each frame when it follows the root track (in metres)."""
     location, rotation, scale = armature.matrix_world.decompose()
+    location = location * unit
     yaw0 = forward_yaw(axis)
     out = np.empty((len(x), 4, 4))
     for i in range(len(x)):
@@ -150,6 +156,8 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     frames = np.arange(first, last + 1, dtype=float)
     names, parents, rest, pose = clip_data.armature_pose(armature, action, frames)
     world = np.asarray(armature.matrix_world)[None, None] @ pose
+    unit = unit_scale(scene)
+    world[..., :3, 3] *= unit  # the analysis works in metres
     joints = np.transpose(world[:, :, :3, 3], (1, 0, 2))
     if not (frame_start or frame_end) and _skips_leading_pose(joints):
         frames, world, joints = frames[1:], world[:, 1:], joints[1:]
@@ -173,8 +181,9 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     inplace = action.copy()
     inplace.name = _unique_name(bpy.data.actions.keys(), f"{action.name}_inplace")
     inplace.use_fake_user = True
-    objects = _object_matrices(armature, clip.x, clip.y, clip.heading, settings.forward_axis)
+    objects = _object_matrices(armature, clip.x, clip.y, clip.heading, settings.forward_axis, unit)
     root_space = clips.inplace_root_matrices(samples, clip, objects)
+    root_space[:, :3, 3] /= unit  # back to the scene's units
     _write_root_channels(inplace, armature, root_bone, frames, root_space)
 
     item = settings.motions.add()
@@ -193,6 +202,7 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     root = clip.root_samples(fps)
     root["start_position"] = [float(clip.x[clip.start]), float(clip.y[clip.start])]
     root["start_heading"] = float(clip.heading[clip.start])
+    root["unit_scale"] = unit  # lengths above are metres at this unit scale
     item.root_json = json.dumps(root)
     item.contacts_json = json.dumps({foot: [[float(frames[a]), float(frames[b - 1])]
                                             for a, b in clips._runs(mask)] for foot, mask in clip.contacts.items()})

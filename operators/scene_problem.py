@@ -13,15 +13,11 @@ import numpy as np
 from mathutils import Vector
 
 from ..motion_planner.problem import PROBLEM_FORMAT
-from .motions import FORWARD_VECTORS, forward_yaw, scene_fps
+from .motions import FORWARD_VECTORS, forward_yaw, scene_fps, unit_scale
 
 
 class SceneError(ValueError):
     """The scene cannot be planned as it is; the message says what to change."""
-
-
-def unit_scale(scene):
-    return scene.unit_settings.scale_length if scene.unit_settings.system != 'NONE' else 1.0
 
 
 def heading_of(matrix, axis):
@@ -52,7 +48,7 @@ def parse_speeds(text, name):
     return speeds
 
 
-def motion_entry(item):
+def motion_entry(item, scale):
     if item.action is None:
         raise SceneError(f"motion \"{item.name}\" has no action: register it again with Add Motion")
     if item.inplace_action is None or not item.root_json:
@@ -63,13 +59,16 @@ def motion_entry(item):
     if item.turn_max < item.turn_min:
         raise SceneError(f"motion \"{item.name}\": Turn Max is below Turn Min")
     # the duration is the last root time (a FloatProperty is single precision)
+    # prepared in metres at the unit scale of the day; the clip's length in scene units is what it is
+    factor = scale / root.get("unit_scale", 1.0)
     entry = {"name": item.name, "duration": root["times"][-1], "cost": item.cost,
-             "root": {key: root[key] for key in ("times", "forward", "left", "turn")},
+             "root": {"times": root["times"], "forward": [v * factor for v in root["forward"]],
+                      "left": [v * factor for v in root["left"]], "turn": root["turn"]},
              "speeds": parse_speeds(item.speeds, item.name),
              "turns": [item.turn_min, item.turn_max, item.turn_step], "turn_mode": item.turn_mode.lower()}
     if item.airborne_end > item.airborne_start:
         entry["airborne"] = [item.airborne_start, item.airborne_end]
-        entry["clearance"] = item.clearance
+        entry["clearance"] = item.clearance * factor
     return entry
 
 
@@ -242,7 +241,7 @@ def build_problem(context):
     if not len(settings.motions):
         raise SceneError("the motion library is empty: add motions (or the demo character) first")
     matrix, heading = character_start(context, settings)
-    motions = [motion_entry(item) for item in settings.motions]
+    motions = [motion_entry(item, scale) for item in settings.motions]
     names = {m["name"] for m in motions}
     transitions = []
     for edge in settings.transitions:

@@ -282,3 +282,22 @@ def test_root_motion_on_a_root_bone_for_game_engines(demo_scene, tmp_path):
     scene.frame_set(frames[-1])
     moved = imported.matrix_world @ imported.pose.bones[root_name].head
     assert math.hypot(moved.x - start[0], moved.y - start[1]) > 1.0, "the root bone carries the motion"
+
+
+def test_scene_unit_scale_is_honoured(demo_scene, tmp_path):
+    """With 1 Blender unit = 2 m the problem is in metres and the bake lands back in scene units."""
+    bpy = demo_scene
+    scene = bpy.context.scene
+    scene.unit_settings.system = 'METRIC'
+    scene.unit_settings.scale_length = 2.0
+    problem = problem_of(bpy, tmp_path)
+    assert problem.goal_position == pytest.approx((18.0, 6.0))
+    assert problem.radius == pytest.approx(0.6)
+    walk = next(m for m in problem.motions if m.name == "walk")
+    assert walk.root.forward[-1] == pytest.approx(2.6, rel=0.01)
+    plan, report = plan_and_bake(bpy)
+    assert check_plan(problem, plan) == []
+    assert report["plan_deviation_max_m"] < 0.001 and report["min_clearance_m"] >= -0.01
+    scene.frame_set(scene.frame_end)
+    end = scene.motion_planner.character.matrix_world.translation
+    assert (end.x * 2.0, end.y * 2.0) == pytest.approx(tuple(plan["end"]["position"]), abs=0.002)
