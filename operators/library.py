@@ -71,8 +71,7 @@ class MOTION_PLANNER_OT_add_transition(bpy.types.Operator):
     def execute(self, context):
         settings = context.scene.motion_planner
         edge = settings.transitions.add()
-        if len(settings.motions):
-            edge.source = edge.target = settings.motions[max(0, settings.active_motion_index)].name
+        edge.source = edge.target = settings.motions[max(0, settings.active_motion_index)].name
         settings.active_transition_index = len(settings.transitions) - 1
         return {'FINISHED'}
 

@@ -26,3 +26,10 @@ def bone_heads(bpy, armature, frames):
         world = np.array(armature.matrix_world)
         out.append([(world @ np.r_[np.array(pb.head), 1.0])[:3] for pb in armature.pose.bones])
     return np.array(out)
+
+
+def play(armature, action):
+    """Make ``action`` the armature's active action, in its slot."""
+    armature.animation_data_create().action = action
+    if hasattr(armature.animation_data, "action_slot"):
+        armature.animation_data.action_slot = action.slots[0]

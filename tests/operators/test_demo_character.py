@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from mocap import bone_heads
+from mocap import bone_heads, play
 
 pytestmark = pytest.mark.blender
 
@@ -69,9 +69,7 @@ def test_planted_feet_stay_planted_while_the_root_moves(demo, name):
     bpy, settings = demo
     item = motion(settings, name)
     armature = settings.character
-    armature.animation_data_create().action = item.action
-    if hasattr(armature.animation_data, "action_slot"):
-        armature.animation_data.action_slot = item.action.slots[0]
+    play(armature, item.action)
     contacts = json.loads(item.contacts_json)
     frames = np.arange(item.frame_start, item.frame_end + 1)
     heads = bone_heads(bpy, armature, frames)
@@ -94,9 +92,7 @@ def test_loops_join_without_a_pop(demo, name):
     bpy, settings = demo
     item = motion(settings, name)
     armature = settings.character
-    armature.animation_data_create().action = item.inplace_action
-    if hasattr(armature.animation_data, "action_slot"):
-        armature.animation_data.action_slot = item.inplace_action.slots[0]
+    play(armature, item.inplace_action)
     start, end = bone_heads(bpy, armature, [item.frame_start, item.frame_end])
     assert np.abs(end - start).max() < 0.01
 
@@ -105,9 +101,7 @@ def test_arms_swing_in_the_walk(demo):
     bpy, settings = demo
     item = motion(settings, "walk")
     armature = settings.character
-    armature.animation_data_create().action = item.inplace_action
-    if hasattr(armature.animation_data, "action_slot"):
-        armature.animation_data.action_slot = item.inplace_action.slots[0]
+    play(armature, item.inplace_action)
     frames = np.arange(item.frame_start, item.frame_end + 1)
     hand = bone_heads(bpy, armature, frames)[:, list(armature.pose.bones.keys()).index("hand.L")]
     assert np.ptp(hand[:, 1]) > 0.15  # forward is -Y: the hand swings back and forth
