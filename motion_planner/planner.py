@@ -38,30 +38,40 @@ def _moving_step(max_obstacle_speed):
     return min(SAMPLE_STEP_S, SAMPLE_STEP_M / max_obstacle_speed) if max_obstacle_speed > 0 else SAMPLE_STEP_S
 
 
-class Primitives:
-    """One motion tried at all its turns: root samples relative to the parent's end pose and heading."""
+class Samples:
+    """A motion's root at chosen clip times, for every turn, relative to the parent's end pose."""
 
-    def __init__(self, motion, dynamic, max_obstacle_speed=0.0):
-        self.motion = motion
-        self.turns = np.asarray(motion.turns, float)
-        max_step_s = _moving_step(max_obstacle_speed) * min(motion.speeds) if dynamic else math.inf
-        self.tau = trajectory.sample_times(motion, SAMPLE_STEP_M, max_step_s)
+    def __init__(self, motion, tau):
+        self.tau = tau
         xs, ys, hs = [], [], []
         for turn in motion.turns:
-            f, l, dh = trajectory.local_path(motion, turn, self.tau)
+            f, l, dh = trajectory.local_path(motion, turn, tau)
             offset = turn if motion.turn_mode == "start" else 0.0
             x, y = trajectory.rotate(f, l, offset)
             xs.append(x)
             ys.append(y)
             hs.append(dh + offset)
-        self.x = np.asarray(xs)
-        self.y = np.asarray(ys)
-        self.end_heading = np.asarray(hs)[:, -1]
+        self.x, self.y, self.heading = np.asarray(xs), np.asarray(ys), np.asarray(hs)
         if motion.airborne is not None:
             t0, t1 = motion.airborne
-            self.airborne = (self.tau > t0) & (self.tau < t1)
+            self.airborne = (tau > t0) & (tau < t1)
         else:
-            self.airborne = np.zeros(self.tau.shape, bool)
+            self.airborne = np.zeros(tau.shape, bool)
+
+
+class Primitives:
+    """One motion tried at all its turns: path samples for static obstacles (close enough in space) and,
+    where obstacles move, denser ones (close enough in time at the slowest playback rate)."""
+
+    def __init__(self, motion, dynamic, max_obstacle_speed=0.0):
+        self.motion = motion
+        self.turns = np.asarray(motion.turns, float)
+        self.static = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M))
+        self.end_heading = self.static.heading[:, -1]
+        self.moving = None
+        if dynamic:
+            max_step_s = _moving_step(max_obstacle_speed) * min(motion.speeds)
+            self.moving = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M, max_step_s))
 
 
 def _rate_order(speeds):
@@ -92,15 +102,10 @@ class ChildTable:
         self.count = len(rows)
         if not rows:
             return
-        width = max(len(prims[b].tau) for b, _, _ in rows)
-
-        def pad(values):
-            return np.concatenate([values, np.repeat(values[-1:], width - len(values))])
-
-        self.x = np.array([pad(prims[b].x[j]) for b, _, j in rows])
-        self.y = np.array([pad(prims[b].y[j]) for b, _, j in rows])
-        self.tau = np.array([pad(prims[b].tau) for b, _, _ in rows])
-        self.airborne = np.array([pad(prims[b].airborne) for b, _, _ in rows])
+        self.x, self.y, _, self.airborne = self._padded(rows, [prims[b].static for b, _, _ in rows])
+        self.moving = None
+        if dynamic:
+            self.moving = self._padded(rows, [prims[b].moving for b, _, _ in rows])
         self.motion = np.array([b for b, _, _ in rows])
         self.turn = np.array([prims[b].turns[j] for b, _, j in rows])
         self.end_x, self.end_y = self.x[:, -1].copy(), self.y[:, -1].copy()
@@ -118,6 +123,19 @@ class ChildTable:
         self.var_duration = np.array([motions[rows[r][0]].duration / rate for r, rate in variants])
         self.var_cost = np.array([rows[r][1] + motions[rows[r][0]].cost for r, _ in variants]) + (
             time_weight * self.var_duration)
+
+    @staticmethod
+    def _padded(rows, samples):
+        """(x, y, tau, airborne) of the rows as arrays, shorter clips padded with their last sample."""
+        width = max(len(s.tau) for s in samples)
+
+        def pad(values):
+            return np.concatenate([values, np.repeat(values[-1:], width - len(values))])
+
+        return (np.array([pad(s.x[j]) for (_, _, j), s in zip(rows, samples)]),
+                np.array([pad(s.y[j]) for (_, _, j), s in zip(rows, samples)]),
+                np.array([pad(s.tau) for s in samples]),
+                np.array([pad(s.airborne) for s in samples]))
 
 
 class Planner:
@@ -365,19 +383,24 @@ class Planner:
                     hit &= ~(table.airborne[:, :, None] & table.jump_static[:, None, idx])
                 ok &= ~hit.any(axis=(1, 2))
         valid = ok[table.var_row]
+        moving_world = None
         for i, (center, reach) in enumerate(self.moving_circles):
             if math.hypot(center[0] - px, center[1] - py) > table.reach + r + reach:
                 continue
             v = np.nonzero(valid)[0]
             if not len(v):
                 break
+            mx, my, mtau, mair = table.moving
+            if moving_world is None:
+                moving_world = (px + ca * mx - sa * my, py + sa * mx + ca * my)
             rows = table.var_row[v]
-            times = pt + table.tau[rows] / table.var_rate[v][:, None]
+            times = pt + mtau[rows] / table.var_rate[v][:, None]
             cx, cy, angle = moving.poses_at(i, times)
             a = np.radians(angle)
-            hit = rects_hit(wx[rows], wy[rows], cx, cy, np.cos(a), np.sin(a), moving.half[i, 0], moving.half[i, 1], r)
+            hit = rects_hit(moving_world[0][rows], moving_world[1][rows], cx, cy, np.cos(a), np.sin(a),
+                            moving.half[i, 0], moving.half[i, 1], r)
             if table.any_airborne:
-                hit &= ~(table.airborne[rows] & table.jump_moving[rows, i][:, None])
+                hit &= ~(mair[rows] & table.jump_moving[rows, i][:, None])
             valid[v[hit.any(axis=1)]] = False
         v = np.nonzero(valid)[0]
         if not len(v):
