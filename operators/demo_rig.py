@@ -168,6 +168,27 @@ def _smooth(u):
     return u * u * (3 - 2 * u)
 
 
+def gait_foot(side, t, stride, period, duty, lift):
+    """(ankle position, toe pitch, planted) of one foot of a periodic gait at time t.
+
+    The left foot's stance starts at phase 0, the right's half a cycle later; in stance the foot is
+    planted where the hips pass over it mid-stance, in swing it arcs forward one stride.
+    """
+    phase, sign = (0.0, 1.0) if side == "L" else (0.5, -1.0)
+    p = t / period - phase
+    k = math.floor(p)
+    u = p - k  # 0..1 within this foot's cycle; stance first
+    plant = stride * (k + phase + duty / 2.0)
+    if u < duty:
+        f, z, pitch, planted = plant, ANKLE_HEIGHT, 0.0, True
+    else:
+        s = (u - duty) / (1.0 - duty)
+        f = plant + stride * _smooth(s)
+        z = ANKLE_HEIGHT + lift * math.sin(math.pi * s)
+        pitch, planted = 20.0 * math.sin(math.pi * s), False
+    return sign * HIP_WIDTH * LEFT + f * FORWARD + z * UP, pitch, planted
+
+
 def gait(rest, *, speed, period, duty, lift, reach, lean, arm_swing, elbow, times):
     """A periodic gait: per foot, planted during its stance, swinging forward in an arc otherwise.
 
@@ -179,19 +200,8 @@ def gait(rest, *, speed, period, duty, lift, reach, lean, arm_swing, elbow, time
     feet, planted = [], []  # per frame: (ankle targets, foot pitch); the hips' allowed height
     for t in times:
         ankles, pitch = {}, {}
-        for side, sign, phase in (("L", 1.0, 0.0), ("R", -1.0, 0.5)):
-            p = (t / period - phase)
-            k = math.floor(p)
-            u = p - k  # 0..1 within this foot's cycle; stance first
-            plant = stride * (k + phase + duty / 2.0)  # mid-stance under the hips
-            if u < duty:
-                f, z, pitch[side] = plant, ANKLE_HEIGHT, 0.0
-            else:
-                s = (u - duty) / (1.0 - duty)
-                f = plant + stride * _smooth(s)
-                z = ANKLE_HEIGHT + lift * math.sin(math.pi * s)
-                pitch[side] = 20.0 * math.sin(math.pi * s)
-            ankles[side] = sign * HIP_WIDTH * LEFT + f * FORWARD + z * UP
+        for side in ("L", "R"):
+            ankles[side], pitch[side], _ = gait_foot(side, t, stride, period, duty, lift)
         feet.append((ankles, pitch))
         hip_f = speed * t
         planted.append(min(a[2] + math.sqrt(max(leg ** 2 - (hip_f - np.dot(a, FORWARD)) ** 2, 0.0))
@@ -225,57 +235,74 @@ def walk_clip(rest, extra=0.5):
                        arm_swing=22.0, elbow=15.0, times=times), period
 
 
+JOG = dict(speed=2.5, period=0.8, duty=0.38, lift=0.18, reach=0.93, lean=10.0, arm_swing=35.0, elbow=70.0)
+
+
 def jog_clip(rest, extra=0.4):
-    period = 0.8
+    period = JOG["period"]
     times = np.arange(round(-extra * FPS), round((period + extra) * FPS) + 1) / FPS
-    return times, gait(rest, speed=2.5, period=period, duty=0.38, lift=0.18, reach=0.93,
-                       lean=10.0, arm_swing=35.0, elbow=70.0, times=times), period
+    return times, gait(rest, times=times, **JOG), period
 
 
-JUMP_SPEED = 3.0
+JUMP_SPEED = 3.0  # faster than the jog it starts from: a running jump accelerates into the take-off
 JUMP_TAKE_OFF, JUMP_LANDING, JUMP_END = 0.2, 0.95, 1.1
-JUMP_RISE = 0.7  # with a 0.75 s flight: about g
+JUMP_RISE = 0.75  # with a 0.75 s flight: about g
+TUCK = np.array([-0.05, 0.42])  # tucked ankles: this far behind and below the hips
 
 
 def jump_clip(rest):
-    """A running jump: a gather on both feet, a tucked flight, a landing that runs on."""
+    """A running jump that starts and ends in the jog's own pose at the start of its cycle, so that
+    jog -> jump -> jog crossfades blend like poses: take off from the planted left foot, fly with both
+    legs tucked, land on the right foot under the hips and reach the left into the jog's next stride."""
+    speed, period, duty, lift = JUMP_SPEED, JOG["period"], JOG["duty"], JOG["lift"]
+    stride = JOG["speed"] * period
     times = np.arange(0, round(JUMP_END * FPS) + 1) / FPS
     flight = JUMP_LANDING - JUMP_TAKE_OFF
     g = 8.0 * JUMP_RISE / flight ** 2
-    # Feet planted where the hips pass over them half-way through the gather, and a little ahead of
-    # the hips on landing, so that the legs reach every planted spot.
-    take_off_f = JUMP_SPEED * JUMP_TAKE_OFF / 2.0
-    land_f = JUMP_SPEED * JUMP_LANDING + 0.15
+    jog_start = gait(rest, times=[0.0], **JOG)[0]
+    base_height = jog_start["hips"][2, 3]
+    take_off_l = gait_foot("L", 0.0, stride, period, duty, lift)[0]  # the jog's left stance spot
+    end_root = speed * JUMP_END
+    # Where the jog has the feet at its cycle start, seen from the end of the jump.
+    end_l = gait_foot("L", 0.0, stride, period, duty, lift)[0] + end_root * FORWARD
+    end_r = gait_foot("R", 0.0, stride, period, duty, lift)[0] + end_root * FORWARD
+    land_r = -HIP_WIDTH * LEFT + speed * JUMP_LANDING * FORWARD + ANKLE_HEIGHT * UP
+    r_lift_off = JUMP_END - 0.07
     frames = []
     for t in times:
-        root_f = JUMP_SPEED * t
+        root_f = speed * t
         if t <= JUMP_TAKE_OFF:
-            crouch = math.sin(math.pi * t / JUMP_TAKE_OFF)
-            hz = 0.9 - 0.1 * crouch
-            feet_f, feet_z, tuck = take_off_f, ANKLE_HEIGHT, 0.0
+            hz = base_height - 0.08 * math.sin(math.pi * t / JUMP_TAKE_OFF)
         elif t < JUMP_LANDING:
             s = t - JUMP_TAKE_OFF
-            hz = 0.9 + g * s * (flight - s) / 2.0
-            tuck = min(_smooth(s / 0.1), _smooth((flight - s) / 0.12))
-            feet_f, feet_z = None, None
+            hz = base_height + g * s * (flight - s) / 2.0
         else:
-            s = (t - JUMP_LANDING) / (JUMP_END - JUMP_LANDING)
-            hz = 0.9 - 0.1 * math.sin(math.pi * min(1.0, 1.6 * s))
-            feet_f, feet_z, tuck = land_f, ANKLE_HEIGHT, 0.0
+            hz = base_height - 0.08 * math.sin(math.pi * (t - JUMP_LANDING) / (JUMP_END - JUMP_LANDING))
         hips = root_f * FORWARD + hz * UP
-        ankles = {}
-        for side, sign in (("L", 1.0), ("R", -1.0)):
-            lateral = sign * HIP_WIDTH * LEFT
-            if feet_f is None:  # in the air: from the take-off spot, tucked under the hips, to the landing spot
-                s = t - JUMP_TAKE_OFF
-                start = lateral + take_off_f * FORWARD + ANKLE_HEIGHT * UP
-                end = lateral + land_f * FORWARD + ANKLE_HEIGHT * UP
-                tucked = lateral + (root_f - 0.05) * FORWARD + (hz - 0.42) * UP
-                base = start + (end - start) * _smooth(s / flight)
-                ankles[side] = base + (tucked - base) * tuck
-            else:
-                ankles[side] = lateral + feet_f * FORWARD + feet_z * UP
-        arms = 40.0 + 60.0 * tuck
-        frames.append(make_pose(rest, hips, 0.0, 12.0 - 6.0 * tuck, ankles, {"L": 10.0 * tuck, "R": 10.0 * tuck},
-                                {"L": arms, "R": arms}, 40.0))
+        tucked = {side: sign * HIP_WIDTH * LEFT + (root_f + TUCK[0]) * FORWARD + (hz - TUCK[1]) * UP
+                  for side, sign in (("L", 1.0), ("R", -1.0))}
+        s = t - JUMP_TAKE_OFF
+        # left: planted until take-off, tucked in flight, reaching to its jog stance spot at the end
+        if t <= JUMP_TAKE_OFF:
+            left = take_off_l
+        elif t < JUMP_LANDING:
+            left = take_off_l + (tucked["L"] - take_off_l) * _smooth(s / 0.06)
+        else:
+            u = (t - JUMP_LANDING) / (JUMP_END - JUMP_LANDING)
+            left = tucked["L"] + (end_l - tucked["L"]) * _smooth(u)
+        # right: swinging on from the jog into the tuck, down under the hips to land, then the jog's swing
+        if t <= JUMP_TAKE_OFF:
+            jog_r = gait_foot("R", t, stride, period, duty, lift)[0]
+            right = jog_r + (tucked["R"] - jog_r) * _smooth(t / JUMP_TAKE_OFF)
+        elif t < JUMP_LANDING:
+            right = tucked["R"] + (land_r - tucked["R"]) * _smooth((s - (flight - 0.1)) / 0.1)
+        elif t <= r_lift_off:
+            right = land_r
+        else:
+            right = land_r + (end_r - land_r) * _smooth((t - r_lift_off) / (JUMP_END - r_lift_off))
+        tuck = 0.0 if t <= JUMP_TAKE_OFF or t >= JUMP_LANDING else min(_smooth(s / 0.06), _smooth((flight - s) / 0.1))
+        arms = 60.0 * tuck
+        frames.append(make_pose(rest, hips, 0.0, JOG["lean"], {"L": left, "R": right},
+                                {"L": 10.0 * tuck, "R": 10.0 * tuck}, {"L": arms, "R": arms},
+                                JOG["elbow"] - 30.0 * tuck))
     return times, frames

@@ -30,6 +30,7 @@ def test_sample_scene_plans_and_bakes(blender, tmp_path, name):
     report = json.loads(settings.last_report)
     assert report["plan_deviation_max_m"] < 0.001
     assert report["min_clearance_m"] is None or report["min_clearance_m"] >= -0.01
+    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
     motions = [s["motion"] for s in plan["segments"]]
     if name == "hurdles":
         assert motions.count("jump") == 3
