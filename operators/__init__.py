@@ -1,8 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The Blender side: operators that read the scene, run the planner and write results back."""
 
-import bpy
-
 from . import bake, demo_character, export, library, motions, planning, scene_edit
 
 _modules = (scene_edit, motions, library, demo_character, planning, bake, export)

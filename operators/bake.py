@@ -11,7 +11,7 @@ import numpy as np
 from ..motion_planner import trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
 from . import clip_data, foot_lock
-from .motions import forward_yaw, scene_fps
+from .motions import scene_fps
 from .planning import prepare
 from .scene_problem import SceneError, unit_scale
 
@@ -111,14 +111,15 @@ def _new_strip(track, name, action, start):
     return strip
 
 
-def _write_root_motion(context, armature, segments, frame0, frame_end, scale):
-    settings = context.scene.motion_planner
+def _write_root_motion(context, armature, segments, frame0, frame_end, scale, start_heading):
+    """Key the character object along the planned root path, every frame; the yaw turns from the
+    object's own start rotation by the plan's heading change, whatever its forward axis."""
     fps = scene_fps(context.scene)
     frames = np.arange(frame0, frame_end + 1, dtype=float)
     t = (frames - frame0) / fps
     x, y, heading = np.empty_like(t), np.empty_like(t), np.empty_like(t)
     for i, s in enumerate(segments):
-        inside = (t >= s.start_time - 1e-9) if i == 0 else (t >= s.start_time - 1e-9)
+        inside = t >= s.start_time - 1e-9
         if i + 1 < len(segments):
             inside &= t < segments[i + 1].start_time - 1e-9
         (px, py, ph), _ = s.pose_at(t[inside])
@@ -127,14 +128,14 @@ def _write_root_motion(context, armature, segments, frame0, frame_end, scale):
     action = bpy.data.actions.new(root_action_name(armature))
     slot = action.slots.new('OBJECT', armature.name)
     bag = clip_data.ensure_channelbag(action, slot)
-    yaw0 = forward_yaw(settings.forward_axis)
     base = armature.rotation_euler
     clip_data.write_curve(bag, "location", 0, frames, x / scale, "Object Transforms")
     clip_data.write_curve(bag, "location", 1, frames, y / scale, "Object Transforms")
     clip_data.write_curve(bag, "location", 2, frames, np.full(len(frames), armature.location.z), "Object Transforms")
     clip_data.write_curve(bag, "rotation_euler", 0, frames, np.full(len(frames), base.x), "Object Transforms")
     clip_data.write_curve(bag, "rotation_euler", 1, frames, np.full(len(frames), base.y), "Object Transforms")
-    clip_data.write_curve(bag, "rotation_euler", 2, frames, np.radians(heading - yaw0), "Object Transforms")
+    clip_data.write_curve(bag, "rotation_euler", 2, frames, base.z + np.radians(heading - start_heading),
+                          "Object Transforms")
     track = armature.animation_data.nla_tracks.new()
     track.name = ROOT_TRACK
     strip = _new_strip(track, f"{BAKE_PREFIX} root", action, frame0)
@@ -157,7 +158,14 @@ def bake(context):
         raise SceneError(f"the last plan did not reach the goal ({plan.get('status')}): plan again")
     if armature.rotation_mode not in {'XYZ', 'XZY', 'YXZ', 'YZX', 'ZXY', 'ZYX'}:
         raise SceneError(f"the character \"{armature.name}\" uses {armature.rotation_mode} rotation; set its rotation "
-                         "mode to an Euler mode (XYZ) so the bake can key its heading")
+                         "mode to XYZ Euler so the bake can key its heading")
+    tilted = abs(armature.rotation_euler.x) > 1e-6 or abs(armature.rotation_euler.y) > 1e-6
+    if tilted and armature.rotation_mode != 'XYZ':
+        raise SceneError(f"the character \"{armature.name}\" is rotated about X or Y in {armature.rotation_mode} "
+                         "order; use XYZ Euler so that its heading is a turn about the world's Z axis")
+    if armature.parent is not None:
+        raise SceneError(f"the character \"{armature.name}\" is parented to \"{armature.parent.name}\": clear the "
+                         "parent (keeping the transform) so the bake can key its root motion in world space")
     animation = armature.animation_data
     if animation is not None and animation.action is not None:
         raise SceneError(f"the character has an active action (\"{animation.action.name}\") that would override the "
@@ -191,7 +199,7 @@ def bake(context):
         if i % 2:  # the upper track fades over the lower one at both ends
             strip.blend_in = before[i] + (after[i - 1] if i > 0 else 0.0)
             strip.blend_out = after[i] + (before[i + 1] if i + 1 < len(segments) else 0.0)
-    _, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale)
+    _, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale, problem.start_heading)
     scene.frame_end = frame_end
     if settings.lock_feet:
         frames = planned[0]

@@ -8,12 +8,11 @@ Everything that is wrong is a :class:`SceneError` that says what to change.
 import json
 import math
 
-import bpy
 import numpy as np
 from mathutils import Vector
 
 from ..motion_planner.problem import PROBLEM_FORMAT
-from .motions import FORWARD_VECTORS, forward_yaw, scene_fps, unit_scale
+from .motions import FORWARD_VECTORS, scene_fps, unit_scale
 
 
 class SceneError(ValueError):
