@@ -301,3 +301,27 @@ def test_scene_unit_scale_is_honoured(demo_scene, tmp_path):
     scene.frame_set(scene.frame_end)
     end = scene.motion_planner.character.matrix_world.translation
     assert (end.x * 2.0, end.y * 2.0) == pytest.approx(tuple(plan["end"]["position"]), abs=0.002)
+
+
+@pytest.mark.parametrize("breakage, message", [
+    ("parented", "is parented to"),
+    ("quaternion", "rotation mode to XYZ Euler"),
+    ("active action", "active action"),
+])
+def test_bake_refuses_what_it_cannot_key_and_changes_nothing(demo_scene, breakage, message):
+    bpy = demo_scene
+    armature = bpy.context.scene.motion_planner.character
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    if breakage == "parented":
+        holder = bpy.data.objects.new("Holder", None)
+        bpy.context.scene.collection.objects.link(holder)
+        armature.parent = holder
+    elif breakage == "quaternion":
+        armature.rotation_mode = 'QUATERNION'
+    else:
+        armature.animation_data_create().action = bpy.context.scene.motion_planner.motions["idle"].action
+    tracks = [t.name for t in armature.animation_data.nla_tracks] if armature.animation_data else []
+    with pytest.raises(RuntimeError, match=message):
+        bpy.ops.motion_planner.bake()
+    assert ([t.name for t in armature.animation_data.nla_tracks] if armature.animation_data else []) == tracks
+    assert bpy.context.scene.motion_planner.last_report == ""
