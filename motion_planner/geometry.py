@@ -21,19 +21,21 @@ class ObstacleSet:
         return len(self.obstacles)
 
     def poses_at(self, index, times):
-        """Centre x, y and angle of obstacle ``index`` at ``times`` (arrays)."""
+        """Centre x, y and angle of obstacle ``index`` at ``times``; a part of the pose that never
+        changes comes back as a plain number (it broadcasts), which saves work in the hot path."""
         obstacle = self.obstacles[index]
         track = obstacle.track
         times = np.asarray(times, float)
         if track is None:
-            ones = np.ones_like(times)
-            return ones * obstacle.center[0], ones * obstacle.center[1], ones * obstacle.angle
+            return obstacle.center[0], obstacle.center[1], obstacle.angle
         t = times
         if track.cycle:
             period = track.times[-1] - track.times[0]
             t = track.times[0] + np.mod(times - track.times[0], period)
-        return (np.interp(t, track.times, track.centers[:, 0]), np.interp(t, track.times, track.centers[:, 1]),
-                np.interp(t, track.times, track.angles))
+        out = []
+        for values in (track.centers[:, 0], track.centers[:, 1], track.angles):
+            out.append(float(values[0]) if np.all(values == values[0]) else np.interp(t, track.times, values))
+        return tuple(out)
 
     def max_speed(self, index):
         """Fastest any point of obstacle ``index`` moves (m/s), from its track's straight pieces."""

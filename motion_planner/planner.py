@@ -21,6 +21,8 @@ PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
 SAMPLE_STEP_S = 1.0 / 60.0  # ... and, where obstacles move, at most this far apart in real time
 NUMERIC_MARGIN = 5e-4  # m
+BATCH = 64  # states of equal f expanded in one pass ...
+PRECISE_EXPANSIONS = 256  # ... once the search has shown it is no quick one (before, one at a time, deepest first)
 
 
 def collision_margin(radius, max_obstacle_speed):
@@ -219,7 +221,7 @@ class Planner:
             group, index = (self.moving, self.moving.obstacles.index(obstacle)) if obstacle.track else (
                 self.static, self.static.obstacles.index(obstacle))
             cx, cy, angle = group.poses_at(index, [0.0])
-            d = rect_distance(x, y, cx[0], cy[0], angle[0], group.half[index, 0], group.half[index, 1])
+            d = float(np.min(rect_distance(x, y, cx, cy, angle, group.half[index, 0], group.half[index, 1])))
             if d < p.radius:
                 raise ProblemError("character.position", f"the character's disk overlaps obstacle \"{obstacle.name}\" "
                                    f"(obstacles[{i}]) at the start; move the character or the obstacle")
@@ -258,6 +260,12 @@ class Planner:
         x, y = self.problem.start_position
         distance = float(self.heuristic.lower_bounds([x], [y])[0])
         return distance, float(self._cost_to_go(self.start_row, np.array([distance]))[0])
+
+    def _moving_pose(self, index, times):
+        """Centre x, y and the cos and sin of the angle of a moving obstacle at these times."""
+        cx, cy, angle = self.moving.poses_at(index, times)
+        a = np.radians(angle)
+        return cx, cy, np.cos(a), np.sin(a)
 
     def _near_bounds(self, x, y, reach):
         xmin, ymin, xmax, ymax = self.problem.bounds
@@ -309,44 +317,57 @@ class Planner:
     # --- search ----------------------------------------------------------------------------------
 
     def step(self, max_expansions=1000):
-        """Expand up to ``max_expansions`` states; returns the plan dict when the search has ended."""
+        """Expand up to ``max_expansions`` states; returns the plan dict when the search has ended.
+
+        After the first few hundred expansions, states that leave the queue with the same f are expanded
+        together, a batch per motion: A* may expand them in any order, and one pass of array operations
+        over many is far cheaper than many passes over one each. Until then states go one at a time,
+        deepest first, which is what finds the goal fastest on easy problems.
+        """
         if self.result is not None:
             return self.result
         s = self.settings
         deadline = self._clock + s.time_limit
-        for _ in range(max_expansions):
+        done = 0
+        while done < max_expansions:
             if not self.open:
                 self.result = self._finish("no_path", self.closest[1], f"no path within the horizon of "
                                            f"{s.horizon:g} s: every reachable state was explored; move the goal, "
                                            "remove an obstacle, or allow more motions or turns")
                 return self.result
-            state = heapq.heappop(self.open)[-1]
-            key = self._key(self.sx[state], self.sy[state], self.sh[state], self.st[state], self.sm[state])
-            if self.best[key][1] != state:
-                continue  # a cheaper state took this lattice cell after this one was queued
-            if self._is_goal(state):
-                self.result = self._finish("found", state, None)
-                return self.result
-            if self.st[state] > s.horizon:
-                continue
-            self._expand(state)
-            self.expansions += 1
+            batch_size = 1 if self.expansions < PRECISE_EXPANSIONS else BATCH
+            room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
+            batch = {}
+            f0 = self.open[0][0]
+            while self.open and room > 0 and self.open[0][0] <= f0 + 1e-12:
+                state = heapq.heappop(self.open)[-1]
+                key = self._key(self.sx[state], self.sy[state], self.sh[state], self.st[state], self.sm[state])
+                if self.best[key][1] != state:
+                    continue  # a cheaper state took this lattice cell after this one was queued
+                if self._is_goal(state):
+                    self.result = self._finish("found", state, None)
+                    return self.result
+                if self.st[state] > s.horizon:
+                    continue
+                batch.setdefault(self.sm[state], []).append(state)
+                room -= 1
+            for states in batch.values():
+                self._expand(states)
+                self.expansions += len(states)
+                done += len(states)
             if self.expansions >= s.max_expansions:
                 self.result = self._finish("budget", self.closest[1], f"stopped after {s.max_expansions} expansions "
                                            "(settings.max_expansions); raise it, or raise the weight")
                 return self.result
-            if self.expansions % 64 == 0:
-                if time.perf_counter() > deadline:
-                    self.result = self._finish("budget", self.closest[1], f"stopped after the time limit of "
-                                               f"{s.time_limit:g} s (settings.time_limit); raise it, or raise the weight")
-                    return self.result
-                if self.cancel is not None and self.cancel():
-                    self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
-                    return self.result
+            if time.perf_counter() > deadline:
+                self.result = self._finish("budget", self.closest[1], f"stopped after the time limit of "
+                                           f"{s.time_limit:g} s (settings.time_limit); raise it, or raise the weight")
+                return self.result
+            if self.cancel is not None and self.cancel():
+                self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
+                return self.result
         if self.progress is not None:
             self.progress(self.status())
-        if self.cancel is not None and self.cancel():
-            self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
         return self.result
 
     def status(self):
@@ -359,58 +380,60 @@ class Planner:
             pass
         return self.result
 
-    def _expand(self, state):
-        table = self.tables[self.sm[state]]
+    def _expand(self, states):
+        """Expand states that share a motion, all children of all of them in one set of array operations."""
+        table = self.tables[self.sm[states[0]]]
         if not table.count:
             return
-        px, py, ph, pt, pg = self.sx[state], self.sy[state], self.sh[state], self.st[state], self.sg[state]
         problem, static, moving = self.problem, self.static, self.moving
         r = self.radius_plan
-        ca, sa = math.cos(math.radians(ph)), math.sin(math.radians(ph))
-        wx = px + ca * table.x - sa * table.y
-        wy = py + sa * table.x + ca * table.y
-        ok = np.ones(table.count, bool)
-        if problem.bounds is not None and self._near_bounds(px, py, table.reach + r):
-            ok &= ~(disk_outside_bounds(wx, wy, r, problem.bounds) > 0).any(axis=1)
+        px = np.array([self.sx[i] for i in states])
+        py = np.array([self.sy[i] for i in states])
+        ph = np.array([self.sh[i] for i in states])
+        pt = np.array([self.st[i] for i in states])
+        pg = np.array([self.sg[i] for i in states])
+        ca, sa = np.cos(np.radians(ph)), np.sin(np.radians(ph))
+        c3, s3 = ca[:, None, None], sa[:, None, None]
+        wx = px[:, None, None] + c3 * table.x - s3 * table.y  # (states, rows, samples)
+        wy = py[:, None, None] + s3 * table.x + c3 * table.y
+        ok = np.ones((len(states), table.count), bool)
+        if problem.bounds is not None and any(self._near_bounds(x, y, table.reach + r) for x, y in zip(px, py)):
+            ok &= ~(disk_outside_bounds(wx, wy, r, problem.bounds) > 0).any(axis=2)
         if len(static):
-            near = np.hypot(static.center[:, 0] - px, static.center[:, 1] - py) <= (
+            near = np.hypot(static.center[None, :, 0] - px[:, None], static.center[None, :, 1] - py[:, None]) <= (
                 table.reach + r + static.bounding_radius)
-            if near.any():
-                idx = np.nonzero(near)[0]
-                hit = rects_hit(wx[:, :, None], wy[:, :, None], static.center[idx, 0], static.center[idx, 1],
+            idx = np.nonzero(near.any(axis=0))[0]
+            if len(idx):
+                hit = rects_hit(wx[..., None], wy[..., None], static.center[idx, 0], static.center[idx, 1],
                                 static.cos[idx], static.sin[idx], static.half[idx, 0], static.half[idx, 1], r)
                 if table.any_airborne:
-                    hit &= ~(table.airborne[:, :, None] & table.jump_static[:, None, idx])
-                ok &= ~hit.any(axis=(1, 2))
-        valid = ok[table.var_row]
-        moving_world = None
-        for i, (center, reach) in enumerate(self.moving_circles):
-            if math.hypot(center[0] - px, center[1] - py) > table.reach + r + reach:
-                continue
-            v = np.nonzero(valid)[0]
-            if not len(v):
-                break
+                    hit &= ~(table.airborne[None, :, :, None] & table.jump_static[None, :, None, idx])
+                ok &= ~hit.any(axis=(2, 3))
+        valid = ok[:, table.var_row]
+        if self.moving_circles:
             mx, my, mtau, mair = table.moving
-            if moving_world is None:
-                moving_world = (px + ca * mx - sa * my, py + sa * mx + ca * my)
-            rows = table.var_row[v]
-            times = pt + mtau[rows] / table.var_rate[v][:, None]
-            cx, cy, angle = moving.poses_at(i, times)
-            a = np.radians(angle)
-            hit = rects_hit(moving_world[0][rows], moving_world[1][rows], cx, cy, np.cos(a), np.sin(a),
-                            moving.half[i, 0], moving.half[i, 1], r)
-            if table.any_airborne:
-                hit &= ~(mair[rows] & table.jump_moving[rows, i][:, None])
-            valid[v[hit.any(axis=1)]] = False
-        v = np.nonzero(valid)[0]
-        if not len(v):
+            for i, (center, reach) in enumerate(self.moving_circles):
+                near = np.hypot(center[0] - px, center[1] - py) <= table.reach + r + reach
+                si, vi = np.nonzero(valid & near[:, None])
+                if not len(si):
+                    continue
+                rows = table.var_row[vi]
+                c, sn = ca[si, None], sa[si, None]
+                hit = rects_hit(px[si, None] + c * mx[rows] - sn * my[rows], py[si, None] + sn * mx[rows] + c * my[rows],
+                                *self._moving_pose(i, pt[si, None] + mtau[rows] / table.var_rate[vi][:, None]),
+                                moving.half[i, 0], moving.half[i, 1], r)
+                if table.any_airborne:
+                    hit &= ~(mair[rows] & table.jump_moving[rows, i][:, None])
+                valid[si[hit.any(axis=1)], vi[hit.any(axis=1)]] = False
+        si, vi = np.nonzero(valid)
+        if not len(si):
             return
-        rows = table.var_row[v]
-        xs = px + ca * table.end_x[rows] - sa * table.end_y[rows]
-        ys = py + sa * table.end_x[rows] + ca * table.end_y[rows]
-        hs = ph + table.end_heading[rows]
-        ts = pt + table.var_duration[v]
-        gs = pg + table.var_cost[v]
+        rows = table.var_row[vi]
+        xs = px[si] + ca[si] * table.end_x[rows] - sa[si] * table.end_y[rows]
+        ys = py[si] + sa[si] * table.end_x[rows] + ca[si] * table.end_y[rows]
+        hs = ph[si] + table.end_heading[rows]
+        ts = pt[si] + table.var_duration[vi]
+        gs = pg[si] + table.var_cost[vi]
         motions = table.motion[rows]
         distances = self.heuristic.lower_bounds(xs, ys)
         bounds = self._cost_to_go(motions, distances)
@@ -418,20 +441,22 @@ class Planner:
         kx = np.floor(xs / self.res_p).astype(np.int64).tolist()
         ky = np.floor(ys / self.res_p).astype(np.int64).tolist()
         kh = np.floor(np.mod(hs, 360.0) / self.res_h).astype(np.int64).tolist()
-        kt = np.floor(ts / self.res_t).astype(np.int64).tolist() if self.dynamic else [0] * len(v)
+        kt = np.floor(ts / self.res_t).astype(np.int64).tolist() if self.dynamic else [0] * len(si)
+        parents = np.asarray(states)[si].tolist()
         gx, gy = problem.goal_position
         best, inf, weight = self.best, math.inf, self.settings.weight
         closest = self.closest[0]
-        for k, (x, y, h, t, g, f, b, turn, rate, dist, bound) in enumerate(zip(
+        for k, (x, y, h, t, g, f, b, turn, rate, dist, bound, parent) in enumerate(zip(
                 xs.tolist(), ys.tolist(), hs.tolist(), ts.tolist(), gs.tolist(), fs.tolist(), motions.tolist(),
-                table.turn[rows].tolist(), table.var_rate[v].tolist(), distances.tolist(), bounds.tolist())):
+                table.turn[rows].tolist(), table.var_rate[vi].tolist(), distances.tolist(), bounds.tolist(),
+                parents)):
             if f == inf:
                 continue
             key = (kx[k], ky[k], kh[k], b, kt[k])
             old = best.get(key)
             if old is not None and old[0] <= f + 1e-12:
                 continue
-            child = self._add_state(x, y, h, t, b, g, state, turn, rate)
+            child = self._add_state(x, y, h, t, b, g, parent, turn, rate)
             best[key] = (f, child)
             self.generated += 1
             goal_distance = math.hypot(x - gx, y - gy)
