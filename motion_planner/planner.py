@@ -143,6 +143,8 @@ class ChildTable:
 class Planner:
     """Incremental A*: call :meth:`step` until it returns a plan dict (or use :func:`plan`)."""
 
+    batch_size = BATCH
+
     def __init__(self, problem: Problem, *, progress=None, cancel=None):
         self._clock = time.perf_counter()
         self.problem = p = problem
@@ -335,7 +337,7 @@ class Planner:
                                            f"{s.horizon:g} s: every reachable state was explored; move the goal, "
                                            "remove an obstacle, or allow more motions or turns")
                 return self.result
-            batch_size = 1 if self.expansions < PRECISE_EXPANSIONS else BATCH
+            batch_size = 1 if self.expansions < PRECISE_EXPANSIONS else self.batch_size
             room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
             batch = {}
             f0 = self.open[0][0]

@@ -22,6 +22,7 @@ MOVING_STEP_S = 0.1
 
 
 class SeedPlanner(Planner):
+    batch_size = 1  # the original expanded one state at a time
     def __init__(self, problem, **kwargs):
         capped = dataclasses.replace(problem.settings, time_limit=SEED_TIME_CAP)
         super().__init__(dataclasses.replace(problem, settings=capped), **kwargs)
@@ -34,7 +35,11 @@ class SeedPlanner(Planner):
     def _key(self, x, y, h, t, m):
         return (round(x, 6), round(y, 6), h)
 
-    def _expand(self, state):
+    def _expand(self, states):
+        for state in states:
+            self._expand_one(state)
+
+    def _expand_one(self, state):
         table = self.tables[self.sm[state]]
         if not table.count:
             return

@@ -183,3 +183,18 @@ def test_time_weight_and_weight_change_the_cost_as_documented():
     problem_w, result_w = solve(weighted)
     assert_valid(problem_w, result_w)
     assert result_w["cost"] <= 2.0 * optimal * 1.02
+
+
+def test_seed_mode_is_the_original_search():
+    """Seed mode finds plans with its greedy metre heuristic, and checks collisions only on straight
+    segments: around a wall its plan can cut the corner the checker sees."""
+    from motion_planner.seed import SeedPlanner, seed_plan
+
+    problem = parse_problem(ex.problem((0, 0), (8, 0), [ex.box("wall", 4, 0, 0.4, 3.0, height=2.0)]))
+    result = seed_plan(problem)
+    assert result["status"] == "found"
+    planner = SeedPlanner(problem)
+    assert planner.h_start == pytest.approx(8.0)  # the Euclidean distance in metres, not scaled to cost
+    assert planner._key(1.0, 2.0, 30.0, 5.0, 1) == (1.0, 2.0, 30.0)  # position and heading only
+    ours = plan(problem)
+    assert ours["cost"] <= result["cost"] + 1e-9 or check_plan(problem, result) != []
