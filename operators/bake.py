@@ -201,13 +201,20 @@ def bake(context):
             strip.blend_out = after[i] + (before[i + 1] if i + 1 < len(segments) else 0.0)
     _, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale, problem.start_heading)
     scene.frame_end = frame_end
-    if settings.lock_feet:
-        frames = planned[0]
-        index = playing_segments(segments, (frames - frame0) / fps)
-        feet = sorted({foot for s in segments for foot in _foot_contacts(s.item)})
-        masks = {foot: planted_mask(segments, index, (frames - frame0) / fps, foot) for foot in feet}
-        foot_lock.lock_feet(context, armature, frames, masks, feet_action_name(armature), FEET_TRACK)
-    report = quality_report(context, problem, segments, planned)
+    wm = context.window_manager
+    wm.progress_begin(0, 3)  # the evaluated passes below step through every frame
+    try:
+        wm.progress_update(1)
+        if settings.lock_feet:
+            frames = planned[0]
+            index = playing_segments(segments, (frames - frame0) / fps)
+            feet = sorted({foot for s in segments for foot in _foot_contacts(s.item)})
+            masks = {foot: planted_mask(segments, index, (frames - frame0) / fps, foot) for foot in feet}
+            foot_lock.lock_feet(context, armature, frames, masks, feet_action_name(armature), FEET_TRACK)
+        wm.progress_update(2)
+        report = quality_report(context, problem, segments, planned)
+    finally:
+        wm.progress_end()
     settings.last_report = json.dumps(report)
     return report
 
