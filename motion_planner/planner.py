@@ -402,15 +402,17 @@ class Planner:
         if problem.bounds is not None and any(self._near_bounds(x, y, table.reach + r) for x, y in zip(px, py)):
             ok &= ~(disk_outside_bounds(wx, wy, r, problem.bounds) > 0).any(axis=2)
         if len(static):
-            near = np.hypot(static.center[None, :, 0] - px[:, None], static.center[None, :, 1] - py[:, None]) <= (
-                table.reach + r + static.bounding_radius)
-            idx = np.nonzero(near.any(axis=0))[0]
-            if len(idx):
-                hit = rects_hit(wx[..., None], wy[..., None], static.center[idx, 0], static.center[idx, 1],
-                                static.cos[idx], static.sin[idx], static.half[idx, 0], static.half[idx, 1], r)
+            # Broad phase on the exact distance to each rectangle (long walls defeat bounding circles),
+            # then each obstacle is tested against the children of the states near it only.
+            near = rects_hit(px[:, None], py[:, None], static.center[:, 0], static.center[:, 1], static.cos,
+                             static.sin, static.half[:, 0], static.half[:, 1], table.reach + r)
+            for j in np.nonzero(near.any(axis=0))[0]:
+                sj = np.nonzero(near[:, j])[0]
+                hit = rects_hit(wx[sj], wy[sj], static.center[j, 0], static.center[j, 1], static.cos[j],
+                                static.sin[j], static.half[j, 0], static.half[j, 1], r)
                 if table.any_airborne:
-                    hit &= ~(table.airborne[None, :, :, None] & table.jump_static[None, :, None, idx])
-                ok &= ~hit.any(axis=(2, 3))
+                    hit &= ~(table.airborne & table.jump_static[:, j][:, None])
+                ok[sj] &= ~hit.any(axis=2)
         valid = ok[:, table.var_row]
         if self.moving_circles:
             mx, my, mtau, mair = table.moving
