@@ -47,10 +47,6 @@ class PreparedClip:
     flight: tuple = None  # (t0, t1) clip seconds while both feet are off the ground (lift-off to touch-down)
     notes: list = field(default_factory=list)
 
-    @property
-    def frame_count(self):
-        return self.end - self.start
-
     def root_samples(self, fps):
         """The problem format's ``root``: times, forward, left, turn relative to the start pose."""
         s = slice(self.start, self.end + 1)

@@ -137,11 +137,6 @@ class DistanceHeuristic:
                     g_arr[n] = ng
                     heapq.heappush(open_, (ng + self._to_start(n), -ng, n))
 
-    def grid_distance(self, index):
-        if not self.closed[index]:
-            self._resume(index)
-        return self.g[index] if self.closed[index] else math.inf
-
     def lower_bounds(self, xs, ys):
         """Lower bounds of the path length from each point to the goal disk (inf: unreachable)."""
         xs = np.asarray(xs, float)

@@ -212,7 +212,6 @@ class Planner:
         else:
             self.best[self._key(*p.start_position, p.start_heading, 0.0, self.start_motion)] = (self.h_start, start)
             self._push(start, self.h_start, h0)
-        self.setup_seconds = time.perf_counter() - self._clock
 
     # --- set-up ----------------------------------------------------------------------------------
 

@@ -94,10 +94,6 @@ class Problem:
     obstacles: list
     settings: Settings = field(default_factory=Settings)
 
-    def motion_index(self, name):
-        return next(i for i, m in enumerate(self.motions) if m.name == name)
-
-
 # --- small typed readers -------------------------------------------------------------------------
 
 def _get(obj, key, path, default=..., kind=dict):

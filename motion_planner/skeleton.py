@@ -71,8 +71,3 @@ def forward_kinematics(rest, parents, basis):
             pose[b] = pose[p] @ (np.linalg.inv(rest[p]) @ rest[b]) @ basis[b]
     return pose
 
-
-def yaw_of(vectors):
-    """Unwrapped yaw in degrees of (n, 2+) horizontal directions (counter-clockwise from +X)."""
-    v = np.asarray(vectors, float)
-    return np.degrees(np.unwrap(np.arctan2(v[:, 1], v[:, 0])))

@@ -44,13 +44,6 @@ def world_path(motion, turn, position, heading, clip_times):
     return x + position[0], y + position[1], dh + heading
 
 
-def end_pose(motion, turn, position, previous_heading):
-    """Where a segment ends, given the previous end heading: (x, y, heading)."""
-    heading = segment_heading(previous_heading, motion, turn)
-    x, y, h = world_path(motion, turn, position, heading, [motion.duration])
-    return float(x[0]), float(y[0]), float(h[0])
-
-
 def path_length(motion):
     """Length of the root path (the same for every turn and playback rate)."""
     return float(np.sum(np.hypot(np.diff(motion.root.forward), np.diff(motion.root.left))))

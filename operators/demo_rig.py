@@ -60,17 +60,6 @@ def frame_of(y_axis, z_hint):
     return np.column_stack([x, y, z])
 
 
-def rest_matrices():
-    """Armature-space rest matrices of the bones, as Blender makes them from head, tail and roll."""
-    out = {}
-    for name, (head, tail, _, roll) in BONES.items():
-        m = np.eye(4)
-        m[:3, :3] = frame_of(np.subtract(tail, head), np.asarray(roll, float))
-        m[:3, 3] = head
-        out[name] = m
-    return out
-
-
 def rot_z(degrees):
     a = math.radians(degrees)
     return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1.0]])

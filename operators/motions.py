@@ -221,11 +221,6 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     return item, clip.notes
 
 
-def motion_root(item):
-    """The motion's ``root`` samples as stored by clip preparation."""
-    return json.loads(item.root_json) if item.root_json else None
-
-
 class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
     """Register an action as a motion: extract its root motion, make an in-place copy, find its cycle,
     contacts and flight"""
