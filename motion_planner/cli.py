@@ -47,7 +47,8 @@ def _plan(args):
         if args.svg and problem is not None:
             explored = None
             if args.explored and result["status"] != "invalid_problem":
-                explored = list(zip(planner.sx, planner.sy))
+                explored = list(zip(planner.states.x[:planner.states.count].tolist(),
+                                    planner.states.y[:planner.states.count].tolist()))
             with open(args.svg, "w", encoding="utf-8") as handle:
                 handle.write(render_svg(problem, result, explored))
     except OSError as error:

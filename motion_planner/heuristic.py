@@ -159,6 +159,144 @@ class DistanceHeuristic:
         return result
 
 
+class VisibilityHeuristic:
+    """Exact shortest path length to the goal disk around rectangles that lie inside the obstacles' reach.
+
+    The disk of radius r centred anywhere in a rectangle grown by r/sqrt(2) on each side touches the
+    rectangle (its corners are r from the original's), so those grown rectangles are a subset of what
+    the disk's centre must avoid, and the shortest path around them, bending only at their corners,
+    is a lower bound of the real one. A point's distance is the cheapest of going straight to the goal
+    or straight to a corner it sees, plus that corner's distance (Dijkstra over the visibility graph).
+    Exact where the grid is approximate, and cheap while obstacles are few; :func:`distance_heuristic`
+    picks the grid for cluttered scenes.
+    """
+
+    GROW = 1.0 / math.sqrt(2.0)
+    EPS = 1e-9
+
+    def __init__(self, problem, blocking):
+        self.goal = np.asarray(problem.goal_position, float)
+        self.goal_radius = problem.goal_radius
+        grow = problem.radius * self.GROW - 1e-4
+        centers, cos, sin = blocking.center, blocking.cos, blocking.sin
+        hx, hy = blocking.half[:, 0] + grow, blocking.half[:, 1] + grow
+        # Rectangles reaching into the goal disk are left out: then the straight way from any point of the
+        # disk to its centre is open, and distance-to-centre minus the goal radius stays a lower bound.
+        near_goal = rect_signed_distance(self.goal[0], self.goal[1], centers[:, 0], centers[:, 1], blocking.angle,
+                                         hx, hy) < self.goal_radius
+        keep = ~near_goal
+        self.center, self.cos, self.sin, self.hx, self.hy = centers[keep], cos[keep], sin[keep], hx[keep], hy[keep]
+        signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)  # counter-clockwise
+        lx, ly = signs[None, :, 0] * self.hx[:, None], signs[None, :, 1] * self.hy[:, None]
+        self.corners = np.stack([self.center[:, None, 0] + self.cos[:, None] * lx - self.sin[:, None] * ly,
+                                 self.center[:, None, 1] + self.sin[:, None] * lx + self.cos[:, None] * ly], axis=-1)
+        vertices = self.corners.reshape(-1, 2)
+        usable = ~self._inside_any(vertices)
+        if problem.bounds is not None:
+            xmin, ymin, xmax, ymax = problem.bounds
+            r = problem.radius
+            usable &= ((vertices[:, 0] > xmin + r) & (vertices[:, 0] < xmax - r) & (vertices[:, 1] > ymin + r)
+                       & (vertices[:, 1] < ymax - r))
+        self.vertices = vertices[usable]
+        lo = np.minimum.reduce([vertices.min(axis=0) if len(vertices) else self.goal, self.goal,
+                                np.asarray(problem.start_position, float)])
+        hi = np.maximum.reduce([vertices.max(axis=0) if len(vertices) else self.goal, self.goal,
+                                np.asarray(problem.start_position, float)])
+        if problem.bounds is not None:
+            lo, hi = np.asarray(problem.bounds[:2], float), np.asarray(problem.bounds[2:], float)
+        self.max_distance = 2.0 * float(np.hypot(*(hi - lo))) + 4.0
+
+        # The goal centre is point 0; its distance is 0. Each point's shadow behind each rectangle.
+        points = np.vstack([self.goal[None, :], self.vertices])
+        self.shadows = self._shadows(points)
+        n = len(points)
+        blocked = self._blocked(points, points, self.shadows)  # (n, n): from point i toward point j
+        length = np.hypot(points[:, None, 0] - points[None, :, 0], points[:, None, 1] - points[None, :, 1])
+        length[blocked | blocked.T] = math.inf
+        dist = np.full(n, math.inf)
+        dist[0] = 0.0
+        done = np.zeros(n, bool)
+        for _ in range(n):
+            i = int(np.argmin(np.where(done, math.inf, dist)))
+            if done[i] or not math.isfinite(dist[i]):
+                break
+            done[i] = True
+            np.minimum(dist, dist[i] + length[i], out=dist)
+        reachable = np.isfinite(dist)
+        self.points, self.point_distance = points[reachable], dist[reachable]
+        self.shadows = tuple(s[reachable] for s in self.shadows)
+
+    def _inside_any(self, p):
+        """Points strictly inside any grown rectangle (their own rectangle's corners are on its edge)."""
+        if not len(self.hx) or not len(p):
+            return np.zeros(len(p), bool)
+        dx, dy = p[:, None, 0] - self.center[None, :, 0], p[:, None, 1] - self.center[None, :, 1]
+        u, v = self.cos * dx + self.sin * dy, self.cos * dy - self.sin * dx
+        return ((np.abs(u) < self.hx - 1e-7) & (np.abs(v) < self.hy - 1e-7)).any(axis=1)
+
+    def _shadows(self, points):
+        """For each point and rectangle, (a, b, n, c): the shadow is the wedge strictly between the
+        directions a and b (counter-clockwise) from the point, beyond the line n . q = c."""
+        n_points, n_rects = len(points), len(self.hx)
+        rel = self.corners[None, :, :, :] - points[:, None, None, :]  # (P, R, 4, 2)
+        toward = self.center[None, :, :] - points[:, None, :]  # (P, R, 2)
+        cross = toward[..., None, 0] * rel[..., 1] - toward[..., None, 1] * rel[..., 0]
+        dot = toward[..., None, 0] * rel[..., 0] + toward[..., None, 1] * rel[..., 1]
+        angle = np.arctan2(cross, dot)
+        at_point = np.hypot(rel[..., 0], rel[..., 1]) < 1e-9  # the point is this corner
+        lo = np.argmin(np.where(at_point, math.inf, angle), axis=-1)
+        hi = np.argmax(np.where(at_point, -math.inf, angle), axis=-1)
+        take = np.indices((n_points, n_rects))
+        a = rel[take[0], take[1], lo]  # (P, R, 2), relative to the point
+        b = rel[take[0], take[1], hi]
+        # The chord from a to b, its normal pointing away from the point (toward the centre when the
+        # point lies on it, as a corner of a touching rectangle may).
+        nx, ny = -(b[..., 1] - a[..., 1]), b[..., 0] - a[..., 0]
+        side = nx * a[..., 0] + ny * a[..., 1]  # n . (a - point): > 0 when the point is behind n
+        centre_side = nx * (toward[..., 0] - a[..., 0]) + ny * (toward[..., 1] - a[..., 1])
+        flip = np.where(np.abs(side) > 1e-12, side < 0, centre_side < 0)
+        nx, ny = np.where(flip, -nx, nx), np.where(flip, -ny, ny)
+        norm = np.hypot(nx, ny)
+        nx, ny = nx / norm, ny / norm
+        c = nx * (a[..., 0] + points[:, None, 0]) + ny * (a[..., 1] + points[:, None, 1])
+        return a[..., 0], a[..., 1], b[..., 0], b[..., 1], nx, ny, c
+
+    def _blocked(self, q, targets, shadows):
+        """(Q, P): whether the straight way from each query point to each target point is blocked;
+        ``shadows`` are the targets' (from :meth:`_shadows`)."""
+        if not len(self.hx):
+            return np.zeros((len(q), len(targets)), bool)
+        ax, ay, bx, by, nx, ny, c = shadows  # (P, R)
+        qx, qy = q[:, None, None, 0], q[:, None, None, 1]
+        wx, wy = qx - targets[None, :, None, 0], qy - targets[None, :, None, 1]
+        eps = self.EPS
+        hit = ax * wy - ay * wx > eps
+        hit &= wx * by - wy * bx > eps
+        hit &= nx * qx + ny * qy > c + eps
+        return hit.any(axis=-1)
+
+    def lower_bounds(self, xs, ys):
+        """Lower bounds of the path length from each point to the goal disk (inf: unreachable)."""
+        q = np.stack([np.asarray(xs, float).ravel(), np.asarray(ys, float).ravel()], axis=-1)
+        result = np.empty(len(q))
+        per_query = len(self.points) * max(1, len(self.hx))
+        for start in range(0, len(q), max(1, 200_000 // per_query)):
+            chunk = q[start:start + max(1, 200_000 // per_query)]
+            via = np.hypot(chunk[:, None, 0] - self.points[None, :, 0], chunk[:, None, 1] - self.points[None, :, 1])
+            via += self.point_distance
+            via[self._blocked(chunk, self.points, self.shadows)] = math.inf
+            result[start:start + len(chunk)] = via.min(axis=1)
+        return np.maximum(result - self.goal_radius, 0.0)
+
+
+def distance_heuristic(problem, blocking, max_work=400):
+    """The visibility heuristic while corners x rectangles stay small (each query tests every pair),
+    else the grid."""
+    if 4 * len(blocking) * len(blocking) <= max_work:
+        return VisibilityHeuristic(problem, blocking)
+    return DistanceHeuristic(problem, blocking)
+
+
 class CoverageCost:
     """Lower bound of the cost of covering a path length from a given current motion.
 
@@ -166,16 +304,16 @@ class CoverageCost:
     first a successor of m), whose root paths add up to at least d metres and whose last motion may end
     the plan. Each step's length is rounded *up* to the table's resolution and d rounded *down*, so the
     table never overestimates. It knows what cost per metre alone does not: transition costs, and that
-    motions come whole (3 m of 2 m jogs takes two jogs).
+    motions come whole (3 m of 2 m jogs takes two jogs). The table grows in chunks as far as queries
+    reach, so a search near the goal never pays for distances it does not ask about.
     """
 
     def __init__(self, lengths, step_costs, successors, goal_motions, max_distance, resolution=0.02):
         """``successors[m]``: list of (b, transition cost); ``step_costs[b]``: the cost of one use of b."""
         self.resolution = resolution
-        count = len(successors)  # may hold extra rows (the start's "any motion"), never a successor
+        self.count = count = len(successors)  # may hold extra rows (the start's "any motion"), never a successor
         bins = [int(math.ceil(length / resolution - 1e-9)) for length in lengths]
-        self.size = size = int(math.floor(max_distance / resolution)) + 2
-        table = np.full((count, size), math.inf)
+        self.size = int(math.floor(max_distance / resolution)) + 2
 
         # Distance 0: what it costs from m to end in an allowed final motion.
         finish = np.array([0.0 if (goal_motions is None or m in goal_motions) else math.inf for m in range(count)])
@@ -183,31 +321,46 @@ class CoverageCost:
             for m in range(count):
                 for b, cost in successors[m]:
                     finish[m] = min(finish[m], cost + step_costs[b] + finish[b])
-        table[:, 0] = finish
-
+        edges = sorted((m, b, cost + step_costs[b], bins[b]) for m in range(count) for b, cost in successors[m])
+        self.edge_source = np.array([e[0] for e in edges], np.int64)
+        self.edge_target = np.array([e[1] for e in edges], np.int64)
+        self.edge_cost = np.array([e[2] for e in edges], float)
+        self.edge_bins = np.array([e[3] for e in edges], np.int64)
+        self.sources, self.first_edge = np.unique(self.edge_source, return_index=True)
         moving = [n for n in bins if n > 0]
-        chunk = max(1, min(moving)) if moving else size
-        edges = [(m, b, cost + step_costs[b], bins[b]) for m in range(count) for b, cost in successors[m]]
-        start = 1
-        while start < size:
-            stop = min(size, start + chunk)
+        self.chunk = max(1, min(moving)) if moving else self.size
+        self.table = np.full((count, 1), math.inf)
+        self.table[:, 0] = finish
+        self.filled = 1
+
+    def _fill(self, upto):
+        """Extend the table to cover bins [0, upto)."""
+        upto = min(upto, self.size)
+        if upto <= self.filled:
+            return
+        grown = np.full((self.count, upto), math.inf)
+        grown[:, :self.filled] = self.table
+        table = self.table = grown
+        start = self.filled
+        while start < upto:
+            stop = min(upto, start + self.chunk)  # a step of any moving motion reaches back before the chunk
             idx = np.arange(start, stop)
-            for _ in range(count + 1):  # zero-length motions (idle) relax within the chunk
-                changed = False
-                for m, b, cost, n in edges:
-                    source = table[b, np.maximum(idx - n, 0)] + cost
-                    better = source < table[m, start:stop]
-                    if better.any():
-                        table[m, start:stop] = np.where(better, source, table[m, start:stop])
-                        changed = True
-                if not changed:
+            back = np.maximum(idx[None, :] - self.edge_bins[:, None], 0)
+            for _ in range(self.count + 1):  # zero-length motions (idle) relax within the chunk
+                via = table[self.edge_target[:, None], back] + self.edge_cost[:, None]
+                best = np.minimum.reduceat(via, self.first_edge, axis=0)
+                current = table[self.sources, start:stop]
+                if not (best < current).any():
                     break
+                table[self.sources, start:stop] = np.minimum(current, best)
             start = stop
-        self.table = table
+        self.filled = upto
 
     def cost(self, motion, distances):
         """Vectorised lookup for states in ``motion`` with lower-bound distances left."""
         distances = np.asarray(distances, float)
         finite = np.isfinite(distances)
         index = np.clip(np.floor(np.where(finite, distances, 0.0) / self.resolution).astype(np.int64), 0, self.size - 1)
+        if len(index):
+            self._fill(int(index.max()) + 1 + self.chunk)
         return np.where(finite, self.table[motion, index], math.inf)

@@ -14,7 +14,8 @@ import numpy as np
 
 from . import trajectory
 from .geometry import ObstacleSet, disk_outside_bounds, rect_distance, rect_signed_distance, rects_hit
-from .heuristic import CoverageCost, DistanceHeuristic
+from .heuristic import CoverageCost, distance_heuristic
+from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 
 PLAN_FORMAT = "motion-planner-plan/1"
@@ -176,7 +177,7 @@ class Planner:
         self._check_start_and_goal()
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
-        self.heuristic = DistanceHeuristic(p, self.blocking)
+        self.heuristic = distance_heuristic(p, self.blocking)
         self.cost_per_metre = self._cost_per_metre()
         self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
         count = len(p.motions)
@@ -188,10 +189,8 @@ class Planner:
             max_distance=self.heuristic.max_distance)
         self.start_row = count if self.start_motion == -1 else self.start_motion
 
-        # State storage (parallel lists, index = state id).
-        self.sx, self.sy, self.sh, self.st, self.sm, self.sg = [], [], [], [], [], []
-        self.parent, self.sturn, self.sspeed = [], [], []
-        self.best = {}
+        self.states = States()
+        self.lattice = Lattice()
         self.open = []
         self.counter = 0
         self.expansions = 0
@@ -201,8 +200,9 @@ class Planner:
         self.res_p = s.position_resolution
         self.res_h = s.heading_resolution
         self.res_t = s.time_resolution
-        start = self._add_state(p.start_position[0], p.start_position[1], p.start_heading, 0.0, self.start_motion,
-                                0.0, -1, 0.0, 0.0)
+        self._set_up_codes()
+        start = self.states.add(x=p.start_position[0], y=p.start_position[1], h=p.start_heading, t=0.0,
+                                motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0)
         h0, self.h_start = self._start_estimate()
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
@@ -210,7 +210,7 @@ class Planner:
             self.result = self._finish("no_path", start, "the goal cannot be reached: static obstacles (or the "
                                        "bounds) wall it off from the start; move the goal or open a way")
         else:
-            self.best[self._key(*p.start_position, p.start_heading, 0.0, self.start_motion)] = (self.h_start, start)
+            self._claim(start, self.h_start)
             self._push(start, self.h_start, h0)
 
     # --- set-up ----------------------------------------------------------------------------------
@@ -277,41 +277,88 @@ class Planner:
         distances = np.asarray(distances, float)
         return np.maximum(self.coverage.cost(motion_rows, distances), distances * self.cost_per_metre)
 
-    def _add_state(self, x, y, h, t, m, g, parent, turn, speed):
-        self.sx.append(x)
-        self.sy.append(y)
-        self.sh.append(h)
-        self.st.append(t)
-        self.sm.append(m)
-        self.sg.append(g)
-        self.parent.append(parent)
-        self.sturn.append(turn)
-        self.sspeed.append(speed)
-        return len(self.sx) - 1
-
     def _push(self, state, h, distance):
         """Queue by f; among equal f the deeper state, then the one nearer the goal, then the older.
 
-        (Children are queued inline in :meth:`_expand` with the same key.)
+        (Children are queued in :meth:`_expand` with the same key.)
         """
-        g = self.sg[state]
+        g = float(self.states.g[state])
         heapq.heappush(self.open, (g + self.settings.weight * h, -g, distance, self.counter, state))
         self.counter += 1
 
-    def _key(self, x, y, h, t, m):
-        """The lattice cell of a state (must match the vectorised keys of :meth:`_expand`)."""
-        return (math.floor(x / self.res_p), math.floor(y / self.res_p), math.floor((h % 360.0) / self.res_h), m,
-                math.floor(t / self.res_t) if self.dynamic else 0)
+    def _set_up_codes(self):
+        """The numbering of lattice cells: (position cell, heading bin, motion, time bin) as one integer.
+
+        Within one motion's reach of the goal disk, position cells are a quarter the size: there the
+        goal test decides between states a few centimetres apart, and the states are few.
+        """
+        p, s = self.problem, self.settings
+        longest = max(m.duration / min(m.speeds) for m in p.motions)
+        fastest = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
+        if p.bounds is not None:
+            xmin, ymin, xmax, ymax = p.bounds
+        else:
+            reach = (s.horizon + longest) * fastest
+            (x, y) = p.start_position
+            xmin, ymin, xmax, ymax = x - reach, y - reach, x + reach, y + reach
+        self.cell_origin = (math.floor(xmin / self.res_p) - 2, math.floor(ymin / self.res_p) - 2)
+        self.cell_counts = (math.floor(xmax / self.res_p) + 3 - self.cell_origin[0],
+                            math.floor(ymax / self.res_p) + 3 - self.cell_origin[1])
+        self.fine_zone = 2 * max((table.reach for table in self.tables.values() if table.count), default=0.0) + (
+            p.goal_radius)
+        self.fine_res = self.res_p / 4.0
+        self.fine_count = 2 * math.ceil(self.fine_zone / self.fine_res) + 2
+        positions = self.cell_counts[0] * self.cell_counts[1] + self.fine_count ** 2
+        headings = math.floor(360.0 / self.res_h) + 1
+        times = math.floor((s.horizon + longest) / self.res_t) + 2 if self.dynamic else 1
+        self.radices = (headings, len(p.motions) + 1, times)
+        if positions * headings * (len(p.motions) + 1) * times >= 2 ** 62:
+            raise ProblemError("settings.position_resolution", "the duplicate-detection lattice is too fine for "
+                               "the size of this problem; use a coarser position, heading or time resolution")
+
+    def _codes(self, x, y, h, t, m):
+        """Lattice cell codes of states given as arrays."""
+        nx, ny = self.cell_counts
+        nh, nm, nt = self.radices
+        kx = np.clip(np.floor(x / self.res_p).astype(np.int64) - self.cell_origin[0], 0, nx - 1)
+        ky = np.clip(np.floor(y / self.res_p).astype(np.int64) - self.cell_origin[1], 0, ny - 1)
+        cell = kx * ny + ky
+        gx, gy = self.problem.goal_position
+        near = np.hypot(x - gx, y - gy) < self.fine_zone
+        if near.any():
+            half = self.fine_count // 2
+            fx = np.floor((x[near] - gx) / self.fine_res).astype(np.int64) + half
+            fy = np.floor((y[near] - gy) / self.fine_res).astype(np.int64) + half
+            cell[near] = nx * ny + fx * self.fine_count + fy
+        kh = np.floor(np.mod(h, 360.0) / self.res_h).astype(np.int64)
+        code = (cell * nh + kh) * nm + (np.asarray(m, np.int64) + 1)
+        if self.dynamic:
+            code = code * nt + np.clip(np.floor(t / self.res_t).astype(np.int64), 0, nt - 1)
+        return code
+
+    def _claim(self, state, f):
+        """Let ``state`` hold its lattice cell with estimate ``f``."""
+        st = self.states
+        code = self._codes(st.x[state:state + 1], st.y[state:state + 1], st.h[state:state + 1],
+                           st.t[state:state + 1], st.motion[state:state + 1])
+        slot = self.lattice.slots(code)
+        self.lattice.best_f[slot] = f
+        self.lattice.best_id[slot] = state
+        st.slot[state] = slot[0]
+
+    def _holds_cell(self, state):
+        """False when a better state took this one's lattice cell after it was queued."""
+        return self.lattice.best_id[self.states.slot[state]] == state
 
     def _is_goal(self, state):
-        p = self.problem
-        if math.hypot(self.sx[state] - p.goal_position[0], self.sy[state] - p.goal_position[1]) > p.goal_radius:
+        p, st = self.problem, self.states
+        if math.hypot(st.x[state] - p.goal_position[0], st.y[state] - p.goal_position[1]) > p.goal_radius:
             return False
         if p.goal_heading is not None:
-            diff = (self.sh[state] - p.goal_heading + 180.0) % 360.0 - 180.0
+            diff = (st.h[state] - p.goal_heading + 180.0) % 360.0 - 180.0
             if abs(diff) > p.goal_heading_tolerance + 1e-9:
                 return False
-        if self.goal_motions is not None and self.sm[state] not in self.goal_motions:
+        if self.goal_motions is not None and st.motion[state] not in self.goal_motions:
             return False
         return True
 
@@ -342,15 +389,14 @@ class Planner:
             f0 = self.open[0][0]
             while self.open and room > 0 and self.open[0][0] <= f0 + 1e-12:
                 state = heapq.heappop(self.open)[-1]
-                key = self._key(self.sx[state], self.sy[state], self.sh[state], self.st[state], self.sm[state])
-                if self.best[key][1] != state:
+                if not self._holds_cell(state):
                     continue  # a cheaper state took this lattice cell after this one was queued
                 if self._is_goal(state):
                     self.result = self._finish("found", state, None)
                     return self.result
-                if self.st[state] > s.horizon:
+                if self.states.t[state] > s.horizon:
                     continue
-                batch.setdefault(self.sm[state], []).append(state)
+                batch.setdefault(int(self.states.motion[state]), []).append(state)
                 room -= 1
             for states in batch.values():
                 self._expand(states)
@@ -383,16 +429,14 @@ class Planner:
 
     def _expand(self, states):
         """Expand states that share a motion, all children of all of them in one set of array operations."""
-        table = self.tables[self.sm[states[0]]]
+        st = self.states
+        table = self.tables[int(st.motion[states[0]])]
         if not table.count:
             return
         problem, static, moving = self.problem, self.static, self.moving
         r = self.radius_plan
-        px = np.array([self.sx[i] for i in states])
-        py = np.array([self.sy[i] for i in states])
-        ph = np.array([self.sh[i] for i in states])
-        pt = np.array([self.st[i] for i in states])
-        pg = np.array([self.sg[i] for i in states])
+        states = np.asarray(states)
+        px, py, ph, pt, pg = st.x[states], st.y[states], st.h[states], st.t[states], st.g[states]
         ca, sa = np.cos(np.radians(ph)), np.sin(np.radians(ph))
         c3, s3 = ca[:, None, None], sa[:, None, None]
         wx = px[:, None, None] + c3 * table.x - s3 * table.y  # (states, rows, samples)
@@ -441,58 +485,63 @@ class Planner:
         distances = self.heuristic.lower_bounds(xs, ys)
         bounds = self._cost_to_go(motions, distances)
         fs = gs + bounds
-        kx = np.floor(xs / self.res_p).astype(np.int64).tolist()
-        ky = np.floor(ys / self.res_p).astype(np.int64).tolist()
-        kh = np.floor(np.mod(hs, 360.0) / self.res_h).astype(np.int64).tolist()
-        kt = np.floor(ts / self.res_t).astype(np.int64).tolist() if self.dynamic else [0] * len(si)
-        parents = np.asarray(states)[si].tolist()
+        # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
+        codes = self._codes(xs, ys, hs, ts, motions)
+        order = np.lexsort((fs, codes))
+        first = np.ones(len(order), bool)
+        first[1:] = codes[order[1:]] != codes[order[:-1]]
+        pick = np.sort(order[first])
+        slots = self.lattice.slots(codes[pick])
+        better = fs[pick] < self.lattice.best_f[slots] - 1e-12
+        pick, slots = pick[better], slots[better]
+        if not len(pick):
+            return
+        ids = st.extend(x=xs[pick], y=ys[pick], h=hs[pick], t=ts[pick], g=gs[pick], motion=motions[pick],
+                        parent=states[si[pick]], turn=table.turn[rows[pick]], speed=table.var_rate[vi[pick]],
+                        slot=slots)
+        self.lattice.best_f[slots] = fs[pick]
+        self.lattice.best_id[slots] = ids
+        self.generated += len(ids)
         gx, gy = problem.goal_position
-        best, inf, weight = self.best, math.inf, self.settings.weight
-        closest = self.closest[0]
-        for k, (x, y, h, t, g, f, b, turn, rate, dist, bound, parent) in enumerate(zip(
-                xs.tolist(), ys.tolist(), hs.tolist(), ts.tolist(), gs.tolist(), fs.tolist(), motions.tolist(),
-                table.turn[rows].tolist(), table.var_rate[vi].tolist(), distances.tolist(), bounds.tolist(),
-                parents)):
-            if f == inf:
-                continue
-            key = (kx[k], ky[k], kh[k], b, kt[k])
-            old = best.get(key)
-            if old is not None and old[0] <= f + 1e-12:
-                continue
-            child = self._add_state(x, y, h, t, b, g, parent, turn, rate)
-            best[key] = (f, child)
-            self.generated += 1
-            goal_distance = math.hypot(x - gx, y - gy)
-            if goal_distance < closest:
-                closest = goal_distance
-                self.closest = (goal_distance, child)
-            heapq.heappush(self.open, (g + weight * bound, -g, dist, self.counter, child))
-            self.counter += 1
+        to_goal = np.hypot(xs[pick] - gx, ys[pick] - gy)
+        nearest = int(np.argmin(to_goal))
+        if to_goal[nearest] < self.closest[0]:
+            self.closest = (float(to_goal[nearest]), int(ids[nearest]))
+        g = gs[pick]
+        counter = self.counter
+        self.counter += len(ids)
+        open_, push = self.open, heapq.heappush
+        for item in zip((g + self.settings.weight * bounds[pick]).tolist(), (-g).tolist(), distances[pick].tolist(),
+                        range(counter, counter + len(ids)), ids.tolist()):
+            push(open_, item)
 
     # --- result ----------------------------------------------------------------------------------
 
     def segments(self, state):
+        st = self.states
         chain = []
-        while self.parent[state] >= 0:
-            chain.append(state)
-            state = self.parent[state]
+        while st.parent[state] >= 0:
+            chain.append(int(state))
+            state = int(st.parent[state])
         segments = []
         for child in reversed(chain):
-            parent = self.parent[child]
-            motion = self.problem.motions[self.sm[child]]
-            turn = self.sturn[child]
+            parent = int(st.parent[child])
+            motion = self.problem.motions[int(st.motion[child])]
+            turn = float(st.turn[child])
             segments.append({
                 "motion": motion.name,
-                "speed": self.sspeed[child],
-                "start_time": self.st[parent],
-                "position": [self.sx[parent], self.sy[parent]],
-                "heading": trajectory.segment_heading(self.sh[parent], motion, turn),
+                "speed": float(st.speed[child]),
+                "start_time": float(st.t[parent]),
+                "position": [float(st.x[parent]), float(st.y[parent])],
+                "heading": trajectory.segment_heading(float(st.h[parent]), motion, turn),
                 "turn": turn,
             })
         return segments
 
     def _finish(self, status, state, message):
         seconds = time.perf_counter() - self._clock
+        st = self.states
+        end_time, end_x, end_y, end_h = (float(v[state]) for v in (st.t, st.x, st.y, st.h))
         if status == "found" and message is None:
             count = len(self.segments(state))
             message = f"reached the goal in {count} motion{'s' if count != 1 else ''}"
@@ -500,10 +549,10 @@ class Planner:
             "format": PLAN_FORMAT,
             "status": status,
             "message": message,
-            "cost": self.sg[state],
-            "duration": self.st[state],
+            "cost": float(st.g[state]),
+            "duration": end_time,
             "segments": self.segments(state),
-            "end": {"time": self.st[state], "position": [self.sx[state], self.sy[state]], "heading": self.sh[state]},
+            "end": {"time": end_time, "position": [end_x, end_y], "heading": end_h},
             "stats": {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
                       "heuristic_start": self.h_start if hasattr(self, "h_start") else None},
         }

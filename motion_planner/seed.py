@@ -23,7 +23,9 @@ MOVING_STEP_S = 0.1
 
 class SeedPlanner(Planner):
     batch_size = 1  # the original expanded one state at a time
+
     def __init__(self, problem, **kwargs):
+        self.best = {}
         capped = dataclasses.replace(problem.settings, time_limit=SEED_TIME_CAP)
         super().__init__(dataclasses.replace(problem, settings=capped), **kwargs)
 
@@ -35,15 +37,26 @@ class SeedPlanner(Planner):
     def _key(self, x, y, h, t, m):
         return (round(x, 6), round(y, 6), h)
 
+    def _state_key(self, state):
+        st = self.states
+        return self._key(float(st.x[state]), float(st.y[state]), float(st.h[state]), 0.0, 0)
+
+    def _claim(self, state, f):
+        self.best[self._state_key(state)] = (f, state)
+
+    def _holds_cell(self, state):
+        return self.best[self._state_key(state)][1] == state
+
     def _expand(self, states):
         for state in states:
             self._expand_one(state)
 
     def _expand_one(self, state):
-        table = self.tables[self.sm[state]]
+        st = self.states
+        table = self.tables[int(st.motion[state])]
         if not table.count:
             return
-        px, py, ph, pt, pg = self.sx[state], self.sy[state], self.sh[state], self.st[state], self.sg[state]
+        px, py, ph, pt, pg = (float(v[state]) for v in (st.x, st.y, st.h, st.t, st.g))
         problem, static, moving = self.problem, self.static, self.moving
         r = problem.radius
         ca, sa = math.cos(math.radians(ph)), math.sin(math.radians(ph))
@@ -89,8 +102,8 @@ class SeedPlanner(Planner):
             old = self.best.get(key)
             if old is not None and old[0] <= g:
                 continue
-            child = self._add_state(x, y, h, float(ts[k]), int(table.motion[row]), g, state,
-                                    float(table.turn[row]), float(table.var_rate[k]))
+            child = st.add(x=x, y=y, h=h, t=float(ts[k]), motion=int(table.motion[row]), g=g, parent=state,
+                           turn=float(table.turn[row]), speed=float(table.var_rate[k]))
             self.best[key] = (g, child)
             self.generated += 1
             distance = math.hypot(x - gx, y - gy)
