@@ -210,7 +210,7 @@ class VisibilityHeuristic:
         points = np.vstack([self.goal[None, :], self.vertices])
         self.shadows = self._shadows(points)
         n = len(points)
-        blocked = self._blocked(points, points, self.shadows)  # (n, n): from point i toward point j
+        blocked = self._blocked(points, self.shadows)  # (n, n): from point i toward point j
         length = np.hypot(points[:, None, 0] - points[None, :, 0], points[:, None, 1] - points[None, :, 1])
         length[blocked | blocked.T] = math.inf
         dist = np.full(n, math.inf)
@@ -259,40 +259,41 @@ class VisibilityHeuristic:
         norm = np.hypot(nx, ny)
         nx, ny = nx / norm, ny / norm
         c = nx * (a[..., 0] + points[:, None, 0]) + ny * (a[..., 1] + points[:, None, 1])
-        return a[..., 0], a[..., 1], b[..., 0], b[..., 1], nx, ny, c
+        # As three half-planes u . q > k: left of a, right of b (seen from the point), beyond the chord.
+        px, py = points[:, None, 0], points[:, None, 1]
+        ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
+        u = np.stack([np.stack([-ay, ax], -1), np.stack([by, -bx], -1), np.stack([nx, ny], -1)], axis=2)
+        k = np.stack([ax * py - ay * px, by * px - bx * py, c], axis=2) + self.EPS
+        return u, k  # (P, R, 3, 2), (P, R, 3)
 
-    def _blocked(self, q, targets, shadows):
-        """(Q, P): whether the straight way from each query point to each target point is blocked;
-        ``shadows`` are the targets' (from :meth:`_shadows`)."""
-        if not len(self.hx):
-            return np.zeros((len(q), len(targets)), bool)
-        ax, ay, bx, by, nx, ny, c = shadows  # (P, R)
-        qx, qy = q[:, None, None, 0], q[:, None, None, 1]
-        wx, wy = qx - targets[None, :, None, 0], qy - targets[None, :, None, 1]
-        eps = self.EPS
-        hit = ax * wy - ay * wx > eps
-        hit &= wx * by - wy * bx > eps
-        hit &= nx * qx + ny * qy > c + eps
-        return hit.any(axis=-1)
+    def _blocked(self, q, shadows):
+        """(Q, P): whether the straight way from each query point to each point is blocked, given the
+        points' shadows (one matrix product tests all the half-planes)."""
+        u, k = shadows
+        n_points, n_rects = k.shape[0], k.shape[1]
+        if not n_rects:
+            return np.zeros((len(q), n_points), bool)
+        inside = (q @ u.reshape(-1, 2).T > k.reshape(-1)).reshape(len(q), n_points, n_rects, 3)
+        return inside.all(axis=3).any(axis=2)
 
     def lower_bounds(self, xs, ys):
         """Lower bounds of the path length from each point to the goal disk (inf: unreachable)."""
         q = np.stack([np.asarray(xs, float).ravel(), np.asarray(ys, float).ravel()], axis=-1)
         result = np.empty(len(q))
-        per_query = len(self.points) * max(1, len(self.hx))
-        for start in range(0, len(q), max(1, 200_000 // per_query)):
-            chunk = q[start:start + max(1, 200_000 // per_query)]
+        step = max(1, 300_000 // (len(self.points) * max(1, len(self.hx)) * 3))
+        for start in range(0, len(q), step):
+            chunk = q[start:start + step]
             via = np.hypot(chunk[:, None, 0] - self.points[None, :, 0], chunk[:, None, 1] - self.points[None, :, 1])
             via += self.point_distance
-            via[self._blocked(chunk, self.points, self.shadows)] = math.inf
+            via[self._blocked(chunk, self.shadows)] = math.inf
             result[start:start + len(chunk)] = via.min(axis=1)
         return np.maximum(result - self.goal_radius, 0.0)
 
 
-def distance_heuristic(problem, blocking, max_work=400):
-    """The visibility heuristic while corners x rectangles stay small (each query tests every pair),
-    else the grid."""
-    if 4 * len(blocking) * len(blocking) <= max_work:
+def distance_heuristic(problem, blocking, max_obstacles=12):
+    """The visibility heuristic while obstacles are few; in clutter most corners hide behind others and
+    each query would try many before it finds one it sees, so there the grid is faster."""
+    if len(blocking) <= max_obstacles:
         return VisibilityHeuristic(problem, blocking)
     return DistanceHeuristic(problem, blocking)
 

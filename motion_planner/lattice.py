@@ -117,7 +117,7 @@ class Lattice:
         self._grow(self.used + len(codes))
         mask = (1 << self.bits) - 1
         position = self._home(codes)
-        result = np.full(len(codes), -1, np.int64)
+        result = np.empty(len(codes), np.int64)
         pending = np.arange(len(codes))
         while len(pending):
             p = position[pending]
@@ -125,15 +125,19 @@ class Lattice:
             found = keys == codes[pending]
             result[pending[found]] = self.slot_at[p[found]]
             empty = keys == self.EMPTY
-            other = ~found & ~empty
-            position[pending[other]] = (position[pending[other]] + 1) & mask
-            new = pending[empty]
-            if len(new):
-                fresh = np.arange(self.used, self.used + len(new))
-                self._place(codes[new], fresh)
+            if empty.any():
+                place, claim = p[empty], pending[empty]
+                self.keys[place] = codes[claim]  # several may claim one place: the last write wins it
+                won = self.keys[place] == codes[claim]
+                winners = claim[won]
+                fresh = np.arange(self.used, self.used + len(winners))
+                self.slot_at[place[won]] = fresh
                 self.best_f[fresh] = np.inf
                 self.best_id[fresh] = -1
-                self.used += len(new)
-                result[new] = fresh
-            pending = pending[other]
+                self.used += len(winners)
+                result[winners] = fresh
+                found[np.nonzero(empty)[0][won]] = True
+            taken = ~found & ~empty  # another code sits here: probe on (losers of a claim look again)
+            position[pending[taken]] = (position[pending[taken]] + 1) & mask
+            pending = pending[~found]
         return result
