@@ -20,10 +20,17 @@ from .problem import Problem, ProblemError
 
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
-SAMPLE_STEP_S = 1.0 / 60.0  # ... and, where obstacles move, at most this far apart in real time
+SAMPLE_STEP_S = 1.0 / 30.0  # ... and, where obstacles move, at most this far apart in real time
+MOVING_STEP_M = 0.15  # ... and no farther than the fastest obstacle moves in that time
 NUMERIC_MARGIN = 5e-4  # m
+COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only where those come close
 BATCH = 64  # states of equal f expanded in one pass ...
 PRECISE_EXPANSIONS = 256  # ... once the search has shown it is no quick one (before, one at a time, deepest first)
+
+
+def relative_step(max_obstacle_speed):
+    """How far apart two neighbouring root samples can be, relative to any obstacle."""
+    return SAMPLE_STEP_M + max_obstacle_speed * _moving_step(max_obstacle_speed)
 
 
 def collision_margin(radius, max_obstacle_speed):
@@ -32,13 +39,13 @@ def collision_margin(radius, max_obstacle_speed):
     Between two samples s apart (relative to an obstacle) the disk's centre can dip at most
     s^2 / (8 r) closer to a rectangle's corner than at the samples; flat sides give no dip.
     """
-    step = SAMPLE_STEP_M + max_obstacle_speed * _moving_step(max_obstacle_speed)
+    step = relative_step(max_obstacle_speed)
     return step * step / (8.0 * radius) + NUMERIC_MARGIN
 
 
 def _moving_step(max_obstacle_speed):
-    """Real-time sample spacing where obstacles move: 1/60 s, shorter for fast obstacles."""
-    return min(SAMPLE_STEP_S, SAMPLE_STEP_M / max_obstacle_speed) if max_obstacle_speed > 0 else SAMPLE_STEP_S
+    """Real-time sample spacing where obstacles move: 1/30 s, shorter for fast obstacles."""
+    return min(SAMPLE_STEP_S, MOVING_STEP_M / max_obstacle_speed) if max_obstacle_speed > 0 else SAMPLE_STEP_S
 
 
 class Samples:
@@ -109,6 +116,8 @@ class ChildTable:
         self.moving = None
         if dynamic:
             self.moving = self._padded(rows, [prims[b].moving for b, _, _ in rows])
+            width = self.moving[0].shape[1]
+            self.coarse_columns = np.unique(np.append(np.arange(0, width, COARSE), width - 1))
         self.motion = np.array([b for b, _, _ in rows])
         self.turn = np.array([prims[b].turns[j] for b, _, j in rows])
         self.end_x, self.end_y = self.x[:, -1].copy(), self.y[:, -1].copy()
@@ -156,7 +165,10 @@ class Planner:
         self.moving = ObstacleSet([o for o in p.obstacles if o.track is not None])
         self.dynamic = len(self.moving) > 0
         obstacle_speed = max((self.moving.max_speed(i) for i in range(len(self.moving))), default=0.0)
-        self.radius_plan = p.radius + collision_margin(p.radius, obstacle_speed)
+        # Static obstacles see samples at most SAMPLE_STEP_M apart; moving ones, samples farther apart.
+        self.radius_plan = p.radius + collision_margin(p.radius, 0.0)
+        self.radius_moving = p.radius + collision_margin(p.radius, obstacle_speed)
+        self.coarse_clearance = self.radius_moving + COARSE / 2 * relative_step(obstacle_speed)
         self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
         self.names = [m.name for m in p.motions]
         prims = [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions]
@@ -464,11 +476,22 @@ class Planner:
                 si, vi = np.nonzero(valid & near[:, None])
                 if not len(si):
                     continue
+                # Every sample lies within COARSE/2 sample steps (relative to the obstacle) of a coarse one.
+                coarse = table.coarse_columns
+                rows = table.var_row[vi]
+                c, sn = ca[si, None], sa[si, None]
+                cx, cy = mx[rows[:, None], coarse], my[rows[:, None], coarse]
+                close = rects_hit(px[si, None] + c * cx - sn * cy, py[si, None] + sn * cx + c * cy,
+                                  *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
+                                  moving.half[i, 0], moving.half[i, 1], self.coarse_clearance).any(axis=1)
+                si, vi = si[close], vi[close]
+                if not len(si):
+                    continue
                 rows = table.var_row[vi]
                 c, sn = ca[si, None], sa[si, None]
                 hit = rects_hit(px[si, None] + c * mx[rows] - sn * my[rows], py[si, None] + sn * mx[rows] + c * my[rows],
                                 *self._moving_pose(i, pt[si, None] + mtau[rows] / table.var_rate[vi][:, None]),
-                                moving.half[i, 0], moving.half[i, 1], r)
+                                moving.half[i, 0], moving.half[i, 1], self.radius_moving)
                 if table.any_airborne:
                     hit &= ~(mair[rows] & table.jump_moving[rows, i][:, None])
                 valid[si[hit.any(axis=1)], vi[hit.any(axis=1)]] = False
