@@ -360,8 +360,9 @@ class CoverageCost:
     def cost(self, motion, distances):
         """Vectorised lookup for states in ``motion`` with lower-bound distances left."""
         distances = np.asarray(distances, float)
-        finite = np.isfinite(distances)
-        index = np.clip(np.floor(np.where(finite, distances, 0.0) / self.resolution).astype(np.int64), 0, self.size - 1)
+        index = np.minimum(distances / self.resolution, self.size - 1).astype(np.int64)  # inf -> the last bin
         if len(index):
             self._fill(int(index.max()) + 1 + self.chunk)
-        return np.where(finite, self.table[motion, index], math.inf)
+        result = self.table[motion, index]
+        result[np.isinf(distances)] = math.inf
+        return result

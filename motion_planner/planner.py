@@ -24,8 +24,8 @@ SAMPLE_STEP_S = 1.0 / 30.0  # ... and, where obstacles move, at most this far ap
 MOVING_STEP_M = 0.15  # ... and no farther than the fastest obstacle moves in that time
 NUMERIC_MARGIN = 5e-4  # m
 COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only where those come close
-BATCH = 64  # states of equal f expanded in one pass ...
-PRECISE_EXPANSIONS = 256  # ... once the search has shown it is no quick one (before, one at a time, deepest first)
+BATCH = 64  # at most this many states of equal f are expanded in one pass; the batch grows by one ...
+BATCH_GROWTH = 8  # ... every this many expansions (first one at a time, deepest first: easy problems dive)
 
 
 def relative_step(max_obstacle_speed):
@@ -135,6 +135,9 @@ class ChildTable:
         self.var_duration = np.array([motions[rows[r][0]].duration / rate for r, rate in variants])
         self.var_cost = np.array([rows[r][1] + motions[rows[r][0]].cost for r, _ in variants]) + (
             time_weight * self.var_duration)
+        self.var_end_x, self.var_end_y = self.end_x[self.var_row], self.end_y[self.var_row]
+        self.var_end_heading = self.end_heading[self.var_row]
+        self.var_motion, self.var_turn = self.motion[self.var_row], self.turn[self.var_row]
 
     @staticmethod
     def _padded(rows, samples):
@@ -328,15 +331,15 @@ class Planner:
             raise ProblemError("settings.position_resolution", "the duplicate-detection lattice is too fine for "
                                "the size of this problem; use a coarser position, heading or time resolution")
 
-    def _codes(self, x, y, h, t, m):
-        """Lattice cell codes of states given as arrays."""
+    def _codes(self, x, y, h, t, m, to_goal=None):
+        """Lattice cell codes of states given as arrays (``to_goal``: their distances to the goal centre)."""
         nx, ny = self.cell_counts
         nh, nm, nt = self.radices
         kx = np.clip(np.floor(x / self.res_p).astype(np.int64) - self.cell_origin[0], 0, nx - 1)
         ky = np.clip(np.floor(y / self.res_p).astype(np.int64) - self.cell_origin[1], 0, ny - 1)
         cell = kx * ny + ky
         gx, gy = self.problem.goal_position
-        near = np.hypot(x - gx, y - gy) < self.fine_zone
+        near = (np.hypot(x - gx, y - gy) if to_goal is None else to_goal) < self.fine_zone
         if near.any():
             half = self.fine_count // 2
             fx = np.floor((x[near] - gx) / self.fine_res).astype(np.int64) + half
@@ -395,7 +398,7 @@ class Planner:
                                            f"{s.horizon:g} s: every reachable state was explored; move the goal, "
                                            "remove an obstacle, or allow more motions or turns")
                 return self.result
-            batch_size = 1 if self.expansions < PRECISE_EXPANSIONS else self.batch_size
+            batch_size = max(1, min(self.batch_size, self.expansions // BATCH_GROWTH))
             room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
             batch = {}
             f0 = self.open[0][0]
@@ -449,13 +452,20 @@ class Planner:
         r = self.radius_plan
         states = np.asarray(states)
         px, py, ph, pt, pg = st.x[states], st.y[states], st.h[states], st.t[states], st.g[states]
-        ca, sa = np.cos(np.radians(ph)), np.sin(np.radians(ph))
-        c3, s3 = ca[:, None, None], sa[:, None, None]
-        wx = px[:, None, None] + c3 * table.x - s3 * table.y  # (states, rows, samples)
-        wy = py[:, None, None] + s3 * table.x + c3 * table.y
+        radians = np.radians(ph)
+        ca, sa = np.cos(radians), np.sin(radians)
         ok = np.ones((len(states), table.count), bool)
+        world = None  # every root sample of every child, (states, rows, samples), made when first needed
+
+        def samples(which):
+            nonlocal world
+            if world is None:
+                c3, s3 = ca[:, None, None], sa[:, None, None]
+                world = (px[:, None, None] + c3 * table.x - s3 * table.y, py[:, None, None] + s3 * table.x + c3 * table.y)
+            return world[0][which], world[1][which]
+
         if problem.bounds is not None and any(self._near_bounds(x, y, table.reach + r) for x, y in zip(px, py)):
-            ok &= ~(disk_outside_bounds(wx, wy, r, problem.bounds) > 0).any(axis=2)
+            ok &= ~(disk_outside_bounds(*samples(slice(None)), r, problem.bounds) > 0).any(axis=2)
         if len(static):
             # Broad phase on the exact distance to each rectangle (long walls defeat bounding circles),
             # then each obstacle is tested against the children of the states near it only.
@@ -463,7 +473,7 @@ class Planner:
                              static.sin, static.half[:, 0], static.half[:, 1], table.reach + r)
             for j in np.nonzero(near.any(axis=0))[0]:
                 sj = np.nonzero(near[:, j])[0]
-                hit = rects_hit(wx[sj], wy[sj], static.center[j, 0], static.center[j, 1], static.cos[j],
+                hit = rects_hit(*samples(sj), static.center[j, 0], static.center[j, 1], static.cos[j],
                                 static.sin[j], static.half[j, 0], static.half[j, 1], r)
                 if table.any_airborne:
                     hit &= ~(table.airborne & table.jump_static[:, j][:, None])
@@ -498,18 +508,20 @@ class Planner:
         si, vi = np.nonzero(valid)
         if not len(si):
             return
-        rows = table.var_row[vi]
-        xs = px[si] + ca[si] * table.end_x[rows] - sa[si] * table.end_y[rows]
-        ys = py[si] + sa[si] * table.end_x[rows] + ca[si] * table.end_y[rows]
-        hs = ph[si] + table.end_heading[rows]
+        c, sn = ca[si], sa[si]
+        xs = px[si] + c * table.var_end_x[vi] - sn * table.var_end_y[vi]
+        ys = py[si] + sn * table.var_end_x[vi] + c * table.var_end_y[vi]
+        hs = ph[si] + table.var_end_heading[vi]
         ts = pt[si] + table.var_duration[vi]
         gs = pg[si] + table.var_cost[vi]
-        motions = table.motion[rows]
+        motions = table.var_motion[vi]
         distances = self.heuristic.lower_bounds(xs, ys)
         bounds = self._cost_to_go(motions, distances)
         fs = gs + bounds
         # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
-        codes = self._codes(xs, ys, hs, ts, motions)
+        gx, gy = problem.goal_position
+        to_goal = np.hypot(xs - gx, ys - gy)
+        codes = self._codes(xs, ys, hs, ts, motions, to_goal)
         order = np.lexsort((fs, codes))
         first = np.ones(len(order), bool)
         first[1:] = codes[order[1:]] != codes[order[:-1]]
@@ -520,13 +532,12 @@ class Planner:
         if not len(pick):
             return
         ids = st.extend(x=xs[pick], y=ys[pick], h=hs[pick], t=ts[pick], g=gs[pick], motion=motions[pick],
-                        parent=states[si[pick]], turn=table.turn[rows[pick]], speed=table.var_rate[vi[pick]],
+                        parent=states[si[pick]], turn=table.var_turn[vi[pick]], speed=table.var_rate[vi[pick]],
                         slot=slots)
         self.lattice.best_f[slots] = fs[pick]
         self.lattice.best_id[slots] = ids
         self.generated += len(ids)
-        gx, gy = problem.goal_position
-        to_goal = np.hypot(xs[pick] - gx, ys[pick] - gy)
+        to_goal = to_goal[pick]
         nearest = int(np.argmin(to_goal))
         if to_goal[nearest] < self.closest[0]:
             self.closest = (float(to_goal[nearest]), int(ids[nearest]))
