@@ -25,7 +25,7 @@ MOVING_STEP_M = 0.15  # ... and no farther than the fastest obstacle moves in th
 NUMERIC_MARGIN = 5e-4  # m
 COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only where those come close
 BATCH = 64  # at most this many states of equal f are expanded in one pass; the batch grows by one ...
-BATCH_GROWTH = 8  # ... every this many expansions (first one at a time, deepest first: easy problems dive)
+BATCH_GROWTH = 2  # ... every this many expansions (first one at a time, deepest first: easy problems dive)
 
 
 def relative_step(max_obstacle_speed):
@@ -123,6 +123,10 @@ class ChildTable:
         self.end_x, self.end_y = self.x[:, -1].copy(), self.y[:, -1].copy()
         self.end_heading = np.array([prims[b].end_heading[j] for b, _, j in rows])
         self.reach = float(np.max(np.hypot(self.x, self.y)))
+        # A circle around each row's samples: rows whose circle keeps clear of an obstacle need no samples.
+        lo_x, hi_x, lo_y, hi_y = self.x.min(axis=1), self.x.max(axis=1), self.y.min(axis=1), self.y.max(axis=1)
+        self.circle_x, self.circle_y = (lo_x + hi_x) / 2, (lo_y + hi_y) / 2
+        self.circle_r = np.max(np.hypot(self.x - self.circle_x[:, None], self.y - self.circle_y[:, None]), axis=1)
         self.any_airborne = bool(self.airborne.any())
         clearance = np.array([motions[b].clearance if motions[b].airborne else -1.0 for b, _, _ in rows])
         self.jump_static = static.height[None, :] <= clearance[:, None]
@@ -455,29 +459,39 @@ class Planner:
         radians = np.radians(ph)
         ca, sa = np.cos(radians), np.sin(radians)
         ok = np.ones((len(states), table.count), bool)
-        world = None  # every root sample of every child, (states, rows, samples), made when first needed
+        # Each row's circle in the world, (states, rows); then samples only for the (state, row) pairs
+        # whose circle reaches an obstacle or out of the bounds.
+        cx = px[:, None] + ca[:, None] * table.circle_x - sa[:, None] * table.circle_y
+        cy = py[:, None] + sa[:, None] * table.circle_x + ca[:, None] * table.circle_y
 
-        def samples(which):
-            nonlocal world
-            if world is None:
-                c3, s3 = ca[:, None, None], sa[:, None, None]
-                world = (px[:, None, None] + c3 * table.x - s3 * table.y, py[:, None, None] + s3 * table.x + c3 * table.y)
-            return world[0][which], world[1][which]
+        def samples(s, row):
+            c, sn = ca[s, None], sa[s, None]
+            return px[s, None] + c * table.x[row] - sn * table.y[row], py[s, None] + sn * table.x[row] + c * table.y[row]
 
         if problem.bounds is not None and any(self._near_bounds(x, y, table.reach + r) for x, y in zip(px, py)):
-            ok &= ~(disk_outside_bounds(*samples(slice(None)), r, problem.bounds) > 0).any(axis=2)
+            s, row = np.nonzero(disk_outside_bounds(cx, cy, table.circle_r + r, problem.bounds) > 0)
+            if len(s):
+                out = (disk_outside_bounds(*samples(s, row), r, problem.bounds) > 0).any(axis=1)
+                ok[s[out], row[out]] = False
         if len(static):
             # Broad phase on the exact distance to each rectangle (long walls defeat bounding circles),
-            # then each obstacle is tested against the children of the states near it only.
+            # then each obstacle is tested against the row circles of the states near it, then samples.
             near = rects_hit(px[:, None], py[:, None], static.center[:, 0], static.center[:, 1], static.cos,
                              static.sin, static.half[:, 0], static.half[:, 1], table.reach + r)
             for j in np.nonzero(near.any(axis=0))[0]:
                 sj = np.nonzero(near[:, j])[0]
-                hit = rects_hit(*samples(sj), static.center[j, 0], static.center[j, 1], static.cos[j],
+                close = rects_hit(cx[sj], cy[sj], static.center[j, 0], static.center[j, 1], static.cos[j],
+                                  static.sin[j], static.half[j, 0], static.half[j, 1], table.circle_r + r)
+                s, row = np.nonzero(close)
+                if not len(s):
+                    continue
+                s = sj[s]
+                hit = rects_hit(*samples(s, row), static.center[j, 0], static.center[j, 1], static.cos[j],
                                 static.sin[j], static.half[j, 0], static.half[j, 1], r)
                 if table.any_airborne:
-                    hit &= ~(table.airborne & table.jump_static[:, j][:, None])
-                ok[sj] &= ~hit.any(axis=2)
+                    hit &= ~(table.airborne[row] & table.jump_static[row, j][:, None])
+                hit = hit.any(axis=1)
+                ok[s[hit], row[hit]] = False
         valid = ok[:, table.var_row]
         if self.moving_circles:
             mx, my, mtau, mair = table.moving
