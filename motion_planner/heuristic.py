@@ -224,7 +224,7 @@ class VisibilityHeuristic:
             np.minimum(dist, dist[i] + length[i], out=dist)
         reachable = np.isfinite(dist)
         self.points, self.point_distance = points[reachable], dist[reachable]
-        self.shadows = tuple(s[reachable] for s in self.shadows)
+        self.shadows = tuple(s[:, :, reachable] for s in self.shadows)
 
     def _inside_any(self, p):
         """Points strictly inside any grown rectangle (their own rectangle's corners are on its edge)."""
@@ -235,8 +235,9 @@ class VisibilityHeuristic:
         return ((np.abs(u) < self.hx - 1e-7) & (np.abs(v) < self.hy - 1e-7)).any(axis=1)
 
     def _shadows(self, points):
-        """For each point and rectangle, (a, b, n, c): the shadow is the wedge strictly between the
-        directions a and b (counter-clockwise) from the point, beyond the line n . q = c."""
+        """Each point's shadow behind each rectangle: the wedge strictly between the directions a and b
+        (counter-clockwise) from the point, beyond the chord from a to b; as three half-planes
+        ux q_x + uy q_y > k, arrays (3, rectangles, points)."""
         n_points, n_rects = len(points), len(self.hx)
         rel = self.corners[None, :, :, :] - points[:, None, None, :]  # (P, R, 4, 2)
         toward = self.center[None, :, :] - points[:, None, :]  # (P, R, 2)
@@ -262,25 +263,27 @@ class VisibilityHeuristic:
         # As three half-planes u . q > k: left of a, right of b (seen from the point), beyond the chord.
         px, py = points[:, None, 0], points[:, None, 1]
         ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
-        u = np.stack([np.stack([-ay, ax], -1), np.stack([by, -bx], -1), np.stack([nx, ny], -1)], axis=2)
-        k = np.stack([ax * py - ay * px, by * px - bx * py, c], axis=2) + self.EPS
-        return u, k  # (P, R, 3, 2), (P, R, 3)
+        ux = np.stack([-ay, by, nx]).transpose(0, 2, 1)  # (3, R, P): rectangles outer, for fast reductions
+        uy = np.stack([ax, -bx, ny]).transpose(0, 2, 1)
+        k = np.stack([ax * py - ay * px, by * px - bx * py, c]).transpose(0, 2, 1) + self.EPS
+        return ux, uy, k
 
     def _blocked(self, q, shadows):
         """(Q, P): whether the straight way from each query point to each point is blocked, given the
         points' shadows (one matrix product tests all the half-planes)."""
-        u, k = shadows
-        n_points, n_rects = k.shape[0], k.shape[1]
+        ux, uy, k = shadows
+        n_rects, n_points = k.shape[1], k.shape[2]
         if not n_rects:
             return np.zeros((len(q), n_points), bool)
-        inside = (q @ u.reshape(-1, 2).T > k.reshape(-1)).reshape(len(q), n_points, n_rects, 3)
-        return inside.all(axis=3).any(axis=2)
+        inside = (q @ np.stack([ux.ravel(), uy.ravel()]) > k.ravel()).reshape(len(q), 3, n_rects, n_points)
+        inside = inside[:, 0] & inside[:, 1] & inside[:, 2]
+        return inside.any(axis=1)
 
     def lower_bounds(self, xs, ys):
         """Lower bounds of the path length from each point to the goal disk (inf: unreachable)."""
         q = np.stack([np.asarray(xs, float).ravel(), np.asarray(ys, float).ravel()], axis=-1)
         result = np.empty(len(q))
-        step = max(1, 300_000 // (len(self.points) * max(1, len(self.hx)) * 3))
+        step = max(1, 100_000 // (len(self.points) * max(1, len(self.hx))))
         for start in range(0, len(q), step):
             chunk = q[start:start + step]
             via = np.hypot(chunk[:, None, 0] - self.points[None, :, 0], chunk[:, None, 1] - self.points[None, :, 1])
