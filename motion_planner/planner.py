@@ -475,19 +475,17 @@ class Planner:
                 ok[s[out], row[out]] = False
         if len(static):
             # Broad phase on the exact distance to each rectangle (long walls defeat bounding circles),
-            # then each obstacle is tested against the row circles of the states near it, then samples.
-            near = rects_hit(px[:, None], py[:, None], static.center[:, 0], static.center[:, 1], static.cos,
-                             static.sin, static.half[:, 0], static.half[:, 1], table.reach + r)
-            for j in np.nonzero(near.any(axis=0))[0]:
-                sj = np.nonzero(near[:, j])[0]
-                close = rects_hit(cx[sj], cy[sj], static.center[j, 0], static.center[j, 1], static.cos[j],
-                                  static.sin[j], static.half[j, 0], static.half[j, 1], table.circle_r + r)
-                s, row = np.nonzero(close)
-                if not len(s):
-                    continue
-                s = sj[s]
-                hit = rects_hit(*samples(s, row), static.center[j, 0], static.center[j, 1], static.cos[j],
-                                static.sin[j], static.half[j, 0], static.half[j, 1], r)
+            # then the row circles of the (state, obstacle) pairs that are near, then the samples of
+            # the (state, row, obstacle) triples whose circle reaches the obstacle: three array passes.
+            centre, half, cos, sin = static.center, static.half, static.cos, static.sin
+            s, j = np.nonzero(rects_hit(px[:, None], py[:, None], centre[:, 0], centre[:, 1], cos, sin, half[:, 0],
+                                        half[:, 1], table.reach + r))
+            if len(s):
+                pair, row = np.nonzero(rects_hit(cx[s], cy[s], centre[j, 0, None], centre[j, 1, None], cos[j, None],
+                                                 sin[j, None], half[j, 0, None], half[j, 1, None], table.circle_r + r))
+                s, j = s[pair], j[pair]
+                hit = rects_hit(*samples(s, row), centre[j, 0, None], centre[j, 1, None], cos[j, None], sin[j, None],
+                                half[j, 0, None], half[j, 1, None], r)
                 if table.any_airborne:
                     hit &= ~(table.airborne[row] & table.jump_static[row, j][:, None])
                 hit = hit.any(axis=1)
