@@ -24,8 +24,9 @@ SAMPLE_STEP_S = 1.0 / 30.0  # ... and, where obstacles move, at most this far ap
 MOVING_STEP_M = 0.15  # ... and no farther than the fastest obstacle moves in that time
 NUMERIC_MARGIN = 5e-4  # m
 COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only where those come close
-BATCH = 64  # at most this many states of equal f are expanded in one pass; the batch grows by one ...
-BATCH_GROWTH = 2  # ... every this many expansions (first one at a time, deepest first: easy problems dive)
+BATCH = 256  # at most this many states are expanded in one pass (64 where obstacles move: denser samples);
+BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
+BATCH_F_WINDOW = 0.01  # a batch holds states whose f is within this of the least; plans cost at most this more
 
 
 def relative_step(max_obstacle_speed):
@@ -118,6 +119,7 @@ class ChildTable:
             self.moving = self._padded(rows, [prims[b].moving for b, _, _ in rows])
             width = self.moving[0].shape[1]
             self.coarse_columns = np.unique(np.append(np.arange(0, width, COARSE), width - 1))
+            self.nearest_coarse = np.argmin(np.abs(np.arange(width)[:, None] - self.coarse_columns[None, :]), axis=1)
         self.motion = np.array([b for b, _, _ in rows])
         self.turn = np.array([prims[b].turns[j] for b, _, j in rows])
         self.end_x, self.end_y = self.x[:, -1].copy(), self.y[:, -1].copy()
@@ -386,10 +388,11 @@ class Planner:
     def step(self, max_expansions=1000):
         """Expand up to ``max_expansions`` states; returns the plan dict when the search has ended.
 
-        After the first few hundred expansions, states that leave the queue with the same f are expanded
-        together, a batch per motion: A* may expand them in any order, and one pass of array operations
-        over many is far cheaper than many passes over one each. Until then states go one at a time,
-        deepest first, which is what finds the goal fastest on easy problems.
+        States that leave the queue with f within ``BATCH_F_WINDOW`` of the least are expanded together,
+        a batch per motion: one pass of array operations over many is far cheaper than many passes over
+        one each, and the goal, still tested in f order, costs at most the window more than A*'s. The
+        batch starts at one state, deepest first, which is what finds the goal fastest on easy problems,
+        and grows as the search shows it is no easy one.
         """
         if self.result is not None:
             return self.result
@@ -403,10 +406,12 @@ class Planner:
                                            "remove an obstacle, or allow more motions or turns")
                 return self.result
             batch_size = max(1, min(self.batch_size, self.expansions // BATCH_GROWTH))
+            if self.dynamic:
+                batch_size = min(batch_size, BATCH // 4)
             room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
             batch = {}
             f0 = self.open[0][0]
-            while self.open and room > 0 and self.open[0][0] <= f0 + 1e-12:
+            while self.open and room > 0 and self.open[0][0] <= f0 + BATCH_F_WINDOW:
                 state = heapq.heappop(self.open)[-1]
                 if not self._holds_cell(state):
                     continue  # a cheaper state took this lattice cell after this one was queued
@@ -498,25 +503,27 @@ class Planner:
                 si, vi = np.nonzero(valid & near[:, None])
                 if not len(si):
                     continue
-                # Every sample lies within COARSE/2 sample steps (relative to the obstacle) of a coarse one.
+                # Every sample lies within COARSE/2 sample steps (relative to the obstacle) of its nearest
+                # coarse one: only the samples whose coarse one comes close need testing.
                 coarse = table.coarse_columns
                 rows = table.var_row[vi]
                 c, sn = ca[si, None], sa[si, None]
                 cx, cy = mx[rows[:, None], coarse], my[rows[:, None], coarse]
                 close = rects_hit(px[si, None] + c * cx - sn * cy, py[si, None] + sn * cx + c * cy,
                                   *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
-                                  moving.half[i, 0], moving.half[i, 1], self.coarse_clearance).any(axis=1)
-                si, vi = si[close], vi[close]
-                if not len(si):
+                                  moving.half[i, 0], moving.half[i, 1], self.coarse_clearance)
+                pair, column = np.nonzero(close[:, table.nearest_coarse])
+                if not len(pair):
                     continue
-                rows = table.var_row[vi]
-                c, sn = ca[si, None], sa[si, None]
-                hit = rects_hit(px[si, None] + c * mx[rows] - sn * my[rows], py[si, None] + sn * mx[rows] + c * my[rows],
-                                *self._moving_pose(i, pt[si, None] + mtau[rows] / table.var_rate[vi][:, None]),
+                s, row = si[pair], rows[pair]
+                x, y = mx[row, column], my[row, column]
+                c, sn = ca[s], sa[s]
+                hit = rects_hit(px[s] + c * x - sn * y, py[s] + sn * x + c * y,
+                                *self._moving_pose(i, pt[s] + mtau[row, column] / table.var_rate[vi[pair]]),
                                 moving.half[i, 0], moving.half[i, 1], self.radius_moving)
                 if table.any_airborne:
-                    hit &= ~(mair[rows] & table.jump_moving[rows, i][:, None])
-                valid[si[hit.any(axis=1)], vi[hit.any(axis=1)]] = False
+                    hit &= ~(mair[row, column] & table.jump_moving[row, i])
+                valid[s[hit], vi[pair[hit]]] = False
         si, vi = np.nonzero(valid)
         if not len(si):
             return
