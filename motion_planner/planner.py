@@ -290,8 +290,9 @@ class Planner:
         return cx, cy, np.cos(a), np.sin(a)
 
     def _near_bounds(self, x, y, reach):
+        """Whether any of these points lies within ``reach`` of the bounds' edge."""
         xmin, ymin, xmax, ymax = self.problem.bounds
-        return min(x - xmin, y - ymin, xmax - x, ymax - y) < reach
+        return bool((np.minimum(np.minimum(x - xmin, y - ymin), np.minimum(xmax - x, ymax - y)) < reach).any())
 
     def _cost_to_go(self, motion_rows, distances):
         """Admissible cost-to-go for states in these motions (rows of the coverage table) at these distances."""
@@ -367,21 +368,23 @@ class Planner:
         self.lattice.best_id[slot] = state
         st.slot[state] = slot[0]
 
-    def _holds_cell(self, state):
-        """False when a better state took this one's lattice cell after it was queued."""
-        return self.lattice.best_id[self.states.slot[state]] == state
+    def _holders(self, ids):
+        """Which of these states still hold their lattice cell (a better one may have taken it since)."""
+        return self.lattice.best_id[self.states.slot[ids]] == ids
+
+    def _goals(self, ids):
+        """Which of these states meet the goal."""
+        p, st = self.problem, self.states
+        ok = np.hypot(st.x[ids] - p.goal_position[0], st.y[ids] - p.goal_position[1]) <= p.goal_radius
+        if p.goal_heading is not None:
+            diff = (st.h[ids] - p.goal_heading + 180.0) % 360.0 - 180.0
+            ok &= np.abs(diff) <= p.goal_heading_tolerance + 1e-9
+        if self.goal_motions is not None:
+            ok &= np.isin(st.motion[ids], sorted(self.goal_motions))
+        return ok
 
     def _is_goal(self, state):
-        p, st = self.problem, self.states
-        if math.hypot(st.x[state] - p.goal_position[0], st.y[state] - p.goal_position[1]) > p.goal_radius:
-            return False
-        if p.goal_heading is not None:
-            diff = (st.h[state] - p.goal_heading + 180.0) % 360.0 - 180.0
-            if abs(diff) > p.goal_heading_tolerance + 1e-9:
-                return False
-        if self.goal_motions is not None and st.motion[state] not in self.goal_motions:
-            return False
-        return True
+        return bool(self._goals(np.array([state]))[0])
 
     # --- search ----------------------------------------------------------------------------------
 
@@ -409,20 +412,19 @@ class Planner:
             if self.dynamic:
                 batch_size = min(batch_size, BATCH // 4)
             room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
-            batch = {}
-            f0 = self.open[0][0]
-            while self.open and room > 0 and self.open[0][0] <= f0 + BATCH_F_WINDOW:
-                state = heapq.heappop(self.open)[-1]
-                if not self._holds_cell(state):
-                    continue  # a cheaper state took this lattice cell after this one was queued
-                if self._is_goal(state):
-                    self.result = self._finish("found", state, None)
-                    return self.result
-                if self.states.t[state] > s.horizon:
-                    continue
-                batch.setdefault(int(self.states.motion[state]), []).append(state)
-                room -= 1
-            for states in batch.values():
+            f0, popped = self.open[0][0], []
+            while self.open and len(popped) < room and self.open[0][0] <= f0 + BATCH_F_WINDOW:
+                popped.append(heapq.heappop(self.open)[-1])
+            ids = np.array(popped)
+            ids = ids[self._holders(ids)]  # the others lost their cell to a cheaper state after they were queued
+            goal = self._goals(ids)
+            if goal.any():
+                self.result = self._finish("found", int(ids[np.argmax(goal)]), None)
+                return self.result
+            ids = ids[self.states.t[ids] <= s.horizon]
+            motions = self.states.motion[ids]
+            for motion in dict.fromkeys(motions.tolist()):  # in the order they left the queue
+                states = ids[motions == motion]
                 self._expand(states)
                 self.expansions += len(states)
                 done += len(states)
@@ -473,7 +475,7 @@ class Planner:
             c, sn = ca[s, None], sa[s, None]
             return px[s, None] + c * table.x[row] - sn * table.y[row], py[s, None] + sn * table.x[row] + c * table.y[row]
 
-        if problem.bounds is not None and any(self._near_bounds(x, y, table.reach + r) for x, y in zip(px, py)):
+        if problem.bounds is not None and self._near_bounds(px, py, table.reach + r):
             s, row = np.nonzero(disk_outside_bounds(cx, cy, table.circle_r + r, problem.bounds) > 0)
             if len(s):
                 out = (disk_outside_bounds(*samples(s, row), r, problem.bounds) > 0).any(axis=1)

@@ -44,8 +44,8 @@ class SeedPlanner(Planner):
     def _claim(self, state, f):
         self.best[self._state_key(state)] = (f, state)
 
-    def _holds_cell(self, state):
-        return self.best[self._state_key(state)][1] == state
+    def _holders(self, ids):
+        return np.array([self.best[self._state_key(state)][1] == state for state in ids.tolist()], bool)
 
     def _expand(self, states):
         for state in states:
