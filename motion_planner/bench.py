@@ -1,8 +1,10 @@
-"""Benchmark: ``python -m motion_planner.bench [--no-seed] [--only NAME] [--write DIR]``.
+"""Benchmark: ``python -m motion_planner.bench [--no-seed] [--only NAME] [--repeat N] [--json FILE]``.
 
 Runs the shipped suite (motion_planner/benchmarks/*.json) with the planner and, in the same run, with
 seed mode (the original project's search), checks every plan with the validator and prints a table.
-Numbers, not tests: nothing here asserts a time.
+Each search runs ``--repeat`` times (default 3; seed mode once where it hits its cap) and the fastest
+run counts, as timeit does: the others measure the machine's other work. Numbers, not tests: nothing
+here asserts a time.
 """
 
 import argparse
@@ -23,6 +25,20 @@ def suite_files():
     return sorted(SUITE_DIR.glob("*.json"))
 
 
+def _fastest(search, problem, repeat):
+    """The result of the fastest of ``repeat`` runs; every run must plan the same."""
+    best = search(problem)
+    for _ in range(repeat - 1):
+        if best["stats"]["seconds"] >= SEED_TIME_CAP * 0.99:
+            break
+        result = search(problem)
+        if (result["status"], result["cost"], result["segments"]) != (best["status"], best["cost"], best["segments"]):
+            raise RuntimeError("two runs of one problem planned differently: the search is not deterministic")
+        if result["stats"]["seconds"] < best["stats"]["seconds"]:
+            best = result
+    return best
+
+
 def _row(result, problem):
     errors = check_plan(problem, result) if result["status"] == "found" else ["not found"]
     seconds = result["stats"]["seconds"]
@@ -37,6 +53,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m motion_planner.bench", description=__doc__.splitlines()[0])
     parser.add_argument("--no-seed", action="store_true", help="skip seed mode")
     parser.add_argument("--only", help="run only problems whose name contains this")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per search; the fastest counts (default 3)")
     parser.add_argument("--json", help="also write the numbers as JSON here")
     args = parser.parse_args(argv)
 
@@ -50,8 +67,8 @@ def main(argv=None):
         if args.only and args.only not in name:
             continue
         problem = load_problem(path)
-        ours = _row(plan(problem), problem)
-        seed = None if args.no_seed else _row(seed_plan(problem), problem)
+        ours = _row(_fastest(plan, problem, max(1, args.repeat)), problem)
+        seed = None if args.no_seed else _row(_fastest(seed_plan, problem, max(1, args.repeat)), problem)
         rows.append({"problem": name, "planner": ours, "seed": seed})
         line = (f"{name:<22} {ours['status']:<8} {'yes' if ours['valid'] else 'NO':<3} {ours['cost']:>7.2f} "
                 f"{ours['duration']:>6.1f} {ours['expansions']:>7} {ours['seconds'] * 1000:>8.1f} "

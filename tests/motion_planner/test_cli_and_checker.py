@@ -139,3 +139,11 @@ def test_svg_shows_obstacles_path_start_and_goal():
     assert svg.count("<polyline") == len(result["segments"]) + 1
     assert "<title>goal</title>" in svg and "<title>start</title>" in svg
     assert svg.count('r="1.2"') == 2  # explored states
+
+
+def test_benchmark_runs_a_problem_and_reports_it(capsys):
+    from motion_planner import bench
+
+    assert bench.main(["--no-seed", "--only", "09_doorway", "--repeat", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "09_doorway" in out and "found" in out and "solved and valid: 1/1" in out
