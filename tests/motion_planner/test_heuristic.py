@@ -1,0 +1,111 @@
+"""The distance heuristics against real paths, and the lattice's cell table."""
+
+import heapq
+import math
+import random
+
+import numpy as np
+import pytest
+
+from motion_planner import examples as ex
+from motion_planner.geometry import ObstacleSet, rect_distance
+from motion_planner.heuristic import DistanceHeuristic, VisibilityHeuristic
+from motion_planner.lattice import Lattice
+from motion_planner.problem import parse_problem
+
+CELL = 0.1
+
+
+def random_problem(seed):
+    rng = random.Random(seed)
+    boxes = [ex.box(f"b{i}", round(rng.uniform(1, 9), 2), round(rng.uniform(-4, 4), 2), round(rng.uniform(0.2, 3), 2),
+                    round(rng.uniform(0.2, 3), 2), height=2.0, angle=round(rng.uniform(0, 90), 1)) for i in range(6)]
+    return parse_problem(ex.problem((-1, 0), (11, 0), boxes, bounds=(-2, -5, 12, 5)))
+
+
+def grid_path_lengths(problem, obstacles):
+    """Lengths of real collision-free paths from every grid cell to the goal disk (16-connected Dijkstra on
+    cells whose centre keeps radius + cell from every obstacle: every point of a move between them is
+    within 0.71 cell of a free centre, so the disk stays clear)."""
+    xmin, ymin, xmax, ymax = problem.bounds
+    xs = np.arange(xmin + CELL / 2, xmax, CELL)
+    ys = np.arange(ymin + CELL / 2, ymax, CELL)
+    gx, gy = np.meshgrid(xs, ys)
+    clearance = np.min(rect_distance(gx[..., None], gy[..., None], obstacles.center[:, 0], obstacles.center[:, 1],
+                                     obstacles.angle, obstacles.half[:, 0], obstacles.half[:, 1]), axis=-1)
+    edge = np.minimum.reduce([gx - xmin, gy - ymin, xmax - gx, ymax - gy])
+    free = (clearance > problem.radius + CELL) & (edge > problem.radius + CELL)
+    ny, nx = free.shape
+    dist = np.full(free.shape, math.inf)
+    goal_d = np.hypot(gx - problem.goal_position[0], gy - problem.goal_position[1])
+    heap = []
+    for r, c in zip(*np.nonzero(free & (goal_d <= problem.goal_radius))):
+        dist[r, c] = 0.0
+        heap.append((0.0, int(r), int(c)))
+    heapq.heapify(heap)
+    moves = [(dr, dc) for dr in range(-2, 3) for dc in range(-2, 3) if (dr, dc) != (0, 0) and math.gcd(dr, dc) == 1]
+    while heap:
+        d, r, c = heapq.heappop(heap)
+        if d > dist[r, c]:
+            continue
+        for dr, dc in moves:
+            rr, cc = r + dr, c + dc
+            if not (0 <= rr < ny and 0 <= cc < nx) or not free[rr, cc]:
+                continue
+            if abs(dr) == 2 and not (free[r + dr // 2, c] and free[r + dr // 2, cc]):
+                continue  # a knight move: the two cells it passes between must be free too
+            if abs(dc) == 2 and not (free[r, c + dc // 2] and free[rr, c + dc // 2]):
+                continue
+            nd = d + CELL * math.hypot(dr, dc)
+            if nd < dist[rr, cc]:
+                dist[rr, cc] = nd
+                heapq.heappush(heap, (nd, rr, cc))
+    return gx, gy, dist
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("kind", [VisibilityHeuristic, DistanceHeuristic])
+def test_heuristic_never_exceeds_a_real_path_and_knows_the_walls(seed, kind):
+    problem = random_problem(seed)
+    obstacles = ObstacleSet(problem.obstacles)
+    gx, gy, real = grid_path_lengths(problem, obstacles)
+    reachable = np.isfinite(real)
+    assert reachable.sum() > 100
+    bound = kind(problem, obstacles).lower_bounds(gx[reachable], gy[reachable])
+    assert np.all(bound <= real[reachable] + 1e-9), "the heuristic overestimates a real path"
+    straight = np.maximum(np.hypot(gx[reachable] - problem.goal_position[0], gy[reachable] - problem.goal_position[1])
+                          - problem.goal_radius, 0.0)
+    assert np.all(bound >= straight - 1e-9)
+    if kind is VisibilityHeuristic:  # exact around the obstacles: close to the real paths wherever they bend
+        assert np.mean(real[reachable] - bound) < 0.15 * np.mean(real[reachable] - straight) + 0.3
+
+
+def test_visibility_heuristic_goes_round_a_wall_exactly():
+    """Straight to the wall's grown corner, then straight to the goal: the exact length of the taut string."""
+    problem = parse_problem(ex.problem((0, 0), (6, 0), [ex.box("wall", 3, 0, 0.2, 4.0, height=2.0)], goal_radius=0.5))
+    heuristic = VisibilityHeuristic(problem, ObstacleSet(problem.obstacles))
+    grow = problem.radius / math.sqrt(2) - 1e-4
+    corner = (3 - 0.1 - grow, 2 + grow), (3 + 0.1 + grow, 2 + grow)
+    expected = math.hypot(*corner[0]) + (corner[1][0] - corner[0][0]) + math.hypot(6 - corner[1][0], corner[1][1]) - 0.5
+    assert heuristic.lower_bounds([0.0], [0.0])[0] == pytest.approx(expected, abs=1e-6)
+
+
+def test_visibility_heuristic_walled_off_goal_is_unreachable():
+    walls = [ex.box("left", 4, 0, 0.3, 6, height=2.0), ex.box("right", 8, 0, 0.3, 6, height=2.0),
+             ex.box("top", 6, 2.85, 4.3, 0.3, height=2.0), ex.box("bottom", 6, -2.85, 4.3, 0.3, height=2.0)]
+    problem = parse_problem(ex.problem((0, 0), (6, 0), walls, bounds=(-2, -5, 12, 5)))
+    heuristic = VisibilityHeuristic(problem, ObstacleSet(problem.obstacles))
+    assert math.isinf(heuristic.lower_bounds([0.0], [0.0])[0])
+    assert heuristic.lower_bounds([6.0], [0.5])[0] == 0.0
+
+
+def test_lattice_gives_each_code_one_slot_across_growth():
+    rng = np.random.default_rng(0)
+    lattice, seen = Lattice(bits=4), {}
+    for _ in range(300):
+        codes = np.unique(rng.integers(0, 20_000, size=rng.integers(1, 200)) * 7919)
+        slots = lattice.slots(codes)
+        for code, slot in zip(codes.tolist(), slots.tolist()):
+            assert seen.setdefault(code, slot) == slot
+    assert len(set(seen.values())) == len(seen) == lattice.used
+    assert np.all(np.isinf(lattice.best_f[:lattice.used]))
