@@ -334,19 +334,24 @@ class Planner:
         headings = math.floor(360.0 / self.res_h) + 1
         times = math.floor((s.horizon + longest) / self.res_t) + 2 if self.dynamic else 1
         self.radices = (headings, len(p.motions) + 1, times)
-        if positions * headings * (len(p.motions) + 1) * times >= 2 ** 62:
+        if 2 * positions * headings * (len(p.motions) + 1) * times >= 2 ** 62:
             raise ProblemError("settings.position_resolution", "the duplicate-detection lattice is too fine for "
                                "the size of this problem; use a coarser position, heading or time resolution")
 
     def _codes(self, x, y, h, t, m, to_goal=None):
-        """Lattice cell codes of states given as arrays (``to_goal``: their distances to the goal centre)."""
+        """Lattice cell codes of states given as arrays (``to_goal``: their distances to the goal centre).
+
+        States that meet the goal get cells of their own: a plan that is complete never gives way to a
+        state that merely looks as promising.
+        """
         nx, ny = self.cell_counts
         nh, nm, nt = self.radices
         kx = np.clip(np.floor(x / self.res_p).astype(np.int64) - self.cell_origin[0], 0, nx - 1)
         ky = np.clip(np.floor(y / self.res_p).astype(np.int64) - self.cell_origin[1], 0, ny - 1)
         cell = kx * ny + ky
         gx, gy = self.problem.goal_position
-        near = (np.hypot(x - gx, y - gy) if to_goal is None else to_goal) < self.fine_zone
+        to_goal = np.hypot(x - gx, y - gy) if to_goal is None else to_goal
+        near = to_goal < self.fine_zone
         if near.any():
             half = self.fine_count // 2
             fx = np.floor((x[near] - gx) / self.fine_res).astype(np.int64) + half
@@ -356,7 +361,7 @@ class Planner:
         code = (cell * nh + kh) * nm + (np.asarray(m, np.int64) + 1)
         if self.dynamic:
             code = code * nt + np.clip(np.floor(t / self.res_t).astype(np.int64), 0, nt - 1)
-        return code
+        return 2 * code + self._meets_goal(to_goal, h, m)
 
     def _claim(self, state, f):
         """Let ``state`` hold its lattice cell with estimate ``f``."""
@@ -372,16 +377,21 @@ class Planner:
         """Which of these states still hold their lattice cell (a better one may have taken it since)."""
         return self.lattice.best_id[self.states.slot[ids]] == ids
 
+    def _meets_goal(self, to_goal, h, m):
+        """Whether states at these distances from the goal centre, headings and motions meet the goal."""
+        p = self.problem
+        ok = to_goal <= p.goal_radius
+        if p.goal_heading is not None:
+            ok &= np.abs((h - p.goal_heading + 180.0) % 360.0 - 180.0) <= p.goal_heading_tolerance + 1e-9
+        if self.goal_motions is not None:
+            ok &= np.isin(m, sorted(self.goal_motions))
+        return ok
+
     def _goals(self, ids):
         """Which of these states meet the goal."""
         p, st = self.problem, self.states
-        ok = np.hypot(st.x[ids] - p.goal_position[0], st.y[ids] - p.goal_position[1]) <= p.goal_radius
-        if p.goal_heading is not None:
-            diff = (st.h[ids] - p.goal_heading + 180.0) % 360.0 - 180.0
-            ok &= np.abs(diff) <= p.goal_heading_tolerance + 1e-9
-        if self.goal_motions is not None:
-            ok &= np.isin(st.motion[ids], sorted(self.goal_motions))
-        return ok
+        to_goal = np.hypot(st.x[ids] - p.goal_position[0], st.y[ids] - p.goal_position[1])
+        return self._meets_goal(to_goal, st.h[ids], st.motion[ids])
 
     def _is_goal(self, state):
         return bool(self._goals(np.array([state]))[0])
