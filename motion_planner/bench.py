@@ -2,7 +2,7 @@
 
 Runs the shipped suite (motion_planner/benchmarks/*.json) with the planner and, in the same run, with
 seed mode (the original project's search), checks every plan with the validator and prints a table.
-Each search runs ``--repeat`` times (default 3; seed mode once where it hits its cap) and the fastest
+Each search runs ``--repeat`` times (default 5; seed mode once where it hits its cap) and the fastest
 run counts, as timeit does: the others measure the machine's other work. Numbers, not tests: nothing
 here asserts a time.
 """
@@ -53,7 +53,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m motion_planner.bench", description=__doc__.splitlines()[0])
     parser.add_argument("--no-seed", action="store_true", help="skip seed mode")
     parser.add_argument("--only", help="run only problems whose name contains this")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per search; the fastest counts (default 3)")
+    parser.add_argument("--repeat", type=int, default=5, help="runs per search; the fastest counts (default 5)")
     parser.add_argument("--json", help="also write the numbers as JSON here")
     args = parser.parse_args(argv)
 

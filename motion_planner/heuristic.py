@@ -1,13 +1,15 @@
-"""Obstacle-aware lower bound of the distance left to the goal disk.
+"""Obstacle-aware lower bounds of the distance left to the goal disk, and of the cost to cover it.
 
-A grid over the planning region marks cells that the character's disk cannot touch at all: the cell
-centre lies within (radius - half-diagonal) of a static obstacle that no jump clears, or of the bounds'
-edge. Every other cell stays open, so gaps the disk fits through stay open and grid distances never
-exceed real ones by more than the 8-connected excess (8.24%), which is divided out.
+Two distance bounds, both around the static obstacles no jump clears: :class:`VisibilityHeuristic`,
+exact round rectangles that lie inside what the disk must avoid (while obstacles are few), and
+:class:`DistanceHeuristic`, a grid for cluttered scenes. The grid marks cells that the character's
+disk cannot touch at all: the cell centre lies within (radius - half-diagonal) of an obstacle, or of
+the bounds' edge. Every other cell stays open, so gaps the disk fits through stay open, and grid
+distances never exceed real ones by more than the 16-connected excess (2.75%), which is divided out.
+Its distances come from a Reverse Resumable A* (Silver 2005): a backward search from the goal toward
+the start, resumed only as far as the planner's queries need.
 
-Distances come from a Reverse Resumable A* (Silver 2005): a backward search from the goal toward the
-start that is resumed only as far as the planner's queries need, so an open field costs a corridor of
-cells, not the whole grid.
+:class:`CoverageCost` turns a distance into the cheapest cost of covering it with whole motions.
 """
 
 import heapq

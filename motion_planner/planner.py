@@ -311,7 +311,7 @@ class Planner:
     def _set_up_codes(self):
         """The numbering of lattice cells: (position cell, heading bin, motion, time bin) as one integer.
 
-        Within one motion's reach of the goal disk, position cells are a quarter the size: there the
+        Within two motions' reach of the goal disk, position cells are a quarter the size: there the
         goal test decides between states a few centimetres apart, and the states are few.
         """
         p, s = self.problem, self.settings
@@ -425,7 +425,7 @@ class Planner:
             f0, popped = self.open[0][0], []
             while self.open and len(popped) < room and self.open[0][0] <= f0 + BATCH_F_WINDOW:
                 popped.append(heapq.heappop(self.open)[-1])
-            ids = np.array(popped)
+            ids = np.array(popped, np.int64)
             ids = ids[self._holders(ids)]  # the others lost their cell to a cheaper state after they were queued
             goal = self._goals(ids)
             if goal.any():
@@ -520,8 +520,8 @@ class Planner:
                 coarse = table.coarse_columns
                 rows = table.var_row[vi]
                 c, sn = ca[si, None], sa[si, None]
-                cx, cy = mx[rows[:, None], coarse], my[rows[:, None], coarse]
-                close = rects_hit(px[si, None] + c * cx - sn * cy, py[si, None] + sn * cx + c * cy,
+                kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
+                close = rects_hit(px[si, None] + c * kx - sn * ky, py[si, None] + sn * kx + c * ky,
                                   *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
                                   moving.half[i, 0], moving.half[i, 1], self.coarse_clearance)
                 pair, column = np.nonzero(close[:, table.nearest_coarse])
