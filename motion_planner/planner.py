@@ -208,6 +208,14 @@ class Planner:
             successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
             goal_motions=self.goal_motions,
             max_distance=self.heuristic.max_distance)
+        # With a goal heading, the same table over degrees: the cheapest way to turn far enough to face it.
+        self.turning = None
+        if p.goal_heading is not None:
+            self.turning = CoverageCost(
+                lengths=[min(180.0, float(np.max(np.abs(prim.end_heading)))) for prim in prims],
+                step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
+                successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
+                goal_motions=self.goal_motions, max_distance=180.0, resolution=1.0)
         self.start_row = count if self.start_motion == -1 else self.start_motion
 
         self.states = States()
@@ -281,7 +289,8 @@ class Planner:
         """(distance lower bound, cost-to-go lower bound) at the start; inf when walled off."""
         x, y = self.problem.start_position
         distance = float(self.heuristic.lower_bounds([x], [y])[0])
-        return distance, float(self._cost_to_go(self.start_row, np.array([distance]))[0])
+        return distance, float(self._cost_to_go(self.start_row, np.array([distance]),
+                                                np.array([self.problem.start_heading]))[0])
 
     def _moving_pose(self, index, times):
         """Centre x, y and the cos and sin of the angle of a moving obstacle at these times."""
@@ -294,10 +303,16 @@ class Planner:
         xmin, ymin, xmax, ymax = self.problem.bounds
         return bool((np.minimum(np.minimum(x - xmin, y - ymin), np.minimum(xmax - x, ymax - y)) < reach).any())
 
-    def _cost_to_go(self, motion_rows, distances):
-        """Admissible cost-to-go for states in these motions (rows of the coverage table) at these distances."""
+    def _cost_to_go(self, motion_rows, distances, headings):
+        """Admissible cost-to-go for states in these motions (rows of the coverage tables) at these distances
+        and headings: the larger of what covering the distance and turning to the goal heading cost."""
         distances = np.asarray(distances, float)
-        return np.maximum(self.coverage.cost(motion_rows, distances), distances * self.cost_per_metre)
+        cost = np.maximum(self.coverage.cost(motion_rows, distances), distances * self.cost_per_metre)
+        if self.turning is not None:
+            p = self.problem
+            off = np.abs((p.goal_heading - np.asarray(headings, float) + 180.0) % 360.0 - 180.0)
+            cost = np.maximum(cost, self.turning.cost(motion_rows, np.maximum(off - p.goal_heading_tolerance, 0.0)))
+        return cost
 
     def _push(self, state, h, distance):
         """Queue by f; among equal f the deeper state, then the one nearer the goal, then the older.
@@ -547,7 +562,7 @@ class Planner:
         gs = pg[si] + table.var_cost[vi]
         motions = table.var_motion[vi]
         distances = self.heuristic.lower_bounds(xs, ys)
-        bounds = self._cost_to_go(motions, distances)
+        bounds = self._cost_to_go(motions, distances, hs)
         fs = gs + bounds
         # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
         gx, gy = problem.goal_position

@@ -49,7 +49,9 @@ def exhaustive_optimum(problem, max_depth=MAX_DEPTH):
     while heap:
         g, depth, _, x, y, h, t, current = heapq.heappop(heap)
         if math.hypot(x - gx, y - gy) <= problem.goal_radius and (
-                problem.goal_motions is None or current in problem.goal_motions):
+                problem.goal_motions is None or current in problem.goal_motions) and (
+                problem.goal_heading is None
+                or abs((h - problem.goal_heading + 180.0) % 360.0 - 180.0) <= problem.goal_heading_tolerance + 1e-9):
             return g
         if depth == max_depth:
             continue
@@ -70,10 +72,10 @@ def exhaustive_optimum(problem, max_depth=MAX_DEPTH):
     return math.inf
 
 
-def small_problem(start_heading, goal, obstacles, weight=1.0, goal_motions=None):
+def small_problem(start_heading, goal, obstacles, weight=1.0, goal_motions=None, goal_heading=None):
     return ex.problem((0.0, 0.0), goal, obstacles, heading=start_heading, motion="idle", goal_radius=0.6,
                       motions=small_motions(), transitions=small_transitions(), goal_motions=goal_motions,
-                      settings={"weight": weight, "time_limit": 20.0})
+                      goal_heading=goal_heading, settings={"weight": weight, "time_limit": 20.0})
 
 
 HAND_MADE = [
@@ -115,6 +117,27 @@ def test_weight_1_is_within_2_percent_of_exhaustive_and_heuristic_is_admissible(
     assert result["status"] == "found", result["message"]
     assert check_plan(problem, result) == []
     assert result["cost"] <= optimum * 1.02 + 1e-9
+
+
+@pytest.mark.parametrize("goal_heading", [180.0, 90.0, -60.0])
+@pytest.mark.parametrize("case", [HAND_MADE[0], HAND_MADE[1], (0.0, (1.5, 0.5), [])], ids=["open", "crate", "near"])
+def test_goal_heading_is_within_2_percent_of_exhaustive_and_its_turning_bound_admissible(case, goal_heading):
+    """Arriving facing a given way: the heuristic counts the turning still needed, never more than it costs."""
+    problem = parse_problem(small_problem(*case, goal_heading=goal_heading))
+    optimum = exhaustive_optimum(problem)
+    planner = Planner(problem)
+    assert planner.h_start <= optimum + 1e-9
+    result = planner.run()
+    assert result["status"] == "found" and check_plan(problem, result) == []
+    assert result["cost"] <= optimum * 1.02 + 1e-9
+
+
+def test_goal_heading_bound_counts_the_turn_still_needed():
+    """In the goal disk, facing the wrong way: two idle turns of 90 degrees (0.5 each) are still to come."""
+    planner = Planner(parse_problem(small_problem(0.0, (4.5, 0.0), [], goal_heading=180.0)))
+    idle = planner.names.index("idle")
+    away, nearly, facing = planner._cost_to_go(np.array([idle] * 3), np.zeros(3), np.array([0.0, 100.0, 160.0]))
+    assert away == pytest.approx(1.0) and nearly == pytest.approx(0.5) and facing == 0.0
 
 
 @pytest.mark.parametrize("weight", [1.5, 3.0])
