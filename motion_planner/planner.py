@@ -113,10 +113,10 @@ class ChildTable:
         self.count = len(rows)
         if not rows:
             return
-        self.x, self.y, _, self.airborne = self._padded(rows, [prims[b].static for b, _, _ in rows])
+        self.x, self.y, _, self.airborne = self._padded([prims[b].static for b, _ in successors])
         self.moving = None
         if dynamic:
-            self.moving = self._padded(rows, [prims[b].moving for b, _, _ in rows])
+            self.moving = self._padded([prims[b].moving for b, _ in successors])
             width = self.moving[0].shape[1]
             self.coarse_columns = np.unique(np.append(np.arange(0, width, COARSE), width - 1))
             self.nearest_coarse = np.argmin(np.abs(np.arange(width)[:, None] - self.coarse_columns[None, :]), axis=1)
@@ -146,17 +146,18 @@ class ChildTable:
         self.var_motion, self.var_turn = self.motion[self.var_row], self.turn[self.var_row]
 
     @staticmethod
-    def _padded(rows, samples):
-        """(x, y, tau, airborne) of the rows as arrays, shorter clips padded with their last sample."""
+    def _padded(samples):
+        """(x, y, tau, airborne) of every turn of each successor's samples, one row per (successor, turn),
+        shorter clips padded with their last sample."""
         width = max(len(s.tau) for s in samples)
 
-        def pad(values):
-            return np.concatenate([values, np.repeat(values[-1:], width - len(values))])
+        def pad(values):  # (turns, n) -> (turns, width)
+            return np.concatenate([values, np.repeat(values[:, -1:], width - values.shape[1], axis=1)], axis=1)
 
-        return (np.array([pad(s.x[j]) for (_, _, j), s in zip(rows, samples)]),
-                np.array([pad(s.y[j]) for (_, _, j), s in zip(rows, samples)]),
-                np.array([pad(s.tau) for s in samples]),
-                np.array([pad(s.airborne) for s in samples]))
+        turns = [len(s.x) for s in samples]
+        return (np.vstack([pad(s.x) for s in samples]), np.vstack([pad(s.y) for s in samples]),
+                np.vstack([np.repeat(pad(s.tau[None, :]), n, axis=0) for s, n in zip(samples, turns)]),
+                np.vstack([np.repeat(pad(s.airborne[None, :]), n, axis=0) for s, n in zip(samples, turns)]))
 
 
 class Planner:
