@@ -212,7 +212,7 @@ class VisibilityHeuristic:
         points = np.vstack([self.goal[None, :], self.vertices])
         self.shadows = self._shadows(points)
         n = len(points)
-        blocked = self._blocked(points, self.shadows)  # (n, n): from point i toward point j
+        blocked = self._blocked(points, self._shadow_matrix(self.shadows))  # (n, n): from point i toward j
         length = np.hypot(points[:, None, 0] - points[None, :, 0], points[:, None, 1] - points[None, :, 1])
         length[blocked | blocked.T] = math.inf
         dist = np.full(n, math.inf)
@@ -227,6 +227,7 @@ class VisibilityHeuristic:
         reachable = np.isfinite(dist)
         self.points, self.point_distance = points[reachable], dist[reachable]
         self.shadows = tuple(s[:, :, reachable] for s in self.shadows)
+        self.shadow_matrix = self._shadow_matrix(self.shadows)
 
     def _inside_any(self, p):
         """Points strictly inside any grown rectangle (their own rectangle's corners are on its edge)."""
@@ -270,16 +271,21 @@ class VisibilityHeuristic:
         k = np.stack([ax * py - ay * px, by * px - bx * py, c]).transpose(0, 2, 1) + self.EPS
         return ux, uy, k
 
-    def _blocked(self, q, shadows):
-        """(Q, P): whether the straight way from each query point to each point is blocked, given the
-        points' shadows (one matrix product tests all the half-planes)."""
+    @staticmethod
+    def _shadow_matrix(shadows):
+        """The shadows' half-planes as one matrix, bounds, and the counts of rectangles and points."""
         ux, uy, k = shadows
-        n_rects, n_points = k.shape[1], k.shape[2]
+        return np.stack([ux.ravel(), uy.ravel()]), k.ravel(), k.shape[1], k.shape[2]
+
+    @staticmethod
+    def _blocked(q, shadow_matrix):
+        """(Q, P): whether the straight way from each query point to each point is blocked (one matrix
+        product tests all the half-planes of all the points' shadows)."""
+        matrix, bound, n_rects, n_points = shadow_matrix
         if not n_rects:
             return np.zeros((len(q), n_points), bool)
-        inside = (q @ np.stack([ux.ravel(), uy.ravel()]) > k.ravel()).reshape(len(q), 3, n_rects, n_points)
-        inside = inside[:, 0] & inside[:, 1] & inside[:, 2]
-        return inside.any(axis=1)
+        inside = (q @ matrix > bound).reshape(len(q), 3, n_rects, n_points)
+        return (inside[:, 0] & inside[:, 1] & inside[:, 2]).any(axis=1)
 
     def lower_bounds(self, xs, ys):
         """Lower bounds of the path length from each point to the goal disk (inf: unreachable)."""
@@ -288,9 +294,9 @@ class VisibilityHeuristic:
         step = max(1, 100_000 // (len(self.points) * max(1, len(self.hx))))
         for start in range(0, len(q), step):
             chunk = q[start:start + step]
-            via = np.hypot(chunk[:, None, 0] - self.points[None, :, 0], chunk[:, None, 1] - self.points[None, :, 1])
+            via = np.hypot(chunk[:, None, 0] - self.points[:, 0], chunk[:, None, 1] - self.points[:, 1])
             via += self.point_distance
-            via[self._blocked(chunk, self.shadows)] = math.inf
+            via[self._blocked(chunk, self.shadow_matrix)] = math.inf
             result[start:start + len(chunk)] = via.min(axis=1)
         return np.maximum(result - self.goal_radius, 0.0)
 
