@@ -329,8 +329,9 @@ class Planner:
 
         Within two motions' reach of the goal disk, position cells are a quarter the size: there the
         goal test decides between states a few centimetres apart, and the states are few. With a goal
-        heading, one motion's reach: the search turns in place near the goal, and a wider fine zone
-        doubles those states (measured).
+        heading, or where obstacles move, one motion's reach: there the search turns in place or waits
+        near the goal, and a wider fine zone multiplies those states (measured: 1.5-2x the expansions,
+        no cheaper plan).
         """
         p, s = self.problem, self.settings
         longest = max(m.duration / min(m.speeds) for m in p.motions)
@@ -345,7 +346,7 @@ class Planner:
         self.cell_counts = (math.floor(xmax / self.res_p) + 3 - self.cell_origin[0],
                             math.floor(ymax / self.res_p) + 3 - self.cell_origin[1])
         motion_reach = max((table.reach for table in self.tables.values() if table.count), default=0.0)
-        self.fine_zone = (1 if p.goal_heading is not None else 2) * motion_reach + p.goal_radius
+        self.fine_zone = (1 if p.goal_heading is not None or self.dynamic else 2) * motion_reach + p.goal_radius
         self.fine_res = self.res_p / 4.0
         self.fine_count = 2 * math.ceil(self.fine_zone / self.fine_res) + 2
         positions = self.cell_counts[0] * self.cell_counts[1] + self.fine_count ** 2
