@@ -8,6 +8,7 @@ here asserts a time.
 """
 
 import argparse
+import gc
 import json
 import statistics
 import sys
@@ -26,11 +27,14 @@ def suite_files():
 
 
 def _fastest(search, problem, repeat):
-    """The result of the fastest of ``repeat`` runs; every run must plan the same."""
+    """The result of the fastest of ``repeat`` runs (each after a garbage collection, so that one
+    search's leftovers are not timed in the next); every run must plan the same."""
+    gc.collect()
     best = search(problem)
     for _ in range(repeat - 1):
         if best["stats"]["seconds"] >= SEED_TIME_CAP * 0.99:
             break
+        gc.collect()
         result = search(problem)
         if (result["status"], result["cost"], result["segments"]) != (best["status"], best["cost"], best["segments"]):
             raise RuntimeError("two runs of one problem planned differently: the search is not deterministic")
