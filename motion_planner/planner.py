@@ -332,8 +332,17 @@ class Planner:
         heading, or where obstacles move, one motion's reach: there the search turns in place or waits
         near the goal, and a wider fine zone multiplies those states (measured: 1.5-2x the expansions,
         no cheaper plan).
+
+        Motions that stand in place (idle: their root travels less than half a position cell) have
+        heading bins as wide as their turn step: they differ from their parent by heading alone, in those
+        steps, and finer bins only keep near-copies of the same in-place turn (the maze: 26 600 -> 19 000
+        expansions, same plans).
         """
         p, s = self.problem, self.settings
+        self.motion_res_h = np.array([self.res_h] + [
+            self.res_h * max(1, round(m.turn_range[2] / self.res_h))
+            if trajectory.path_length(m) < 0.5 * self.res_p else self.res_h
+            for m in p.motions])  # indexed by motion + 1 (the start's "no motion" first)
         longest = max(m.duration / min(m.speeds) for m in p.motions)
         fastest = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
         if p.bounds is not None:
@@ -376,8 +385,9 @@ class Planner:
             fx = np.floor((x[near] - gx) / self.fine_res).astype(np.int64) + half
             fy = np.floor((y[near] - gy) / self.fine_res).astype(np.int64) + half
             cell[near] = nx * ny + fx * self.fine_count + fy
-        kh = np.floor(np.mod(h, 360.0) / self.res_h).astype(np.int64)
-        code = (cell * nh + kh) * nm + (np.asarray(m, np.int64) + 1)
+        m = np.asarray(m, np.int64)
+        kh = np.floor(np.mod(h, 360.0) / self.motion_res_h[m + 1]).astype(np.int64)
+        code = (cell * nh + kh) * nm + (m + 1)
         if self.dynamic:
             code = code * nt + np.clip(np.floor(t / self.res_t).astype(np.int64), 0, nt - 1)
         return 2 * code + self._meets_goal(to_goal, h, m)

@@ -198,3 +198,15 @@ def test_seed_mode_is_the_original_search():
     assert planner._key(1.0, 2.0, 30.0, 5.0, 1) == (1.0, 2.0, 30.0)  # position and heading only
     ours = plan(problem)
     assert ours["cost"] <= result["cost"] + 1e-9 or check_plan(problem, result) != []
+
+
+def test_lattice_bins_in_place_turns_by_their_step_and_moving_motions_finely():
+    """Idle (no root travel, turns in 45 degree steps) shares a cell across 20 degrees; walk does not."""
+    planner = Planner(parse_problem(ex.problem((0, 0), (12, 3), [])))
+    idle, walk = planner.names.index("idle"), planner.names.index("walk")
+    x, y, t = np.full(2, 5.1), np.full(2, 2.1), np.zeros(2)
+    headings = np.array([50.0, 70.0])
+    idle_codes = planner._codes(x, y, headings, t, np.full(2, idle))
+    walk_codes = planner._codes(x, y, headings, t, np.full(2, walk))
+    assert idle_codes[0] == idle_codes[1] and walk_codes[0] != walk_codes[1]
+    assert planner._codes(x, y, np.array([40.0, 50.0]), t, np.full(2, idle))[0] != idle_codes[0]
