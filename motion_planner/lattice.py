@@ -85,7 +85,7 @@ class Lattice:
         occupied = self.keys != self.EMPTY
         codes, slots = self.keys[occupied], self.slot_at[occupied]
         self._allocate(bits)
-        self._place(codes, slots)
+        self._probe(codes, slots)
         capacity = 1 << (bits - 1)
         for name in ("best_f", "best_id"):
             old = getattr(self, name)
@@ -93,28 +93,15 @@ class Lattice:
             new[:self.used] = old[:self.used]
             setattr(self, name, new)
 
-    def _place(self, codes, slots):
-        """Insert codes known to be absent and distinct."""
-        mask = (1 << self.bits) - 1
-        position = self._home(codes)
-        pending = np.arange(len(codes))
-        while len(pending):
-            p = position[pending]
-            free = self.keys[p] == self.EMPTY
-            claim = pending[free]
-            self.keys[p[free]] = codes[claim]  # several may claim one place: the last write wins it
-            won = self.keys[p[free]] == codes[claim]
-            self.slot_at[p[free][won]] = slots[claim[won]]
-            lost = np.ones(len(pending), bool)
-            lost[np.nonzero(free)[0][won]] = False
-            moved = lost & ~free  # the place was taken by another code: probe on
-            position[pending[moved]] = (position[pending[moved]] + 1) & mask
-            pending = pending[lost]
-
     def slots(self, codes):
         """Slots of distinct codes, adding the ones not seen yet (their best f is +inf)."""
         codes = np.asarray(codes, np.int64)
         self._grow(self.used + len(codes))
+        return self._probe(codes)
+
+    def _probe(self, codes, given=None):
+        """Each distinct code's slot; an absent code claims the first empty place on its probe path and
+        takes the slot ``given`` for it (re-inserting after growth) or the next unused one."""
         mask = (1 << self.bits) - 1
         position = self._home(codes)
         result = np.empty(len(codes), np.int64)
@@ -130,12 +117,15 @@ class Lattice:
                 self.keys[place] = codes[claim]  # several may claim one place: the last write wins it
                 won = self.keys[place] == codes[claim]
                 winners = claim[won]
-                fresh = np.arange(self.used, self.used + len(winners))
-                self.slot_at[place[won]] = fresh
-                self.best_f[fresh] = np.inf
-                self.best_id[fresh] = -1
-                self.used += len(winners)
-                result[winners] = fresh
+                if given is None:
+                    slots = np.arange(self.used, self.used + len(winners))
+                    self.best_f[slots] = np.inf
+                    self.best_id[slots] = -1
+                    self.used += len(winners)
+                else:
+                    slots = given[winners]
+                self.slot_at[place[won]] = slots
+                result[winners] = slots
                 found[np.nonzero(empty)[0][won]] = True
             taken = ~found & ~empty  # another code sits here: probe on (losers of a claim look again)
             position[pending[taken]] = (position[pending[taken]] + 1) & mask
