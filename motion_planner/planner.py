@@ -222,7 +222,6 @@ class Planner:
         self.states = States()
         self.lattice = Lattice()
         self.open = []
-        self.counter = 0
         self.expansions = 0
         self.generated = 0
         self.result = None
@@ -316,13 +315,13 @@ class Planner:
         return cost
 
     def _push(self, state, h, distance):
-        """Queue by f; among equal f the deeper state, then the one nearer the goal, then the older.
+        """Queue by f; among equal f the deeper state, then the one nearer the goal, then the older (state
+        ids count up as states are made).
 
         (Children are queued in :meth:`_expand` with the same key.)
         """
         g = float(self.states.g[state])
-        heapq.heappush(self.open, (g + self.settings.weight * h, -g, distance, self.counter, state))
-        self.counter += 1
+        heapq.heappush(self.open, (g + self.settings.weight * h, -g, distance, state))
 
     def _set_up_codes(self):
         """The numbering of lattice cells: (position cell, heading bin, motion, time bin) as one integer.
@@ -602,11 +601,9 @@ class Planner:
         if to_goal[nearest] < self.closest[0]:
             self.closest = (float(to_goal[nearest]), int(ids[nearest]))
         g = gs[pick]
-        counter = self.counter
-        self.counter += len(ids)
         open_, push = self.open, heapq.heappush
         for item in zip((g + self.settings.weight * bounds[pick]).tolist(), (-g).tolist(), distances[pick].tolist(),
-                        range(counter, counter + len(ids)), ids.tolist()):
+                        ids.tolist()):
             push(open_, item)
 
     # --- result ----------------------------------------------------------------------------------

@@ -109,8 +109,7 @@ class SeedPlanner(Planner):
             distance = math.hypot(x - gx, y - gy)
             if distance < self.closest[0]:
                 self.closest = (distance, child)
-            heapq.heappush(self.open, (g + distance, -g, distance, self.counter, child))
-            self.counter += 1
+            heapq.heappush(self.open, (g + distance, -g, distance, child))
 
 
 def seed_plan(problem):
