@@ -199,17 +199,15 @@ class VisibilityHeuristic:
             r = problem.radius
             usable &= ((vertices[:, 0] > xmin + r) & (vertices[:, 0] < xmax - r) & (vertices[:, 1] > ymin + r)
                        & (vertices[:, 1] < ymax - r))
-        self.vertices = vertices[usable]
-        lo = np.minimum.reduce([vertices.min(axis=0) if len(vertices) else self.goal, self.goal,
-                                np.asarray(problem.start_position, float)])
-        hi = np.maximum.reduce([vertices.max(axis=0) if len(vertices) else self.goal, self.goal,
-                                np.asarray(problem.start_position, float)])
         if problem.bounds is not None:
             lo, hi = np.asarray(problem.bounds[:2], float), np.asarray(problem.bounds[2:], float)
+        else:
+            extent = np.vstack([vertices, self.goal, problem.start_position])
+            lo, hi = extent.min(axis=0), extent.max(axis=0)
         self.max_distance = 2.0 * float(np.hypot(*(hi - lo))) + 4.0
 
         # The goal centre is point 0; its distance is 0. Each point's shadow behind each rectangle.
-        points = np.vstack([self.goal[None, :], self.vertices])
+        points = np.vstack([self.goal[None, :], vertices[usable]])
         self.shadows = self._shadows(points)
         n = len(points)
         blocked = self._blocked(points, self._shadow_matrix(self.shadows))  # (n, n): from point i toward j

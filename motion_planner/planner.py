@@ -203,20 +203,16 @@ class Planner:
         self.cost_per_metre = self._cost_per_metre()
         self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
         count = len(p.motions)
-        self.coverage = CoverageCost(
-            lengths=[trajectory.path_length(m) for m in p.motions],
-            step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
-            successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
-            goal_motions=self.goal_motions,
-            max_distance=self.heuristic.max_distance)
+        graph = dict(step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
+                     successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
+                     goal_motions=self.goal_motions)
+        self.coverage = CoverageCost(lengths=[trajectory.path_length(m) for m in p.motions],
+                                     max_distance=self.heuristic.max_distance, **graph)
         # With a goal heading, the same table over degrees: the cheapest way to turn far enough to face it.
         self.turning = None
         if p.goal_heading is not None:
-            self.turning = CoverageCost(
-                lengths=[min(180.0, float(np.max(np.abs(prim.end_heading)))) for prim in prims],
-                step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
-                successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
-                goal_motions=self.goal_motions, max_distance=180.0, resolution=1.0)
+            self.turning = CoverageCost(lengths=[min(180.0, float(np.max(np.abs(prim.end_heading)))) for prim in prims],
+                                        max_distance=180.0, resolution=1.0, **graph)
         self.start_row = count if self.start_motion == -1 else self.start_motion
 
         self.states = States()
