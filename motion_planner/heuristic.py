@@ -186,12 +186,22 @@ class VisibilityHeuristic:
         # disk to its centre is open, and distance-to-centre minus the goal radius stays a lower bound.
         near_goal = rect_signed_distance(self.goal[0], self.goal[1], centers[:, 0], centers[:, 1], blocking.angle,
                                          hx, hy) < self.goal_radius
-        keep = ~near_goal
-        self.center, self.cos, self.sin, self.hx, self.hy = centers[keep], cos[keep], sin[keep], hx[keep], hy[keep]
         signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)  # counter-clockwise
-        lx, ly = signs[None, :, 0] * self.hx[:, None], signs[None, :, 1] * self.hy[:, None]
-        self.corners = np.stack([self.center[:, None, 0] + self.cos[:, None] * lx - self.sin[:, None] * ly,
-                                 self.center[:, None, 1] + self.sin[:, None] * lx + self.cos[:, None] * ly], axis=-1)
+        lx, ly = signs[None, :, 0] * hx[:, None], signs[None, :, 1] * hy[:, None]
+        corners = np.stack([centers[:, None, 0] + cos[:, None] * lx - sin[:, None] * ly,
+                            centers[:, None, 1] + sin[:, None] * lx + cos[:, None] * ly], axis=-1)
+        keep = ~near_goal
+        if problem.bounds is not None:
+            # Every point the search asks about, and every corner it may go round, lies in the bounds
+            # shrunk by the radius, and so does the straight way between two of them: a rectangle wholly
+            # outside that box (a wall along the edge) never blocks one and costs every query.
+            xmin, ymin, xmax, ymax = problem.bounds
+            r = problem.radius
+            x, y = corners[..., 0], corners[..., 1]
+            keep &= ~((x <= xmin + r).all(axis=1) | (x >= xmax - r).all(axis=1) | (y <= ymin + r).all(axis=1)
+                      | (y >= ymax - r).all(axis=1))
+        self.center, self.cos, self.sin, self.hx, self.hy = centers[keep], cos[keep], sin[keep], hx[keep], hy[keep]
+        self.corners = corners[keep]
         vertices = self.corners.reshape(-1, 2)
         usable = ~self._inside_any(vertices)
         if problem.bounds is not None:

@@ -99,6 +99,22 @@ def test_visibility_heuristic_walled_off_goal_is_unreachable():
     assert heuristic.lower_bounds([6.0], [0.5])[0] == 0.0
 
 
+def test_visibility_heuristic_leaves_out_walls_along_the_edge_of_the_bounds():
+    """A room's walls just outside where the disk can be never block a way the search asks about."""
+    inner = [ex.box("post", 3, 0.5, 0.6, 2.0, height=2.0), ex.box("crate", 6, -1, 1.0, 1.0, height=2.0, angle=30)]
+    edge = [ex.box("north", 4, 3.1, 14, 0.3, height=2.0), ex.box("south", 4, -3.1, 14, 0.3, height=2.0),
+            ex.box("west", -3.1, 0, 0.3, 6, height=2.0)]
+    bounds = (-3, -3, 11, 3)
+    room = parse_problem(ex.problem((-1, 0), (9, 0), inner + edge, bounds=bounds))
+    bare = parse_problem(ex.problem((-1, 0), (9, 0), inner, bounds=bounds))
+    heuristic = VisibilityHeuristic(room, ObstacleSet(room.obstacles))
+    assert len(heuristic.hx) == len(inner)
+    rng = np.random.default_rng(1)
+    x, y = rng.uniform(-2.7, 10.7, 400), rng.uniform(-2.7, 2.7, 400)
+    expected = VisibilityHeuristic(bare, ObstacleSet(bare.obstacles)).lower_bounds(x, y)
+    assert np.array_equal(heuristic.lower_bounds(x, y), expected)
+
+
 def test_lattice_gives_each_code_one_slot_across_growth():
     rng = np.random.default_rng(0)
     lattice, seen = Lattice(bits=4), {}
