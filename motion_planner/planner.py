@@ -102,48 +102,58 @@ def _useful_rates(speeds, dynamic, time_weight):
 
 
 class ChildTable:
-    """Every child of a state in one motion, as padded arrays, so one expansion is a few array operations.
+    """Every child of every state, as padded arrays, so one expansion is a few array operations.
 
-    A row is (successor motion, turn); a variant is (row, playback rate). Rows of shorter clips are padded
-    with their last sample, which changes no collision result.
+    A row is (child motion, turn); a variant is (row, playback rate). The rows are those of every motion
+    the behaviour graph leads into, and each parent (a motion, or the start: index motion + 1) has its
+    own mask of allowed rows and costs of variants, so a batch of states in different motions is one
+    pass (the maze: half as many passes as one per motion). Rows of shorter clips are padded with their
+    last sample, which changes no collision result.
     """
 
     def __init__(self, successors, prims, motions, static, moving, time_weight, dynamic):
-        rows = [(b, cost, j) for b, cost in successors for j in range(len(prims[b].turns))]
+        """``successors``: {parent motion (-1: the start): [(child motion, transition cost)]}."""
+        targets = sorted({b for children in successors.values() for b, _ in children})
+        rows = [(b, j) for b in targets for j in range(len(prims[b].turns))]
         self.count = len(rows)
         if not rows:
             return
-        self.x, self.y, _, self.airborne = self._padded([prims[b].static for b, _ in successors])
+        self.x, self.y, _, self.airborne = self._padded([prims[b].static for b in targets])
         self.moving = None
         if dynamic:
-            self.moving = self._padded([prims[b].moving for b, _ in successors])
+            self.moving = self._padded([prims[b].moving for b in targets])
             width = self.moving[0].shape[1]
             self.coarse_columns = np.unique(np.append(np.arange(0, width, COARSE), width - 1))
             self.nearest_coarse = np.argmin(np.abs(np.arange(width)[:, None] - self.coarse_columns[None, :]), axis=1)
-        self.motion = np.array([b for b, _, _ in rows])
-        self.turn = np.array([prims[b].turns[j] for b, _, j in rows])
+        self.motion = np.array([b for b, _ in rows])
+        self.turn = np.array([prims[b].turns[j] for b, j in rows])
         self.end_x, self.end_y = self.x[:, -1].copy(), self.y[:, -1].copy()
-        self.end_heading = np.array([prims[b].end_heading[j] for b, _, j in rows])
+        self.end_heading = np.array([prims[b].end_heading[j] for b, j in rows])
         self.reach = float(np.max(np.hypot(self.x, self.y)))
         # A circle around each row's samples: rows whose circle keeps clear of an obstacle need no samples.
         lo_x, hi_x, lo_y, hi_y = self.x.min(axis=1), self.x.max(axis=1), self.y.min(axis=1), self.y.max(axis=1)
         self.circle_x, self.circle_y = (lo_x + hi_x) / 2, (lo_y + hi_y) / 2
         self.circle_r = np.max(np.hypot(self.x - self.circle_x[:, None], self.y - self.circle_y[:, None]), axis=1)
         self.any_airborne = bool(self.airborne.any())
-        clearance = np.array([motions[b].clearance if motions[b].airborne else -1.0 for b, _, _ in rows])
+        clearance = np.array([motions[b].clearance if motions[b].airborne else -1.0 for b, _ in rows])
         self.jump_static = static.height[None, :] <= clearance[:, None]
         self.jump_moving = moving.height[None, :] <= clearance[:, None]
 
-        variants = [(r, rate) for r, (b, _, _) in enumerate(rows) for rate in _useful_rates(motions[b].speeds, dynamic,
-                                                                                              time_weight)]
+        variants = [(r, rate) for r, (b, _) in enumerate(rows) for rate in _useful_rates(motions[b].speeds, dynamic,
+                                                                                           time_weight)]
         self.var_row = np.array([r for r, _ in variants])
         self.var_rate = np.array([rate for _, rate in variants])
         self.var_duration = np.array([motions[rows[r][0]].duration / rate for r, rate in variants])
-        self.var_cost = np.array([rows[r][1] + motions[rows[r][0]].cost for r, _ in variants]) + (
-            time_weight * self.var_duration)
         self.var_end_x, self.var_end_y = self.end_x[self.var_row], self.end_y[self.var_row]
         self.var_end_heading = self.end_heading[self.var_row]
         self.var_motion, self.var_turn = self.motion[self.var_row], self.turn[self.var_row]
+        step = np.array([motions[b].cost for b in self.var_motion]) + time_weight * self.var_duration
+        self.allowed = np.zeros((len(motions) + 1, self.count), bool)  # (parent, row)
+        self.var_cost = np.full((len(motions) + 1, len(variants)), np.inf)  # (parent, variant)
+        for a, children in successors.items():
+            for b, cost in children:
+                self.allowed[a + 1, self.motion == b] = True
+                self.var_cost[a + 1, self.var_motion == b] = cost + step[self.var_motion == b]
 
     @staticmethod
     def _padded(samples):
@@ -193,8 +203,13 @@ class Planner:
         else:
             self.successors[-1] = self.successors[self.names.index(p.start_motion)]
         self.start_motion = -1 if p.start_motion is None else self.names.index(p.start_motion)
-        self.tables = {a: ChildTable(children, prims, p.motions, self.static, self.moving, s.time_weight, self.dynamic)
-                       for a, children in self.successors.items()}
+        def table(successors):
+            return ChildTable(successors, prims, p.motions, self.static, self.moving, s.time_weight, self.dynamic)
+
+        self.children = table(self.successors)
+        # Where obstacles move, samples are dense in time and rows are padded to the longest clip in their
+        # table: there one table per motion, each as wide as its own children, is faster than one for all.
+        self.tables = {a: table({a: children}) for a, children in self.successors.items()} if self.dynamic else None
 
         self._check_start_and_goal()
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
@@ -349,7 +364,7 @@ class Planner:
         self.cell_origin = (math.floor(xmin / self.res_p) - 2, math.floor(ymin / self.res_p) - 2)
         self.cell_counts = (math.floor(xmax / self.res_p) + 3 - self.cell_origin[0],
                             math.floor(ymax / self.res_p) + 3 - self.cell_origin[1])
-        motion_reach = max((table.reach for table in self.tables.values() if table.count), default=0.0)
+        motion_reach = self.children.reach if self.children.count else 0.0
         self.fine_zone = (1 if p.goal_heading is not None or self.dynamic else 2) * motion_reach + p.goal_radius
         self.fine_res = self.res_p / 4.0
         self.fine_count = 2 * math.ceil(self.fine_zone / self.fine_res) + 2
@@ -425,9 +440,9 @@ class Planner:
     def step(self, max_expansions=1000):
         """Expand up to ``max_expansions`` states; returns the plan dict when the search has ended.
 
-        States that leave the queue with f within ``BATCH_F_WINDOW`` of the least are expanded together,
-        a batch per motion: one pass of array operations over many is far cheaper than many passes over
-        one each, and the goal, still tested in f order, costs at most the window more than A*'s. The
+        States that leave the queue with f within ``BATCH_F_WINDOW`` of the least are expanded together
+        (in one pass, or one per motion where obstacles move): one pass of array operations over many is
+        far cheaper than many passes over one each, and the goal, still tested in f order, costs at most the window more than A*'s. The
         batch starts at one state, deepest first, which is what finds the goal fastest on easy problems,
         and grows as the search shows it is no easy one.
         """
@@ -456,12 +471,15 @@ class Planner:
                 self.result = self._finish("found", int(ids[np.argmax(goal)]), None)
                 return self.result
             ids = ids[self.states.t[ids] <= s.horizon]
-            motions = self.states.motion[ids]
-            for motion in dict.fromkeys(motions.tolist()):  # in the order they left the queue
-                states = ids[motions == motion]
-                self._expand(states)
-                self.expansions += len(states)
-                done += len(states)
+            if self.tables is None:
+                if len(ids):
+                    self._expand(ids, self.children)
+            else:
+                motions = self.states.motion[ids]
+                for motion in dict.fromkeys(motions.tolist()):  # in the order they left the queue
+                    self._expand(ids[motions == motion], self.tables[motion])
+            self.expansions += len(ids)
+            done += len(ids)
             if self.expansions >= s.max_expansions:
                 self.result = self._finish("budget", self.closest[1], f"stopped after {s.max_expansions} expansions "
                                            "(settings.max_expansions); raise it, or raise the weight")
@@ -487,19 +505,19 @@ class Planner:
             pass
         return self.result
 
-    def _expand(self, states):
-        """Expand states that share a motion, all children of all of them in one set of array operations."""
+    def _expand(self, states, table):
+        """Expand states, all children of all of them in one set of array operations."""
         st = self.states
-        table = self.tables[int(st.motion[states[0]])]
         if not table.count:
             return
         problem, static, moving = self.problem, self.static, self.moving
         r = self.radius_plan
         states = np.asarray(states)
         px, py, ph, pt, pg = st.x[states], st.y[states], st.h[states], st.t[states], st.g[states]
+        parent = st.motion[states] + 1
         radians = np.radians(ph)
         ca, sa = np.cos(radians), np.sin(radians)
-        ok = np.ones((len(states), table.count), bool)
+        ok = table.allowed[parent]  # (states, rows): what the behaviour graph allows each
         # Each row's circle in the world, (states, rows); then samples only for the (state, row) pairs
         # whose circle reaches an obstacle or out of the bounds.
         cx = px[:, None] + ca[:, None] * table.circle_x - sa[:, None] * table.circle_y
@@ -510,7 +528,7 @@ class Planner:
             return px[s, None] + c * table.x[row] - sn * table.y[row], py[s, None] + sn * table.x[row] + c * table.y[row]
 
         if problem.bounds is not None and self._near_bounds(px, py, table.reach + r):
-            s, row = np.nonzero(disk_outside_bounds(cx, cy, table.circle_r + r, problem.bounds) > 0)
+            s, row = np.nonzero((disk_outside_bounds(cx, cy, table.circle_r + r, problem.bounds) > 0) & ok)
             if len(s):
                 out = (disk_outside_bounds(*samples(s, row), r, problem.bounds) > 0).any(axis=1)
                 ok[s[out], row[out]] = False
@@ -523,7 +541,8 @@ class Planner:
                                         half[:, 1], table.reach + r))
             if len(s):
                 pair, row = np.nonzero(rects_hit(cx[s], cy[s], centre[j, 0, None], centre[j, 1, None], cos[j, None],
-                                                 sin[j, None], half[j, 0, None], half[j, 1, None], table.circle_r + r))
+                                                 sin[j, None], half[j, 0, None], half[j, 1, None], table.circle_r + r)
+                                       & ok[s])
                 s, j = s[pair], j[pair]
                 hit = rects_hit(*samples(s, row), centre[j, 0, None], centre[j, 1, None], cos[j, None], sin[j, None],
                                 half[j, 0, None], half[j, 1, None], r)
@@ -568,7 +587,7 @@ class Planner:
         ys = py[si] + sn * table.var_end_x[vi] + c * table.var_end_y[vi]
         hs = ph[si] + table.var_end_heading[vi]
         ts = pt[si] + table.var_duration[vi]
-        gs = pg[si] + table.var_cost[vi]
+        gs = pg[si] + table.var_cost[parent[si], vi]
         motions = table.var_motion[vi]
         distances = self.heuristic.lower_bounds(xs, ys)
         bounds = self._cost_to_go(motions, distances, hs)

@@ -47,24 +47,25 @@ class SeedPlanner(Planner):
     def _holders(self, ids):
         return np.array([self.best[self._state_key(state)][1] == state for state in ids.tolist()], bool)
 
-    def _expand(self, states):
+    def _expand(self, states, table=None):
         for state in states:
             self._expand_one(state)
 
     def _expand_one(self, state):
         st = self.states
-        table = self.tables[int(st.motion[state])]
+        table = self.children
         if not table.count:
             return
+        parent = int(st.motion[state]) + 1
         px, py, ph, pt, pg = (float(v[state]) for v in (st.x, st.y, st.h, st.t, st.g))
         problem, static, moving = self.problem, self.static, self.moving
         r = problem.radius
         ca, sa = math.cos(math.radians(ph)), math.sin(math.radians(ph))
-        v = np.arange(len(table.var_row))
-        rows = table.var_row
+        v = np.nonzero(table.allowed[parent, table.var_row])[0]  # the variants this state's motion may go on to
+        rows = table.var_row[v]
         ex = px + ca * table.end_x[rows] - sa * table.end_y[rows]
         ey = py + sa * table.end_x[rows] + ca * table.end_y[rows]
-        ts = pt + table.var_duration
+        ts = pt + table.var_duration[v]
         length = float(np.max(np.hypot(ex - px, ey - py))) if len(v) else 0.0
         u = np.linspace(0.0, 1.0, max(2, int(math.ceil(length / SEGMENT_STEP_M)) + 1))
         sx = px + (ex[:, None] - px) * u[None, :]
@@ -86,7 +87,7 @@ class SeedPlanner(Planner):
             for k in np.nonzero(ok)[0]:
                 if table.jump_moving[rows[k], i]:
                     continue
-                duration = table.var_duration[k]
+                duration = table.var_duration[v[k]]
                 n = max(2, int(math.ceil(duration / MOVING_STEP_S)) + 1)
                 frac = np.linspace(0.0, 1.0, n)
                 mx, my, ma = moving.poses_at(i, pt + frac * duration)
@@ -97,13 +98,13 @@ class SeedPlanner(Planner):
         for k in np.nonzero(ok)[0].tolist():
             row = rows[k]
             x, y, h = float(ex[k]), float(ey[k]), float(ph + table.end_heading[row])
-            g = pg + float(table.var_cost[k])
+            g = pg + float(table.var_cost[parent, v[k]])
             key = self._key(x, y, h, 0.0, 0)
             old = self.best.get(key)
             if old is not None and old[0] <= g:
                 continue
             child = st.add(x=x, y=y, h=h, t=float(ts[k]), motion=int(table.motion[row]), g=g, parent=state,
-                           turn=float(table.turn[row]), speed=float(table.var_rate[k]))
+                           turn=float(table.turn[row]), speed=float(table.var_rate[v[k]]))
             self.best[key] = (g, child)
             self.generated += 1
             distance = math.hypot(x - gx, y - gy)
