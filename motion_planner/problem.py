@@ -72,7 +72,7 @@ class Settings:
     time_weight: float = 0.0
     horizon: float = 120.0
     # Optional, beyond the contract: the duplicate-detection lattice.
-    position_resolution: float = 0.25
+    position_resolution: float = 0.35
     heading_resolution: float = 15.0
     time_resolution: float = 0.25
 
