@@ -210,3 +210,31 @@ def test_lattice_bins_in_place_turns_by_their_step_and_moving_motions_finely():
     walk_codes = planner._codes(x, y, headings, t, np.full(2, walk))
     assert idle_codes[0] == idle_codes[1] and walk_codes[0] != walk_codes[1]
     assert planner._codes(x, y, np.array([40.0, 50.0]), t, np.full(2, idle))[0] != idle_codes[0]
+
+
+def test_states_in_different_motions_expanded_together_get_the_children_their_own_motions_allow():
+    """One pass over the table of every child row, masked per parent motion, makes exactly the children
+    that one pass per motion over that motion's own table makes."""
+    far_cart = ex.box("cart", 30, 30, 1, 1, track=ex.pingpong_track(30, 30, 0, 2, 4.0))  # keeps a table per motion
+    problem = parse_problem(ex.problem((0, 0), (12, 0), [ex.box("crate", 4, 0.5, 1, 1), far_cart]))
+    poses = [(0.0, 0.0, 0.0), (3.0, -2.0, 40.0), (6.0, 2.5, -90.0), (9.0, -1.0, 170.0)]
+
+    def children(together):
+        planner = Planner(problem)
+        ids = np.array([planner.states.add(x=x, y=y, h=h, t=1.0, motion=m, g=1.0, parent=0, turn=0.0, speed=1.0)
+                        for (x, y, h), m in zip(poses, range(len(planner.names)))])
+        first = planner.states.count
+        if together:
+            planner._expand(ids, planner.children)
+        else:
+            for state in ids:
+                planner._expand(np.array([state]), planner.tables[int(planner.states.motion[state])])
+        st = planner.states
+        made = range(first, st.count)
+        return sorted((int(st.parent[i]), planner.names[st.motion[i]], round(float(st.x[i]), 9), round(float(st.y[i]), 9),
+                       round(float(st.h[i]), 9), round(float(st.g[i]), 9)) for i in made)
+
+    together = children(True)
+    assert together == children(False)
+    walk_state = 2  # the second pose, in motion 1 (walk): walk goes on to walk, idle, jog and uturn, never jump
+    assert {c[1] for c in together if c[0] == walk_state} == {"walk", "idle", "jog", "uturn"}
