@@ -442,9 +442,9 @@ class Planner:
 
         States that leave the queue with f within ``BATCH_F_WINDOW`` of the least are expanded together
         (in one pass, or one per motion where obstacles move): one pass of array operations over many is
-        far cheaper than many passes over one each, and the goal, still tested in f order, costs at most the window more than A*'s. The
-        batch starts at one state, deepest first, which is what finds the goal fastest on easy problems,
-        and grows as the search shows it is no easy one.
+        far cheaper than many passes over one each, and the goal, still tested in f order, costs at most
+        the window more than A*'s. The batch starts at one state, deepest first, which is what finds the
+        goal fastest on easy problems, and grows as the search shows it is no easy one.
         """
         if self.result is not None:
             return self.result

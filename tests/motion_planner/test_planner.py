@@ -231,8 +231,8 @@ def test_states_in_different_motions_expanded_together_get_the_children_their_ow
                 planner._expand(np.array([state]), planner.tables[int(planner.states.motion[state])])
         st = planner.states
         made = range(first, st.count)
-        return sorted((int(st.parent[i]), planner.names[st.motion[i]], round(float(st.x[i]), 9), round(float(st.y[i]), 9),
-                       round(float(st.h[i]), 9), round(float(st.g[i]), 9)) for i in made)
+        return sorted((int(st.parent[i]), planner.names[st.motion[i]],
+                       *(round(float(v[i]), 9) for v in (st.x, st.y, st.h, st.g))) for i in made)
 
     together = children(True)
     assert together == children(False)
