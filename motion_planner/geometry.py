@@ -58,7 +58,7 @@ class ObstacleSet:
         return mid, float(np.max(np.hypot(*(centers - mid).T))) + self.bounding_radius[index]
 
 
-def _excess(px, py, cx, cy, cos, sin, hx, hy):
+def rect_excess(px, py, cx, cy, cos, sin, hx, hy):
     """How far points stick out past a rectangle's half sizes along its local axes (negative inside)."""
     dx, dy = px - cx, py - cy
     return np.abs(cos * dx + sin * dy) - hx, np.abs(cos * dy - sin * dx) - hy
@@ -67,14 +67,14 @@ def _excess(px, py, cx, cy, cos, sin, hx, hy):
 def rect_distance(px, py, cx, cy, angle_deg, hx, hy):
     """Distance from points to oriented rectangles (0 inside); all arguments broadcast."""
     a = np.radians(angle_deg)
-    qx, qy = _excess(px, py, cx, cy, np.cos(a), np.sin(a), hx, hy)
+    qx, qy = rect_excess(px, py, cx, cy, np.cos(a), np.sin(a), hx, hy)
     return np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
 
 
 def rects_hit(px, py, cx, cy, cos, sin, hx, hy, radius):
     """Whether points lie closer than ``radius`` to rectangles given by centre, cos/sin of angle and half
     sizes; all arguments broadcast. The fast form of ``rect_distance(...) < radius``."""
-    qx, qy = _excess(px, py, cx, cy, cos, sin, hx, hy)
+    qx, qy = rect_excess(px, py, cx, cy, cos, sin, hx, hy)
     np.maximum(qx, 0.0, out=qx)
     np.maximum(qy, 0.0, out=qy)
     return qx * qx + qy * qy < radius * radius
@@ -83,7 +83,7 @@ def rects_hit(px, py, cx, cy, cos, sin, hx, hy, radius):
 def rect_signed_distance(px, py, cx, cy, angle_deg, hx, hy):
     """Signed distance from points to oriented rectangles (negative inside)."""
     a = np.radians(angle_deg)
-    qx, qy = _excess(px, py, cx, cy, np.cos(a), np.sin(a), hx, hy)
+    qx, qy = rect_excess(px, py, cx, cy, np.cos(a), np.sin(a), hx, hy)
     outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
     return outside + np.minimum(np.maximum(qx, qy), 0.0)
 

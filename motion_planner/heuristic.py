@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .geometry import rect_signed_distance
+from .geometry import rect_excess, rect_signed_distance
 
 SQRT2 = math.sqrt(2.0)
 # 16-connected moves (straight, diagonal, knight). The widest angle between neighbouring move directions
@@ -192,9 +192,9 @@ class VisibilityHeuristic:
                             centers[:, None, 1] + sin[:, None] * lx + cos[:, None] * ly], axis=-1)
         keep = ~near_goal
         if problem.bounds is not None:
-            # Every point the search asks about, and every corner it may go round, lies in the bounds
-            # shrunk by the radius, and so does the straight way between two of them: a rectangle wholly
-            # outside that box (a wall along the edge) never blocks one and costs every query.
+            # Every point the search asks about, and every corner it may go round (the others are no way
+            # round), lies in the bounds shrunk by the radius, and so does the straight way between two
+            # of them: a rectangle wholly outside that box (a wall along the edge) never blocks one.
             xmin, ymin, xmax, ymax = problem.bounds
             r = problem.radius
             x, y = corners[..., 0], corners[..., 1]
@@ -205,11 +205,8 @@ class VisibilityHeuristic:
         vertices = self.corners.reshape(-1, 2)
         usable = ~self._inside_any(vertices)
         if problem.bounds is not None:
-            xmin, ymin, xmax, ymax = problem.bounds
-            r = problem.radius
-            usable &= ((vertices[:, 0] > xmin + r) & (vertices[:, 0] < xmax - r) & (vertices[:, 1] > ymin + r)
-                       & (vertices[:, 1] < ymax - r))
-        if problem.bounds is not None:
+            x, y = vertices[:, 0], vertices[:, 1]
+            usable &= (x > xmin + r) & (x < xmax - r) & (y > ymin + r) & (y < ymax - r)
             lo, hi = np.asarray(problem.bounds[:2], float), np.asarray(problem.bounds[2:], float)
         else:
             extent = np.vstack([vertices, self.goal, problem.start_position])
@@ -241,9 +238,9 @@ class VisibilityHeuristic:
         """Points strictly inside any grown rectangle (their own rectangle's corners are on its edge)."""
         if not len(self.hx) or not len(p):
             return np.zeros(len(p), bool)
-        dx, dy = p[:, None, 0] - self.center[None, :, 0], p[:, None, 1] - self.center[None, :, 1]
-        u, v = self.cos * dx + self.sin * dy, self.cos * dy - self.sin * dx
-        return ((np.abs(u) < self.hx - 1e-7) & (np.abs(v) < self.hy - 1e-7)).any(axis=1)
+        qx, qy = rect_excess(p[:, None, 0], p[:, None, 1], self.center[:, 0], self.center[:, 1], self.cos, self.sin,
+                         self.hx, self.hy)
+        return ((qx < -1e-7) & (qy < -1e-7)).any(axis=1)
 
     def _shadows(self, points):
         """Each point's shadow behind each rectangle: the wedge strictly between the directions a and b
