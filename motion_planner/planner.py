@@ -648,8 +648,9 @@ class Planner:
         seconds = time.perf_counter() - self._clock
         st = self.states
         end_time, end_x, end_y, end_h = (float(v[state]) for v in (st.t, st.x, st.y, st.h))
+        segments = self.segments(state)
         if status == "found" and message is None:
-            count = len(self.segments(state))
+            count = len(segments)
             message = f"reached the goal in {count} motion{'s' if count != 1 else ''}"
         return {
             "format": PLAN_FORMAT,
@@ -657,7 +658,7 @@ class Planner:
             "message": message,
             "cost": float(st.g[state]),
             "duration": end_time,
-            "segments": self.segments(state),
+            "segments": segments,
             "end": {"time": end_time, "position": [end_x, end_y], "heading": end_h},
             "stats": {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
                       "heuristic_start": self.h_start if hasattr(self, "h_start") else None},
