@@ -16,6 +16,7 @@ class ObstacleSet:
         self.bounding_radius = np.hypot(self.half[:, 0], self.half[:, 1])
         self.cos = np.cos(np.radians(self.angle))
         self.sin = np.sin(np.radians(self.angle))
+        self._bends = {}  # (index, dt) -> what track_bend needs
 
     def __len__(self):
         return len(self.obstacles)
@@ -46,6 +47,71 @@ class ObstacleSet:
         linear = np.hypot(*np.diff(track.centers, axis=0).T) / dt
         angular = np.radians(np.abs(np.diff(track.angles))) / dt * self.bounding_radius[index]
         return float(np.max(linear + angular))
+
+    def track_kinks(self, index):
+        """Where obstacle ``index``'s track changes velocity over one period (or its whole length): the
+        times, and how much any of its points' velocity steps there (m/s). The ends of a track that does
+        not cycle are steps from and to rest."""
+        track = self.obstacles[index].track
+        dt_piece = np.diff(track.times)
+        velocity = np.diff(track.centers, axis=0) / dt_piece[:, None]
+        spin = np.radians(np.diff(track.angles)) / dt_piece
+        times = track.times[:-1]
+        if track.cycle:
+            before_v, before_w = velocity[-1], spin[-1]
+        else:
+            before_v, before_w = np.zeros(2), 0.0
+            times = np.append(times, track.times[-1])
+            velocity, spin = np.vstack([velocity, [0.0, 0.0]]), np.append(spin, 0.0)
+        steps = (np.hypot(*(velocity - np.vstack([before_v, velocity[:-1]])).T)
+                 + self.bounding_radius[index] * np.abs(spin - np.append(before_w, spin[:-1])))
+        return times, steps
+
+    def track_bend(self, index, dt, times=None):
+        """How far any point of obstacle ``index`` can stray from the straight line between where it is
+        at the two ends of a window of at most ``dt`` that has an end at each of ``times`` (or anywhere).
+
+        Where the velocity steps by dv a fraction a into a window, the path leaves the chord by
+        a (1 - a) dt |dv| <= dt |dv| / 4, and steps add up: dt / 4 times the steps within dt of the
+        window's end. Turning adds its arcs' sagitta.
+        """
+        track = self.obstacles[index].track
+        if track is None or len(track.times) < 2:
+            return 0.0 if times is None else np.zeros(np.shape(times))
+        if (index, dt) not in self._bends:
+            self._bends[index, dt] = self._bend_table(index, dt)
+        edges, values, at_edge, everywhere = self._bends[index, dt]
+        if times is None:
+            return float(at_edge.max()) if everywhere is None else everywhere
+        if everywhere is not None:
+            return np.full(np.shape(times), everywhere)
+        t = np.asarray(times, float)
+        if track.cycle:
+            t = track.times[0] + np.mod(t - track.times[0], track.times[-1] - track.times[0])
+        piece = np.searchsorted(edges, t)  # edges[piece - 1] < t <= edges[piece]
+        on_edge = np.minimum(piece, len(edges) - 1)
+        return np.where(edges[on_edge] == t, at_edge[on_edge], values[piece])
+
+    def _bend_table(self, index, dt):
+        """The bound as a step function of time: (edges, the bound strictly between them, with a piece
+        before the first edge and one after the last, the bound at each edge), or one bound for all
+        times where a window spans the neighbouring periods of a short cycle."""
+        track = self.obstacles[index].track
+        kinks, steps = self.track_kinks(index)
+        spin = np.radians(np.abs(np.diff(track.angles)) / np.diff(track.times))
+        sagitta = self.bounding_radius[index] * (1.0 - np.cos(min(float(np.max(spin)) * dt / 2.0, np.pi / 2)))
+        if track.cycle:
+            period = track.times[-1] - track.times[0]
+            if dt >= period / 2:  # every step of three periods counts
+                return None, None, None, dt / 4.0 * 3.0 * float(steps.sum()) + sagitta
+            # the kinks of the periods before and after, for windows across the wrap
+            kinks, steps = np.concatenate([kinks - period, kinks, kinks + period]), np.tile(steps, 3)
+        edges = np.unique(np.concatenate([kinks - dt, kinks + dt]))
+        inside = np.concatenate([[edges[0] - 1.0], (edges[:-1] + edges[1:]) / 2, [edges[-1] + 1.0]])
+        values = dt / 4.0 * ((np.abs(inside[:, None] - kinks[None, :]) <= dt) @ steps) + sagitta
+        # At an edge itself both neighbouring pieces' kinks are within dt: the larger bound holds there.
+        at_edge = np.maximum(values[:-1], values[1:])
+        return edges, values, at_edge, None
 
     def swept_circle(self, index):
         """Centre and radius of a circle containing obstacle ``index`` at all times."""

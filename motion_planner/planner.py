@@ -23,6 +23,7 @@ SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
 SAMPLE_STEP_S = 1.0 / 30.0  # ... and, where obstacles move, at most this far apart in real time
 MOVING_STEP_M = 0.15  # ... and no farther than the fastest obstacle moves in that time
 NUMERIC_MARGIN = 5e-4  # m
+BEND_TOLERANCE = 2e-4  # m: root paths may bend this far off the chord between two samples (it is in the margin)
 COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only where those come close
 BATCH = 256  # at most this many states are expanded in one pass (64 where obstacles move: denser samples);
 BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
@@ -41,7 +42,7 @@ def collision_margin(radius, max_obstacle_speed):
     s^2 / (8 r) closer to a rectangle's corner than at the samples; flat sides give no dip.
     """
     step = relative_step(max_obstacle_speed)
-    return step * step / (8.0 * radius) + NUMERIC_MARGIN
+    return step * step / (8.0 * radius) + BEND_TOLERANCE + NUMERIC_MARGIN
 
 
 def _moving_step(max_obstacle_speed):
@@ -77,12 +78,12 @@ class Primitives:
     def __init__(self, motion, dynamic, max_obstacle_speed=0.0):
         self.motion = motion
         self.turns = np.asarray(motion.turns, float)
-        self.static = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M))
+        self.static = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M, bend_tolerance=BEND_TOLERANCE))
         self.end_heading = self.static.heading[:, -1]
         self.moving = None
         if dynamic:
             max_step_s = _moving_step(max_obstacle_speed) * min(motion.speeds)
-            self.moving = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M, max_step_s))
+            self.moving = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M, max_step_s, BEND_TOLERANCE))
 
 
 def _rate_order(speeds):
@@ -187,8 +188,11 @@ class Planner:
         obstacle_speed = max((self.moving.max_speed(i) for i in range(len(self.moving))), default=0.0)
         # Static obstacles see samples at most SAMPLE_STEP_M apart; moving ones, samples farther apart.
         self.radius_plan = p.radius + collision_margin(p.radius, 0.0)
+        # Moving obstacles: a margin for chords, and, near where a track bends, for how far it strays from them.
+        self.moving_step = _moving_step(obstacle_speed)
         self.radius_moving = p.radius + collision_margin(p.radius, obstacle_speed)
-        self.coarse_clearance = self.radius_moving + COARSE / 2 * relative_step(obstacle_speed)
+        bends = np.array([self.moving.track_bend(i, self.moving_step) for i in range(len(self.moving))])
+        self.coarse_clearance = self.radius_moving + bends + COARSE / 2 * relative_step(obstacle_speed)
         self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
         self.names = [m.name for m in p.motions]
         prims = [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions]
@@ -566,16 +570,17 @@ class Planner:
                 kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
                 close = rects_hit(px[si, None] + c * kx - sn * ky, py[si, None] + sn * kx + c * ky,
                                   *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
-                                  moving.half[i, 0], moving.half[i, 1], self.coarse_clearance)
+                                  moving.half[i, 0], moving.half[i, 1], self.coarse_clearance[i])
                 pair, column = np.nonzero(close[:, table.nearest_coarse])
                 if not len(pair):
                     continue
                 s, row = si[pair], rows[pair]
                 x, y = mx[row, column], my[row, column]
                 c, sn = ca[s], sa[s]
-                hit = rects_hit(px[s] + c * x - sn * y, py[s] + sn * x + c * y,
-                                *self._moving_pose(i, pt[s] + mtau[row, column] / table.var_rate[vi[pair]]),
-                                moving.half[i, 0], moving.half[i, 1], self.radius_moving)
+                times = pt[s] + mtau[row, column] / table.var_rate[vi[pair]]
+                hit = rects_hit(px[s] + c * x - sn * y, py[s] + sn * x + c * y, *self._moving_pose(i, times),
+                                moving.half[i, 0], moving.half[i, 1],
+                                self.radius_moving + moving.track_bend(i, self.moving_step, times))
                 if table.any_airborne:
                     hit &= ~(mair[row, column] & table.jump_moving[row, i])
                 valid[s[hit], vi[pair[hit]]] = False

@@ -55,9 +55,45 @@ def peak_speed(motion):
     return float(np.max(np.hypot(np.diff(root.forward), np.diff(root.left)) / np.diff(root.times)))
 
 
-def sample_times(motion, max_step_m, max_step_s=math.inf):
-    """Clip times from 0 to duration, evenly spaced, no further apart than either bound allows."""
+def sample_times(motion, max_step_m, max_step_s=math.inf, bend_tolerance=None):
+    """Clip times from 0 to duration, no further apart than either bound allows.
+
+    The airborne window's ends are always samples: there the obstacles a jump clears count again, and a
+    checker tests those instants. With ``bend_tolerance`` (m), the clip's own root samples are added
+    wherever the root path bends farther than that from the straight line between two neighbouring
+    samples, so clear samples and a margin for chords alone prove the path between them clear.
+    """
     speed = peak_speed(motion)
     step = min(max_step_s, max_step_m / speed if speed > 0 else math.inf, motion.duration)
     count = max(1, int(math.ceil(motion.duration / step - 1e-9)))
-    return np.linspace(0.0, motion.duration, count + 1)
+    tau = np.linspace(0.0, motion.duration, count + 1)
+    if motion.airborne is not None:
+        tau = np.union1d(tau, np.clip(motion.airborne, 0.0, motion.duration))
+    if bend_tolerance is not None:
+        tau = _with_bends(motion, tau, bend_tolerance)
+    return tau
+
+
+def _with_bends(motion, tau, tolerance):
+    """``tau`` plus the clip's root sample times that lie farther than ``tolerance`` off the chord of
+    the two samples around them, for any of the motion's turns (spread turns bend the path further)."""
+    inner = motion.root.times[(motion.root.times > 0.0) & (motion.root.times < motion.duration)]
+    for _ in range(len(inner) + 1):
+        inner = inner[~np.isin(inner, tau)]
+        if not len(inner):
+            break
+        after = np.searchsorted(tau, inner)
+        worst = np.zeros(len(inner))
+        for turn in motion.turns:
+            f, l, _ = local_path(motion, turn, tau)
+            fi, li, _ = local_path(motion, turn, inner)
+            ax, ay, bx, by = f[after - 1], l[after - 1], f[after], l[after]
+            dx, dy = bx - ax, by - ay
+            span = dx * dx + dy * dy
+            u = np.clip(((fi - ax) * dx + (li - ay) * dy) / np.where(span > 0, span, 1.0), 0.0, 1.0)
+            worst = np.maximum(worst, np.hypot(fi - ax - u * dx, li - ay - u * dy))
+        bent = inner[worst > tolerance]
+        if not len(bent):
+            break
+        tau = np.union1d(tau, bent)
+    return tau

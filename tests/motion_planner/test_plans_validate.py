@@ -1,0 +1,102 @@
+"""Every found plan passes the checker: on random problems, and on the cases that once failed it."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from motion_planner import fuzz, trajectory
+from motion_planner.examples import _root, box, problem
+from motion_planner.geometry import ObstacleSet
+from motion_planner.planner import plan
+from motion_planner.problem import parse_problem
+from motion_planner.validate import check_plan
+
+
+@pytest.mark.parametrize("seed", [11, 12])
+def test_random_problems_plans_all_pass_the_checker(seed):
+    statuses, bad = fuzz.run(seed, 120, max_expansions=3000)
+    assert statuses["found"] >= 60  # the generator makes mostly solvable problems: the property is tested
+    assert bad == []
+
+
+def test_random_problems_are_the_same_for_a_seed_and_differ_between_seeds():
+    assert json.dumps(fuzz.random_problem(3, 7)) == json.dumps(fuzz.random_problem(3, 7))
+    assert json.dumps(fuzz.random_problem(3, 7)) != json.dumps(fuzz.random_problem(4, 7))
+
+
+def _turnable(name, duration, distance, cost, **extra):
+    motion = {"name": name, "duration": duration, "cost": cost,
+              "root": _root(duration, lambda t: distance / duration * t, samples=11), "speeds": [1.0],
+              "turns": [-180.0, 180.0, 15.0], "turn_mode": "start"}
+    motion.update(extra)
+    return motion
+
+
+def test_a_jump_takes_off_clear_of_the_hurdle_between_two_samples():
+    """Take-off between two root samples: the planner once tested the sample before (clear) and the one
+    after (airborne) and missed the instant of take-off itself, 1 cm inside the hurdle."""
+    motions = [_turnable("idle", 1.0, 0.0, 0.6), _turnable("walk", 1.1, 1.45, 1.0, speeds=[0.5, 1.0, 1.5]),
+               _turnable("jog", 0.72, 2.0, 1.4),
+               _turnable("jump", 1.0, 2.4, 2.5, airborne=[0.25, 0.75], clearance=0.6)]
+    pairs = [("idle", "walk"), ("walk", "walk"), ("walk", "jog"), ("jog", "jog"), ("jog", "jump"), ("jump", "jog"),
+             ("jump", "walk"), ("walk", "idle"), ("jog", "walk"), ("idle", "idle")]
+    data = problem((0, 0), (24, 0), [box(f"h{i}", x, 0, 0.3, 6, height=0.5) for i, x in enumerate([6, 12, 18])],
+                   motions=motions, transitions=[{"from": a, "to": b, "cost": 0.1} for a, b in pairs],
+                   bounds=(-3, -3, 28, 3), goal_radius=0.6)
+    parsed = parse_problem(data)
+    result = plan(parsed)
+    assert result["status"] == "found"
+    assert any(s["motion"] == "jump" for s in result["segments"])
+    assert check_plan(parsed, result) == []
+    jump = parsed.motions[3]
+    tau = trajectory.sample_times(jump, 0.08)
+    assert 0.25 in tau and 0.75 in tau  # the window's ends are samples, whatever the spacing
+
+
+def test_bends_of_the_root_path_between_samples_become_samples():
+    """A clip whose root zigzags between the planner's samples: its corners are sampled."""
+    data = problem((0, 0), (3, 0))["motions"][1]
+    data["root"] = {"times": [0.0, 0.25, 0.5, 0.75, 1.0], "forward": [0.0, 0.3, 0.6, 0.9, 1.2],
+                    "left": [0.0, 0.1, 0.0, -0.1, 0.0], "turn": [0.0] * 5}
+    motion = parse_problem(problem((0, 0), (3, 0), motions=[data], transitions=[
+        {"from": "walk", "to": "walk"}], motion="walk")).motions[0]
+    coarse = trajectory.sample_times(motion, 1.0)
+    assert not np.isin([0.25, 0.75], coarse).all()
+    assert np.isin([0.25, 0.5, 0.75], trajectory.sample_times(motion, 1.0, bend_tolerance=1e-4)).all()
+
+
+def _cart(times, ys, cycle=True):
+    return box("cart", 0.0, ys[0], 1.5, 0.8, track={"times": times, "centers": [[0.0, y] for y in ys],
+                                                     "angles": [0.0] * len(times), "cycle": cycle})
+
+
+@pytest.mark.parametrize("cycle", [True, False])
+def test_track_bend_bounds_how_far_a_reversing_cart_strays_from_its_chords(cycle):
+    times, ys = [0.0, 1.0, 1.5, 3.0], [0.0, 2.0, -1.0, 0.0]
+    obstacles = ObstacleSet(parse_problem(problem((5, 5), (9, 9), [_cart(times, ys, cycle)])).obstacles)
+    dt = 0.1
+    starts = np.linspace(-1.0, 7.0, 4001)
+    a, b = starts, starts + dt
+    worst_needed = np.zeros(len(starts))
+    for u in np.linspace(0.0, 1.0, 21):
+        t = a + u * dt
+        y = obstacles.poses_at(0, t)[1]
+        ya, yb = obstacles.poses_at(0, a)[1], obstacles.poses_at(0, b)[1]
+        worst_needed = np.maximum(worst_needed, np.abs(y - (ya + u * (yb - ya))))
+    bound = np.minimum(obstacles.track_bend(0, dt, a), obstacles.track_bend(0, dt, b))
+    assert (worst_needed <= bound + 1e-12).all()
+    assert worst_needed.max() > 0.05  # the reversals do stray: the bound is tested where it matters
+    assert obstacles.track_bend(0, dt) >= bound.max() - 1e-12
+    assert obstacles.track_bend(0, dt, np.array([0.5, 2.25])).max() < 1e-12  # far from kinks, no margin
+
+
+def test_a_cart_reversing_beside_the_path_is_cleared_by_the_plan():
+    """A cart that turns back between two of the planner's samples: the plan once cut its corner by 1.5 cm."""
+    data = fuzz.random_problem(2, 26)
+    parsed = parse_problem(data)
+    result = plan(parsed)
+    assert result["status"] == "found"
+    assert check_plan(parsed, result) == []
+    assert math.isfinite(result["cost"])
