@@ -17,6 +17,7 @@ from .geometry import ObstacleSet, disk_outside_bounds, rect_distance, rect_sign
 from .heuristic import CoverageCost, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
+from .reachability import walled_off
 
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
@@ -250,9 +251,10 @@ class Planner:
         h0, self.h_start = self._start_estimate()
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
-        elif not math.isfinite(self.h_start):
+        elif not math.isfinite(self.h_start) or walled_off(p, self.blocking):
             self.result = self._finish("no_path", start, "the goal cannot be reached: static obstacles (or the "
-                                       "bounds) wall it off from the start; move the goal or open a way")
+                                       "bounds) wall it off from the start, or leave no gap as wide as the "
+                                       f"character's disk ({2 * p.radius:g} m); move the goal or open a way")
         else:
             self._claim(start, self.h_start)
             self._push(start, self.h_start, h0)
