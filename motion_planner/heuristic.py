@@ -325,7 +325,7 @@ class CoverageCost:
     reach, so a search near the goal never pays for distances it does not ask about.
     """
 
-    def __init__(self, lengths, step_costs, successors, goal_motions, max_distance, resolution=0.02):
+    def __init__(self, lengths, step_costs, successors, goal_motions, max_distance, resolution=0.005):
         """``successors[m]``: list of (b, transition cost); ``step_costs[b]``: the cost of one use of b."""
         self.resolution = resolution
         self.count = count = len(successors)  # may hold extra rows (the start's "any motion"), never a successor

@@ -234,6 +234,9 @@ class Planner:
             self.turning = CoverageCost(lengths=[min(180.0, float(np.max(np.abs(prim.end_heading)))) for prim in prims],
                                         max_distance=180.0, resolution=1.0, **graph)
         self.start_row = count if self.start_motion == -1 else self.start_motion
+        # For the horizon: no motion covers more path per second than the fastest, or more than the longest.
+        self.fastest_speed = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
+        self.longest_step = max(trajectory.path_length(m) for m in p.motions)
 
         self.states = States()
         self.lattice = Lattice()
@@ -249,12 +252,17 @@ class Planner:
         start = self.states.add(x=p.start_position[0], y=p.start_position[1], h=p.start_heading, t=0.0,
                                 motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0)
         h0, self.h_start = self._start_estimate()
+        self.states.estimate[start] = self.h_start
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
         elif not math.isfinite(self.h_start) or walled_off(p, self.blocking):
             self.result = self._finish("no_path", start, "the goal cannot be reached: static obstacles (or the "
                                        "bounds) wall it off from the start, or leave no gap as wide as the "
                                        f"character's disk ({2 * p.radius:g} m); move the goal or open a way")
+        elif self._beyond_horizon(0.0, h0):
+            self.result = self._finish("no_path", start, f"the goal is at least {h0:.1f} m away and the fastest "
+                                       f"motion covers {self.fastest_speed:.2f} m/s, so no plan reaches it within the "
+                                       f"horizon of {s.horizon:g} s (settings.horizon); raise the horizon")
         else:
             self._claim(start, self.h_start)
             self._push(start, self.h_start, h0)
@@ -308,6 +316,14 @@ class Planner:
         distance = float(self.heuristic.lower_bounds([x], [y])[0])
         return distance, float(self._cost_to_go(self.start_row, np.array([distance]),
                                                 np.array([self.problem.start_heading]))[0])
+
+    def _beyond_horizon(self, times, distances):
+        """Which states cannot reach the goal without expanding a state later than the horizon: the last
+        state expanded lies within one motion of the goal disk, and no motion is faster than the fastest.
+        States in the goal disk (distance 0) are never beyond it: they may be goals themselves."""
+        distances = np.asarray(distances, float)
+        late = times + (distances - self.longest_step) / max(self.fastest_speed, 1e-12) > self.settings.horizon
+        return late & (distances > 0)
 
     def _moving_pose(self, index, times):
         """Centre x, y and the cos and sin of the angle of a moving obstacle at these times."""
@@ -597,6 +613,13 @@ class Planner:
         gs = pg[si] + table.var_cost[parent[si], vi]
         motions = table.var_motion[vi]
         distances = self.heuristic.lower_bounds(xs, ys)
+        late = self._beyond_horizon(ts, distances)
+        if late.any():
+            live = ~late
+            si, vi, xs, ys, hs, ts, gs, motions, distances = (
+                a[live] for a in (si, vi, xs, ys, hs, ts, gs, motions, distances))
+            if not len(si):
+                return
         bounds = self._cost_to_go(motions, distances, hs)
         fs = gs + bounds
         # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
@@ -614,7 +637,7 @@ class Planner:
             return
         ids = st.extend(x=xs[pick], y=ys[pick], h=hs[pick], t=ts[pick], g=gs[pick], motion=motions[pick],
                         parent=states[si[pick]], turn=table.var_turn[vi[pick]], speed=table.var_rate[vi[pick]],
-                        slot=slots)
+                        slot=slots, estimate=bounds[pick])
         self.lattice.best_f[slots] = fs[pick]
         self.lattice.best_id[slots] = ids
         self.generated += len(ids)
@@ -656,6 +679,10 @@ class Planner:
         st = self.states
         end_time, end_x, end_y, end_h = (float(v[state]) for v in (st.t, st.x, st.y, st.h))
         segments = self.segments(state)
+        stats = {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
+                 "heuristic_start": self.h_start if hasattr(self, "h_start") else None}
+        if status == "found":
+            stats["bound"] = self._bound(float(st.g[state]))
         if status == "found" and message is None:
             count = len(segments)
             message = f"reached the goal in {count} motion{'s' if count != 1 else ''}"
@@ -667,9 +694,15 @@ class Planner:
             "duration": end_time,
             "segments": segments,
             "end": {"time": end_time, "position": [end_x, end_y], "heading": end_h},
-            "stats": {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
-                      "heuristic_start": self.h_start if hasattr(self, "h_start") else None},
+            "stats": stats,
         }
+
+    def _bound(self, cost):
+        """How far from the cheapest plan on this lattice a found plan may be, as a factor: every plan
+        the search has not ruled out passes a queued state, whose g + h bounds its cost from below."""
+        queued = np.fromiter((item[-1] for item in self.open), np.int64, len(self.open))
+        lower = min(cost, float(np.min(self.states.g[queued] + self.states.estimate[queued]))) if len(queued) else cost
+        return cost / lower if lower > 0 else 1.0
 
 
 def invalid_plan(error, seconds=0.0):
