@@ -17,7 +17,7 @@ from .geometry import ObstacleSet, disk_outside_bounds, rect_distance, rect_sign
 from .heuristic import CoverageCost, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
-from .reachability import walled_off
+from .reachability import ClearanceGrid, JumpCount, walled_off
 
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
@@ -220,6 +220,9 @@ class Planner:
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
         self.heuristic = distance_heuristic(p, self.blocking)
+        low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
+        self.clearance_grid = ClearanceGrid(p, [self.blocking, low])
+        self._set_up_jump_count(len(low))
         self.cost_per_metre = self._cost_per_metre()
         self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
         count = len(p.motions)
@@ -255,7 +258,12 @@ class Planner:
         self.states.estimate[start] = self.h_start
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
-        elif not math.isfinite(self.h_start) or walled_off(p, self.blocking):
+        elif self._jumps_fall_short(start):
+            self.result = self._finish("no_path", start, "the goal cannot be reached: low obstacles lie across "
+                                       "every way and no jump's airborne stretch carries the disk over them "
+                                       f"(it must clear the obstacle and {2 * p.radius:g} m of disk); add a longer "
+                                       "jump, or move the goal or the obstacles")
+        elif not math.isfinite(self.h_start) or walled_off(p, self.clearance_grid):
             self.result = self._finish("no_path", start, "the goal cannot be reached: static obstacles (or the "
                                        "bounds) wall it off from the start, or leave no gap as wide as the "
                                        f"character's disk ({2 * p.radius:g} m); move the goal or open a way")
@@ -292,21 +300,47 @@ class Planner:
                 raise ProblemError("goal.position", f"the goal lies inside obstacle \"{obstacle.name}\" "
                                    f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal")
 
-    def _cost_per_metre(self):
-        """Lower bound of cost per metre of root path over every motion that can be used at all."""
+    def _jumps_fall_short(self, state):
+        """Whether walls alone leave a way to the goal but no chain of jumps crosses the low obstacles on it."""
+        if self.jump_count is None or math.isfinite(self.jump_count.at(self.states.x[state], self.states.y[state])):
+            return False
+        return math.isfinite(float(self.heuristic.lower_bounds([self.states.x[state]], [self.states.y[state]])[0])) \
+            and not walled_off(self.problem, self.clearance_grid)
+
+    def _cheapest_uses(self):
+        """(motion, the cheapest one use of it costs with the transition into it, its root path length)
+        for every motion the behaviour graph leads into."""
         p = self.problem
         incoming = {b: math.inf for b in range(len(p.motions))}
         for a, children in self.successors.items():
             for b, cost in children:
                 incoming[b] = min(incoming[b], cost)
-        best = math.inf
-        for b, motion in enumerate(p.motions):
-            length = trajectory.path_length(motion)
-            if length <= 0 or not math.isfinite(incoming[b]):
-                continue
-            step = incoming[b] + motion.cost + self.settings.time_weight * motion.duration / max(motion.speeds)
-            best = min(best, step / length)
-        return best if math.isfinite(best) else 0.0
+        return [(motion, incoming[b] + motion.cost + self.settings.time_weight * motion.duration / max(motion.speeds),
+                 trajectory.path_length(motion)) for b, motion in enumerate(p.motions) if math.isfinite(incoming[b])]
+
+    def _cost_per_metre(self):
+        """Lower bound of cost per metre of root path over every motion that can be used at all."""
+        rates = [step / length for _, step, length in self._cheapest_uses() if length > 0]
+        return min(rates) if rates else 0.0
+
+    def _set_up_jump_count(self, low_count):
+        """Where low obstacles part the scene into regions only a jump leaves: the fewest jumps still
+        needed, and what each costs at least beyond covering its length (see :meth:`_cost_to_go`)."""
+        self.jump_count = None
+        uses = self._cheapest_uses()
+        jumps = [(m, step, length) for m, step, length in uses if m.airborne is not None and m.clearance > 0]
+        if not low_count or not jumps:
+            return
+        hop = max(trajectory.path_length(m, *m.airborne) for m, _, _ in jumps)
+        count = JumpCount(self.problem, self.clearance_grid, hop)
+        if not count.useful:
+            return
+        self.jump_count = count
+        self.jump_cost = min(step for _, step, _ in jumps)
+        self.jump_length = max(length for _, _, length in jumps)
+        walking = [step / length for m, step, length in uses if (m.airborne is None or m.clearance <= 0) and length > 0]
+        self.jump_rest_per_metre = min(walking + [self.jump_cost / self.jump_length] if self.jump_length > 0 else walking,
+                                       default=0.0)
 
     # --- states ----------------------------------------------------------------------------------
 
@@ -315,7 +349,7 @@ class Planner:
         x, y = self.problem.start_position
         distance = float(self.heuristic.lower_bounds([x], [y])[0])
         return distance, float(self._cost_to_go(self.start_row, np.array([distance]),
-                                                np.array([self.problem.start_heading]))[0])
+                                                np.array([self.problem.start_heading]), np.array([x]), np.array([y]))[0])
 
     def _beyond_horizon(self, times, distances):
         """Which states cannot reach the goal without expanding a state later than the horizon: the last
@@ -336,11 +370,23 @@ class Planner:
         xmin, ymin, xmax, ymax = self.problem.bounds
         return bool((np.minimum(np.minimum(x - xmin, y - ymin), np.minimum(xmax - x, ymax - y)) < reach).any())
 
-    def _cost_to_go(self, motion_rows, distances, headings):
-        """Admissible cost-to-go for states in these motions (rows of the coverage tables) at these distances
-        and headings: the larger of what covering the distance and turning to the goal heading cost."""
+    def _cost_to_go(self, motion_rows, distances, headings, x=None, y=None):
+        """Admissible cost-to-go for states in these motions (rows of the coverage tables) at these distances,
+        headings and positions (where given): the largest of what covering the distance, turning to the goal
+        heading and the jumps still needed cost.
+
+        A plan with n >= k jumps (k: the fewest still needed) costs at least n J (J: the cheapest jump) plus
+        the rest of the distance at the cheapest walking rate; every jump beyond k covers at most the
+        longest jump's length at J, so k J + min(walking, J / longest) x (distance - k longest) bounds all.
+        """
         distances = np.asarray(distances, float)
         cost = np.maximum(self.coverage.cost(motion_rows, distances), distances * self.cost_per_metre)
+        if self.jump_count is not None and x is not None:
+            k = self.jump_count.at(x, y)
+            known = np.isfinite(k)  # inf: no chain of jumps leads to the goal from there
+            k = np.where(known, k, 0.0)
+            jumps = k * self.jump_cost + self.jump_rest_per_metre * np.maximum(distances - k * self.jump_length, 0.0)
+            cost = np.maximum(cost, np.where(known, jumps, np.inf))
         if self.turning is not None:
             p = self.problem
             off = np.abs((p.goal_heading - np.asarray(headings, float) + 180.0) % 360.0 - 180.0)
@@ -620,7 +666,7 @@ class Planner:
                 a[live] for a in (si, vi, xs, ys, hs, ts, gs, motions, distances))
             if not len(si):
                 return
-        bounds = self._cost_to_go(motions, distances, hs)
+        bounds = self._cost_to_go(motions, distances, hs, xs, ys)
         fs = gs + bounds
         # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
         gx, gy = problem.goal_position
@@ -676,6 +722,7 @@ class Planner:
 
     def _finish(self, status, state, message):
         seconds = time.perf_counter() - self._clock
+        self.final_state = state
         st = self.states
         end_time, end_x, end_y, end_h = (float(v[state]) for v in (st.t, st.x, st.y, st.h))
         segments = self.segments(state)

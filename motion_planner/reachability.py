@@ -1,4 +1,4 @@
-"""Whether static obstacles (and the bounds) wall the goal off from the start, proven on a grid.
+"""What the static obstacles prove about every path, on a grid: walled off, and how many jumps at least.
 
 The distance heuristics only say "unreachable" where their own, looser, picture of the scene is
 closed; a gap a little narrower than the character's disk stays open to them, and the search then
@@ -7,6 +7,10 @@ close to an obstacle for the disk's centre (or outside the bounds shrunk by the 
 cells hold all the free space: when no chain of open cells (8-connected) joins the start to the goal
 disk, no path does. Rows of open cells are labelled as runs and joined with the runs they touch in
 the next row, so the work is array operations over runs, not cells.
+
+With the low obstacles closed too, the open cells fall into regions that only a jump leaves: a path
+between two regions farther apart than any airborne stretch is long takes at least two jumps, and so
+on, which the heuristic charges for (hurdle rows, low walls).
 """
 
 import math
@@ -17,57 +21,153 @@ from .geometry import rect_signed_distance
 
 MAX_CELLS = 2_000_000
 FINEST_CELL = 0.04  # m
+MAX_REGIONS = 400  # more separate regions than this: the jump count is not worth its set-up
 
 
-def walled_off(problem, blocking):
-    """True when no path for the disk can join the start to the goal disk round ``blocking``."""
-    r = problem.radius
-    start = np.asarray(problem.start_position, float)
-    goal = np.asarray(problem.goal_position, float)
-    if problem.bounds is not None:
-        xmin, ymin, xmax, ymax = problem.bounds
-        xmin, ymin, xmax, ymax = xmin + r, ymin + r, xmax - r, ymax - r
-    else:
-        if not len(blocking):
-            return False
-        reach = blocking.bounding_radius + r
-        lo = np.minimum.reduce([(blocking.center - reach[:, None]).min(axis=0), start, goal])
-        hi = np.maximum.reduce([(blocking.center + reach[:, None]).max(axis=0), start, goal])
-        (xmin, ymin), (xmax, ymax) = lo - 1.0, hi + 1.0  # a free ring round everything: the outside is one
-    cell = max(FINEST_CELL, math.sqrt(max(xmax - xmin, 1e-9) * max(ymax - ymin, 1e-9) / MAX_CELLS))
-    nx, ny = int(math.ceil((xmax - xmin) / cell)) + 1, int(math.ceil((ymax - ymin) / cell)) + 1
-    xs, ys = xmin + np.arange(nx) * cell, ymin + np.arange(ny) * cell  # cell centres; the bounds on the edge
-    half_diagonal = cell / math.sqrt(2.0)
-    closed = np.zeros((ny, nx), bool)
-    cos, sin = np.abs(blocking.cos), np.abs(blocking.sin)
-    extent_x = cos * blocking.half[:, 0] + sin * blocking.half[:, 1] + r
-    extent_y = sin * blocking.half[:, 0] + cos * blocking.half[:, 1] + r
-    for i in range(len(blocking)):
-        c = blocking.center[i]
-        c0, c1 = np.searchsorted(xs, [c[0] - extent_x[i], c[0] + extent_x[i]])
-        r0, r1 = np.searchsorted(ys, [c[1] - extent_y[i], c[1] + extent_y[i]])
-        if c0 >= c1 or r0 >= r1:
-            continue
-        gx, gy = np.meshgrid(xs[c0:c1], ys[r0:r1])
-        sd = rect_signed_distance(gx, gy, c[0], c[1], blocking.angle[i], blocking.half[i, 0], blocking.half[i, 1])
-        closed[r0:r1, c0:c1] |= sd < r - half_diagonal
-    labels, run_row, run_start, run_end = _runs(~closed)
-    if not len(labels):
-        return True
+class ClearanceGrid:
+    """Cell centres over the scene and, per group of obstacles, which cells are closed to the disk's centre."""
 
-    def runs_at(px, py, within):
-        """Labels of the open runs with a cell whose centre lies within ``within`` of (px, py)."""
-        rows = np.nonzero(np.abs(ys - py) <= within)[0]
-        found = []
-        for row in rows:
-            half = math.sqrt(max(within * within - (ys[row] - py) ** 2, 0.0))
-            a, b = np.searchsorted(xs, px - half, "left"), np.searchsorted(xs, px + half, "right")
-            mine = np.nonzero((run_row == row) & (run_start < b) & (run_end > a))[0]
-            found.extend(labels[mine].tolist())
-        return set(found)
+    def __init__(self, problem, groups):
+        r = self.radius = problem.radius
+        points = np.array([problem.start_position, problem.goal_position], float)
+        if problem.bounds is not None:
+            xmin, ymin, xmax, ymax = problem.bounds
+            xmin, ymin, xmax, ymax = xmin + r, ymin + r, xmax - r, ymax - r
+        else:
+            boxes = [points.min(axis=0), points.max(axis=0)]
+            for group in groups:
+                if len(group):
+                    reach = group.bounding_radius[:, None] + r
+                    boxes += [(group.center - reach).min(axis=0), (group.center + reach).max(axis=0)]
+            (xmin, ymin), (xmax, ymax) = np.min(boxes, axis=0) - 1.0, np.max(boxes, axis=0) + 1.0  # a free ring
+        self.bounded = problem.bounds is not None
+        self.cell = cell = max(FINEST_CELL, math.sqrt(max(xmax - xmin, 1e-9) * max(ymax - ymin, 1e-9) / MAX_CELLS))
+        self.nx, self.ny = int(math.ceil((xmax - xmin) / cell)) + 1, int(math.ceil((ymax - ymin) / cell)) + 1
+        self.origin = (xmin, ymin)
+        self.xs, self.ys = xmin + np.arange(self.nx) * cell, ymin + np.arange(self.ny) * cell  # bounds on the edge
+        self.half_diagonal = cell / math.sqrt(2.0)
+        self.closed = [self._closed(group) for group in groups]
 
-    near = half_diagonal + 1e-9
-    return not (runs_at(start[0], start[1], near) & runs_at(goal[0], goal[1], problem.goal_radius + near))
+    def _closed(self, group):
+        closed = np.zeros((self.ny, self.nx), bool)
+        r, xs, ys = self.radius, self.xs, self.ys
+        cos, sin = np.abs(group.cos), np.abs(group.sin)
+        extent_x = cos * group.half[:, 0] + sin * group.half[:, 1] + r
+        extent_y = sin * group.half[:, 0] + cos * group.half[:, 1] + r
+        for i in range(len(group)):
+            c = group.center[i]
+            c0, c1 = np.searchsorted(xs, [c[0] - extent_x[i], c[0] + extent_x[i]])
+            r0, r1 = np.searchsorted(ys, [c[1] - extent_y[i], c[1] + extent_y[i]])
+            if c0 >= c1 or r0 >= r1:
+                continue
+            gx, gy = np.meshgrid(xs[c0:c1], ys[r0:r1])
+            sd = rect_signed_distance(gx, gy, c[0], c[1], group.angle[i], group.half[i, 0], group.half[i, 1])
+            closed[r0:r1, c0:c1] |= sd < r - self.half_diagonal
+        return closed
+
+    def cells_near(self, px, py, within):
+        """Flat indices of the cells whose centres lie within ``within`` of (px, py)."""
+        c0, c1 = np.searchsorted(self.xs, [px - within, px + within], side="left")[0], np.searchsorted(
+            self.xs, px + within, side="right")
+        r0, r1 = np.searchsorted(self.ys, py - within, side="left"), np.searchsorted(self.ys, py + within, side="right")
+        gx, gy = np.meshgrid(np.arange(c0, c1), np.arange(r0, r1))
+        near = np.hypot(self.xs[gx] - px, self.ys[gy] - py) <= within
+        return (gy[near] * self.nx + gx[near]).astype(np.int64)
+
+    def components(self, closed):
+        """A component label per cell of the open cells (8-connected); -1 where closed."""
+        labels, rows, starts, ends = _runs(~closed)
+        image = np.full(self.ny * self.nx, -1, np.int64)
+        if len(labels):
+            lengths = ends - starts
+            first = rows * self.nx + starts
+            cells = np.repeat(first, lengths) + np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+            image[cells] = np.repeat(labels, lengths)
+        return image
+
+
+def walled_off(problem, grid):
+    """True when no path for the disk can join the start to the goal disk round the obstacles of the
+    grid's first group."""
+    image = grid.components(grid.closed[0])
+    near = grid.half_diagonal + 1e-9
+    start = set(image[grid.cells_near(*problem.start_position, near)].tolist()) - {-1}
+    goal = set(image[grid.cells_near(*problem.goal_position, problem.goal_radius + near)].tolist()) - {-1}
+    return not (start & goal)
+
+
+class JumpCount:
+    """The fewest jumps any path from a point to the goal disk needs, by regions of the open cells with
+    the low obstacles closed: a hop between two regions is a jump, possible only where they come
+    within ``hop`` (the longest airborne stretch of any jump) of each other."""
+
+
+    def __init__(self, problem, grid, hop):
+        """``grid``: a ClearanceGrid of the obstacles no jump clears and of those some jump may."""
+        self.grid = grid
+        image = grid.components(grid.closed[0] | grid.closed[1])
+        count = int(image.max()) + 1
+        goal = set(image[grid.cells_near(*problem.goal_position, problem.goal_radius + grid.half_diagonal)].tolist())
+        start = set(image[grid.cells_near(*problem.start_position, grid.half_diagonal + 1e-9)].tolist())
+        # Only where the start needs a jump is the count worth its set-up (low boxes in clutter part off
+        # pockets, not the way).
+        self.useful = 1 < count <= MAX_REGIONS and not (start & goal) - {-1}
+        if not self.useful:
+            return
+        # Each region's cells on its edge (an open cell beside a closed one) are where a hop leaves or lands.
+        shaped = image.reshape(grid.ny, grid.nx)
+        padded = np.pad(shaped, 1, constant_values=-1)
+        edge = (shaped >= 0) & ((padded[:-2, 1:-1] < 0) | (padded[2:, 1:-1] < 0) | (padded[1:-1, :-2] < 0)
+                                | (padded[1:-1, 2:] < 0))
+        rows, cols = np.nonzero(edge)
+        owner = shaped[rows, cols]
+        points = np.stack([grid.xs[cols], grid.ys[rows]], axis=1)
+        reach = hop + 2.0 * grid.half_diagonal  # cell centres stand for points up to half a diagonal away
+        linked = np.zeros((count, count), bool)
+        order = np.argsort(owner, kind="stable")
+        owner, points = owner[order], points[order]
+        bounds = np.searchsorted(owner, np.arange(count + 1))
+        for a in range(count):
+            mine = points[bounds[a]:bounds[a + 1]]
+            others = points[bounds[a + 1]:]
+            if not len(mine) or not len(others):
+                continue
+            lo, hi = mine.min(axis=0) - reach, mine.max(axis=0) + reach
+            inside = np.all((others >= lo) & (others <= hi), axis=1)
+            if not inside.any():
+                continue
+            candidates, whose = others[inside], owner[bounds[a + 1]:][inside]
+            for start in range(0, len(mine), 512):
+                block = mine[start:start + 512]
+                close = np.hypot(block[:, None, 0] - candidates[None, :, 0],
+                                 block[:, None, 1] - candidates[None, :, 1]) <= reach
+                hit = np.unique(whose[close.any(axis=0)])
+                linked[a, hit] = linked[hit, a] = True
+        jumps = np.full(count, np.inf)  # a region no chain of hops reaches: the goal is out of reach from it
+        frontier = sorted(goal - {-1})
+        jumps[frontier] = 0
+        depth = 0
+        while frontier:
+            depth += 1
+            reached = np.nonzero(linked[frontier].any(axis=0) & (jumps > depth))[0]
+            jumps[reached] = depth
+            frontier = reached.tolist()
+        self.image, self.jumps = image, jumps
+        # Outside the grid (no bounds) lies the free ring's region, which touches every side.
+        self.outside = float(jumps[image[0]]) if not grid.bounded and image[0] >= 0 else 0.0
+
+    def at(self, x, y):
+        """Lower bounds of the jumps still needed from these points (0 where nothing is known)."""
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        if not self.useful:
+            return np.zeros(x.shape)
+        grid = self.grid
+        col = np.rint((x - grid.origin[0]) / grid.cell).astype(np.int64)
+        row = np.rint((y - grid.origin[1]) / grid.cell).astype(np.int64)
+        inside = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)
+        label = np.where(inside, self.image[np.clip(row, 0, grid.ny - 1) * grid.nx + np.clip(col, 0, grid.nx - 1)], -1)
+        # A point in a closed cell (closer to a low obstacle than a clear pose can be): nothing is known.
+        return np.where(inside, np.where(label >= 0, self.jumps[np.maximum(label, 0)], 0.0), self.outside)
 
 
 def _runs(open_cells):
@@ -100,5 +200,7 @@ def _runs(open_cells):
         np.minimum.at(updated, v, low)
         updated = updated[updated]  # pointer jumping: follow labels to their labels
         if np.array_equal(updated, labels):
-            return labels, row_a, start, end
+            break
         labels = updated
+    # Consecutive labels 0..n-1, so they index arrays.
+    return np.unique(labels, return_inverse=True)[1], row_a, start, end

@@ -100,3 +100,50 @@ def test_a_cart_reversing_beside_the_path_is_cleared_by_the_plan():
     assert result["status"] == "found"
     assert check_plan(parsed, result) == []
     assert math.isfinite(result["cost"])
+
+
+def _hurdle_problem(seed, index):
+    """A fuzz problem with a row of hurdles across bounds the character cannot walk round, low enough
+    for its jump (None where its library has no jump)."""
+    data = fuzz.random_problem(seed, index, max_expansions=10000)
+    rng = np.random.default_rng([seed, index, 1])
+    gx, gy = data["goal"]["position"]
+    data["goal"]["position"] = [gx, 0.0]
+    data["goal"]["heading"] = None
+    data["bounds"] = [-2.0, -3.0, gx + 2.0, 3.0]
+    jumps = [m for m in parse_problem(data).motions if m.airborne is not None]
+    if not jumps or jumps[0].clearance <= 0.1:
+        return None
+    # thin enough for the airborne stretch to carry the disk over it
+    width = trajectory.path_length(jumps[0], *jumps[0].airborne) - 2 * data["character"]["radius"] - 0.15
+    if width < 0.05:
+        return None
+    xs = np.sort(rng.uniform(2.0, gx - 2.0, int(rng.integers(1, 4))))
+    data["obstacles"] = [{"name": f"h{i}", "center": [float(x), 0.0], "size": [float(rng.uniform(0.05, width)), 7.0],
+                          "angle": 0.0, "height": float(rng.uniform(0.05, jumps[0].clearance - 0.05))}
+                         for i, x in enumerate(xs)]
+    data["settings"]["weight"] = 1.0
+    return data
+
+
+def test_no_state_on_a_found_plan_is_estimated_dearer_than_the_rest_of_the_plan():
+    """The heuristic (distance, turning and the jumps a row of hurdles forces) never overestimates: along
+    every found plan, each state's estimate is at most what the plan still costs from it."""
+    from motion_planner.planner import Planner
+
+    checked = 0
+    for index in range(150):
+        data = _hurdle_problem(31, index)
+        if data is None:
+            continue
+        parsed = parse_problem(data)
+        planner = Planner(parsed)
+        result = planner.run()
+        if result["status"] != "found" or not result["segments"]:
+            continue
+        checked += 1
+        states, state = planner.states, planner.final_state
+        while state >= 0:
+            assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9
+            state = int(states.parent[state])
+    assert checked >= 10
