@@ -1,13 +1,17 @@
-"""The generated benchmark families: made again exactly from a seed, within the issue's ranges."""
+"""The generated benchmark families: made again exactly from a seed, parseable, broken only where they say,
+and every plan the planner finds on them passes the checker."""
 
 import json
 
 import numpy as np
+import pytest
 
-from motion_planner import families
+from motion_planner import bench, cli, families
 from motion_planner.problem import parse_problem
 
 SEED = 5
+PLAN_SEED = 23  # the planning test's problems (a seed no one looked at while writing the generator)
+TIME_LIMIT = 2.0  # s per problem in the planning test
 
 
 def text(case):
@@ -28,6 +32,20 @@ def test_different_seeds_and_indices_give_different_problems():
         a, b, c = families.make(family, SEED, 0), families.make(family, SEED + 1, 0), families.make(family, SEED, 1)
         assert text(a) != text(b) and text(a) != text(c), family
         assert families.make_invalid(family, SEED, 0).data != families.make_invalid(family, SEED + 1, 0).data
+
+
+def test_valid_cases_parse_and_invalid_ones_are_rejected_at_the_path_they_break():
+    kinds = set()
+    for case in families.cases(SEED, 3, invalid=4):
+        data = json.loads(json.dumps(case.data))  # what --write puts in a file
+        if case.expect != "invalid":
+            assert case.expect in ("route", "unsolvable", "unknown"), case.name
+            parse_problem(data)
+            continue
+        kinds.add(case.why)
+        row = bench.run_case(data)
+        assert (row["status"], row["path"]) == ("invalid_problem", case.path), (case.name, case.why, row["message"])
+    assert len(kinds) >= 8, f"the invalid cases should break many different things, not {sorted(kinds)}"
 
 
 def _graph_reaches(transitions, sources, names):
@@ -95,3 +113,50 @@ def test_static_route_tells_a_way_through_from_a_wall():
     assert families.static_route([wall(0, 3.5)], bounds, 0.3, start, goal) == "unknown"  # 0.5 m: too close to call
     low = families.static_route([wall(0, 4, height=0.4)], bounds, 0.3, start, goal, passable=0.5)
     assert low == "unknown", "a jump may get over it, but no walk gets round it"
+
+
+PLAN_CASES = [families.case_name(f, PLAN_SEED, i) for f in families.FAMILIES for i in range(2)]
+# Known planner bug (issue #11 item 1, being fixed in planner.py, which this branch must not touch): the
+# planner's collision test and check_plan disagree at the edge of a jump's airborne window. Here the disk
+# penetrates hurdle4 by 2 cm at clip time 0.150 s, just before take-off at 0.156 s. Not strict, because with
+# a time limit whether this case is found at all depends on the machine; once the planner is fixed it shows
+# as XPASS and this mark must go.
+KNOWN_INVALID = {"hurdles-s23-000": "jump take-off: planner and check_plan disagree at the airborne window's edge"}
+
+
+@pytest.fixture(scope="module")
+def planned():
+    """Each planning case once (a few seconds each at most), shared by the tests below."""
+    rows = {}
+    for name in PLAN_CASES:
+        case = families.from_name(name)
+        case.data["settings"]["time_limit"] = TIME_LIMIT
+        rows[name] = bench.run_case(case.data)
+    return rows
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN_INVALID[n]))
+                                  if n in KNOWN_INVALID else n for n in PLAN_CASES])
+def test_every_found_plan_passes_the_checker(planned, name):
+    row = planned[name]
+    assert row["status"] in ("found", "no_path", "budget"), row["message"]
+    if row["status"] == "found":
+        assert row["errors"] == []
+
+
+def test_the_planning_cases_find_enough_plans_to_test_anything(planned):
+    assert sum(row["status"] == "found" for row in planned.values()) >= len(PLAN_CASES) // 4
+
+
+def test_written_cases_plan_the_same_from_the_command_line(tmp_path, capsys):
+    name = f"gate-s{SEED}-000"
+    assert bench.main(["--families", "--case", name, "--in-process", "--time-limit", str(TIME_LIMIT),
+                       "--write", str(tmp_path), "--json", str(tmp_path / "rows.json")]) == 0
+    out = capsys.readouterr().out
+    assert name in out and "bad plan" in out
+    row = json.loads((tmp_path / "rows.json").read_text())["rows"][0]
+    code = cli.main(["plan", str(tmp_path / f"{name}.json"), "-o", str(tmp_path / "plan.json")])
+    written = json.loads((tmp_path / "plan.json").read_text())
+    assert written["status"] == row["status"] and code == (0 if row["status"] == "found" else 3)
+    if row["status"] == "found":
+        assert written["cost"] == pytest.approx(row["cost"])
