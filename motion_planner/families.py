@@ -447,11 +447,17 @@ def _rooms(rng, lib, radius):
                                      angle=_u(rng, -10, 10, 1)))
     a, b = _far_cells(links, [(c, r) for c in range(len(widths)) for r in range(len(heights))], rng)
 
-    def spot(cell):  # in the 0.2 m strip 0.8 m inside the room's left wall, clear of the furniture
+    def spot(cell):
+        """Anywhere in the room clear of its walls and furniture (the strip along its left wall always is)."""
         c, r = cell
         margin = 0.8 + thickness / 2
-        return (round(float(xs[c]) + margin + _u(rng, 0.0, 0.2), 3),
-                _u(rng, float(ys[r]) + margin, float(ys[r + 1]) - margin))
+        x0, x1, y0, y1 = float(xs[c]) + margin, float(xs[c + 1]) - margin, float(ys[r]) + margin, float(ys[r + 1]) - margin
+        for _ in range(50):
+            x, y = _u(rng, x0, x1), _u(rng, y0, y1)
+            if all(rect_distance(x, y, f["center"][0], f["center"][1], f["angle"], f["size"][0] / 2, f["size"][1] / 2)
+                   > MAX_RADIUS + 0.2 for f in furniture):
+                return x, y
+        return round(x0 + _u(rng, 0.0, 0.2), 3), _u(rng, y0, y1)
     return (spot(a), spot(b), walls + furniture, (0.0, 0.0, float(xs[-1]), float(ys[-1])), "route",
             f"{len(widths)} x {len(heights)} rooms, {len(links)} doors, {len(furniture)} pieces of furniture")
 
