@@ -80,7 +80,7 @@ class Library:
     motions: list
     transitions: list
     start: str  # the character's motion at time 0 (None: any)
-    jump: dict  # None, or {"clearance", "airborne_m": forward distance covered while airborne, "length"}
+    jump: dict  # None, or {"clearance", "airborne_m": length of root path while airborne, "length"}
     top_speed: float  # m/s, the fastest root speed of any motion at its fastest rate
 
 
@@ -141,7 +141,11 @@ def motion_library(rng, jump_share=0.75):
         clip["airborne"] = [t0, t1]
         clip["clearance"] = _u(rng, 0.3, 0.8)
         jumps.append(clip)
-        jump = {"clearance": clip["clearance"], "length": length, "airborne_m": length * (t1 - t0) / duration}
+        root = clip["root"]
+        tau = np.union1d([t0, t1], [t for t in root["times"] if t0 < t < t1])
+        path = np.hypot(np.diff(np.interp(tau, root["times"], root["forward"])),
+                        np.diff(np.interp(tau, root["times"], root["left"])))
+        jump = {"clearance": clip["clearance"], "length": length, "airborne_m": float(path.sum())}
     motions += walks + jogs + jumps
     names = [m["name"] for m in motions]
 
@@ -173,11 +177,16 @@ def motion_library(rng, jump_share=0.75):
     return Library(motions, transitions, start, jump, top)
 
 
-def _jump_clears(lib, radius, thickness, height):
-    """Whether the library's jump gets the disk over a wall this thick and high, straight on: the disk
-    must be clear of it at take-off and landing (the 0.2 m allows for where samples fall)."""
+def _jump_verdict(lib, radius, thickness, height):
+    """Whether the library's jump gets the disk over a wall this thick and high: the disk must be clear
+    of it at take-off and landing, so the root must cover thickness + 2 radius while airborne (no way
+    across is shorter than straight on). ``unknown`` within 0.2 m of that, where it depends on the
+    run-up and on where the planner's samples fall."""
     jump = lib.jump
-    return jump is not None and height <= jump["clearance"] and jump["airborne_m"] >= thickness + 2 * radius + 0.2
+    need = thickness + 2 * radius
+    if jump is None or height > jump["clearance"] or jump["airborne_m"] < need:
+        return "unsolvable"
+    return "route" if jump["airborne_m"] >= need + 0.2 else "unknown"
 
 
 # --- grid checks ----------------------------------------------------------------------------------
@@ -323,10 +332,11 @@ def _hurdles(rng, lib, radius):
     goal = (round(x + _u(rng, 2.5, 5.0), 3), _u(rng, -width / 2 + 0.8, width / 2 - 0.8))
     start = (0.0, _u(rng, -width / 2 + 0.8, width / 2 - 0.8))
     bounds = (-2.0, -width / 2, goal[0] + 2.0, width / 2)
-    blocked = [(t, h) for t, h in needed if not _jump_clears(lib, radius, t, h)]
-    label = "unsolvable" if blocked else "route"
+    verdicts = [_jump_verdict(lib, radius, t, h) for t, h in needed]
+    label = next((v for v in ("unsolvable", "unknown") if v in verdicts), "route")
     why = (f"{len(rows)} hurdle boxes in {width:g} m; {len(needed)} rows across the width"
-           + (f", {len(blocked)} the library's jump cannot clear" if blocked else ""))
+           + (f", {verdicts.count('unsolvable')} the library's jump cannot clear" if "unsolvable" in verdicts else "")
+           + (f", {verdicts.count('unknown')} it may just clear" if "unknown" in verdicts else ""))
     return start, goal, rows, bounds, label, why
 
 
