@@ -116,12 +116,6 @@ def test_static_route_tells_a_way_through_from_a_wall():
 
 
 PLAN_CASES = [families.case_name(f, PLAN_SEED, i) for f in families.FAMILIES for i in range(2)]
-# Known planner bug (issue #11 item 1, being fixed in planner.py, which this branch must not touch): the
-# planner's collision test and check_plan disagree at the edge of a jump's airborne window. Here the disk
-# penetrates hurdle4 by 2 cm at clip time 0.150 s, just before take-off at 0.156 s. Not strict, because with
-# a time limit whether this case is found at all depends on the machine; once the planner is fixed it shows
-# as XPASS and this mark must go.
-KNOWN_INVALID = {"hurdles-s23-000": "jump take-off: planner and check_plan disagree at the airborne window's edge"}
 
 
 @pytest.fixture(scope="module")
@@ -135,8 +129,7 @@ def planned():
     return rows
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN_INVALID[n]))
-                                  if n in KNOWN_INVALID else n for n in PLAN_CASES])
+@pytest.mark.parametrize("name", PLAN_CASES)
 def test_every_found_plan_passes_the_checker(planned, name):
     row = planned[name]
     assert row["status"] in ("found", "no_path", "budget"), row["message"]
