@@ -120,7 +120,6 @@ def main(argv=None):
     return 0 if all(r["valid"] for r in ours) else 1
 
 
-
 # --- the generated families ----------------------------------------------------------------------
 
 DEFAULT_COUNT = 6
@@ -298,7 +297,8 @@ def families_main(args):
         return _run_or_crash(data) if worker is None else worker.run(data, hard(limit))
 
     rows, clock = [], time.perf_counter()
-    print(f"families, seed {args.seed}: {len(todo)} problems", flush=True)
+    seeds = ", ".join(str(s) for s in sorted({case.seed for case in todo}))
+    print(f"families, seed {seeds}: {len(todo)} problems", flush=True)
     try:
         for case in todo:
             gc.collect()
@@ -311,8 +311,10 @@ def families_main(args):
                 fine = json.loads(json.dumps(case.data))
                 fine["settings"].update(REFERENCE_SETTINGS)
                 ref = solve(fine)
-                row["reference_status"] = ref["status"]
-                if ref["status"] == "found" and ref["cost"] > 0:
+                row["reference_status"], row["reference_message"] = ref["status"], ref["message"]
+                if ref.get("errors"):  # the finer lattice's plans must pass the checker too
+                    row["reference_errors"], row["plan"] = ref["errors"], ref["plan"]
+                elif ref["status"] == "found" and ref["cost"] > 0:
                     row["reference_cost"] = ref["cost"]
                     row["reference_ratio"] = row["cost"] / ref["cost"] - 1.0
             _report(case, row, args)
@@ -324,20 +326,20 @@ def families_main(args):
     summaries = {f: _summary([r for r in rows if r["family"] == f]) for f in dict.fromkeys(r["family"] for r in rows)}
     summaries["all"] = _summary(rows)
     print()
-    print(f"seed {args.seed}, {time.strftime('%Y-%m-%d', time.gmtime())}, {time.perf_counter() - clock:.0f} s in all. "
+    print(f"seed {seeds}, {time.strftime('%Y-%m-%d', time.gmtime())}, {time.perf_counter() - clock:.0f} s in all. "
           "found: of the problems not expected unsolvable; unsolv.: found / expected unsolvable; bad plan: found plans "
           "that fail check_plan; seconds over all valid problems, ms/s over found ones; bad input: answered "
           "invalid_problem with the right path; ref: cost / finer-lattice cost - 1 (pairs)")
     for line in _table(summaries):
         print(line)
-    failures = [r for r in rows if r.get("errors") or r["status"] in ("crash", "timeout")
-                or (r["expect"] == "invalid" and not r["right"])]
+    failures = [r for r in rows if r.get("errors") or r.get("reference_errors") or r["status"] in ("crash", "timeout")
+                or r.get("reference_status") in ("crash", "timeout") or (r["expect"] == "invalid" and not r["right"])]
     for r in failures:
-        print(f"FAIL {r['name']}: {r['status']}: {(r.get('errors') or [r.get('message')])[0]}")
+        print(f"FAIL {r['name']}: {r['status']}: {(r.get('errors') or r.get('reference_errors') or [r.get('message')])[0]}")
     if args.json:
         for r in rows:
             r.pop("plan", None)
-        Path(args.json).write_text(json.dumps({"seed": args.seed, "summaries": summaries, "rows": rows}, indent=1))
+        Path(args.json).write_text(json.dumps({"seed": seeds, "summaries": summaries, "rows": rows}, indent=1))
     return 1 if failures else 0
 
 
@@ -356,9 +358,15 @@ def _report(case, row, args):
     if row.get("errors"):
         line += f"  INVALID PLAN: {row['errors'][0]}"
         problem = "invalid-plan"
+    elif row.get("reference_errors"):
+        line += f"  INVALID REFERENCE PLAN: {row['reference_errors'][0]}"
+        problem = "invalid-reference-plan"
     elif status in ("crash", "timeout"):
         line += f"  {status.upper()}: {row['message']}"
         problem = status
+    elif row.get("reference_status") in ("crash", "timeout"):
+        line += f"  REFERENCE {row['reference_status'].upper()}: {row['reference_message']}"
+        problem = f"reference-{row['reference_status']}"
     elif case.expect == "invalid" and not row["right"]:
         line += f"  WRONG: wanted invalid_problem at {case.path}, got {status} {row.get('path')!r}"
         problem = "wrong"
