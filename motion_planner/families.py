@@ -293,7 +293,7 @@ def _open(rng, lib, radius):
     distance = float(np.exp(rng.uniform(math.log(25.0), math.log(400.0))))
     a = rng.uniform(0.0, 2 * math.pi)
     goal = (round(start[0] + distance * math.cos(a), 3), round(start[1] + distance * math.sin(a), 3))
-    return start, goal, [], None, "route", f"open field, goal {distance:.0f} m away"
+    return start, goal, [], None, "route", f"open field, goal {distance:.0f} m away", None
 
 
 def _clutter(rng, lib, radius):
@@ -308,7 +308,7 @@ def _clutter(rng, lib, radius):
     boxes = _scatter(rng, int(round(density * size * size)), bounds, [start, goal], 3.0, lib, _u(rng, 0.4, 0.8))
     label, why = _labelled(boxes, bounds, radius, start, goal, lib,
                            f"{size:g} m field, {len(boxes)} boxes ({density:g} per m^2)")
-    return start, goal, boxes, bounds, label, why
+    return start, goal, boxes, bounds, label, why, None
 
 
 def _hurdles(rng, lib, radius):
@@ -337,7 +337,7 @@ def _hurdles(rng, lib, radius):
     why = (f"{len(rows)} hurdle boxes in {width:g} m; {len(needed)} rows across the width"
            + (f", {verdicts.count('unsolvable')} the library's jump cannot clear" if "unsolvable" in verdicts else "")
            + (f", {verdicts.count('unknown')} it may just clear" if "unknown" in verdicts else ""))
-    return start, goal, rows, bounds, label, why
+    return start, goal, rows, bounds, label, why, None
 
 
 def _merge(spans):
@@ -387,7 +387,8 @@ def _maze_links(rng, cols, rows, loops):
 
 
 def _far_cells(links, cells, rng):
-    """Two cells far apart along the links: a random one's farthest, and that one's farthest."""
+    """Two cells far apart along the links (a random one's farthest, and that one's farthest) and how many
+    links apart they are."""
     def farthest(origin):
         dist, queue = {origin: 0}, deque([origin])
         while queue:
@@ -398,9 +399,10 @@ def _far_cells(links, cells, rng):
                     if b not in dist:
                         dist[b] = dist[a] + 1
                         queue.append(b)
-        return max(dist, key=lambda k: (dist[k], k))
-    a = farthest(cells[int(rng.integers(len(cells)))])
-    return a, farthest(a)
+        far = max(dist, key=lambda k: (dist[k], k))
+        return far, dist[far]
+    a, _ = farthest(cells[int(rng.integers(len(cells)))])
+    return (a, *farthest(a))
 
 
 def _maze(rng, lib, radius):
@@ -415,10 +417,10 @@ def _maze(rng, lib, radius):
             if r + 1 < rows and frozenset(((c, r), (c, r + 1))) not in links:
                 lines.setdefault(("y", round((r + 1) * size, 4)), []).append((c * size, (c + 1) * size))
     walls = _wall_boxes(lines, thickness, _u(rng, 1.5, 3.0, 2))
-    a, b = _far_cells(links, [(c, r) for c in range(cols) for r in range(rows)], rng)
+    a, b, steps = _far_cells(links, [(c, r) for c in range(cols) for r in range(rows)], rng)
     centre = lambda cell: (round((cell[0] + 0.5) * size, 3), round((cell[1] + 0.5) * size, 3))  # noqa: E731
     return (centre(a), centre(b), walls, (0.0, 0.0, cols * size, rows * size), "route",
-            f"{cols} x {rows} maze of {size:g} m cells, {len(walls)} walls")
+            f"{cols} x {rows} maze of {size:g} m cells, {len(walls)} walls", (steps + 1) * size)
 
 
 def _rooms(rng, lib, radius):
@@ -455,7 +457,7 @@ def _rooms(rng, lib, radius):
                                      round(float(ys[r] + ys[r + 1]) / 2, 3), _u(rng, 0.3, min(2.0, room_w)),
                                      _u(rng, 0.3, min(2.0, room_h)), height=_u(rng, 0.3, 1.2),
                                      angle=_u(rng, -10, 10, 1)))
-    a, b = _far_cells(links, [(c, r) for c in range(len(widths)) for r in range(len(heights))], rng)
+    a, b, steps = _far_cells(links, [(c, r) for c in range(len(widths)) for r in range(len(heights))], rng)
 
     def spot(cell):
         """Anywhere in the room clear of its walls and furniture (the strip along its left wall always is)."""
@@ -469,7 +471,8 @@ def _rooms(rng, lib, radius):
                 return x, y
         return round(x0 + _u(rng, 0.0, 0.2), 3), _u(rng, y0, y1)
     return (spot(a), spot(b), walls + furniture, (0.0, 0.0, float(xs[-1]), float(ys[-1])), "route",
-            f"{len(widths)} x {len(heights)} rooms, {len(links)} doors, {len(furniture)} pieces of furniture")
+            f"{len(widths)} x {len(heights)} rooms, {len(links)} doors, {len(furniture)} pieces of furniture",
+            (steps + 1) * 2 * max(widths + heights))
 
 
 def merge_cells(blocked):
@@ -566,15 +569,16 @@ def _grid(rng, lib, radius):
     def far(cell):  # a random cell among those at least 80% as far as the farthest
         dist = _bfs(free, cell)
         far_cells = np.argwhere(dist >= 0.8 * dist.max())
-        return tuple(int(v) for v in far_cells[int(rng.integers(len(far_cells)))])
-    a = far(origin)
-    b = far(a)
+        cell = tuple(int(v) for v in far_cells[int(rng.integers(len(far_cells)))])
+        return cell, int(dist[cell])
+    a, _ = far(origin)
+    b, steps = far(a)
     height = _u(rng, 2.0, 3.0, 2)
     boxes = [box(f"cells{i}", (c0 + c1) / 2, (r0 + r1) / 2, c1 - c0, r1 - r0, height=height)
              for i, (c0, r0, c1, r1) in enumerate(merge_cells(~free))]
     centre = lambda cell: (cell[1] + 0.5, cell[0] + 0.5)  # noqa: E731  (row = y, col = x)
     return (centre(a), centre(b), boxes, (0.0, 0.0, float(n), float(n)), "route",
-            f"{n} x {n} grid level: {what}; {int((~free).sum())} blocked cells in {len(boxes)} boxes")
+            f"{n} x {n} grid level: {what}; {int((~free).sum())} blocked cells in {len(boxes)} boxes", float(steps))
 
 
 def _track_clear(points, reach, keep_clear, distance):
@@ -631,7 +635,7 @@ def _moving(rng, lib, radius):
     movers = _movers(rng, int(rng.integers(0, 51)), half, [start, goal], radius)
     label, why = _labelled(statics, bounds, radius, start, goal, lib,
                            f"{len(movers)} moving carts and {len(statics)} static boxes in a 30 m field")
-    return start, goal, statics + movers, bounds, label, why
+    return start, goal, statics + movers, bounds, label, why, None
 
 
 def _gate(rng, lib, radius):
@@ -656,7 +660,8 @@ def _gate(rng, lib, radius):
         obstacles.append(box(f"gate{k}", x, y, thickness, round(gap + 0.2, 3), height=height,
                              track={"times": times, "centers": centres, "angles": [0.0] * 6, "cycle": True}))
     bounds = (-2.0, -width / 2, length + 2.0, width / 2)
-    return start, goal, obstacles, bounds, "route", f"{walls} wall(s) with a sliding gate, {length:g} x {width:g} m"
+    return (start, goal, obstacles, bounds, "route", f"{walls} wall(s) with a sliding gate, {length:g} x {width:g} m",
+            None)
 
 
 BUILDERS = {"open": _open, "clutter": _clutter, "hurdles": _hurdles, "maze": _maze, "rooms": _rooms, "grid": _grid,
@@ -666,12 +671,16 @@ BUILDERS = {"open": _open, "clutter": _clutter, "hurdles": _hurdles, "maze": _ma
 def _build(rng, family):
     lib = motion_library(rng, jump_share=0.9 if family == "hurdles" else 0.75)
     radius = _u(rng, 0.25, MAX_RADIUS, 2)
-    start, goal, obstacles, bounds, label, why = BUILDERS[family](rng, lib, radius)
+    start, goal, obstacles, bounds, label, why, route = BUILDERS[family](rng, lib, radius)
+    # The horizon (s of planned motion) must not be what makes a far goal unreachable: 120 s, the
+    # default, or 3 x what the fastest motion needs along the route, whichever is more.
+    route = route or math.hypot(goal[0] - start[0], goal[1] - start[1])
+    horizon = max(120.0, float(math.ceil(3.0 * route / lib.top_speed + 30.0)))
     goal_heading = _u(rng, -180, 180, 1) if rng.random() < 0.15 else None
     goal_motions = ["idle"] if lib.motions[0]["name"] == "idle" and rng.random() < 0.15 else None
     data = problem(start, goal, obstacles, heading=_u(rng, -180, 180, 1), motion=lib.start,
                    goal_radius=_u(rng, 0.4, 1.0, 2), bounds=bounds, motions=lib.motions,
-                   transitions=lib.transitions, radius=radius, settings={"time_limit": TIME_LIMIT},
+                   transitions=lib.transitions, radius=radius, settings={"time_limit": TIME_LIMIT, "horizon": horizon},
                    goal_heading=goal_heading, goal_motions=goal_motions)
     return data, label, why
 
