@@ -582,7 +582,7 @@ def _grid(rng, lib, radius):
 
 
 def _track_clear(points, reach, keep_clear, distance):
-    """Whether a closed polyline of centres stays ``distance`` + ``reach`` from each point to keep clear."""
+    """Whether a polyline of centres stays ``distance`` + ``reach`` from each point to keep clear."""
     p = np.asarray(points, float)
     a, b = p[:-1], p[1:]
     for q in keep_clear:
@@ -610,10 +610,10 @@ def _movers(rng, count, half, keep_clear, radius):
             track = pingpong_track(x, y, dx, dy, round(math.pi * length / speed, 3), angle=a,
                                    phase=_u(rng, 0.0, 1.0), samples=13)
         else:
-            rho, turns = _u(rng, 1.5, 5.0), int(rng.choice([-1, 1]))
+            rho, direction = _u(rng, 1.5, 5.0), int(rng.choice([-1, 1]))
             period, phase, a = round(2 * math.pi * rho / speed, 3), _u(rng, 0.0, 2 * math.pi), _u(rng, 0.0, 180.0, 1)
-            angles = phase + turns * np.linspace(0.0, 2 * math.pi, 17)
-            centres = np.column_stack((x + rho * np.cos(angles), y + rho * np.sin(angles)))
+            around = phase + direction * np.linspace(0.0, 2 * math.pi, 17)
+            centres = np.column_stack((x + rho * np.cos(around), y + rho * np.sin(around)))
             centres[-1] = centres[0]
             track = {"times": np.linspace(0.0, period, 17).tolist(), "centers": centres.tolist(),
                      "angles": [a] * 17, "cycle": True}
