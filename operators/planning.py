@@ -101,12 +101,23 @@ def draw_preview(scene, problem, plan):
     return collection
 
 
+def bound_text(plan):
+    """How close to the cheapest plan a found plan is proven to be ("" where the plan says nothing)."""
+    bound = plan.get("stats", {}).get("bound")
+    if plan.get("status") != "found" or bound is None:
+        return ""
+    if bound <= 1.0005:
+        return "the cheapest plan on the lattice"
+    return f"within {100 * (bound - 1):.1f}% of the cheapest plan"
+
+
 def summary(plan):
     stats = plan.get("stats", {})
     text = (f"{plan['status']}: {plan['message']} - cost {plan.get('cost', 0):.2f}, "
             f"{plan.get('duration', 0):.2f} s of motion, {stats.get('expansions', 0)} expansions in "
             f"{stats.get('seconds', 0) * 1000:.0f} ms")
-    return text
+    bound = bound_text(plan)
+    return f"{text} ({bound})" if bound else text
 
 
 def prepare(context):
@@ -195,7 +206,12 @@ class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
             wm.event_timer_remove(self._timer)
             self._timer = None
         wm.progress_end()
-        context.workspace.status_text_set(None)
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+
+    def cancel(self, context):
+        """Blender ends the modal (a file is loaded, the window closes): leave no timer or status behind."""
+        self._cleanup(context)
 
     def modal(self, context, event):
         if event.type == 'ESC':

@@ -5,6 +5,8 @@ import json
 
 import bpy
 
+from ..operators.planning import bound_text
+
 PANEL_CATEGORY = "Motion Planner"
 
 
@@ -197,6 +199,9 @@ class MOTION_PLANNER_PT_status(_MotionPlannerPanel, bpy.types.Panel):
                 col.label(text=line)
             if found:
                 col.label(text=f"Cost {plan['cost']:.2f}, {plan['duration']:.2f} s of motion")
+                bound = bound_text(plan)
+                if bound:
+                    col.label(text=bound[0].upper() + bound[1:])
             col.label(text=f"{stats.get('expansions', 0)} expansions in {stats.get('seconds', 0) * 1000:.0f} ms")
         if settings.last_report:
             report = json.loads(settings.last_report)

@@ -97,6 +97,22 @@ def test_panels_draw_for_a_set_up_scene(blender):
     assert ("operator", "motion_planner.make_pingpong") in record
     labels = [r[1] for r in record if r[0] == "label"]
     assert "Found" in labels and any(label.startswith("Baked") for label in labels)
+    assert "The cheapest plan on the lattice" in labels  # the default weight 1: the search's bound
+
+
+def test_the_status_shows_how_close_a_weighted_plan_is_to_the_cheapest(blender):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    bpy.context.scene.cursor.location = (30, 8, 0)
+    bpy.ops.motion_planner.add_goal()
+    bpy.context.scene.motion_planner.weight = 1.5
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    bound = __import__("json").loads(bpy.context.scene.motion_planner.last_plan)["stats"]["bound"]
+    labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
+    if bound > 1.0005:
+        assert f"Within {100 * (bound - 1):.1f}% of the cheapest plan" in labels
+    else:
+        assert "The cheapest plan on the lattice" in labels
 
 
 @pytest.mark.parametrize("operator, message", [
