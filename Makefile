@@ -4,8 +4,13 @@ VENV := .venv
 VENV45 := .venv-bpy45
 PY := $(VENV)/bin/python
 PY45 := $(VENV45)/bin/python
+# The outside checkers the export tests use: Debian packages where the command is missing, and the
+# Khronos glTF-Validator from npm, pinned, under the virtualenv (no global npm install).
+GLTF_VALIDATOR := gltf-validator@2.0.0-dev.3.10
+APT_PACKAGES = $(if $(shell command -v node),,nodejs) $(if $(shell command -v npm),,npm) \
+	$(if $(shell command -v assimp),,assimp-utils)
 
-.PHONY: venv venv45 demo test test45 build bench samples ci clean
+.PHONY: venv venv45 tools demo test test45 build bench samples ci clean
 
 venv: $(VENV)/.installed
 $(VENV)/.installed: requirements.txt
@@ -17,6 +22,17 @@ venv45: $(VENV45)/.installed
 $(VENV45)/.installed: requirements-bpy45.txt
 	$(PYTHON) -m venv $(VENV45)
 	$(PY45) -m pip install --quiet -r requirements-bpy45.txt
+	touch $@
+
+tools: $(VENV)/node_modules/gltf-validator/.pinned
+
+$(VENV)/node_modules/gltf-validator/.pinned: Makefile
+	@if [ -n "$(strip $(APT_PACKAGES))" ]; then \
+	  if [ "$$(id -u)" != 0 ]; then echo "make tools: run as root, or: sudo apt-get install $(APT_PACKAGES)"; exit 1; fi; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $(APT_PACKAGES); \
+	fi
+	mkdir -p $(VENV)
+	npm install --prefix $(VENV) --no-audit --no-fund --silent $(GLTF_VALIDATOR)
 	touch $@
 
 demo: venv
@@ -37,7 +53,7 @@ bench: venv
 samples: venv
 	$(PY) sample_blends/build_samples.py
 
-ci: test build test45
+ci: tools test build test45
 
 clean:
 	rm -rf dist demo_output .pytest_cache
