@@ -38,6 +38,16 @@ TURN_MODES = (
 )
 
 
+EXPORT_TARGETS = (
+    ('GENERIC', "Generic", "glTF binary by default (FBX on request); the root motion on the armature node"),
+    ('UNREAL', "Unreal Engine", "FBX; the root motion on a root bone, which Unreal takes it from (bone 0), under "
+               "an armature node named \"Armature\", which Unreal leaves out"),
+    ('UNITY', "Unity", "FBX by default (or glTF); the root motion on the top node, for Apply Root Motion"),
+    ('GODOT', "Godot", "glTF binary; the root motion on a root bone, as Godot's root_motion_track needs a bone"),
+    ('THREEJS', "three.js", "glTF binary; the root motion on the top node, which GLTFLoader's clip moves"),
+)
+
+
 def _is_armature(_self, obj):
     return obj.type == 'ARMATURE'
 
@@ -144,6 +154,11 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
                                         "turns and crossfades would make them slide")
     crossfade_frames: IntProperty(name="Crossfade Frames", default=6, min=0, max=60,
                                   description="NLA blend in/out between neighbouring strips")
+
+    export_target: EnumProperty(name="Target", items=EXPORT_TARGETS, default='GENERIC',
+                                description="The engine the export is for: format, axes, scale and root motion")
+    export_animation_name: StringProperty(name="Animation Name", default="",
+                                          description="The exported animation's name (empty: <character>_<scene>)")
 
     new_motion_action: PointerProperty(name="Action", type=bpy.types.Action,
                                        description="The action Add Motion registers (empty: the character's active one)")

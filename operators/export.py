@@ -1,19 +1,24 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Export the baked character as one animation (FBX or glTF binary) that a game engine takes as is.
 
-The NLA strips and root-motion track are flattened into a single action first: game engines expect
-one clip, and glTF's NLA-track export loses strip placement. The scene is restored afterwards.
+The evaluated result (NLA strips, root motion, foot locking) is sampled once per frame and keyed on a
+temporary copy of the character, which is what gets exported: the copy can carry the root motion on
+a root bone, stand at the identity, leave its skinned meshes at the top of a glTF scene and have the
+engine's names, while the user's objects, actions and tracks are never touched. Every name the copy
+borrows and every scene setting the exporters read is given back afterwards.
 """
 
 import os
 
 import bpy
-import numpy as np
 from bpy.props import EnumProperty, StringProperty
-from bpy_extras import anim_utils
+from mathutils import Matrix
 
-from . import clip_data
+from ..properties import EXPORT_TARGETS
+from . import clip_data, export_formats
 from .bake import BAKE_PREFIX, ROOT_TRACK
+
+ADDED_ROOT = "root"
 
 
 class ExportError(ValueError):
@@ -32,118 +37,265 @@ def root_bone_of(armature, settings):
     return None
 
 
-def _move_root_motion_to_bone(context, armature, action, bone, frames):
-    """Key the object's motion on ``bone`` instead, relative to the object's pose at the first frame."""
-    scene = context.scene
-    current = scene.frame_current
-    try:
-        poses = []
-        for frame in frames:
-            scene.frame_set(frame)
-            poses.append(armature.matrix_basis.copy())
-    finally:
-        scene.frame_set(current)
-    rest = bone.matrix_local
-    start = poses[0].inverted()
-    bases = [np.array(rest.inverted() @ start @ pose @ rest) for pose in poses]
-    bag = clip_data.channelbag(action, clip_data.object_slot(action))
-    for fcurve in bag.fcurves:  # the object stands still at its start pose
-        if fcurve.data_path in ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale"):
-            value = fcurve.evaluate(frames[0])
-            clip_data.write_curve(bag, fcurve.data_path, fcurve.array_index, [frames[0], frames[-1]], [value] * 2)
-    clip_data.write_bone_keys(bag, armature.pose.bones[bone.name], frames, bases)
-
-
 def _baked(armature):
     animation = armature.animation_data
     return animation is not None and any(t.name == ROOT_TRACK for t in animation.nla_tracks)
 
 
-def export_character(context, filepath, file_format, root_motion='OBJECT'):
-    """Write the baked result; raises ExportError with what to change.
+def _sample(scene, armature, frames):
+    """The armature's world matrix and every bone's visual basis (constraints included) per frame."""
+    current, subframe = scene.frame_current, scene.frame_subframe
+    world, bases = [], {pb.name: [] for pb in armature.pose.bones}
+    try:
+        for frame in frames:
+            scene.frame_set(frame)
+            world.append(armature.matrix_world.copy())
+            for pb in armature.pose.bones:
+                bases[pb.name].append(armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE',
+                                                             to_space='LOCAL'))
+    finally:
+        scene.frame_set(current, subframe=subframe)
+    return world, bases
 
-    ``root_motion``: 'OBJECT' keys it on the armature object; 'BONE' on the root bone above the hips
-    (Unreal-style root motion), the object then standing still at its start pose.
+
+class _Stage:
+    """Temporary objects and borrowed names, all undone by ``close`` in reverse order."""
+
+    def __init__(self):
+        self._undo = []
+
+    def later(self, action):
+        self._undo.append(action)
+
+    def claim_name(self, block, name, collection):
+        """Give ``block`` the name ``name``, moving whatever has it aside until ``close``."""
+        holder = collection.get(name)
+        if holder is not None and holder != block:
+            holder.name = f"{name} (exporting)"
+
+            def give_back():
+                block.name = f"{name} (exported)"
+                holder.name = name
+            self.later(give_back)
+        block.name = name
+
+    def close(self):
+        while self._undo:
+            self._undo.pop()()
+
+
+def _add_root_bone(context, armature, up):
+    """Add a root bone at the armature's origin above every parentless bone, pointing along ``up``
+    (the file's up axis in Blender's terms), so that its rest in the file is the identity."""
+    view_layer = context.view_layer
+    view_layer.objects.active = armature
+    bpy.ops.object.mode_set(mode='EDIT')
+    try:
+        bones = armature.data.edit_bones
+        tops = [b for b in bones if b.parent is None]
+        root = bones.new(ADDED_ROOT)
+        root.head, root.tail, root.roll = (0.0, 0.0, 0.0), tuple(0.25 * c for c in up), 0.0
+        for bone in tops:
+            bone.parent = root
+        name = root.name
+    finally:
+        bpy.ops.object.mode_set(mode='OBJECT')
+    return armature.pose.bones[name]
+
+
+def _key_object(bag, obj, frames, matrices):
+    """Key location, rotation (continuous Euler) and scale of ``obj`` from world matrices."""
+    mode = obj.rotation_mode
+    values, previous = {"location": [], "rotation_euler": [], "scale": []}, None
+    for matrix in matrices:
+        location, rotation, scale = matrix.decompose()
+        euler = rotation.to_euler(mode, previous) if previous is not None else rotation.to_euler(mode)
+        previous = euler
+        values["location"].append(tuple(location))
+        values["rotation_euler"].append(tuple(euler))
+        values["scale"].append(tuple(scale))
+    for path, rows in values.items():
+        for index in range(3):
+            clip_data.write_curve(bag, path, index, frames, [row[index] for row in rows], "Object Transforms")
+
+
+def _stage_character(context, stage, armature, fmt, where, node_name, name, frames):
+    """The copy that gets exported, keyed with the sampled result; returns (armature copy, meshes)."""
+    scene = context.scene
+    settings = scene.motion_planner
+    world, bases = _sample(scene, armature, frames)
+    collection = bpy.data.collections.new("MP Export")
+    scene.collection.children.link(collection)
+    stage.later(lambda: bpy.data.collections.remove(collection))
+
+    copy = armature.copy()
+    copy.data = armature.data.copy()
+    stage.later(lambda data=copy.data: bpy.data.armatures.remove(data))
+    stage.claim_name(copy.data, armature.data.name, bpy.data.armatures)
+    stage.later(lambda: bpy.data.objects.remove(copy))
+    copy.animation_data_clear()
+    copy.constraints.clear()
+    for pb in copy.pose.bones:  # the sampled poses already hold what constraints did
+        for constraint in list(pb.constraints):
+            pb.constraints.remove(constraint)
+    collection.objects.link(copy)
+    stage.claim_name(copy, node_name or armature.name, bpy.data.objects)
+
+    meshes = []
+    for child in armature.children_recursive:
+        if child.type != 'MESH':
+            continue
+        mesh = child.copy()
+        stage.later(lambda mesh=mesh: bpy.data.objects.remove(mesh))
+        mesh.animation_data_clear()
+        collection.objects.link(mesh)
+        for modifier in mesh.modifiers:
+            if modifier.type == 'ARMATURE' and modifier.object == armature:
+                modifier.object = copy
+        stage.claim_name(mesh, child.name, bpy.data.objects)
+        meshes.append((mesh, armature.matrix_world.inverted() @ child.matrix_world))
+
+    action = bpy.data.actions.new(name)
+    stage.later(lambda: bpy.data.actions.remove(action))
+    slot = action.slots.new('OBJECT', copy.name)
+    bag = clip_data.ensure_channelbag(action, slot)
+    if where == 'BONE':
+        root = root_bone_of(armature, settings)
+        if root is None:
+            root = _add_root_bone(context, copy, (0.0, 0.0, 1.0) if fmt == 'GLTF' else (0.0, 1.0, 0.0))
+            root_bases = [Matrix.Identity(4)] * len(frames)
+        else:
+            root = copy.pose.bones[root.name]
+            root_bases = bases[root.name]
+        rest = root.bone.matrix_local
+        # the root bone carries the whole world motion; the armature node stays at the identity
+        bases[root.name] = [rest.inverted() @ w @ rest @ b for w, b in zip(world, root_bases)]
+        copy.matrix_world = Matrix.Identity(4)
+    else:
+        _key_object(bag, copy, frames, world)
+    for mesh, relative in meshes:  # where it is on the character, as in the scene
+        if fmt == 'GLTF':  # a skinned mesh must be a root node of the glTF scene (its transform is ignored)
+            mesh.parent = None
+            mesh.matrix_world = (Matrix.Identity(4) if where == 'BONE' else world[0]) @ relative
+        else:
+            mesh.parent = copy
+            mesh.matrix_parent_inverse = Matrix.Identity(4)
+            mesh.matrix_basis = relative
+    for pb in copy.pose.bones:
+        clip_data.write_bone_keys(bag, pb, frames, bases[pb.name], location=True, scale=True)
+    animation = copy.animation_data_create()
+    if fmt == 'FBX':  # one NLA strip: the FBX exporter names the take after it and starts it at 0
+        track = animation.nla_tracks.new()
+        strip = track.strips.new(name, int(frames[0]), action)
+        if hasattr(strip, "action_slot"):
+            strip.action_slot = slot
+        strip.name = name
+    else:
+        animation.action = action
+        if hasattr(animation, "action_slot"):
+            animation.action_slot = slot
+    return copy, [mesh for mesh, _ in meshes]
+
+
+def _write(path, fmt, name):
+    if fmt == 'GLTF':
+        result = bpy.ops.export_scene.gltf(
+            filepath=path, export_format='GLB', use_selection=True, export_yup=True, export_apply=False,
+            export_animations=True, export_animation_mode='ACTIVE_ACTIONS',
+            export_nla_strips_merged_animation_name=name, export_force_sampling=True, export_frame_range=True,
+            export_anim_slide_to_zero=True, export_optimize_animation_size=True, export_leaf_bone=False,
+            export_bake_animation=False)
+    else:
+        result = bpy.ops.export_scene.fbx(
+            filepath=path, use_selection=True, object_types={'ARMATURE', 'MESH'}, bake_anim=True,
+            bake_anim_use_all_bones=True, bake_anim_use_nla_strips=True, bake_anim_use_all_actions=False,
+            bake_anim_force_startend_keying=True, bake_anim_simplify_factor=export_formats.FBX_SIMPLIFY,
+            **export_formats.FBX_OPTIONS)
+    if result != {'FINISHED'}:
+        raise ExportError(f"the {fmt} exporter did not finish ({result})")
+    if fmt == 'GLTF':
+        export_formats.tidy_glb(path, name)
+
+
+def export_character(context, filepath, file_format="", target='GENERIC', root_motion='TARGET', animation_name=""):
+    """Write the baked result for ``target``; raises ExportError with what to change.
+
+    ``file_format`` "" takes the target's; ``root_motion`` 'TARGET' takes the target's place for it,
+    'OBJECT' keys it on the armature node, 'BONE' on a root bone above the hips (one named "root" is
+    added in the file where the rig has none). Returns (path, animation name).
     """
     scene = context.scene
-    armature = scene.motion_planner.character
+    settings = scene.motion_planner
+    armature = settings.character
+    if target not in export_formats.TARGETS:
+        raise ExportError(f"unknown target {target!r}; use one of {', '.join(export_formats.TARGETS)}")
+    spec = export_formats.TARGETS[target]
+    label = next(text for key, text, _ in EXPORT_TARGETS if key == target)
+    fmt = file_format or spec.format
+    where = spec.root_motion if root_motion == 'TARGET' else root_motion
     if armature is None:
         raise ExportError("set the character first")
     if not _baked(armature):
         raise ExportError("nothing is baked yet: press Bake to Timeline first")
     if not filepath:
         raise ExportError("choose a file to export to")
-    root = None
-    if root_motion == 'BONE':
-        root = root_bone_of(armature, scene.motion_planner)
-        if root is None:
-            raise ExportError(f"\"{armature.name}\" has no root bone above the hips to carry the root motion; "
-                              "export it on the object instead")
+    if context.mode != 'OBJECT':
+        raise ExportError("switch to Object Mode first")
+    if target != 'GENERIC' and where == 'OBJECT':
+        rotation = armature.matrix_basis.to_euler('XYZ')  # the bake keeps the character unparented
+        if max(abs(s - 1.0) for s in armature.matrix_basis.to_scale()) > 1e-6:
+            raise ExportError(f"\"{armature.name}\" is scaled; {label} expects scale 1 on the top node: "
+                              "apply its scale (Ctrl+A > Scale) and bake again")
+        if abs(rotation.x) > 1e-6 or abs(rotation.y) > 1e-6:
+            raise ExportError(f"\"{armature.name}\" is rotated about X or Y; {label} expects no rotation on "
+                              "the top node but its heading: apply that rotation (Ctrl+A) and bake again")
     path = bpy.path.abspath(filepath)
     directory = os.path.dirname(path) or "."
     if not os.path.isdir(directory):
         raise ExportError(f"the folder {directory} does not exist")
-    animation = armature.animation_data
-    muted = {track.name: track.mute for track in animation.nla_tracks}
-    selected = [obj for obj in context.view_layer.objects if obj.select_get()]
-    active = context.view_layer.objects.active
-    flat = None
+    name = export_formats.animation_name(armature.name, scene.name, animation_name or settings.export_animation_name)
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
+
+    view_layer = context.view_layer
+    selected = [obj for obj in view_layer.objects if obj.select_get()]
+    active = view_layer.objects.active
+    stage = _Stage()
     try:
-        options = anim_utils.BakeOptions(
-            only_selected=False, do_pose=True, do_object=True, do_visual_keying=True, do_constraint_clear=False,
-            do_parents_clear=False, do_clean=False, do_location=True, do_rotation=True, do_scale=True,
-            do_bbone=False, do_custom_props=False)
-        flat = anim_utils.bake_action(armature, action=None, frames=range(scene.frame_start, scene.frame_end + 1),
-                                      bake_options=options)
-        flat.name = f"{BAKE_PREFIX} {armature.name}"
-        if root is not None:
-            _move_root_motion_to_bone(context, armature, flat, root,
-                                      list(range(scene.frame_start, scene.frame_end + 1)))
-        for track in animation.nla_tracks:
-            track.mute = True
+        copy, meshes = _stage_character(context, stage, armature, fmt, where, spec.armature_node, name, frames)
         for obj in selected:
             obj.select_set(False)
-        parts = [armature] + [child for child in armature.children_recursive if child.type == 'MESH']
-        for obj in parts:
+        for obj in [copy] + meshes:
             obj.select_set(True)
-        context.view_layer.objects.active = armature
-        if file_format == 'GLTF':
-            result = bpy.ops.export_scene.gltf(
-                filepath=path, export_format='GLB', use_selection=True, export_animations=True,
-                export_animation_mode='ACTIVE_ACTIONS', export_force_sampling=True, export_frame_range=True,
-                export_apply=False)
-        else:
-            result = bpy.ops.export_scene.fbx(
-                filepath=path, use_selection=True, object_types={'ARMATURE', 'MESH'}, bake_anim=True,
-                bake_anim_use_all_bones=True, bake_anim_use_nla_strips=False, bake_anim_use_all_actions=False,
-                bake_anim_force_startend_keying=True, bake_anim_simplify_factor=0.0, add_leaf_bones=False)
-        if result != {'FINISHED'}:
-            raise ExportError(f"the {file_format} exporter did not finish ({result})")
+        view_layer.objects.active = copy
+        _write(path, fmt, name)
     finally:
-        if flat is not None:
-            animation.action = None
-            bpy.data.actions.remove(flat)
-        for track in animation.nla_tracks:
-            track.mute = muted.get(track.name, track.mute)
-        for obj in context.view_layer.objects:
+        view_layer.objects.active = None
+        stage.close()
+        for obj in view_layer.objects:
             obj.select_set(obj in selected)
-        context.view_layer.objects.active = active
-    return path
+        view_layer.objects.active = active
+    return path, name
 
 
 class MOTION_PLANNER_OT_export(bpy.types.Operator):
-    """Export the baked character with the whole result as one animation"""
+    """Export the baked character with the whole result as one animation, as the chosen engine expects it"""
 
     bl_idname = "motion_planner.export"
     bl_label = "Export"
     bl_options = {'REGISTER'}
 
     filepath: StringProperty(subtype='FILE_PATH', default="")
-    format: EnumProperty(name="Format", items=(('GLTF', "glTF Binary", "A .glb file"),
-                                               ('FBX', "FBX", "An .fbx file")), default='GLTF')
-    root_motion: EnumProperty(name="Root Motion", default='OBJECT', items=(
-        ('OBJECT', "On the Object", "The armature object carries the root motion"),
-        ('BONE', "On the Root Bone", "The root bone above the hips carries it (Unreal-style root motion)")))
+    format: EnumProperty(name="Format", default='GLTF', items=(
+        ('GLTF', "glTF Binary", "A .glb file"), ('FBX', "FBX", "An .fbx file")),
+        description="File format (left unset, the target's own)")
+    target: EnumProperty(name="Target", default='GENERIC', items=EXPORT_TARGETS,
+                         description="The engine the file is for: sets axes, scale, root motion and names")
+    root_motion: EnumProperty(name="Root Motion", default='TARGET', items=(
+        ('TARGET', "As the Target Expects", "Where the chosen engine looks for it"),
+        ('OBJECT', "On the Object", "The armature node carries the root motion"),
+        ('BONE', "On the Root Bone", "A root bone above the hips carries it (one is added where the rig has none)")))
+    animation_name: StringProperty(name="Animation Name", default="",
+                                   description="The animation's name (empty: the scene's setting, or <character>_<scene>)")
 
     @classmethod
     def poll(cls, context):
@@ -156,18 +308,24 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
             return False
         return True
 
+    def _format(self):
+        if self.properties.is_property_set("format"):
+            return self.format
+        return export_formats.TARGETS[self.target].format
+
     def execute(self, context):
         try:
-            path = export_character(context, self.filepath, self.format, self.root_motion)
+            path, name = export_character(context, self.filepath, self._format(), self.target, self.root_motion,
+                                          self.animation_name)
         except ExportError as error:
             self.report({'ERROR'}, f"Cannot export: {error}")
             return {'CANCELLED'}
-        self.report({'INFO'}, f"Exported {path}")
+        self.report({'INFO'}, f"Exported {path} (animation \"{name}\")")
         return {'FINISHED'}
 
     def invoke(self, context, event):
         if not self.filepath:
-            extension = ".glb" if self.format == 'GLTF' else ".fbx"
+            extension = ".glb" if self._format() == 'GLTF' else ".fbx"
             self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(
                 context.scene.motion_planner.character.name), extension)
         context.window_manager.fileselect_add(self)

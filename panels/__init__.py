@@ -43,9 +43,14 @@ class MOTION_PLANNER_PT_main(_MotionPlannerPanel, bpy.types.Panel):
         col.operator("motion_planner.bake", icon='NLA')
         row = layout.row(align=True)
         row.operator("motion_planner.clear", icon='TRASH')
-        row = layout.row(align=True)
-        row.operator("motion_planner.export", text="Export FBX", icon='EXPORT').format = 'FBX'
-        row.operator("motion_planner.export", text="Export glTF", icon='EXPORT').format = 'GLTF'
+        settings = context.scene.motion_planner
+        col = layout.column(align=True)
+        col.prop(settings, "export_target", text="Engine")
+        col.prop(settings, "export_animation_name", text="Animation")
+        row = col.row(align=True)
+        for fmt, text in (('FBX', "Export FBX"), ('GLTF', "Export glTF")):
+            op = row.operator("motion_planner.export", text=text, icon='EXPORT')
+            op.format, op.target = fmt, settings.export_target
         row = layout.row(align=True)
         row.operator("motion_planner.add_goal", icon='EMPTY_SINGLE_ARROW')
         row.operator("motion_planner.add_obstacle", icon='MESH_CUBE')

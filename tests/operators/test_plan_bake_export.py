@@ -138,46 +138,6 @@ def test_scene_changing_operators_are_undoable(blender):
         assert 'UNDO' in cls.bl_options, name
 
 
-def _reimport(bpy, path, fmt):
-    before = set(bpy.data.objects)
-    if fmt == 'GLTF':
-        assert bpy.ops.import_scene.gltf(filepath=str(path)) == {'FINISHED'}
-    else:
-        # FBX stores frame f at time f / fps; the importer adds anim_offset (default 1) on the way in
-        assert bpy.ops.import_scene.fbx(filepath=str(path), anim_offset=0.0) == {'FINISHED'}
-    (armature,) = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
-    return armature
-
-
-@pytest.mark.parametrize("fmt, extension", [('GLTF', "glb"), ('FBX', "fbx")])
-def test_export_and_reimport_keep_the_root_path(demo_scene, tmp_path, fmt, extension):
-    bpy = demo_scene
-    plan_and_bake(bpy)
-    scene = bpy.context.scene
-    armature = scene.motion_planner.character
-    frames = list(range(scene.frame_start, scene.frame_end + 1, 7)) + [scene.frame_end]
-    hips = armature.pose.bones["hips"]
-    baked = []
-    for frame in frames:
-        scene.frame_set(frame)
-        baked.append((tuple(armature.matrix_world.translation), tuple(armature.matrix_world @ hips.head)))
-    path = tmp_path / f"result.{extension}"
-    assert bpy.ops.motion_planner.export(filepath=str(path), format=fmt) == {'FINISHED'}
-    assert armature.animation_data.action is None, "the flattened action is not left behind"
-    assert not any(t.mute for t in armature.animation_data.nla_tracks if t.name.startswith("MP Bake"))
-
-    imported = _reimport(bpy, path, fmt)
-    action = imported.animation_data.action
-    keyed = action.frame_range
-    assert keyed[1] - keyed[0] == pytest.approx(scene.frame_end - scene.frame_start, abs=1.0)
-    names = [b.name for b in imported.pose.bones]
-    hips_name = next(n for n in names if n.endswith("hips"))
-    for frame, (origin, hips_world) in zip(frames, baked):
-        scene.frame_set(frame)
-        got = imported.matrix_world @ imported.pose.bones[hips_name].head
-        assert np.allclose(tuple(got), hips_world, atol=0.01), (frame, tuple(got), hips_world)
-
-
 @pytest.mark.parametrize("breakage, message", [
     ("no character", "(?i)set the character"),
     ("no goal", "(?i)set the goal"),
@@ -246,42 +206,42 @@ def test_cmu_subject_9_run_and_walk_on_one_armature(blender, tmp_path):
     assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
 
 
-def test_root_motion_on_a_root_bone_for_game_engines(demo_scene, tmp_path):
+@pytest.mark.parametrize("fmt", ['GLTF', 'FBX'])
+def test_root_motion_on_the_rigs_own_root_bone(demo_scene, tmp_path, fmt):
+    """A rig with a root bone above the hips keeps it: that bone carries the motion, no bone is added
+    (test_export_targets covers rigs without one, which get a "root" bone in the file)."""
     bpy = demo_scene
     scene = bpy.context.scene
     armature = scene.motion_planner.character
     plan_and_bake(bpy)
-    with pytest.raises(RuntimeError, match="no root bone above the hips"):
-        bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.glb"), root_motion='BONE')
-    # Give the rig a root bone above the hips, as Unreal-style skeletons have (at rest it changes nothing).
     bpy.context.view_layer.objects.active = armature
     bpy.ops.object.mode_set(mode='EDIT')
-    root = armature.data.edit_bones.new("root")
+    root = armature.data.edit_bones.new("Base")
     root.head, root.tail = (0.0, 0.0, 0.0), (0.0, 0.3, 0.0)
     armature.data.edit_bones["hips"].parent = root
     bpy.ops.object.mode_set(mode='OBJECT')
     assert bpy.ops.motion_planner.bake() == {'FINISHED'}
-    frames = list(range(scene.frame_start, scene.frame_end + 1, 9))
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
     baked = []
     for frame in frames:
         scene.frame_set(frame)
         baked.append(tuple(armature.matrix_world @ armature.pose.bones["hips"].head))
-    path = tmp_path / "rooted.glb"
-    assert bpy.ops.motion_planner.export(filepath=str(path), format='GLTF', root_motion='BONE') == {'FINISHED'}
-    imported = _reimport(bpy, path, 'GLTF')
-    names = [b.name for b in imported.pose.bones]
-    hips = next(n for n in names if n.endswith("hips"))
-    root_name = next(n for n in names if n.endswith("root"))
-    start = None
+    path = tmp_path / f"rooted.{'glb' if fmt == 'GLTF' else 'fbx'}"
+    assert bpy.ops.motion_planner.export(filepath=str(path), format=fmt, root_motion='BONE') == {'FINISHED'}
+    before = set(bpy.data.objects)
+    if fmt == 'GLTF':
+        assert bpy.ops.import_scene.gltf(filepath=str(path)) == {'FINISHED'}
+    else:
+        assert bpy.ops.import_scene.fbx(filepath=str(path), anim_offset=0.0) == {'FINISHED'}
+    (imported,) = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
+    assert sorted(b.name for b in imported.data.bones) == sorted(b.name for b in armature.data.bones)
     for frame, expected in zip(frames, baked):
-        scene.frame_set(frame)
-        start = start or tuple(imported.matrix_world.translation)
-        assert tuple(imported.matrix_world.translation) == pytest.approx(start, abs=1e-4), "the object stays put"
-        got = imported.matrix_world @ imported.pose.bones[hips].head
-        assert np.allclose(tuple(got), expected, atol=0.01), (frame, tuple(got), expected)
-    scene.frame_set(frames[-1])
-    moved = imported.matrix_world @ imported.pose.bones[root_name].head
-    assert math.hypot(moved.x - start[0], moved.y - start[1]) > 1.0, "the root bone carries the motion"
+        scene.frame_set(frame - scene.frame_start)
+        assert tuple(imported.matrix_world.translation) == pytest.approx((0.0, 0.0, 0.0), abs=1e-6)
+        got = imported.matrix_world @ imported.pose.bones["hips"].head
+        assert np.allclose(tuple(got), expected, atol=0.001), (frame, tuple(got), expected)
+    moved = imported.matrix_world @ imported.pose.bones["Base"].head
+    assert math.hypot(moved.x, moved.y) > 1.0, "the root bone carries the motion"
 
 
 def test_scene_unit_scale_is_honoured(demo_scene, tmp_path):

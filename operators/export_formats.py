@@ -1,0 +1,145 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What each game engine's importer expects of an export, and the glTF binary container.
+
+No bpy here: the targets are plain data the Blender side turns into exporter options, and the .glb
+reading and tidying is byte work that tests and tools can use without Blender.
+"""
+
+import json
+import re
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Target:
+    """One engine's conventions (the names and why are in ``properties.EXPORT_TARGETS``).
+
+    ``root_motion`` is where the motion goes: 'OBJECT' keys the armature node (the file's top node),
+    'BONE' a root bone at the top of the skeleton with the armature node left at the identity;
+    ``armature_node`` names that node ("" = the character's name)."""
+
+    format: str
+    root_motion: str
+    armature_node: str = ""
+
+
+TARGETS = {
+    'GENERIC': Target('GLTF', 'OBJECT'),
+    'UNREAL': Target('FBX', 'BONE', "Armature"),
+    'UNITY': Target('FBX', 'OBJECT'),
+    'GODOT': Target('GLTF', 'BONE'),
+    'THREEJS': Target('GLTF', 'OBJECT'),
+}
+
+# FBX: the file keeps Blender's own axes (Z up; "forward" Y is the exporter's name for no conversion), so no rotation is added
+# to any node, and every scaling goes into the file's unit (UnitScaleFactor 100: 1 unit = 1 m), so
+# every node has scale 1. Unreal (Z up) reads that as it is; Unity converts the axes on import.
+FBX_OPTIONS = dict(axis_forward='Y', axis_up='Z', apply_scale_options='FBX_SCALE_ALL', apply_unit_scale=True,
+                   global_scale=1.0, bake_space_transform=False, add_leaf_bones=False, armature_nodetype='NULL',
+                   primary_bone_axis='Y', secondary_bone_axis='X')
+# Relative change below which the FBX exporter drops a sampled key (its default, 1.0, means 0.1%:
+# millimetres over a 10 m path); this keeps only keys that change the value by 1e-7 of its size, so
+# constant channels collapse and moving ones stay exact.
+FBX_SIMPLIFY = 1e-4
+# glTF is Y up by definition: Blender (x, y, z) is glTF (x, z, -y).
+GLTF_FROM_BLENDER = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+FBX_FROM_BLENDER = np.eye(3)
+
+
+def animation_name(character, scene, custom=""):
+    """The animation's name: the user's, or ``<character>_<scene>`` with spaces made underscores."""
+    name = custom.strip() or f"{character}_{scene}"
+    return re.sub(r"\s+", "_", name)
+
+
+_GLB_MAGIC, _JSON, _BIN = 0x46546C67, 0x4E4F534A, 0x004E4942
+
+
+def read_glb(path):
+    """(glTF JSON dict, binary chunk bytes) of a .glb file."""
+    data = open(path, "rb").read()
+    magic, version, length = struct.unpack_from("<III", data, 0)
+    if magic != _GLB_MAGIC or version != 2:
+        raise ValueError(f"{path} is not a glTF 2.0 binary")
+    offset, gltf, binary = 12, None, b""
+    while offset < length:
+        size, kind = struct.unpack_from("<II", data, offset)
+        chunk = data[offset + 8:offset + 8 + size]
+        if kind == _JSON:
+            gltf = json.loads(chunk.decode("utf-8"))
+        elif kind == _BIN:
+            binary = chunk
+        offset += 8 + size
+    return gltf, binary
+
+
+def write_glb(path, gltf, binary):
+    text = json.dumps(gltf, separators=(",", ":")).encode("utf-8")
+    text += b" " * (-len(text) % 4)
+    binary = bytes(binary) + b"\0" * (-len(binary) % 4)
+    chunks = struct.pack("<II", len(text), _JSON) + text
+    if binary:
+        chunks += struct.pack("<II", len(binary), _BIN) + binary
+    with open(path, "wb") as out:
+        out.write(struct.pack("<III", _GLB_MAGIC, 2, 12 + len(chunks)) + chunks)
+
+
+_COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+
+
+def _float_view(gltf, binary, index):
+    """The float32 accessor ``index`` as an (count, components) array view into ``binary``."""
+    accessor = gltf["accessors"][index]
+    if accessor["componentType"] != 5126:
+        return None  # quantized data: not written by this project's exports
+    view = gltf["bufferViews"][accessor["bufferView"]]
+    width = _COMPONENTS[accessor["type"]]
+    stride = view.get("byteStride", 4 * width) // 4
+    start = (view.get("byteOffset", 0) + accessor.get("byteOffset", 0)) // 4
+    flat = np.frombuffer(binary, dtype="<f4")
+    rows = flat[start:start + stride * accessor["count"]].reshape(accessor["count"], stride)
+    return rows[:, :width]
+
+
+def accessor(gltf, binary, index):
+    """An accessor's float values as a new (count, components) array."""
+    view = _float_view(gltf, bytes(binary), index)
+    return None if view is None else np.array(view)
+
+
+def continuous_quaternions(values):
+    """Quaternion keys with signs flipped where needed so consecutive keys never differ in sign
+    (q and -q are one rotation, but engines interpolating between them turn the long way round)."""
+    values = np.array(values, dtype=float)
+    for i in range(1, len(values)):
+        if np.dot(values[i - 1], values[i]) < 0.0:
+            values[i] = -values[i]
+    return values
+
+
+def tidy_glb(path, name):
+    """Give the file's single animation ``name`` and make its rotation keys sign-continuous; returns
+    how many keys were flipped. Raises ValueError where the file has not exactly one animation."""
+    gltf, binary = read_glb(path)
+    animations = gltf.get("animations", [])
+    if len(animations) != 1:
+        raise ValueError(f"expected one animation in {path}, found {len(animations)}")
+    animations[0]["name"] = name
+    buffer = bytearray(binary)
+    flipped, done = 0, set()
+    for channel in animations[0]["channels"]:
+        output = animations[0]["samplers"][channel["sampler"]]["output"]
+        if channel["target"]["path"] != "rotation" or output in done:
+            continue
+        done.add(output)
+        view = _float_view(gltf, buffer, output)
+        if view is None:
+            continue
+        fixed = continuous_quaternions(view)
+        flipped += int(np.sum(np.any(fixed != view, axis=1)))
+        view[:] = fixed  # a view into the bytearray: written in place
+    write_glb(path, gltf, buffer)
+    return flipped
