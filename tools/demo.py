@@ -1,7 +1,7 @@
 """The README's first command (``make demo``): the whole job on an example scene, headless.
 
-Opens sample_blends/<scene>.blend with the built-in demo character, plans, bakes, exports .glb and
-.fbx, writes the problem, the plan and its SVG, renders a top view with the path and a strip of
+Opens sample_blends/<scene>.blend with the built-in demo character, plans, bakes, exports one file
+per engine target (<scene>_<target>.glb or .fbx, in the target's format), writes the problem, the plan and its SVG, renders a top view with the path and a strip of
 frames of the character moving (Cycles on the CPU: no GPU or OpenGL driver needed), and prints a
 summary. Everything goes to demo_output/.
 
@@ -150,9 +150,11 @@ def main():
     written += [out / "plan.json", out / "plan.svg"]
     bpy.ops.motion_planner.bake()
     report = json.loads(settings.last_report)
-    for fmt, extension in (("GLTF", "glb"), ("FBX", "fbx")):
-        path = out / f"{args.scene}.{extension}"
-        bpy.ops.motion_planner.export(filepath=str(path), format=fmt)
+    targets = sys.modules[f"{blender_env.module_name()}.operators.export_formats"].TARGETS
+    for target, spec in targets.items():  # one file per engine, in that engine's format
+        path = out / f"{args.scene}_{target.lower()}.{'glb' if spec.format == 'GLTF' else 'fbx'}"
+        if bpy.ops.motion_planner.export(filepath=str(path), target=target) != {'FINISHED'}:
+            sys.exit(f"error: the {target} export failed")
         written.append(path)
     baked_blend = out / f"{args.scene}_baked.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(baked_blend), compress=True, copy=True)

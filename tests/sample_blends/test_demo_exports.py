@@ -1,0 +1,39 @@
+"""``make demo`` writes one file per engine target, and each passes the outside checks."""
+
+import json
+import sys
+
+import pytest
+
+import blender_env
+import outside_tools
+from motion_planner import parse_problem
+from paths import REPO_ROOT
+
+pytestmark = pytest.mark.blender
+
+
+def test_demo_writes_one_checked_file_per_target(blender, tmp_path, monkeypatch):
+    bpy = blender
+    sys.path.insert(0, str(REPO_ROOT / "tools"))
+    import demo
+
+    monkeypatch.setattr(sys, "argv", ["demo.py", "--no-render", "--output", str(tmp_path)])
+    demo.main()
+    scene = bpy.context.scene
+    armature = scene.motion_planner.character
+    problem = parse_problem(json.loads((tmp_path / "problem.json").read_text()))
+    plan = json.loads((tmp_path / "plan.json").read_text())
+    fps = scene.render.fps / scene.render.fps_base
+    targets = sys.modules[f"{blender_env.module_name()}.operators.export_formats"].TARGETS
+    written = sorted(p.name for p in tmp_path.glob("hurdles_*.*") if p.suffix in (".glb", ".fbx"))
+    assert written == sorted(f"hurdles_{t.lower()}.{'glb' if s.format == 'GLTF' else 'fbx'}"
+                             for t, s in targets.items())
+    for target, spec in targets.items():
+        path = tmp_path / f"hurdles_{target.lower()}.{'glb' if spec.format == 'GLTF' else 'fbx'}"
+        node = spec.armature_node or armature.name
+        figures = outside_tools.check_export(
+            path, tmp_path, problem, plan, name=f"{armature.name}_{scene.name}".replace(" ", "_"), node_name=node,
+            carrier="root" if spec.root_motion == 'BONE' else node,
+            duration=(scene.frame_end - scene.frame_start) / fps)
+        print(path.name, figures)
