@@ -40,10 +40,11 @@ TARGETS = {
 FBX_OPTIONS = dict(axis_forward='Y', axis_up='Z', apply_scale_options='FBX_SCALE_ALL', apply_unit_scale=True,
                    global_scale=1.0, bake_space_transform=False, add_leaf_bones=False, armature_nodetype='NULL',
                    primary_bone_axis='Y', secondary_bone_axis='X')
-# Relative change below which the FBX exporter drops a sampled key (its default, 1.0, means 0.1%:
-# millimetres over a 10 m path); this keeps only keys that change the value by 1e-7 of its size, so
-# constant channels collapse and moving ones stay exact.
-FBX_SIMPLIFY = 1e-4
+# The FBX exporter drops a sampled key that differs from its neighbours and from the last kept key by
+# less than FBX_SIMPLIFY * 1e-3 of the values' size (or FBX_SIMPLIFY * 1e-4 near zero). Its default,
+# 1.0, allows 0.1%: centimetres over a 10 m path. 0.01 allows 1e-5 (0.2 mm there, far less on bones)
+# and is above the sampling noise (1e-7), so channels that never change keep just their two end keys.
+FBX_SIMPLIFY = 0.01
 # glTF is Y up by definition: Blender (x, y, z) is glTF (x, z, -y).
 GLTF_FROM_BLENDER = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 FBX_FROM_BLENDER = np.eye(3)

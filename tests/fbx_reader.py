@@ -73,13 +73,25 @@ def read(path):
     return Node("", [], top)
 
 
+def global_settings(root):
+    """{name: value} of the file's GlobalSettings (UpAxis, UnitScaleFactor, ...)."""
+    properties = root.find("GlobalSettings")[0].find("Properties70")[0].find("P")
+    return {p.properties[0]: p.properties[4] for p in properties if len(p.properties) > 4}
+
+
+def curves(root):
+    """Every AnimationCurve's key values, by curve id."""
+    objects = root.find("Objects")[0]
+    return {n.properties[0]: np.asarray(n.find("KeyValueFloat")[0].properties[0], float)
+            for n in objects.find("AnimationCurve")}
+
+
 def rotation_curves(root):
     """{(model name, axis): Euler degrees per key} of every animated Lcl Rotation."""
     objects = root.find("Objects")[0]
     names = {n.properties[0]: n.properties[1].split("\x00")[0] for n in objects.children}
-    curves = {n.properties[0]: np.asarray(n.find("KeyValueFloat")[0].properties[0], float)
-              for n in objects.find("AnimationCurve")}
+    values = curves(root)
     links = [c.properties for c in root.find("Connections")[0].find("C")]
     rotation_nodes = {p[1]: names[p[2]] for p in links if p[0] == "OP" and len(p) > 3 and p[3] == "Lcl Rotation"}
-    return {(rotation_nodes[p[2]], p[3]): curves[p[1]] for p in links
-            if p[0] == "OP" and p[2] in rotation_nodes and p[1] in curves}
+    return {(rotation_nodes[p[2]], p[3]): values[p[1]] for p in links
+            if p[0] == "OP" and p[2] in rotation_nodes and p[1] in values}

@@ -133,8 +133,9 @@ def check_export(path, tmp_path, problem, plan, *, name, node_name, carrier, dur
     ``name``, from 0 to ``duration`` s; the skeleton under ``node_name`` is ``bones`` and the meshes
     skin at least ``skinned``; scale 1 on every node; nothing but the identity above ``carrier``, the
     node with the root motion, which turns about the up axis only and whose path is within 1 mm of
-    the plan at every key. The file's own rotation keys: glTF quaternions never change sign from one
-    key to the next; FBX Euler angles step by at most half a turn."""
+    the plan at every key. The file's own keys: glTF quaternions never change sign from one key to
+    the next; FBX Euler angles step by at most half a turn; a channel that never changes has at most
+    two keys. FBX: Z up and 1 unit = 1 m in GlobalSettings."""
     fmt = 'GLTF' if path.suffix == ".glb" else 'FBX'
     figures = {}
     if fmt == 'GLTF':
@@ -162,10 +163,20 @@ def check_export(path, tmp_path, problem, plan, *, name, node_name, carrier, dur
         for channel in channels.values():
             q = np.array([k[1] for k in channel["rotationkeys"]])
             assert np.all(np.sum(q[1:] * q[:-1], axis=1) >= 0.0), (fmt, channel["name"])
+        # Assimp keeps glTF's keys as the file has them, channel by channel
+        series = [np.array([k[1] for k in c[part]]) for c in channels.values()
+                  for part in ("positionkeys", "rotationkeys", "scalingkeys")]
     else:
-        curves = fbx_reader.rotation_curves(fbx_reader.read(path))
-        figures["euler_step_max"] = max(np.abs(np.diff(v)).max(initial=0.0) for v in curves.values())
-        assert curves and figures["euler_step_max"] <= 180.0 + 1e-3
+        fbx = fbx_reader.read(path)
+        settings = fbx_reader.global_settings(fbx)
+        assert (settings["UpAxis"], settings["UnitScaleFactor"]) == (2, 100.0), settings  # Z up, 1 unit = 1 m
+        rotations = fbx_reader.rotation_curves(fbx)
+        figures["euler_step_max"] = max(np.abs(np.diff(v)).max(initial=0.0) for v in rotations.values())
+        assert rotations and figures["euler_step_max"] <= 180.0 + 1e-3
+        series = list(fbx_reader.curves(fbx).values())
+    constant = [v for v in series if np.ptp(v, axis=0).max() < 1e-6]
+    figures["constant_channels"] = (len(constant), len(series))
+    assert constant and max(len(v) for v in constant) <= 2, fmt  # a channel that never changes: one or two keys
     times, local = channel_matrices(channels[carrier])
     assert times[0] == 0.0 and times[-1] / ticks == pytest.approx(duration, abs=1e-4)
     chain, parent = np.eye(4), tree[carrier][1]
