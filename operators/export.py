@@ -84,6 +84,12 @@ class _Stage:
             self._undo.pop()()
 
 
+def _show(obj):
+    """A copy is exported (and edited) even where the user has hidden the character."""
+    obj.hide_viewport = obj.hide_select = obj.hide_render = False
+    obj.hide_set(False)
+
+
 def _add_root_bone(context, armature, up):
     """Add a root bone at the armature's origin above every parentless bone, pointing along ``up``
     (the file's up axis in Blender's terms), so that its rest in the file is the identity."""
@@ -139,6 +145,7 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
         for constraint in list(pb.constraints):
             pb.constraints.remove(constraint)
     collection.objects.link(copy)
+    _show(copy)
     stage.claim_name(copy, node_name or armature.name, bpy.data.objects)
 
     meshes = []
@@ -149,6 +156,7 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
         stage.later(lambda mesh=mesh: bpy.data.objects.remove(mesh))
         mesh.animation_data_clear()
         collection.objects.link(mesh)
+        _show(mesh)
         for modifier in mesh.modifiers:
             if modifier.type == 'ARMATURE' and modifier.object == armature:
                 modifier.object = copy

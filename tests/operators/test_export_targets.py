@@ -130,6 +130,7 @@ def _snapshot(bpy):
         objects[obj.name] = (
             obj.type, obj.data.name if obj.data else None, obj.parent.name if obj.parent else None,
             tuple(round(v, 6) for row in obj.matrix_world for v in row), obj.select_get(view_layer=view_layer),
+            obj.hide_get(view_layer=view_layer), obj.hide_viewport,
             tuple(m.object.name for m in obj.modifiers if m.type == 'ARMATURE' and m.object),
             None if animation is None else (
                 animation.action.name if animation.action else None,
@@ -156,11 +157,14 @@ def test_exports_leave_the_scene_exactly_as_it_was(baked, tmp_path):
     scene.collection.objects.link(user)
     bpy.context.view_layer.objects.active = armature
     armature.select_set(True)
+    body = armature.children[0]
+    body.hide_viewport = True  # disabled in the viewport: still exported
     before = _snapshot(bpy)
     for target in TARGETS:
         for fmt, extension in EXTENSIONS.items():
-            _export(bpy, tmp_path / f"{target}.{extension}", target, fmt)
+            path = _export(bpy, tmp_path / f"{target}.{extension}", target, fmt)
             assert _snapshot(bpy) == before, (target, fmt)
+    assert len(outside_tools.assimp_scene(path, tmp_path)["meshes"]) == 1
 
 
 def test_bad_exports_report_and_change_nothing(baked, tmp_path):
