@@ -257,6 +257,9 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
         if abs(rotation.x) > 1e-6 or abs(rotation.y) > 1e-6:
             raise ExportError(f"\"{armature.name}\" is rotated about X or Y; {label} expects no rotation on "
                               "the top node but its heading: apply that rotation (Ctrl+A) and bake again")
+    if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
+        raise ExportError(f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
+                          f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it")
     path = bpy.path.abspath(filepath)
     directory = os.path.dirname(path) or "."
     if not os.path.isdir(directory):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import outside_tools
+from mocap import import_bvh
 from motion_planner import parse_problem
 
 pytestmark = pytest.mark.blender
@@ -177,8 +178,12 @@ def test_bad_exports_report_and_change_nothing(baked, tmp_path):
     with pytest.raises(RuntimeError, match=r"scale 1 on the top node.*apply its scale"):
         bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.fbx"), target='UNITY')
     armature.scale = (1.0, 1.0, 1.0)
+    bpy.context.scene.unit_settings.scale_length = 2.0
+    with pytest.raises(RuntimeError, match="set it to 1, or export FBX"):
+        bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.glb"), target='THREEJS')
+    bpy.context.scene.unit_settings.scale_length = 1.0
     assert _snapshot(bpy) == before
-    assert not (tmp_path / "x.fbx").exists()
+    assert not (tmp_path / "x.fbx").exists() and not (tmp_path / "x.glb").exists()
 
 
 def test_the_target_chooses_the_format_and_the_name_is_the_users(baked, tmp_path):
@@ -215,3 +220,38 @@ def test_outside_tools_read_one_clean_animation(baked, tmp_path, target):
             skinned=skinned)
         print(target, fmt, figures)
         assert figures["keys"] == scene.frame_end - scene.frame_start + 1
+
+
+def test_a_cmu_mocap_rig_exports_faithfully(blender, tmp_path):
+    """A real mocap skeleton (CMU subject 9, from BVH: Euler bones, no mesh, the hips at the top and
+    no root bone) re-imports within 1 mm at every frame for the targets that key a root bone."""
+    bpy = blender
+    armature, run = import_bvh(bpy, "cmu_09_11_run.bvh")
+    settings = bpy.context.scene.motion_planner
+    settings.character = armature
+    assert bpy.ops.motion_planner.add_motion(action=run.name, kind='RUN', source_fps=120.0005,
+                                             name="run") == {'FINISHED'}
+    edge = settings.transitions.add()
+    edge.source, edge.target, edge.cost = "run", "run", 0.1
+    settings.character_radius = 0.3
+    start = armature.matrix_world.translation
+    bpy.context.scene.cursor.location = (start.x + 4.0, start.y - 6.0, 0.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    scene = bpy.context.scene
+    names = [b.name for b in armature.pose.bones]
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
+    expected, _, origin = joints(bpy, armature, frames)
+    for target, fmt in (('UNREAL', 'FBX'), ('GODOT', 'GLTF'), ('UNITY', 'FBX')):
+        path = _export(bpy, tmp_path / f"{target}.{EXTENSIONS[fmt]}", target, fmt)
+        imported, new = reimport(bpy, path)
+        local = [f - scene.frame_start for f in frames]
+        got, _, got_origin = joints(bpy, imported, local, names)
+        root = joints(bpy, imported, local, ["root"])[0][:, 0] if ROOT_MOTION[target] == 'BONE' else got_origin
+        joint_error = float(np.linalg.norm(got - expected, axis=2).max())
+        root_error = float(np.linalg.norm(root - origin, axis=1).max())
+        print(target, fmt, f"CMU joints {joint_error * 1000:.4f} mm, root {root_error * 1000:.4f} mm")
+        assert joint_error < MM and root_error < MM, (target, joint_error, root_error)
+        for obj in new:
+            bpy.data.objects.remove(obj)
