@@ -16,7 +16,7 @@ from mathutils import Matrix
 
 from ..properties import EXPORT_TARGETS
 from . import clip_data, export_formats
-from .bake import BAKE_PREFIX, ROOT_TRACK
+from .bake import ROOT_TRACK
 
 ADDED_ROOT = "root"
 
@@ -148,7 +148,7 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
     _show(copy)
     stage.claim_name(copy, node_name or armature.name, bpy.data.objects)
 
-    meshes = []
+    meshes, exported = [], []  # meshes placed anew and where they are on the character; all of them
     for child in armature.children_recursive:
         if child.type != 'MESH':
             continue
@@ -161,7 +161,13 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
             if modifier.type == 'ARMATURE' and modifier.object == armature:
                 modifier.object = copy
         stage.claim_name(mesh, child.name, bpy.data.objects)
-        meshes.append((mesh, armature.matrix_world.inverted() @ child.matrix_world))
+        skinned = any(m.type == 'ARMATURE' and m.object == copy for m in mesh.modifiers)
+        if child.parent == armature and not (skinned and fmt == 'GLTF'):
+            mesh.parent = copy  # the same relation: parent type, bone, inverse and basis as the original's
+        else:  # at the glTF scene root (a skinned mesh must be: its transform is ignored), or deeper down
+            mesh.parent = None
+            meshes.append((mesh, armature.matrix_world.inverted() @ child.matrix_world))
+        exported.append(mesh)
 
     action = bpy.data.actions.new(name)
     stage.later(lambda: bpy.data.actions.remove(action))
@@ -181,14 +187,8 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
         copy.matrix_world = Matrix.Identity(4)
     else:
         _key_object(bag, copy, frames, world)
-    for mesh, relative in meshes:  # where it is on the character, as in the scene
-        if fmt == 'GLTF':  # a skinned mesh must be a root node of the glTF scene (its transform is ignored)
-            mesh.parent = None
-            mesh.matrix_world = (Matrix.Identity(4) if where == 'BONE' else world[0]) @ relative
-        else:
-            mesh.parent = copy
-            mesh.matrix_parent_inverse = Matrix.Identity(4)
-            mesh.matrix_basis = relative
+    for mesh, relative in meshes:  # where it is on the character at the start, as in the scene
+        mesh.matrix_world = (Matrix.Identity(4) if where == 'BONE' else world[0]) @ relative
     for pb in copy.pose.bones:
         clip_data.write_bone_keys(bag, pb, frames, bases[pb.name], location=True, scale=True)
     animation = copy.animation_data_create()
@@ -202,7 +202,7 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
         animation.action = action
         if hasattr(animation, "action_slot"):
             animation.action_slot = slot
-    return copy, [mesh for mesh, _ in meshes]
+    return copy, exported
 
 
 def _write(path, fmt, name):

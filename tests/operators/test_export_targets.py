@@ -160,12 +160,18 @@ def test_exports_leave_the_scene_exactly_as_it_was(baked, tmp_path):
     armature.select_set(True)
     body = armature.children[0]
     body.hide_viewport = True  # disabled in the viewport: still exported
+    prop = bpy.data.objects.new("Prop", bpy.data.meshes.new("Prop"))  # a prop held in the right hand
+    prop.data.from_pydata([(0, 0, 0), (0.1, 0, 0), (0, 0.1, 0)], [], [(0, 1, 2)])
+    scene.collection.objects.link(prop)
+    prop.parent, prop.parent_type, prop.parent_bone = armature, 'BONE', "hand.R"
     before = _snapshot(bpy)
     for target in TARGETS:
         for fmt, extension in EXTENSIONS.items():
             path = _export(bpy, tmp_path / f"{target}.{extension}", target, fmt)
             assert _snapshot(bpy) == before, (target, fmt)
-    assert len(outside_tools.assimp_scene(path, tmp_path)["meshes"]) == 1
+            tree = outside_tools.nodes(outside_tools.assimp_scene(path, tmp_path))
+            assert "Prop" in outside_tools.below(tree, "hand.R"), (target, fmt)
+            assert body.name in tree, (target, fmt)
 
 
 def test_bad_exports_report_and_change_nothing(baked, tmp_path):
