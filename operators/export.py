@@ -272,7 +272,9 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     active = view_layer.objects.active
     stage = _Stage()
     try:
-        copy, meshes = _stage_character(context, stage, armature, fmt, where, spec.armature_node, name, frames)
+        # Unreal leaves out a node named "Armature"; with the motion on that node it must stay
+        node_name = spec.armature_node if where == 'BONE' else ""
+        copy, meshes = _stage_character(context, stage, armature, fmt, where, node_name, name, frames)
         for obj in selected:
             obj.select_set(False)
         for obj in [copy] + meshes:

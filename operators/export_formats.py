@@ -19,7 +19,7 @@ class Target:
 
     ``root_motion`` is where the motion goes: 'OBJECT' keys the armature node (the file's top node),
     'BONE' a root bone at the top of the skeleton with the armature node left at the identity;
-    ``armature_node`` names that node ("" = the character's name)."""
+    ``armature_node`` names that node where it stands still ("" = the character's name)."""
 
     format: str
     root_motion: str

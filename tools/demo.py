@@ -1,9 +1,10 @@
 """The README's first command (``make demo``): the whole job on an example scene, headless.
 
 Opens sample_blends/<scene>.blend with the built-in demo character, plans, bakes, exports one file
-per engine target (<scene>_<target>.glb or .fbx, in the target's format), writes the problem, the plan and its SVG, renders a top view with the path and a strip of
-frames of the character moving (Cycles on the CPU: no GPU or OpenGL driver needed), and prints a
-summary. Everything goes to demo_output/.
+per engine target (<scene>_<target>.glb or .fbx, in the target's format), writes the problem, the
+plan and its SVG, renders a top view with the path and a strip of frames of the character moving
+(Cycles on the CPU: no GPU or OpenGL driver needed), and prints a summary. Everything goes to
+demo_output/.
 
 Usage: python tools/demo.py [--scene NAME] [--output DIR] [--no-render]
 """

@@ -76,15 +76,16 @@ def reimport(bpy, path):
     return armature, new
 
 
-def _export(bpy, path, target, fmt=None):
-    kwargs = {} if fmt is None else {"format": fmt}
+def _export(bpy, path, target, fmt=None, root_motion='TARGET'):
+    kwargs = {"root_motion": root_motion} if fmt is None else {"format": fmt, "root_motion": root_motion}
     assert bpy.ops.motion_planner.export(filepath=str(path), target=target, **kwargs) == {'FINISHED'}
     return path
 
 
 @pytest.mark.parametrize("fmt", ['GLTF', 'FBX'])
 def test_every_target_reimports_to_the_baked_pose_within_a_millimetre(baked, tmp_path, fmt):
-    """Every bone's head and tail and the root, at every frame, read back by Blender's own importer."""
+    """Every joint (bone head), every skinned vertex and the root, at every frame, read back by
+    Blender's own importers."""
     bpy, _, _ = baked
     scene = bpy.context.scene
     armature = scene.motion_planner.character
@@ -192,11 +193,15 @@ def test_bad_exports_report_and_change_nothing(baked, tmp_path):
     assert not (tmp_path / "x.fbx").exists() and not (tmp_path / "x.glb").exists()
 
 
-def test_the_target_chooses_the_format_and_the_name_is_the_users(baked, tmp_path):
+def test_the_target_chooses_the_format_an_override_moves_the_root_motion_and_the_name_is_the_users(baked, tmp_path):
     bpy, _, _ = baked
     settings = bpy.context.scene.motion_planner
+    armature = settings.character
     path = _export(bpy, tmp_path / "unreal.fbx", 'UNREAL')  # no format given: the target's (FBX)
     assert path.read_bytes()[:18] == b"Kaydara FBX Binary"
+    data = outside_tools.assimp_scene(_export(bpy, tmp_path / "moving.fbx", 'UNREAL', 'FBX', 'OBJECT'), tmp_path)
+    assert "root" not in outside_tools.nodes(data)  # the motion on the node, which keeps the character's name
+    assert armature.name in [c["name"] for c in data["animations"][0]["channels"]]
     settings.export_animation_name = "Hurdles Run"
     path = _export(bpy, tmp_path / "godot.glb", 'GODOT')
     assert path.read_bytes()[:4] == b"glTF"
