@@ -42,6 +42,14 @@ def _baked(armature):
     return animation is not None and any(t.name == ROOT_TRACK for t in animation.nla_tracks)
 
 
+def _baked_frames(armature):
+    """The frames the bake keyed (its root-motion strip: from the plan's start to its end), whatever
+    the scene's frame range has become since."""
+    track = armature.animation_data.nla_tracks[ROOT_TRACK]
+    strip = track.strips[0]
+    return list(range(round(strip.frame_start), round(strip.frame_end) + 1))
+
+
 def _sample(scene, armature, frames):
     """The armature's world matrix and every bone's visual basis (constraints included) per frame."""
     current, subframe = scene.frame_current, scene.frame_subframe
@@ -210,7 +218,7 @@ def _write(path, fmt, name):
         result = bpy.ops.export_scene.gltf(
             filepath=path, export_format='GLB', use_selection=True, export_yup=True, export_apply=False,
             export_animations=True, export_animation_mode='ACTIVE_ACTIONS',
-            export_nla_strips_merged_animation_name=name, export_force_sampling=True, export_frame_range=True,
+            export_nla_strips_merged_animation_name=name, export_force_sampling=True, export_frame_range=False,
             export_anim_slide_to_zero=True, export_optimize_animation_size=True, export_leaf_bone=False,
             export_bake_animation=False)
     else:
@@ -265,7 +273,7 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     if not os.path.isdir(directory):
         raise ExportError(f"the folder {directory} does not exist")
     name = export_formats.animation_name(armature.name, scene.name, animation_name or settings.export_animation_name)
-    frames = list(range(scene.frame_start, scene.frame_end + 1))
+    frames = _baked_frames(armature)
 
     view_layer = context.view_layer
     selected = [obj for obj in view_layer.objects if obj.select_get()]

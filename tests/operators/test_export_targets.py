@@ -203,10 +203,16 @@ def test_the_target_chooses_the_format_an_override_moves_the_root_motion_and_the
     assert "root" not in outside_tools.nodes(data)  # the motion on the node, which keeps the character's name
     assert armature.name in [c["name"] for c in data["animations"][0]["channels"]]
     settings.export_animation_name = "Hurdles Run"
-    path = _export(bpy, tmp_path / "godot.glb", 'GODOT')
-    assert path.read_bytes()[:4] == b"glTF"
-    scene = outside_tools.assimp_scene(path, tmp_path)
-    assert [a["name"] for a in scene["animations"]] == ["Hurdles_Run"]
+    scene = bpy.context.scene
+    fps = scene.render.fps / scene.render.fps_base
+    duration = (scene.frame_end - scene.frame_start) / fps
+    scene.frame_end += 40  # the scene's range changed after the bake: the export keeps the bake's
+    for fmt in ('GLTF', 'FBX'):
+        path = _export(bpy, tmp_path / f"godot.{EXTENSIONS[fmt]}", 'GODOT', fmt)
+        assert path.read_bytes()[:4] == (b"glTF" if fmt == 'GLTF' else b"Kayd")
+        (animation,) = outside_tools.assimp_scene(path, tmp_path)["animations"]
+        assert animation["name"] == "Hurdles_Run"
+        assert animation["duration"] / animation["tickspersecond"] == pytest.approx(duration, abs=1e-4)
 
 
 @pytest.mark.parametrize("target", TARGETS)
