@@ -189,6 +189,13 @@ def test_bad_exports_report_and_change_nothing(baked, tmp_path):
     with pytest.raises(RuntimeError, match="set it to 1, or export FBX"):
         bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.glb"), target='THREEJS')
     bpy.context.scene.unit_settings.scale_length = 1.0
+    active = bpy.context.view_layer.objects.active
+    bpy.context.view_layer.objects.active = armature
+    bpy.ops.object.mode_set(mode='POSE')
+    with pytest.raises(RuntimeError, match="switch to Object Mode"):
+        bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.glb"), target='GENERIC')
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.view_layer.objects.active = active
     assert _snapshot(bpy) == before
     assert not (tmp_path / "x.fbx").exists() and not (tmp_path / "x.glb").exists()
 
