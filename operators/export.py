@@ -230,7 +230,10 @@ def _write(path, fmt, name):
     if result != {'FINISHED'}:
         raise ExportError(f"the {fmt} exporter did not finish ({result})")
     if fmt == 'GLTF':
-        export_formats.tidy_glb(path, name)
+        try:
+            export_formats.tidy_glb(path, name)
+        except ValueError as error:
+            raise ExportError(f"the glTF exporter wrote something unexpected: {error}") from error
 
 
 def export_character(context, filepath, file_format="", target='GENERIC', root_motion='TARGET', animation_name=""):

@@ -34,9 +34,10 @@ TARGETS = {
     'THREEJS': Target('GLTF', 'OBJECT'),
 }
 
-# FBX: the file keeps Blender's own axes (Z up; "forward" Y is the exporter's name for no conversion), so no rotation is added
-# to any node, and every scaling goes into the file's unit (UnitScaleFactor 100: 1 unit = 1 m), so
-# every node has scale 1. Unreal (Z up) reads that as it is; Unity converts the axes on import.
+# FBX: the file keeps Blender's own axes (Z up; forward 'Y' is the exporter's "no conversion"), so no
+# rotation is added to any node, and every scaling goes into the file's unit (UnitScaleFactor 100:
+# 1 unit = 1 m), so every node has scale 1. Unreal (Z up) reads that as it is; Unity converts the
+# axes on import.
 FBX_OPTIONS = dict(axis_forward='Y', axis_up='Z', apply_scale_options='FBX_SCALE_ALL', apply_unit_scale=True,
                    global_scale=1.0, bake_space_transform=False, add_leaf_bones=False, armature_nodetype='NULL',
                    primary_bone_axis='Y', secondary_bone_axis='X')
@@ -45,9 +46,6 @@ FBX_OPTIONS = dict(axis_forward='Y', axis_up='Z', apply_scale_options='FBX_SCALE
 # 1.0, allows 0.1%: centimetres over a 10 m path. 0.01 allows 1e-5 (0.2 mm there, far less on bones)
 # and is above the sampling noise (1e-7), so channels that never change keep just their two end keys.
 FBX_SIMPLIFY = 0.01
-# glTF is Y up by definition: Blender (x, y, z) is glTF (x, z, -y).
-GLTF_FROM_BLENDER = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-FBX_FROM_BLENDER = np.eye(3)
 
 
 def animation_name(character, scene, custom=""):
@@ -78,6 +76,7 @@ def read_glb(path):
 
 
 def write_glb(path, gltf, binary):
+    """Write a .glb: the JSON chunk padded with spaces, the binary chunk with zeros (as the spec asks)."""
     text = json.dumps(gltf, separators=(",", ":")).encode("utf-8")
     text += b" " * (-len(text) % 4)
     binary = bytes(binary) + b"\0" * (-len(binary) % 4)
