@@ -47,6 +47,7 @@ def assimp_scene(path, tmp_path):
     if shutil.which("assimp") is None:
         _missing("Assimp (Debian package assimp-utils)")
     dump = tmp_path / f"{path.name}.assimp.json"
+    dump.unlink(missing_ok=True)  # never read an earlier file's dump
     out = subprocess.run(["assimp", "export", str(path), str(dump), "-fassjson"], capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0 and dump.is_file(), out.stdout + out.stderr
