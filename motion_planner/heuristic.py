@@ -6,13 +6,13 @@ exact round rectangles that lie inside what the disk must avoid (while obstacles
 disk cannot touch at all: the cell centre lies within (radius - half-diagonal) of an obstacle, or of
 the bounds' edge. Every other cell stays open, so gaps the disk fits through stay open, and grid
 distances never exceed real ones by more than the 16-connected excess (2.75%), which is divided out.
-Its distances come from a Reverse Resumable A* (Silver 2005): a backward search from the goal toward
-the start, resumed only as far as the planner's queries need.
+Its distances come from a backward Dijkstra from the goal by buckets one cell wide (Dial's algorithm:
+each bucket is final at once, so it is expanded in array operations), resumed only as far as the
+planner's queries need.
 
 :class:`CoverageCost` turns a distance into the cheapest cost of covering it with whole motions.
 """
 
-import heapq
 import math
 
 import numpy as np
@@ -89,28 +89,20 @@ class DistanceHeuristic:
             b = (dr if abs(dr) == 1 else dr // 2) * w + (dc if abs(dc) == 1 else dc // 2)
             self.neighbours.append((dr * w + dc, knight, a, b))
 
-        start = self.cell_index(*problem.start_position)
-        self.start_rc = divmod(start, w) if start is not None else (0, 0)
-        self.open = []
-        seed_reach = self.goal_radius + cell
-        for row in range(ny):
-            y = cy[row]
-            if abs(y - self.goal[1]) > seed_reach:
-                continue
-            for col in range(nx):
-                d = math.hypot(cx[col] - self.goal[0], y - self.goal[1])
-                if d <= seed_reach:
-                    index = (row + 1) * w + col + 1
-                    if not self.blocked[index]:
-                        g = max(0.0, d - self.goal_radius)
-                        if g < self.g[index]:
-                            self.g[index] = g
-                            heapq.heappush(self.open, (g + self._to_start(index), -g, index))
-
-    def _to_start(self, index):
-        row, col = divmod(index, self.width)
-        dr, dc = row - self.start_rc[0], col - self.start_rc[1]
-        return self.cell * math.sqrt(dr * dr + dc * dc)  # straight distance: consistent for any move set
+        # Dijkstra from the goal disk by buckets one cell wide (Dial): every move is at least a cell long,
+        # so a whole bucket is final at once and is expanded in array operations. Resumed only until the
+        # cells the planner asks about are final.
+        self.tentative = np.full(size, math.inf)  # g of the cells reached but not final
+        neighbours = self.neighbours
+        self.offsets = np.array([n[0] for n in neighbours], np.int64)
+        self.steps = np.array([n[1] for n in neighbours])
+        self.via = np.array([(n[2], n[3]) for n in neighbours], np.int64)
+        gx, gy = np.meshgrid(cx, cy)
+        d = np.hypot(gx - self.goal[0], gy - self.goal[1]).ravel()
+        seeds = np.nonzero(d <= self.goal_radius + cell)[0]
+        index = (seeds // nx + 1) * w + seeds % nx + 1
+        keep = ~self.blocked[index]
+        self.g[index[keep]] = self.tentative[index[keep]] = np.maximum(0.0, d[seeds[keep]] - self.goal_radius)
 
     def cell_index(self, x, y):
         col = int(math.floor((x - self.origin[0]) / self.cell))
@@ -119,25 +111,30 @@ class DistanceHeuristic:
             return (row + 1) * self.width + col + 1
         return None
 
-    def _resume(self, target):
-        g_arr, closed, blocked, open_, neighbours = self.g, self.closed, self.blocked, self.open, self.neighbours
+    def _resume(self, targets):
+        """Make cells final, a bucket at a time, until every one of ``targets`` is (or nothing more is reachable)."""
+        g, closed, blocked, tentative = self.g, self.closed, self.blocked, self.tentative
         size = len(blocked)
-        while open_ and not closed[target]:
-            _, neg_g, index = heapq.heappop(open_)
-            g = -neg_g
-            if closed[index] or g > g_arr[index]:
-                continue
-            closed[index] = True
-            for offset, step, via_a, via_b in neighbours:
-                n = index + offset
-                if n < 0 or n >= size or blocked[n] or closed[n]:
+        while not closed[targets].all():
+            low = tentative.min()
+            if not math.isfinite(low):
+                return
+            bucket = np.nonzero(tentative < low + self.cell)[0]
+            closed[bucket] = True
+            tentative[bucket] = math.inf
+            base = g[bucket]
+            for offset, step, (via_a, via_b) in zip(self.offsets, self.steps, self.via):
+                n = bucket + offset
+                ok = (n >= 0) & (n < size)
+                n = np.where(ok, n, 0)
+                ok &= ~blocked[n] & ~closed[n]
+                if via_a != via_b:  # a knight's move passes between two cells: one of them must be open
+                    ok &= ~(blocked[bucket + via_a] & blocked[bucket + via_b])
+                if not ok.any():
                     continue
-                if via_a != via_b and blocked[index + via_a] and blocked[index + via_b]:
-                    continue
-                ng = g + step
-                if ng < g_arr[n]:
-                    g_arr[n] = ng
-                    heapq.heappush(open_, (ng + self._to_start(n), -ng, n))
+                n, reached = n[ok], base[ok] + step
+                np.minimum.at(g, n, reached)
+                tentative[n] = g[n]
 
     def lower_bounds(self, xs, ys):
         """Lower bounds of the path length from each point to the goal disk (inf: unreachable)."""
@@ -151,9 +148,9 @@ class DistanceHeuristic:
         if not inside.any():
             return result
         index = (rows[inside] + 1) * self.width + cols[inside] + 1
-        for i in index[~self.closed[index]]:
-            if not self.closed[i] and not self.blocked[i]:
-                self._resume(int(i))
+        wanted = index[~self.closed[index] & ~self.blocked[index]]
+        if len(wanted):
+            self._resume(wanted)
         g = np.where(self.closed[index], self.g[index], math.inf)
         g = np.where(self.blocked[index], 0.0, g)  # a point in a fully blocked cell: fall back to Euclid
         grid = np.where(np.isinf(g), math.inf, g / GRID_EXCESS - self.slack)
