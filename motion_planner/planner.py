@@ -28,6 +28,7 @@ BEND_TOLERANCE = 2e-4  # m: root paths may bend this far off the chord between t
 COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only where those come close
 BATCH = 256  # at most this many states are expanded in one pass (64 where obstacles move: denser samples);
 BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
+WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is asked whether walls close it
 BATCH_F_WINDOW = 0.01  # a batch holds states whose f is within this of the least; plans cost at most this more
 
 
@@ -220,9 +221,10 @@ class Planner:
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
         self.heuristic = distance_heuristic(p, self.blocking)
-        low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
-        self.clearance_grid = ClearanceGrid(p, [self.blocking, low])
-        self._set_up_jump_count(len(low))
+        self.low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
+        self._grid = None
+        self._walls_checked = False
+        self._set_up_jump_count(len(self.low))
         self.cost_per_metre = self._cost_per_metre()
         self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
         count = len(p.motions)
@@ -263,10 +265,8 @@ class Planner:
                                        "every way and no jump's airborne stretch carries the disk over them "
                                        f"(it must clear the obstacle and {2 * p.radius:g} m of disk); add a longer "
                                        "jump, or move the goal or the obstacles")
-        elif not math.isfinite(self.h_start) or walled_off(p, self.clearance_grid):
-            self.result = self._finish("no_path", start, "the goal cannot be reached: static obstacles (or the "
-                                       "bounds) wall it off from the start, or leave no gap as wide as the "
-                                       f"character's disk ({2 * p.radius:g} m); move the goal or open a way")
+        elif not math.isfinite(self.h_start):
+            self.result = self._finish("no_path", start, self._walled_off_message())
         elif self._beyond_horizon(0.0, h0):
             self.result = self._finish("no_path", start, f"the goal is at least {h0:.1f} m away and the fastest "
                                        f"motion covers {self.fastest_speed:.2f} m/s, so no plan reaches it within the "
@@ -300,12 +300,22 @@ class Planner:
                 raise ProblemError("goal.position", f"the goal lies inside obstacle \"{obstacle.name}\" "
                                    f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal")
 
+    def _walled_off_message(self):
+        return ("the goal cannot be reached: static obstacles (or the bounds) wall it off from the start, or leave "
+                f"no gap as wide as the character's disk ({2 * self.problem.radius:g} m); move the goal or open a way")
+
+    def _clearance_grid(self):
+        """The grid of what the disk's centre cannot reach, made when first needed (easy problems never are)."""
+        if self._grid is None:
+            self._grid = ClearanceGrid(self.problem, [self.blocking, self.low])
+        return self._grid
+
     def _jumps_fall_short(self, state):
         """Whether walls alone leave a way to the goal but no chain of jumps crosses the low obstacles on it."""
         if self.jump_count is None or math.isfinite(self.jump_count.at(self.states.x[state], self.states.y[state])):
             return False
         return math.isfinite(float(self.heuristic.lower_bounds([self.states.x[state]], [self.states.y[state]])[0])) \
-            and not walled_off(self.problem, self.clearance_grid)
+            and not walled_off(self.problem, self._clearance_grid())
 
     def _cheapest_uses(self):
         """(motion, the cheapest one use of it costs with the transition into it, its root path length)
@@ -332,7 +342,7 @@ class Planner:
         if not low_count or not jumps:
             return
         hop = max(trajectory.path_length(m, *m.airborne) for m, _, _ in jumps)
-        count = JumpCount(self.problem, self.clearance_grid, hop)
+        count = JumpCount(self.problem, self._clearance_grid(), hop)
         if not count.useful:
             return
         self.jump_count = count
@@ -525,6 +535,11 @@ class Planner:
                                            f"{s.horizon:g} s: every reachable state was explored; move the goal, "
                                            "remove an obstacle, or allow more motions or turns")
                 return self.result
+            if not self._walls_checked and self.expansions >= WALLS_CHECKED_AFTER:
+                self._walls_checked = True
+                if walled_off(self.problem, self._clearance_grid()):
+                    self.result = self._finish("no_path", self.closest[1], self._walled_off_message())
+                    return self.result
             batch_size = max(1, min(self.batch_size, self.expansions // BATCH_GROWTH))
             if self.dynamic:
                 batch_size = min(batch_size, BATCH // 4)

@@ -46,6 +46,7 @@ class ClearanceGrid:
         self.origin = (xmin, ymin)
         self.xs, self.ys = xmin + np.arange(self.nx) * cell, ymin + np.arange(self.ny) * cell  # bounds on the edge
         self.half_diagonal = cell / math.sqrt(2.0)
+        self.groups = groups
         self.closed = [self._closed(group) for group in groups]
 
     def _closed(self, group):
@@ -89,11 +90,29 @@ class ClearanceGrid:
 def walled_off(problem, grid):
     """True when no path for the disk can join the start to the goal disk round the obstacles of the
     grid's first group."""
+    if _straight_way_clear(problem, grid.groups[0]):
+        return False
     image = grid.components(grid.closed[0])
     near = grid.half_diagonal + 1e-9
     start = set(image[grid.cells_near(*problem.start_position, near)].tolist()) - {-1}
     goal = set(image[grid.cells_near(*problem.goal_position, problem.goal_radius + near)].tolist()) - {-1}
     return not (start & goal)
+
+
+def _straight_way_clear(problem, group):
+    """Whether the disk can go straight from the start to the goal centre round ``group``: samples a
+    quarter radius apart, each farther than the radius and half the spacing from every obstacle (the
+    bounds hold the whole segment: they are convex and hold both ends)."""
+    start, goal = np.asarray(problem.start_position, float), np.asarray(problem.goal_position, float)
+    if not len(group):
+        return True
+    spacing = problem.radius / 4.0
+    count = max(2, int(math.ceil(np.hypot(*(goal - start)) / spacing)) + 1)
+    u = np.linspace(0.0, 1.0, count)[:, None]
+    points = start + u * (goal - start)
+    d = rect_signed_distance(points[:, 0, None], points[:, 1, None], group.center[:, 0], group.center[:, 1],
+                             group.angle, group.half[:, 0], group.half[:, 1])
+    return bool((d > problem.radius + spacing / 2.0).all())
 
 
 class JumpCount:

@@ -91,7 +91,7 @@ def _with_bends(motion, tau, tolerance):
             break
         after = np.searchsorted(tau, inner)
         worst = np.zeros(len(inner))
-        for turn in motion.turns:
+        for turn in motion.turns if motion.turn_mode == "spread" else [0.0]:  # a start turn only rotates the path
             f, l, _ = local_path(motion, turn, tau)
             fi, li, _ = local_path(motion, turn, inner)
             ax, ay, bx, by = f[after - 1], l[after - 1], f[after], l[after]
