@@ -141,9 +141,11 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
                            description="Seconds of planned motion beyond which the search does not look")
     lock_feet: BoolProperty(name="Lock Feet", default=True,
                             description="Keep planted feet still in the bake (two-bone IK on the legs) where "
-                                        "turns and crossfades would make them slide")
-    crossfade_frames: IntProperty(name="Crossfade Frames", default=6, min=0, max=60,
-                                  description="NLA blend in/out between neighbouring strips")
+                                        "turns and transitions would make them slide")
+    crossfade_frames: IntProperty(name="Blend Frames", default=6, min=0, max=60,
+                                  description="Frames over which the bake blends each transition between motions "
+                                              "(inertialization: the previous pose and its motion ease into the next "
+                                              "clip; 0: hard cuts)")
 
     new_motion_action: PointerProperty(name="Action", type=bpy.types.Action,
                                        description="The action Add Motion registers (empty: the character's active one)")

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..motion_planner import trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
-from . import clip_data, foot_lock
+from . import clip_data, pose_bake
 from .motions import scene_fps
 from .planning import prepare
 from .scene_problem import SceneError, unit_scale
@@ -18,18 +18,17 @@ from .scene_problem import SceneError, unit_scale
 BAKE_PREFIX = "MP Bake"
 TRACK_NAMES = (f"{BAKE_PREFIX} A", f"{BAKE_PREFIX} B")
 ROOT_TRACK = f"{BAKE_PREFIX} Root"
+POSE_TRACK = f"{BAKE_PREFIX} Pose"
 SKATE_SPEED = 0.3  # m/s: a planted foot moving faster than this skates
-
-
-FEET_TRACK = f"{BAKE_PREFIX} Feet"
+FLIP_DEGREES = 90.0  # a bone turning further than this from one frame to the next flips
 
 
 def root_action_name(armature):
     return f"{BAKE_PREFIX} Root {armature.name}"
 
 
-def feet_action_name(armature):
-    return f"{BAKE_PREFIX} Feet {armature.name}"
+def pose_action_name(armature):
+    return f"{BAKE_PREFIX} Pose {armature.name}"
 
 
 def clear_bake(armature):
@@ -39,7 +38,7 @@ def clear_bake(armature):
         for track in list(animation.nla_tracks):
             if track.name.startswith(BAKE_PREFIX):
                 animation.nla_tracks.remove(track)
-    for name in (root_action_name(armature), feet_action_name(armature)):
+    for name in (root_action_name(armature), pose_action_name(armature)):
         action = bpy.data.actions.get(name)
         if action is not None:
             bpy.data.actions.remove(action)
@@ -79,24 +78,6 @@ def _segments(context, problem, plan):
                              "plan again")
         out.append(Segment(data, item, motions[data["motion"]], fps, context.scene.frame_start))
     return out
-
-
-def _crossfades(segments, crossfade):
-    """Per segment, scene frames its strip reaches before its start and past its end."""
-    before, after = [], []
-    for i, s in enumerate(segments):
-        keys = clip_data.key_range(s.item.inplace_action)
-        room_before = (s.item.frame_start - keys[0]) * s.scale
-        room_after = (keys[1] - s.item.frame_end) * s.scale
-        before.append(0.0 if i == 0 else min(crossfade / 2.0, room_before))
-        after.append(0.0 if i == len(segments) - 1 else min(crossfade / 2.0, room_after))
-    for i in range(len(segments) - 2):  # strips two apart share a track: they must not overlap
-        room = segments[i + 1].end - segments[i + 1].start - 1.0
-        if after[i] + before[i + 2] > room:
-            shrink = room / max(after[i] + before[i + 2], 1e-9)
-            after[i] *= shrink
-            before[i + 2] *= shrink
-    return before, after
 
 
 def _new_strip(track, name, action, start):
@@ -187,84 +168,97 @@ def bake(context):
         track = animation.nla_tracks.new()
         track.name = name
         tracks.append(track)
-    before, after = _crossfades(segments, settings.crossfade_frames)
-    for i, s in enumerate(segments):
+    for i, s in enumerate(segments):  # the plan's cuts, for reading it in the NLA editor; the pose track shows
         strip = _new_strip(tracks[i % 2], f"{BAKE_PREFIX} {i:03d} {s.item.name}", s.item.inplace_action, s.start)
         strip.scale = 1.0
         strip.repeat = 1.0
-        strip.action_frame_start = s.item.frame_start - before[i] / s.scale
-        strip.action_frame_end = s.item.frame_end + after[i] / s.scale
+        strip.action_frame_start, strip.action_frame_end = s.item.frame_start, s.item.frame_end
         strip.scale = s.scale
-        strip.frame_start_ui = s.start - before[i]
-        if i % 2:  # the upper track fades over the lower one at both ends
-            strip.blend_in = before[i] + (after[i - 1] if i > 0 else 0.0)
-            strip.blend_out = after[i] + (before[i + 1] if i + 1 < len(segments) else 0.0)
-    _, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale, problem.start_heading)
+        strip.frame_start_ui = s.start
+    root_action, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale,
+                                              problem.start_heading)
+    frames, x, y, heading = planned
+    t = (frames - frame0) / fps
+    index = playing_segments(segments, t)
+    world = pose_bake.object_matrices(armature, x / scale, y / scale, np.radians(heading - problem.start_heading))
+    pose = pose_bake.BakedPose(armature, segments, index, t, fps, settings.crossfade_frames, scale)
+    if settings.lock_feet:
+        pose.lock_feet(world, sorted({foot for s in segments for foot in pose_bake.contacts_of(s.item)}))
+    action, slot = pose.write(pose_action_name(armature), frames)
+    track = animation.nla_tracks.new()
+    track.name = POSE_TRACK
+    strip = _new_strip(track, f"{BAKE_PREFIX} pose", action, frame0)
+    strip.action_frame_start, strip.action_frame_end = frame0, frame_end
+    strip.frame_start_ui = frame0
+    strip.extrapolation = 'HOLD_FORWARD'  # past the plan's end the character holds its last pose
+    animation.nla_tracks[ROOT_TRACK].strips[0].extrapolation = 'HOLD_FORWARD'
+    del root_action, slot
     scene.frame_end = frame_end
     wm = context.window_manager
-    wm.progress_begin(0, 3)  # the evaluated passes below step through every frame
+    wm.progress_begin(0, 2)  # the report steps through every frame of the evaluated scene
     try:
         wm.progress_update(1)
-        if settings.lock_feet:
-            frames = planned[0]
-            index = playing_segments(segments, (frames - frame0) / fps)
-            feet = sorted({foot for s in segments for foot in _foot_contacts(s.item)})
-            masks = {foot: planted_mask(segments, index, (frames - frame0) / fps, foot) for foot in feet}
-            foot_lock.lock_feet(context, armature, frames, masks, feet_action_name(armature), FEET_TRACK)
-        wm.progress_update(2)
-        report = quality_report(context, problem, segments, planned)
+        report = quality_report(context, problem, segments, planned, pose)
     finally:
         wm.progress_end()
     settings.last_report = json.dumps(report)
     return report
 
 
-def _foot_contacts(item):
-    contacts = json.loads(item.contacts_json) if item.contacts_json else {}
-    return {foot: np.asarray(intervals, float).reshape(-1, 2) for foot, intervals in contacts.items()}
-
-
-def _planted(intervals, frames):
-    frames = np.asarray(frames, float)
-    if not len(intervals):
-        return np.zeros(frames.shape, bool)
-    return ((frames[:, None] >= intervals[None, :, 0] - 1e-6) & (frames[:, None] <= intervals[None, :, 1] + 1e-6)).any(1)
-
-
 def playing_segments(segments, t):
-    """Index of the segment playing at each time (crossfades belong to the segment they lead into)."""
+    """Index of the segment playing at each time (a transition belongs to the segment it leads into)."""
     index = np.searchsorted([s.start_time for s in segments], np.asarray(t) + 1e-9, side="right") - 1
     return np.clip(index, 0, len(segments) - 1)
 
 
-def planted_mask(segments, index, t, foot):
-    """Per time, whether the playing clip has ``foot`` planted."""
-    mask = np.zeros(len(t), bool)
-    for n, s in enumerate(segments):
-        rows = index == n
-        contacts = _foot_contacts(s.item)
-        if foot in contacts and rows.any():
-            mask[rows] = _planted(contacts[foot], s.action_frame(np.asarray(t)[rows]))
-    return mask
+def contact_interior(mask):
+    """Pairs (k, k + 1) that lie inside a run of ``mask`` without its first and last frame (the touch-down
+    and the lift-off, where a foot legitimately moves): (F - 1,) bool."""
+    inner = mask.copy()
+    starts = mask & ~np.r_[False, mask[:-1]]
+    ends = mask & ~np.r_[mask[1:], False]
+    inner[starts | ends] = False
+    return inner[:-1] & inner[1:]
 
 
-def _clip_skate(armature, s, frames_count, fps, scale):
-    """Skate of the take itself played at the segment's rate: (skating pairs, planted pairs)."""
-    t = s.start_time + np.arange(frames_count + 1) / fps
-    action_frames = s.action_frame(t)
-    names, _, _, pose = clip_data.armature_pose(armature, s.item.action, action_frames)
+def _joint_steps(heads):
+    """(F - 1,) largest step of any joint between consecutive frames; heads (B, F, 3)."""
+    return np.linalg.norm(np.diff(heads, axis=1), axis=-1).max(axis=0)
+
+
+def _turn_degrees(rotations):
+    """(B, F - 1) angle each bone turns between consecutive frames; rotations (B, F, 3, 3)."""
+    relative = np.swapaxes(rotations[:, :-1], -1, -2) @ rotations[:, 1:]
+    cos = np.clip((np.trace(relative, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    return np.degrees(np.arccos(cos))
+
+
+def _unit_rotations(matrices):
+    return matrices[..., :3, :3] / np.linalg.norm(matrices[..., :3, :3], axis=-2)[..., None, :]
+
+
+def _clip_alone(armature, s, fps, scale):
+    """The clip played on its own over its range at the segment's rate: (largest joint step (m) of the
+    in-place copy, and of the take itself: skating pairs, interior planted pairs)."""
+    step = s.speed * s.item.source_fps / fps  # action frames per scene frame
+    frames = np.arange(s.item.frame_start, s.item.frame_end + 1e-6, step)
+    size = max(abs(v) for v in armature.matrix_world.to_scale())
+    _, _, _, inplace = clip_data.armature_pose(armature, s.item.inplace_action, frames)
+    largest = float(_joint_steps(inplace[:, :, :3, 3]).max()) * scale * size if len(frames) > 1 else 0.0
+    names, _, _, take = clip_data.armature_pose(armature, s.item.action, frames)
     skating = planted = 0
-    for foot, intervals in _foot_contacts(s.item).items():
-        position = pose[names.index(foot)][:, :3, 3] * scale
+    for foot, intervals in pose_bake.contacts_of(s.item).items():
+        position = take[names.index(foot)][:, :3, 3] * scale * size
         speed = np.hypot(*np.diff(position[:, :2], axis=0).T) * fps
-        mask = _planted(intervals, action_frames[:-1])
-        planted += int(mask.sum())
-        skating += int((mask & (speed > SKATE_SPEED)).sum())
-    return skating, planted
+        pairs = contact_interior(pose_bake.planted(intervals, frames))
+        planted += int(pairs.sum())
+        skating += int((pairs & (speed > SKATE_SPEED)).sum())
+    return largest, skating, planted
 
 
-def quality_report(context, problem, segments, planned):
-    """Figures from the evaluated scene: plan deviation, clearance and foot skate (shared/spec/blender-api.md)."""
+def quality_report(context, problem, segments, planned, pose):
+    """Figures from the evaluated scene (shared/spec/blender-api.md): plan deviation, clearance, foot
+    skate, pose pops, rotation flips, floating feet and overstretched legs, in total and per strip."""
     scene = context.scene
     settings = scene.motion_planner
     armature = settings.character
@@ -272,21 +266,26 @@ def quality_report(context, problem, segments, planned):
     fps = scene_fps(scene)
     frames, px, py, _ = planned
     t = (frames - scene.frame_start) / fps
-    feet = sorted({foot for s in segments for foot in _foot_contacts(s.item)})
+    feet = sorted({foot for s in segments for foot in pose_bake.contacts_of(s.item)})
+    bones = list(armature.pose.bones)
     origin = np.empty((len(frames), 2))
-    foot_pos = {foot: np.empty((len(frames), 2)) for foot in feet}
+    world = np.empty((len(frames), 4, 4))
+    shown = np.empty((len(bones), len(frames), 4, 4))
     current = scene.frame_current
     try:
         for k, frame in enumerate(frames):
             scene.frame_set(int(frame))
-            world = armature.matrix_world
-            origin[k] = (world.translation.x * scale, world.translation.y * scale)
-            for foot in feet:
-                p = world @ armature.pose.bones[foot].head
-                foot_pos[foot][k] = (p.x * scale, p.y * scale)
+            world[k] = np.array(armature.matrix_world)
+            for b, bone in enumerate(bones):
+                shown[b, k] = np.array(bone.matrix)
     finally:
         scene.frame_set(current)
+    origin = world[:, :2, 3] * scale
     deviation = float(np.max(np.hypot(origin[:, 0] - px, origin[:, 1] - py)))
+    names = [b.name for b in bones]
+    to_metres = scale * max(abs(v) for v in armature.matrix_world.to_scale())
+    heads_world = np.einsum("fij,bfj->bfi", world, np.concatenate(
+        [shown[:, :, :3, 3], np.ones(shown.shape[:2] + (1,))], axis=-1))[..., :3] * scale
 
     index = playing_segments(segments, t)
     obstacles = ObstacleSet(problem.obstacles)
@@ -303,32 +302,54 @@ def quality_report(context, problem, segments, planned):
                     d[k] = math.inf
         clearance = min(clearance, float(np.min(d)))
 
+    steps = _joint_steps(shown[:, :, :3, 3]) * to_metres  # pair k: frames k and k + 1
+    raw_order = [pose.names.index(n) for n in names]
+    flips = ((_turn_degrees(_unit_rotations(shown)) > FLIP_DEGREES)
+             & ~(_turn_degrees(_unit_rotations(pose.raw[raw_order])) > FLIP_DEGREES)).sum(axis=0)
+    clip_raw_z = {foot: np.einsum("fij,fj->fi", world, np.c_[pose.raw[pose.names.index(foot)][:, :3, 3],
+                                                            np.ones(len(frames))])[:, 2] * scale for foot in feet}
+    floats = np.zeros(len(frames))
+    for foot, locked in pose.locked.items():
+        height = heads_world[names.index(foot)][:, 2] - clip_raw_z[foot]
+        floats = np.maximum(floats, np.where(locked, height, 0.0))
+    playing = pose.playing_masks(feet)
+    skate_pairs = {foot: contact_interior(mask) for foot, mask in playing.items()}
+    skating_pairs = {foot: skate_pairs[foot] & (np.hypot(*np.diff(heads_world[names.index(foot)][:, :2],
+                                                                  axis=0).T) * fps > SKATE_SPEED)
+                     for foot in feet}
+    clips = [_clip_alone(armature, s, fps, scale) for s in segments]
+    largest_clip_step = max(c[0] for c in clips)
+
     per_strip = []
-    total_skate = total_planted = clip_total_skate = clip_total_planted = 0
     for n, s in enumerate(segments):
-        rows = np.nonzero(index[:-1] == n)[0]
-        skating = planted = 0
-        contacts = _foot_contacts(s.item)
-        for foot in feet:
-            if foot not in contacts or not len(rows):
-                continue
-            speed = np.hypot(*(foot_pos[foot][rows + 1] - foot_pos[foot][rows]).T) * fps
-            mask = _planted(contacts[foot], s.action_frame(t[rows]))
-            planted += int(mask.sum())
-            skating += int((mask & (speed > SKATE_SPEED)).sum())
-        clip_skating, clip_planted = _clip_skate(armature, s, len(rows), fps, scale)
-        total_skate, total_planted = total_skate + skating, total_planted + planted
-        clip_total_skate, clip_total_planted = clip_total_skate + clip_skating, clip_total_planted + clip_planted
-        per_strip.append({"motion": s.item.name, "start_frame": s.start, "frames": len(rows),
-                          "foot_skate_ratio": skating / planted if planted else 0.0,
-                          "clip_skate_ratio": clip_skating / clip_planted if clip_planted else 0.0})
+        rows = np.nonzero(index == n)[0]
+        pairs = rows[rows > 0] - 1  # the step into each of the strip's frames
+        skating = sum(int(skating_pairs[f][pairs].sum()) for f in feet) if len(pairs) else 0
+        planted = sum(int(skate_pairs[f][pairs].sum()) for f in feet) if len(pairs) else 0
+        reference = max(clips[n][0], clips[n - 1][0] if n else 0.0)
+        per_strip.append({
+            "motion": s.item.name, "start_frame": s.start, "frames": len(rows),
+            "foot_skate_ratio": skating / planted if planted else 0.0,
+            "clip_skate_ratio": clips[n][1] / clips[n][2] if clips[n][2] else 0.0,
+            "pose_pop_ratio": float(steps[pairs].max() / reference) if len(pairs) and reference > 0 else 0.0,
+            "rotation_flips": int(flips[pairs].sum()) if len(pairs) else 0,
+            "foot_float_max_m": float(floats[rows].max()) if len(rows) else 0.0,
+            "leg_overstretch_frames": int(pose.overstretch[rows].sum()),
+        })
+    total_planted = sum(int(p.sum()) for p in skate_pairs.values())
+    total_skating = sum(int(p.sum()) for p in skating_pairs.values())
+    clip_planted = sum(c[2] for c in clips)
     return {
         "frames": int(len(frames)),
         "strips": len(segments),
         "plan_deviation_max_m": deviation,
         "min_clearance_m": clearance if math.isfinite(clearance) else None,
-        "foot_skate_ratio": total_skate / total_planted if total_planted else 0.0,
-        "clip_skate_ratio": clip_total_skate / clip_total_planted if clip_total_planted else 0.0,
+        "foot_skate_ratio": total_skating / total_planted if total_planted else 0.0,
+        "clip_skate_ratio": sum(c[1] for c in clips) / clip_planted if clip_planted else 0.0,
+        "pose_pop_ratio": float(steps.max() / largest_clip_step) if len(steps) and largest_clip_step > 0 else 0.0,
+        "rotation_flips": int(flips.sum()),
+        "foot_float_max_m": float(floats.max()),
+        "leg_overstretch_frames": int(pose.overstretch.sum()),
         "per_strip": per_strip,
     }
 

@@ -81,6 +81,13 @@ def _evaluate(channels, prop, size, default, frames):
 def armature_pose(armature, action, frames):
     """Bone names, parent indices, rest matrices and armature-space pose matrices (B, F, 4, 4) of the
     armature played with ``action`` at ``frames`` (action frames), without touching the scene."""
+    names, parents, rest, basis = bone_bases(armature, action, frames)
+    return names, parents, rest, skeleton.forward_kinematics(rest, parents, basis)
+
+
+def bone_bases(armature, action, frames):
+    """Bone names, parent indices, rest matrices and the bones' basis (local) matrices (B, F, 4, 4) as
+    ``action`` keys them at ``frames`` (action frames); unkeyed channels keep the pose bone's value."""
     bones = list(armature.data.bones)
     names = [b.name for b in bones]
     index = {n: i for i, n in enumerate(names)}
@@ -109,7 +116,7 @@ def armature_pose(armature, action, frames):
             rotation = skeleton.euler_to_matrix(
                 _evaluate(channels, "rotation_euler", 3, pose_bone.rotation_euler, frames), mode)
         basis[i] = skeleton.compose(location, rotation, scale)
-    return names, parents, rest, skeleton.forward_kinematics(rest, parents, basis)
+    return names, parents, rest, basis
 
 
 def write_curve(bag, data_path, index, frames, values, group=None):

@@ -120,7 +120,8 @@ def setup_demo_character(context):
     for name, (times, frames, length) in made.items():
         kind, cost = DEMO_MOTIONS[name]
         action, first = _write_action(armature, f"{DEMO_ACTION_PREFIX}{name}", times, frames)
-        start = first + round(-times[0] * demo_rig.FPS) if kind in clips.CYCLIC_KINDS else first
+        join = {"walk": demo_rig.WALK_JOIN, "jog": demo_rig.JOG_JOIN}.get(name, 0.0)
+        start = first + round(join * demo_rig.FPS)  # where the clips meet in like poses
         item, _ = prepare_motion(context, action, kind, frame_start=start,
                                  frame_end=start + round(length * demo_rig.FPS), source_fps=demo_rig.FPS,
                                  root_bone="hips", name=name)

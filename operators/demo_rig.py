@@ -131,13 +131,14 @@ def make_pose(rest, hips_pos, yaw, lean, ankles, foot_pitch, arm_swing, elbow, s
     del spine, chest
     for side, sign in (("L", 1.0), ("R", -1.0)):
         shoulder = pose.m["chest"] @ np.linalg.inv(rest["chest"]) @ np.r_[rest[f"upper_arm.{side}"][:3, 3], 1.0]
-        down = torso @ np.array([0, 0, -1.0])
-        upper_dir = rot_axis(left, -arm_swing[side]) @ down  # positive swing: the hand goes forward
-        pose.place(f"upper_arm.{side}", shoulder[:3], frame_of(upper_dir, forward))
-        elbow_pos = shoulder[:3] + upper_dir * UPPER_ARM
-        lower_dir = rot_axis(left, -(arm_swing[side] + elbow)) @ down
-        pose.place(f"forearm.{side}", elbow_pos, frame_of(lower_dir, forward))
-        pose.place(f"hand.{side}", elbow_pos + lower_dir * FOREARM, frame_of(lower_dir, forward))
+        # The arm swings about the body's left axis: turning the torso-carried rest frame about it keeps
+        # the roll continuous wherever the arm points (a frame aimed at "forward" flips past horizontal).
+        upper = rot_axis(left, -arm_swing[side]) @ torso @ rest[f"upper_arm.{side}"][:3, :3]
+        pose.place(f"upper_arm.{side}", shoulder[:3], upper)  # positive swing: the hand goes forward
+        elbow_pos = shoulder[:3] + upper[:, 1] * UPPER_ARM
+        lower = rot_axis(left, -(arm_swing[side] + elbow)) @ torso @ rest[f"forearm.{side}"][:3, :3]
+        pose.place(f"forearm.{side}", elbow_pos, lower)
+        pose.place(f"hand.{side}", elbow_pos + lower[:, 1] * FOREARM, lower)
 
         hip = pose.m["hips"] @ np.linalg.inv(rest["hips"]) @ np.r_[rest[f"thigh.{side}"][:3, 3], 1.0]
         knee, ankle = two_bone_ik(hip[:3], np.asarray(ankles[side], float), forward)
@@ -217,6 +218,12 @@ def idle_clip(rest, duration=2.0):
     return times, frames
 
 
+# Where the clips join: the gaits' cycles start (and end) in the left foot's mid-stance, the pose of
+# a walk nearest to standing, so idle, walk, jog and jump all meet in like poses (frames at 30 fps).
+WALK_JOIN = 9 / FPS
+JOG_JOIN = 5 / FPS
+
+
 def walk_clip(rest, extra=0.5):
     period = 1.0
     times = np.arange(round(-extra * FPS), round((period + extra) * FPS) + 1) / FPS
@@ -234,34 +241,39 @@ def jog_clip(rest, extra=0.4):
 
 
 JUMP_SPEED = 3.0  # faster than the jog it starts from: a running jump accelerates into the take-off
-JUMP_TAKE_OFF, JUMP_LANDING, JUMP_END = 0.2, 0.95, 1.1
-JUMP_RISE = 0.75  # with a 0.75 s flight: about g
+JUMP_TAKE_OFF, JUMP_LANDING, JUMP_END = 0.08, 0.9, 1.2
+JUMP_RISE = 0.75
 TUCK = np.array([-0.05, 0.42])  # tucked ankles: this far behind and below the hips
 
 
+def _jog_foot(side, t):
+    """A jog foot at jog time JOG_JOIN + t, relative to where the jog's root is at JOG_JOIN."""
+    stride = JOG["speed"] * JOG["period"]
+    ankle, _, planted = gait_foot(side, JOG_JOIN + t, stride, JOG["period"], JOG["duty"], JOG["lift"])
+    return ankle - JOG["speed"] * JOG_JOIN * FORWARD, planted
+
+
 def jump_clip(rest):
-    """A running jump that starts and ends in the jog's own pose at the start of its cycle, so that
-    jog -> jump -> jog crossfades blend like poses: take off from the planted left foot, fly with both
-    legs tucked, land on the right foot under the hips and reach the left into the jog's next stride."""
-    speed, period, duty, lift = JUMP_SPEED, JOG["period"], JOG["duty"], JOG["lift"]
-    stride = JOG["speed"] * period
+    """A running jump that starts and ends in the jog's own pose where its cycle starts (left foot in
+    mid-stance), so that jog -> jump -> jog blend like poses: push off from the planted left foot, fly
+    with both legs tucked, land on the right foot, then the left, into the jog's stride."""
+    speed = JUMP_SPEED
     times = np.arange(0, round(JUMP_END * FPS) + 1) / FPS
     flight = JUMP_LANDING - JUMP_TAKE_OFF
     g = 8.0 * JUMP_RISE / flight ** 2
-    jog_start = gait(rest, times=[0.0], **JOG)[0]
+    jog_start = gait(rest, times=[JOG_JOIN], **JOG)[0]
     base_height = jog_start["hips"][2, 3]
-    take_off_l = gait_foot("L", 0.0, stride, period, duty, lift)[0]  # the jog's left stance spot
+    take_off_l = _jog_foot("L", 0.0)[0]
     end_root = speed * JUMP_END
-    # Where the jog has the feet at its cycle start, seen from the end of the jump.
-    end_l = gait_foot("L", 0.0, stride, period, duty, lift)[0] + end_root * FORWARD
-    end_r = gait_foot("R", 0.0, stride, period, duty, lift)[0] + end_root * FORWARD
+    end_l = _jog_foot("L", 0.0)[0] + end_root * FORWARD  # planted there from its touch-down on
+    end_r = _jog_foot("R", 0.0)[0] + end_root * FORWARD
     land_r = -HIP_WIDTH * LEFT + speed * JUMP_LANDING * FORWARD + ANKLE_HEIGHT * UP
-    r_lift_off = JUMP_END - 0.07
+    l_down, r_lift_off = JUMP_END - 0.12, JUMP_LANDING + 0.15
     frames = []
     for t in times:
         root_f = speed * t
         if t <= JUMP_TAKE_OFF:
-            hz = base_height - 0.08 * math.sin(math.pi * t / JUMP_TAKE_OFF)
+            hz = base_height - 0.05 * math.sin(math.pi * t / JUMP_TAKE_OFF)
         elif t < JUMP_LANDING:
             s = t - JUMP_TAKE_OFF
             hz = base_height + g * s * (flight - s) / 2.0
@@ -271,17 +283,16 @@ def jump_clip(rest):
         tucked = {side: sign * HIP_WIDTH * LEFT + (root_f + TUCK[0]) * FORWARD + (hz - TUCK[1]) * UP
                   for side, sign in (("L", 1.0), ("R", -1.0))}
         s = t - JUMP_TAKE_OFF
-        # left: planted until take-off, tucked in flight, reaching to its jog stance spot at the end
+        # left: planted until take-off, tucked in flight, down to its jog stance spot before the end
         if t <= JUMP_TAKE_OFF:
             left = take_off_l
         elif t < JUMP_LANDING:
-            left = take_off_l + (tucked["L"] - take_off_l) * _smooth(s / 0.06)
+            left = take_off_l + (tucked["L"] - take_off_l) * _smooth(s / 0.05)
         else:
-            u = (t - JUMP_LANDING) / (JUMP_END - JUMP_LANDING)
-            left = tucked["L"] + (end_l - tucked["L"]) * _smooth(u)
+            left = tucked["L"] + (end_l - tucked["L"]) * _smooth((t - JUMP_LANDING) / (l_down - JUMP_LANDING))
         # right: swinging on from the jog into the tuck, down under the hips to land, then the jog's swing
         if t <= JUMP_TAKE_OFF:
-            jog_r = gait_foot("R", t, stride, period, duty, lift)[0]
+            jog_r = _jog_foot("R", t)[0]
             right = jog_r + (tucked["R"] - jog_r) * _smooth(t / JUMP_TAKE_OFF)
         elif t < JUMP_LANDING:
             right = tucked["R"] + (land_r - tucked["R"]) * _smooth((s - (flight - 0.1)) / 0.1)
@@ -289,7 +300,7 @@ def jump_clip(rest):
             right = land_r
         else:
             right = land_r + (end_r - land_r) * _smooth((t - r_lift_off) / (JUMP_END - r_lift_off))
-        tuck = 0.0 if t <= JUMP_TAKE_OFF or t >= JUMP_LANDING else min(_smooth(s / 0.06), _smooth((flight - s) / 0.1))
+        tuck = 0.0 if t <= JUMP_TAKE_OFF or t >= JUMP_LANDING else min(_smooth(s / 0.08), _smooth((flight - s) / 0.1))
         arms = 60.0 * tuck
         frames.append(make_pose(rest, hips, 0.0, JOG["lean"], {"L": left, "R": right},
                                 {"L": 10.0 * tuck, "R": 10.0 * tuck}, {"L": arms, "R": arms},

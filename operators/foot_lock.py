@@ -1,20 +1,18 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Foot locking for the bake: where the playing clip has a foot planted, the baked foot stays put.
 
-Turning along an arc and crossfading between clips move planted feet; this pass measures the
-evaluated bake, and where a foot should be planted it moves the ankle to where the foot lifts off
-with analytic two-bone IK on the leg (thigh and shin), keeping the knee's bend plane and the foot's
-orientation. The corrected leg rotations go on their own NLA track above the bake.
+Turning along an arc and blending between clips move planted feet; where a foot should be planted
+this moves the ankle so the toe stays where it is mid-contact, at the height the clip has it, with
+analytic two-bone IK on the leg (thigh and shin), keeping the knee's bend plane and the foot's
+orientation. The leg is never pulled straight: the last part of its reach is approached softly.
 """
 
 import math
 
-import bpy
 import numpy as np
 
-from . import clip_data
-
-RAMP_FRAMES = 3  # frames of late swing over which a foot eases into where it will be held
+RAMP_FRAMES = 3  # frames before touch-down and after lift-off over which a foot eases in and out
+SOFT_REACH = 0.02  # the last 2% of a leg's length is approached softly (soft IK)
 
 
 def leg_chain(armature, toe):
@@ -47,14 +45,24 @@ def _rotate_onto(matrix, new_head, new_tail):
     return out
 
 
+def soft_reach(dist, length):
+    """How far the ankle goes for a target ``dist`` from the hip: the target itself up to 98% of the
+    leg's length, then ever slower towards the full length, which it never reaches."""
+    soft_start = length * (1.0 - SOFT_REACH)
+    if dist <= soft_start:
+        return dist
+    return soft_start + length * SOFT_REACH * (1.0 - math.exp(-(dist - soft_start) / (length * SOFT_REACH)))
+
+
 def solve_leg(thigh, shin, foot, ankle_target):
-    """New (thigh, shin, foot) armature-space matrices putting the ankle at ``ankle_target``."""
+    """New (thigh, shin, foot) armature-space matrices putting the ankle at ``ankle_target`` (or as near
+    as soft IK lets it), and whether the target lies beyond the leg's length."""
     hip, knee, ankle = thigh[:3, 3], shin[:3, 3], foot[:3, 3]
     upper, lower = np.linalg.norm(knee - hip), np.linalg.norm(ankle - knee)
     d = ankle_target - hip
-    dist = np.linalg.norm(d)
-    dist = min(max(dist, abs(upper - lower) + 1e-6), upper + lower - 1e-6)
-    along = d / max(np.linalg.norm(d), 1e-9)
+    target = np.linalg.norm(d)
+    dist = max(soft_reach(target, upper + lower), abs(upper - lower) + 1e-6)
+    along = d / max(target, 1e-9)
     line = (ankle - hip) / max(np.linalg.norm(ankle - hip), 1e-9)
     pole = (knee - hip) - np.dot(knee - hip, line) * line  # keep the way the knee points
     pole = pole - np.dot(pole, along) * along
@@ -68,86 +76,54 @@ def solve_leg(thigh, shin, foot, ankle_target):
     new_shin = _rotate_onto(shin, new_knee, new_ankle)
     new_foot = foot.copy()
     new_foot[:3, 3] = new_ankle
-    return new_thigh, new_shin, new_foot
+    return (new_thigh, new_shin, new_foot), target > upper + lower
 
 
-def lock_feet(context, armature, frames, planted, action_name, track_name):
-    """Add a track that keeps planted feet where they landed.
+def _runs(mask):
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
+    return list(zip(edges[0::2], edges[1::2]))
 
-    ``planted``: {toe bone: (F,) bool} for the baked ``frames``. Returns (action, corrected frame count)
-    or (None, 0) when the rig has no leg chains.
+
+def hold(world, toe, toe_clip, leg, mask):
+    """Hold the toe still through each run of ``mask`` (where it is mid-contact, at the clip's height).
+
+    world: (F, 4, 4) the object's matrices; toe, toe_clip: (F, 4, 4) the toe bone's armature-space
+    matrices as displayed and in the playing clip alone; leg: {'thigh', 'shin', 'foot': (F, 4, 4)}.
+    Returns (new leg matrices, frames locked, frames whose target is beyond the leg's length).
     """
-    scene = context.scene
-    chains = {toe: leg_chain(armature, toe) for toe in planted}
-    chains = {toe: chain for toe, chain in chains.items() if chain is not None}
-    if not chains:
-        return None, 0
-    bones = sorted({name for chain in chains.values() for name in chain[:3]} |
-                   {armature.data.bones[chain[0]].parent.name for chain in chains.values()
-                    if armature.data.bones[chain[0]].parent is not None})
-    pose = {name: np.empty((len(frames), 4, 4)) for name in bones + [c[3] for c in chains.values()]}
-    world = np.empty((len(frames), 4, 4))
-    current = scene.frame_current
-    try:
-        for k, frame in enumerate(frames):
-            scene.frame_set(int(frame))
-            world[k] = np.array(armature.matrix_world)
-            for name in pose:
-                pose[name][k] = np.array(armature.pose.bones[name].matrix)
-    finally:
-        scene.frame_set(current)
+    count = len(mask)
+    ones = np.ones((count, 1))
+    shown = np.einsum("fij,fj->fi", world, np.c_[toe[:, :3, 3], ones])[:, :3]
+    clip = np.einsum("fij,fj->fi", world, np.c_[toe_clip[:, :3, 3], ones])[:, :3]
+    delta = np.zeros((count, 3))
+    for start, end in _runs(mask):
+        # held where the foot is mid-contact, under the body: at lift-off a leg may already be at full stretch
+        delta[start:end, :2] = shown[(start + end - 1) // 2, :2] - shown[start:end, :2]
+        delta[start:end, 2] = clip[start:end, 2] - shown[start:end, 2]
+        for r in range(1, RAMP_FRAMES + 1):
+            ease = 1.0 - r / (RAMP_FRAMES + 1)
+            if start - r >= 0 and not mask[start - r]:
+                delta[start - r] += delta[start] * ease
+            if end - 1 + r < count and not mask[end - 1 + r]:
+                delta[end - 1 + r] += delta[end - 1] * ease
+    new = {name: matrices.copy() for name, matrices in leg.items()}
+    beyond = np.zeros(count, bool)
+    for f in np.nonzero(np.abs(delta).sum(axis=1) > 1e-7)[0]:
+        hip, knee, ankle = leg["thigh"][f][:3, 3], leg["shin"][f][:3, 3], leg["foot"][f][:3, 3]
+        length = np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee)
+        move = np.linalg.inv(world[f])[:3, :3] @ delta[f]
+        # where the clip's own leg is nearly straight the lock gives way rather than pull it straighter
+        reach = max(np.linalg.norm(ankle - hip), length * (1.0 - SOFT_REACH))
+        move *= _within(ankle - hip, move, reach)
+        (new["thigh"][f], new["shin"][f], new["foot"][f]), beyond[f] = solve_leg(
+            leg["thigh"][f], leg["shin"][f], leg["foot"][f], ankle + move)
+    return new, mask.copy(), beyond
 
-    new_pose = {name: pose[name].copy() for name in bones}
-    corrected = 0
-    for toe, (thigh, shin, foot, _) in chains.items():
-        toe_world = np.einsum("fij,fj->fi", world, np.c_[pose[toe][:, :3, 3], np.ones(len(frames))])[:, :3]
-        offset = np.zeros((len(frames), 3))
-        mask = planted[toe]
-        k = 0
-        while k < len(frames):
-            if not mask[k]:
-                k += 1
-                continue
-            start = k
-            while k < len(frames) and mask[k]:
-                k += 1
-            # Hold the foot where the clip lifts it off: the next swing then starts where the animation
-            # has it, and the late swing before landing eases into the spot instead.
-            anchor = toe_world[k - 1, :2]
-            offset[start:k, :2] = anchor - toe_world[start:k, :2]
-            for r in range(1, RAMP_FRAMES + 1):
-                if start - r >= 0 and not mask[start - r]:
-                    offset[start - r, :2] = offset[start, :2] * (1 - r / (RAMP_FRAMES + 1))
-        for f in np.nonzero(np.abs(offset).sum(axis=1) > 1e-6)[0]:
-            to_armature = np.linalg.inv(world[f])[:3, :3]
-            target = pose[foot][f][:3, 3] + to_armature @ offset[f]
-            t, s, ft = solve_leg(pose[thigh][f], pose[shin][f], pose[foot][f], target)
-            new_pose[thigh][f], new_pose[shin][f], new_pose[foot][f] = t, s, ft
-            corrected += 1
 
-    action = bpy.data.actions.new(action_name)
-    slot = action.slots.new('OBJECT', armature.name)
-    bag = clip_data.ensure_channelbag(action, slot)
-    for name in (n for n in bones if any(n in chain[:3] for chain in chains.values())):
-        bone = armature.data.bones[name]
-        rest = np.array(bone.matrix_local)
-        if bone.parent is None:
-            carried = np.repeat(rest[None], len(frames), axis=0)
-        else:
-            parent = bone.parent.name
-            parent_pose = new_pose[parent] if parent in new_pose else pose[parent]
-            carried = parent_pose @ (np.linalg.inv(np.array(bone.parent.matrix_local)) @ rest)
-        bases = np.linalg.inv(carried) @ new_pose[name]
-        clip_data.write_bone_keys(bag, armature.pose.bones[name], frames, bases, location=not bone.use_connect)
-
-    track = armature.animation_data.nla_tracks.new()
-    track.name = track_name
-    strip = track.strips.new(action_name, int(frames[0]), action)
-    if hasattr(strip, "action_slot"):
-        strip.action_slot = slot
-    strip.blend_type = 'REPLACE'
-    strip.use_auto_blend = False
-    strip.extrapolation = 'NOTHING'
-    strip.action_frame_start, strip.action_frame_end = frames[0], frames[-1]
-    strip.frame_start_ui = frames[0]
-    return action, corrected
+def _within(start, move, reach):
+    """The largest share (0-1) of ``move`` that keeps ``start + share * move`` within ``reach`` of the origin
+    (``start`` itself is within it)."""
+    if np.linalg.norm(start + move) <= reach:
+        return 1.0
+    a, b, c = np.dot(move, move), 2.0 * np.dot(start, move), np.dot(start, start) - reach ** 2
+    return float(np.clip((-b + math.sqrt(max(b * b - 4 * a * c, 0.0))) / (2 * a), 0.0, 1.0))

@@ -206,6 +206,31 @@ class MOTION_PLANNER_PT_status(_MotionPlannerPanel, bpy.types.Panel):
             clearance = report.get("min_clearance_m")
             box.label(text="Clearance " + (f"{clearance:.3f} m" if clearance is not None else "(no obstacles)"))
             box.label(text=f"Foot skate {report['foot_skate_ratio']:.3f} (clips alone {report['clip_skate_ratio']:.3f})")
+            for line in report_worst(report):
+                box.label(text=line)
+
+
+REPORT_LINES = (  # figure, how to show it, whether it is bad at all
+    ("pose_pop_ratio", "Pose pop {:.2f}x the clips' own", lambda v: v > 1.2),
+    ("rotation_flips", "Rotation flips {:d}", lambda v: v > 0),
+    ("foot_float_max_m", "Foot float {:.3f} m", lambda v: v > 0.02),
+    ("leg_overstretch_frames", "Overstretched legs {:d} frames", lambda v: v > 0),
+)
+
+
+def report_worst(report):
+    """Lines for the transition figures of a bake report, each with the strip where it is worst."""
+    lines = []
+    strips = report.get("per_strip", [])
+    for key, text, bad in REPORT_LINES:
+        if key not in report:
+            continue  # a report from before these figures
+        line = text.format(report[key])
+        worst = max(range(len(strips)), key=lambda i: strips[i].get(key, 0), default=None)
+        if worst is not None and strips[worst].get(key, 0) > 0:
+            line += f", worst in strip {worst} ({strips[worst]['motion']})"
+        lines.append(("! " if bad(report[key]) else "") + line)
+    return lines
 
 
 def _wrap(text, width):
