@@ -84,6 +84,9 @@ class MotionPlannerMotion(bpy.types.PropertyGroup):
                                 description="Clip time (s) when the second foot leaves the ground")
     flight_end: FloatProperty(name="Touch-down", default=0.0, min=0.0, unit='TIME_ABSOLUTE',
                               description="Clip time (s) when the first foot lands again")
+    body_radius: FloatProperty(name="Body Radius", default=0.0, min=0.0,
+                               description="90th percentile of the joints' horizontal distance from the root over "
+                                           "the motion (m): what the automatic collision radius is made of")
     root_json: StringProperty(name="Root Samples", default="",
                               description="The root trajectory (times, forward, left, turn) as JSON")
     contacts_json: StringProperty(name="Foot Contacts", default="",
@@ -104,7 +107,7 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     forward_axis: EnumProperty(name="Forward Axis", items=FORWARD_AXES, default='-Y',
                                description="Local axis of the character object that faces forward")
     character_radius: FloatProperty(name="Radius", default=0.0, min=0.0, unit='LENGTH',
-                                    description="Collision disk radius (0: from the armature's width)")
+                                    description="Collision disk radius (0: from the motions' posed bodies)")
     start_motion: StringProperty(name="Start Motion", default="",
                                  description="Motion the character is in at the start (empty: any)")
 

@@ -118,6 +118,34 @@ def _write_root_channels(action, armature, bone_name, frames, root_space):
     clip_data.write_bone_keys(bag, armature.pose.bones[bone_name], frames, to_basis[None] @ root_space, scale=True)
 
 
+SPEED_RANGE = (0.05, 15.0)  # m/s of root travel a human take can have
+SCALE_HINT = ("was it imported at the wrong scale? Import it again with the BVH importer's Scale option set so "
+              "that 1 unit is 1 m (CMU takes: 0.056444; centimetre takes: 0.01), or scale the armature")
+
+
+def _check_scale(samples, root, first, last, name, kind, low=0.0):
+    """Refuse takes whose body size or root speed (from ``low`` m/s) no human has: a wrong import scale,
+    most often."""
+    span = np.ptp(samples.joints[first], axis=0)[2]
+    if not 0.3 <= span <= 5.0:
+        raise clips.ClipError(f"\"{name}\" is {span:.2f} m tall; {SCALE_HINT}")
+    step = max(1, min(int(round(0.25 * samples.fps)), (last - first) // 4))  # quarter seconds: no hip sway
+    path = root[first:last + 1:step, :2]
+    seconds = (len(path) - 1) * step / samples.fps
+    if seconds <= 0:
+        return
+    speed = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)) / seconds)
+    if not low <= speed <= SPEED_RANGE[1]:
+        raise clips.ClipError(f"\"{name}\" moves its root at {speed:.3g} m/s, outside the {SPEED_RANGE[0]:g}-"
+                              f"{SPEED_RANGE[1]:g} m/s a {kind.lower()} can have (is Source FPS right?); {SCALE_HINT}")
+
+
+def body_radius(joints, root):
+    """90th percentile over the frames of the joints' horizontal distance from the root (m): the body's
+    reach as it moves, not as the rest pose lies (a rest pose along X would give a radius twice too big)."""
+    return float(np.percentile(np.hypot(joints[..., 0] - root[:, None, 0], joints[..., 1] - root[:, None, 1]), 90))
+
+
 def _unique_name(existing, base):
     name, n = base, 1
     while name in existing:
@@ -175,7 +203,12 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     if frame_start or frame_end:
         start = int(np.argmin(np.abs(frames - frame_start)))
         end = int(np.argmin(np.abs(frames - frame_end)))
+    root_path = world[root_index][:, :3, 3]
+    _check_scale(samples, root_path, 0 if start is None else start, len(frames) - 1 if end is None else end,
+                 action.name, kind)  # before the analysis, whose thresholds are in metres
     clip = clips.prepare(samples, kind, start, end)
+    if kind in ('WALK', 'JOG', 'RUN', 'JUMP'):
+        _check_scale(samples, root_path, clip.start, clip.end, action.name, kind, SPEED_RANGE[0])
 
     # All checks passed: from here on the scene is changed.
     inplace = action.copy()
@@ -199,6 +232,7 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     item.root_bone = root_bone
     item.duration = (clip.end - clip.start) / fps
     item.height_slope = clip.height_slope
+    item.body_radius = body_radius(joints[clip.start:clip.end + 1], world[root_index][clip.start:clip.end + 1, :3, 3])
     root = clip.root_samples(fps)
     root["start_position"] = [float(clip.x[clip.start]), float(clip.y[clip.start])]
     root["start_heading"] = float(clip.heading[clip.start])
@@ -234,7 +268,7 @@ class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
     frame_start: FloatProperty(name="Start Frame", default=0.0, description="0 and 0: find it automatically")
     frame_end: FloatProperty(name="End Frame", default=0.0)
     source_fps: FloatProperty(name="Source FPS", default=0.0, min=0.0,
-                              description="Frame rate the action's keys are at (0: the scene's)")
+                              description="Frame rate the action's keys are at (0: the scene's, with a warning)")
     root_bone: StringProperty(name="Root Bone", default="", description="Empty: find the hips automatically")
     name: StringProperty(name="Name", default="", description="Motion name (empty: from the kind)")
 
@@ -262,6 +296,10 @@ class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
             return {'CANCELLED'}
         for note in notes:
             self.report({'INFO'}, note)
+        if self.source_fps <= 0:
+            self.report({'WARNING'}, f"Read \"{item.name}\" at the scene's {item.source_fps:g} fps: Blender keeps no "
+                        "frame rate with an action, so if the take was recorded at another rate set Source FPS "
+                        "(or import BVH files with Update Scene FPS, which sets the scene's to the file's)")
         self.report({'INFO'}, f"Added motion \"{item.name}\" ({item.kind.lower()}, {item.duration:.2f} s)")
         return {'FINISHED'}
 

@@ -9,7 +9,7 @@ import numpy as np
 from bpy.props import StringProperty
 
 from ..motion_planner import Planner, ProblemError, parse_problem, trajectory
-from .scene_problem import SceneError, build_problem, unit_scale
+from .scene_problem import SceneError, build_problem, reachable_motions, unit_scale
 
 PREVIEW_COLLECTION = "Motion Planner Preview"
 PREVIEW_PREFIX = "MP Preview"
@@ -166,7 +166,11 @@ class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
         if plan["status"] == "found":
             self.report({'INFO'}, summary(plan))
             return {'FINISHED'}
-        self.report({'ERROR'}, summary(plan))
+        settings = context.scene.motion_planner
+        unreached = sorted({m.name for m in settings.motions} - reachable_motions(settings))
+        note = (f" (the behaviour graph is disconnected: it never reaches {', '.join(unreached)} from the start "
+                f"motion \"{settings.start_motion}\")" if unreached else "")
+        self.report({'ERROR'}, summary(plan) + note)
         return {'CANCELLED'}
 
     def execute(self, context):

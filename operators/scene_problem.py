@@ -27,10 +27,14 @@ def heading_of(matrix, axis):
     return math.degrees(math.atan2(direction.y, direction.x))
 
 
-def character_radius(settings):
-    """The collision disk in scene units: the setting, or the armature's horizontal reach at rest."""
+def character_radius(settings, unit=1.0):
+    """The collision disk in scene units: the setting, or the widest of the motions' posed bodies (their
+    ``body_radius``, metres; ``unit``: metres per scene unit), or the armature's reach at rest without them."""
     if settings.character_radius > 0:
         return settings.character_radius
+    posed = [m.body_radius for m in settings.motions if m.body_radius > 0]
+    if posed:
+        return max(0.1, max(posed)) / unit
     armature = settings.character
     scale = max(abs(v) for v in armature.matrix_world.to_scale()[:2])
     reach = max(math.hypot(p.x, p.y) for b in armature.data.bones for p in (b.head_local, b.tail_local))
@@ -251,6 +255,9 @@ def build_problem(context):
         transitions.append({"from": edge.source, "to": edge.target, "cost": edge.cost})
     if settings.start_motion and settings.start_motion not in names:
         raise SceneError(f"the start motion \"{settings.start_motion}\" is not in the motion library")
+    graph = graph_problem(settings)
+    if graph:
+        raise SceneError(graph)
     goal = settings.goal.matrix_world
     goal_entry = {"position": [goal.translation.x * scale, goal.translation.y * scale],
                   "radius": settings.goal_radius * scale, "heading": None,
@@ -267,7 +274,7 @@ def build_problem(context):
     problem = {
         "format": PROBLEM_FORMAT,
         "character": {"position": [matrix.translation.x * scale, matrix.translation.y * scale], "heading": heading,
-                      "radius": character_radius(settings) * scale,
+                      "radius": character_radius(settings, scale) * scale,
                       "motion": settings.start_motion or None},
         "goal": goal_entry,
         "motions": motions,
@@ -281,3 +288,35 @@ def build_problem(context):
         problem["bounds"] = [min(c.x for c in corners) * scale, min(c.y for c in corners) * scale,
                              max(c.x for c in corners) * scale, max(c.y for c in corners) * scale]
     return problem
+
+
+def reachable_motions(settings):
+    """Motions the behaviour graph reaches from the start motion (from every motion when it is "any")."""
+    edges = {}
+    for edge in settings.transitions:
+        edges.setdefault(edge.source, set()).add(edge.target)
+    seen = {settings.start_motion} if settings.start_motion else {m.name for m in settings.motions}
+    todo = list(seen)
+    while todo:
+        for target in edges.get(todo.pop(), ()):
+            if target not in seen:
+                seen.add(target)
+                todo.append(target)
+    return seen
+
+
+def graph_problem(settings):
+    """Why the behaviour graph cannot take the character anywhere, or "" when it can."""
+    if not len(settings.transitions):
+        return ("the behaviour graph is empty: no motion may follow another; press Default Graph or add "
+                "transitions")
+    start = settings.start_motion
+    if start and not any(edge.source == start for edge in settings.transitions):
+        return (f"the behaviour graph is disconnected: no transition leads out of the start motion \"{start}\"; "
+                "add one or change the start motion")
+    kinds = {m.name: m.kind for m in settings.motions}
+    if start and all(kinds.get(name) in ('IDLE', 'TURN') for name in reachable_motions(settings)):
+        return (f"the behaviour graph is disconnected: from the start motion \"{start}\" it reaches only "
+                f"{', '.join(sorted(reachable_motions(settings)))}, none of which travels; add transitions to "
+                "a walk or run")
+    return ""

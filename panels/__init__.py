@@ -5,6 +5,8 @@ import json
 
 import bpy
 
+from ..operators.scene_problem import character_radius, unit_scale
+
 PANEL_CATEGORY = "Motion Planner"
 
 
@@ -64,6 +66,10 @@ class MOTION_PLANNER_PT_character(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "character")
         layout.prop(settings, "forward_axis")
         layout.prop(settings, "character_radius")
+        if settings.character_radius <= 0 and settings.character is not None:
+            unit = unit_scale(context.scene)
+            layout.label(text=f"Automatic radius: {character_radius(settings, unit) * unit:.2f} m "
+                              f"({'posed motions' if any(m.body_radius > 0 for m in settings.motions) else 'rest pose'})")
         layout.prop_search(settings, "start_motion", settings, "motions")
 
 
@@ -144,6 +150,7 @@ class MOTION_PLANNER_PT_motions(_MotionPlannerPanel, bpy.types.Panel):
         info.label(text=f"Frames {item.frame_start:g}-{item.frame_end:g} at {item.source_fps:g} fps, "
                         f"{item.duration:.2f} s")
         info.label(text=f"Root bone: {item.root_bone or '-'}")
+        info.label(text=f"Body radius: {item.body_radius:.2f} m")
 
 
 class MOTION_PLANNER_PT_graph(_MotionPlannerPanel, bpy.types.Panel):

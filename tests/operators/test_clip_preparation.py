@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from mocap import bone_heads, import_bvh
+from mocap import bone_heads, import_bvh, play
 
 pytestmark = pytest.mark.blender
 
@@ -155,3 +155,52 @@ def test_empty_action_and_other_skeleton_are_refused(blender, character):
     with pytest.raises(RuntimeError, match="another skeleton"):
         bpy.ops.motion_planner.add_motion(action=daz_action.name, kind='JUMP')
     assert len(bpy.context.scene.motion_planner.motions) == 0
+
+
+def test_takes_at_the_wrong_scale_are_refused_naming_the_importers_scale(blender):
+    bpy = blender
+    armature, action = import_bvh(bpy, "cmu_07_06_walk.bvh", scale=1.0)  # CMU units read as metres
+    bpy.context.scene.motion_planner.character = armature
+    actions = set(bpy.data.actions)
+    with pytest.raises(RuntimeError, match="23.* m tall.*BVH importer's Scale option"):
+        bpy.ops.motion_planner.add_motion(action=action.name, kind='WALK', source_fps=FPS)
+    assert len(bpy.context.scene.motion_planner.motions) == 0 and set(bpy.data.actions) == actions
+
+
+def test_root_speeds_no_human_has_are_refused(blender, character):
+    bpy = blender
+    _, action = character("cmu_07_06_walk.bvh")
+    with pytest.raises(RuntimeError, match=r"moves its root at 2[01]\.\d m/s, outside the 0.05-15 m/s.*Scale option"):
+        bpy.ops.motion_planner.add_motion(action=action.name, kind='WALK', source_fps=2000.0)
+    assert len(bpy.context.scene.motion_planner.motions) == 0
+
+
+def test_source_fps_left_at_zero_reads_the_scene_rate_with_a_warning(blender, character, capfd):
+    bpy = blender
+    _, action = character("cmu_07_06_walk.bvh")
+    assert bpy.ops.motion_planner.add_motion(action=action.name, kind='WALK') == {'FINISHED'}
+    assert bpy.context.scene.motion_planner.motions[-1].source_fps == 24.0
+    assert "scene's 24 fps" in capfd.readouterr().out
+
+
+def test_automatic_radius_comes_from_the_posed_body_not_the_rest_pose(blender, character, tmp_path):
+    """The CMU rest pose is a T-pose, arms out along X: 0.8 m from the root, where the walking body
+    reaches some 0.3 m."""
+    bpy = blender
+    armature, action = character("cmu_07_06_walk.bvh")
+    item = add(bpy, action, 'WALK')
+    rest_reach = max(math.hypot(p.x, p.y) for b in armature.data.bones for p in (b.head_local, b.tail_local))
+    play(armature, action)
+    heads = bone_heads(bpy, armature, np.arange(item.frame_start, item.frame_end + 1, 4))
+    hips = heads[:, list(armature.pose.bones.keys()).index(item.root_bone)]
+    measured = np.percentile(np.hypot(*(heads[..., :2] - hips[:, None, :2]).transpose(2, 0, 1)), 90)
+    assert rest_reach > 0.7
+    assert item.body_radius == pytest.approx(measured, abs=0.01) and 0.15 < item.body_radius < 0.45
+    scene = bpy.context.scene
+    scene.motion_planner.character_radius = 0.0
+    assert bpy.ops.motion_planner.default_graph() == {'FINISHED'}
+    scene.cursor.location = (0.0, -5.0, 0.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    path = tmp_path / "problem.json"
+    assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
+    assert json.loads(path.read_text())["character"]["radius"] == pytest.approx(item.body_radius, abs=1e-6)

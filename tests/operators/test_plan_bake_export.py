@@ -180,6 +180,10 @@ def test_export_and_reimport_keep_the_root_path(demo_scene, tmp_path, fmt, exten
 
 
 @pytest.mark.parametrize("breakage, message", [
+    ("empty graph", "behaviour graph is empty"),
+    ("dead end", "disconnected: no transition leads out of the start motion \"idle\""),
+    ("idle only", "disconnected: from the start motion \"idle\" it reaches only idle"),
+    ("unreached", "disconnected: it never reaches jog, jump from the start motion \"idle\""),
     ("no character", "(?i)set the character"),
     ("no goal", "(?i)set the goal"),
     ("motion without action", "has no action"),
@@ -189,6 +193,17 @@ def test_export_and_reimport_keep_the_root_path(demo_scene, tmp_path, fmt, exten
 def test_error_paths_report_and_change_nothing(demo_scene, breakage, message):
     bpy = demo_scene
     settings = bpy.context.scene.motion_planner
+    graph = {(t.source, t.target) for t in settings.transitions}
+    keep = {"empty graph": set(), "dead end": graph - {e for e in graph if e[0] == "idle"},
+            "idle only": {("idle", "idle")}, "unreached": {("idle", "idle"), ("idle", "walk"), ("walk", "walk")}}
+    if breakage in keep:
+        for i in reversed(range(len(settings.transitions))):
+            if (settings.transitions[i].source, settings.transitions[i].target) not in keep[breakage]:
+                settings.transitions.remove(i)
+        if breakage == "unreached":  # walls round the goal that only a jump from a jog could clear
+            settings.time_limit = 1.0
+            for x, y, sx, sy in ((9, 4.2, 2.6, 0.2), (9, 1.8, 2.6, 0.2), (7.8, 3, 0.2, 2.6), (10.2, 3, 0.2, 2.6)):
+                box(bpy, x, y, sx, sy, height=0.3)
     if breakage == "no character":
         settings.character = None
     elif breakage == "no goal":

@@ -1,5 +1,6 @@
 """Every panel draws for empty and fully set-up scenes, and every button that cannot run says why."""
 
+import json
 import types
 
 import pytest
@@ -97,6 +98,17 @@ def test_panels_draw_for_a_set_up_scene(blender):
     assert ("operator", "motion_planner.make_pingpong") in record
     labels = [r[1] for r in record if r[0] == "label"]
     assert "Found" in labels and any(label.startswith("Baked") for label in labels)
+    report = json.loads(bpy.context.scene.motion_planner.last_report)
+    assert f"Pose pop {report['pose_pop_ratio']:.2f}x the clips' own" in " ".join(labels)
+    for start in ("Pose pop", "Rotation flips 0", "Foot float", "Overstretched legs 0 frames"):
+        assert any(label.startswith(start) for label in labels), start
+    worst = max(range(report["strips"]), key=lambda i: report["per_strip"][i]["pose_pop_ratio"])
+    assert any(f"worst in strip {worst} " in label for label in labels if label.startswith("Pose pop"))
+    settings = bpy.context.scene.motion_planner
+    settings.character_radius = 0.0
+    radius = max(m.body_radius for m in settings.motions)
+    labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
+    assert f"Automatic radius: {radius:.2f} m (posed motions)" in labels
 
 
 @pytest.mark.parametrize("operator, message", [
