@@ -10,7 +10,7 @@ import numpy as np
 
 from ..motion_planner import trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
-from . import clip_data, pose_bake
+from . import clip_data, foot_lock, pose_bake
 from .motions import scene_fps
 from .planning import prepare
 from .scene_problem import SceneError, unit_scale
@@ -21,6 +21,7 @@ ROOT_TRACK = f"{BAKE_PREFIX} Root"
 POSE_TRACK = f"{BAKE_PREFIX} Pose"
 SKATE_SPEED = 0.3  # m/s: a planted foot moving faster than this skates
 FLIP_DEGREES = 90.0  # a bone turning further than this from one frame to the next flips
+STRAIGHT = 0.999  # a leg whose hip and ankle are this share of its length apart is straight
 
 
 def root_action_name(armature):
@@ -211,13 +212,15 @@ def playing_segments(segments, t):
     return np.clip(index, 0, len(segments) - 1)
 
 
+def contact_inside(mask):
+    """(F,) frames of the runs of ``mask`` without each run's first and last frame (the touch-down and the
+    lift-off, where a foot legitimately moves)."""
+    return mask & np.r_[False, mask[:-1]] & np.r_[mask[1:], False]
+
+
 def contact_interior(mask):
-    """Pairs (k, k + 1) that lie inside a run of ``mask`` without its first and last frame (the touch-down
-    and the lift-off, where a foot legitimately moves): (F - 1,) bool."""
-    inner = mask.copy()
-    starts = mask & ~np.r_[False, mask[:-1]]
-    ends = mask & ~np.r_[mask[1:], False]
-    inner[starts | ends] = False
+    """(F - 1,) pairs (k, k + 1) of frames that both lie inside a contact (see :func:`contact_inside`)."""
+    inner = contact_inside(mask)
     return inner[:-1] & inner[1:]
 
 
@@ -235,6 +238,21 @@ def _turn_degrees(rotations):
 
 def _unit_rotations(matrices):
     return matrices[..., :3, :3] / np.linalg.norm(matrices[..., :3, :3], axis=-2)[..., None, :]
+
+
+def _overstretched(shown, clip, names, clip_names, chain):
+    """(F,) frames in which the bake pulls a leg straight (hip to ankle at 99.9% of its length or more)
+    where its clip has it bent: what IK reaching for a foot out of reach does; shown, clip: (B, F, 4, 4)
+    armature-space matrices."""
+    thigh, shin, foot = chain[:3]
+
+    def reach(matrices, order):
+        hip, knee, ankle = (matrices[order.index(name)][:, :3, 3] for name in (thigh, shin, foot))
+        return np.linalg.norm(ankle - hip, axis=-1), np.linalg.norm(knee - hip, axis=-1) + np.linalg.norm(
+            ankle - knee, axis=-1)
+    baked, length = reach(shown, names)
+    own, _ = reach(clip, clip_names)
+    return (baked >= STRAIGHT * length) & (own < STRAIGHT * length)
 
 
 def _clip_alone(armature, s, fps, scale):
@@ -308,15 +326,20 @@ def quality_report(context, problem, segments, planned, pose):
              & ~(_turn_degrees(_unit_rotations(pose.raw[raw_order])) > FLIP_DEGREES)).sum(axis=0)
     clip_raw_z = {foot: np.einsum("fij,fj->fi", world, np.c_[pose.raw[pose.names.index(foot)][:, :3, 3],
                                                             np.ones(len(frames))])[:, 2] * scale for foot in feet}
-    floats = np.zeros(len(frames))
-    for foot, locked in pose.locked.items():
-        height = heads_world[names.index(foot)][:, 2] - clip_raw_z[foot]
-        floats = np.maximum(floats, np.where(locked, height, 0.0))
     playing = pose.playing_masks(feet)
+    floats = np.zeros(len(frames))
+    for foot in feet:
+        height = heads_world[names.index(foot)][:, 2] - clip_raw_z[foot]
+        floats = np.maximum(floats, np.where(contact_inside(playing[foot]), height, 0.0))
     skate_pairs = {foot: contact_interior(mask) for foot, mask in playing.items()}
     skating_pairs = {foot: skate_pairs[foot] & (np.hypot(*np.diff(heads_world[names.index(foot)][:, :2],
                                                                   axis=0).T) * fps > SKATE_SPEED)
                      for foot in feet}
+    overstretched = np.zeros(len(frames), bool)
+    for foot in feet:
+        chain = foot_lock.leg_chain(armature, foot)
+        if chain is not None:
+            overstretched |= _overstretched(shown, pose.raw, names, pose.names, chain)
     clips = [_clip_alone(armature, s, fps, scale) for s in segments]
     largest_clip_step = max(c[0] for c in clips)
 
@@ -334,7 +357,7 @@ def quality_report(context, problem, segments, planned, pose):
             "pose_pop_ratio": float(steps[pairs].max() / reference) if len(pairs) and reference > 0 else 0.0,
             "rotation_flips": int(flips[pairs].sum()) if len(pairs) else 0,
             "foot_float_max_m": float(floats[rows].max()) if len(rows) else 0.0,
-            "leg_overstretch_frames": int(pose.overstretch[rows].sum()),
+            "leg_overstretch_frames": int(overstretched[rows].sum()),
         })
     total_planted = sum(int(p.sum()) for p in skate_pairs.values())
     total_skating = sum(int(p.sum()) for p in skating_pairs.values())
@@ -349,7 +372,7 @@ def quality_report(context, problem, segments, planned, pose):
         "pose_pop_ratio": float(steps.max() / largest_clip_step) if len(steps) and largest_clip_step > 0 else 0.0,
         "rotation_flips": int(flips.sum()),
         "foot_float_max_m": float(floats.max()),
-        "leg_overstretch_frames": int(pose.overstretch.sum()),
+        "leg_overstretch_frames": int(overstretched.sum()),
         "per_strip": per_strip,
     }
 

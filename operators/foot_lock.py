@@ -56,12 +56,12 @@ def soft_reach(dist, length):
 
 def solve_leg(thigh, shin, foot, ankle_target):
     """New (thigh, shin, foot) armature-space matrices putting the ankle at ``ankle_target`` (or as near
-    as soft IK lets it), and whether the target lies beyond the leg's length."""
+    as soft IK lets it)."""
     hip, knee, ankle = thigh[:3, 3], shin[:3, 3], foot[:3, 3]
     upper, lower = np.linalg.norm(knee - hip), np.linalg.norm(ankle - knee)
     d = ankle_target - hip
     target = np.linalg.norm(d)
-    dist = max(soft_reach(target, upper + lower), abs(upper - lower) + 1e-6)
+    dist = max(soft_reach(target, upper + lower), abs(upper - lower) + 1e-6)  # never straight
     along = d / max(target, 1e-9)
     line = (ankle - hip) / max(np.linalg.norm(ankle - hip), 1e-9)
     pole = (knee - hip) - np.dot(knee - hip, line) * line  # keep the way the knee points
@@ -76,7 +76,7 @@ def solve_leg(thigh, shin, foot, ankle_target):
     new_shin = _rotate_onto(shin, new_knee, new_ankle)
     new_foot = foot.copy()
     new_foot[:3, 3] = new_ankle
-    return (new_thigh, new_shin, new_foot), target > upper + lower
+    return new_thigh, new_shin, new_foot
 
 
 def _runs(mask):
@@ -84,12 +84,13 @@ def _runs(mask):
     return list(zip(edges[0::2], edges[1::2]))
 
 
-def hold(world, toe, toe_clip, leg, mask):
-    """Hold the toe still through each run of ``mask`` (where it is mid-contact, at the clip's height).
+def hold(world, toe, toe_clip, leg, mask, grounded):
+    """Hold the toe still through each run of ``mask`` (where it is mid-contact, at the clip's height),
+    and keep it at the clip's height wherever the clip has it planted (``grounded``) but it is not held.
 
     world: (F, 4, 4) the object's matrices; toe, toe_clip: (F, 4, 4) the toe bone's armature-space
     matrices as displayed and in the playing clip alone; leg: {'thigh', 'shin', 'foot': (F, 4, 4)}.
-    Returns (new leg matrices, frames locked, frames whose target is beyond the leg's length).
+    Returns the new leg matrices.
     """
     count = len(mask)
     ones = np.ones((count, 1))
@@ -106,8 +107,9 @@ def hold(world, toe, toe_clip, leg, mask):
                 delta[start - r] += delta[start] * ease
             if end - 1 + r < count and not mask[end - 1 + r]:
                 delta[end - 1 + r] += delta[end - 1] * ease
+    # on the clip's ground wherever it has the foot planted, also while it must move across a transition
+    delta[grounded, 2] = clip[grounded, 2] - shown[grounded, 2]
     new = {name: matrices.copy() for name, matrices in leg.items()}
-    beyond = np.zeros(count, bool)
     for f in np.nonzero(np.abs(delta).sum(axis=1) > 1e-7)[0]:
         hip, knee, ankle = leg["thigh"][f][:3, 3], leg["shin"][f][:3, 3], leg["foot"][f][:3, 3]
         length = np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee)
@@ -115,9 +117,9 @@ def hold(world, toe, toe_clip, leg, mask):
         # where the clip's own leg is nearly straight the lock gives way rather than pull it straighter
         reach = max(np.linalg.norm(ankle - hip), length * (1.0 - SOFT_REACH))
         move *= _within(ankle - hip, move, reach)
-        (new["thigh"][f], new["shin"][f], new["foot"][f]), beyond[f] = solve_leg(
-            leg["thigh"][f], leg["shin"][f], leg["foot"][f], ankle + move)
-    return new, mask.copy(), beyond
+        new["thigh"][f], new["shin"][f], new["foot"][f] = solve_leg(leg["thigh"][f], leg["shin"][f],
+                                                                      leg["foot"][f], ankle + move)
+    return new
 
 
 def _within(start, move, reach):

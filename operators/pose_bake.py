@@ -139,8 +139,6 @@ class BakedPose:
         self.basis, self.raw_basis = basis, raw
         self.pose = skeleton.forward_kinematics(rest, parents, basis)
         self.raw = skeleton.forward_kinematics(rest, parents, raw)
-        self.locked = {}
-        self.overstretch = np.zeros(count, bool)
 
     def action_frames(self, n, t):
         """Action frames segment ``n`` poses the character with at times ``t``."""
@@ -193,7 +191,7 @@ class BakedPose:
     def lock_feet(self, world, feet):
         """Hold planted feet (two-bone IK on the legs), changing the displayed pose and basis."""
         index = {name: i for i, name in enumerate(self.names)}
-        masks = self.planted_masks(feet)
+        masks, grounded = self.planted_masks(feet), self.playing_masks(feet)
         for toe, mask in masks.items():
             chain = foot_lock.leg_chain(self.armature, toe)
             if chain is None:
@@ -201,9 +199,7 @@ class BakedPose:
             thigh, shin, foot, _ = (index[name] for name in chain)
             toe_i = index[toe]
             legs = {k: self.pose[i] for k, i in (("thigh", thigh), ("shin", shin), ("foot", foot))}
-            new, locked, over = foot_lock.hold(world, self.pose[toe_i], self.raw[toe_i], legs, mask)
-            self.locked[toe] = locked
-            self.overstretch |= over
+            new = foot_lock.hold(world, self.pose[toe_i], self.raw[toe_i], legs, mask, grounded[toe])
             for name, i in (("thigh", thigh), ("shin", shin), ("foot", foot)):
                 self.pose[i] = new[name]
             for i in (thigh, shin, foot, toe_i):  # the toe is carried by the foot: its basis stays

@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 
-from mocap import import_bvh
 from motion_planner import parse_problem
 from motion_planner.validate import check_plan
 
@@ -233,47 +232,6 @@ def test_empty_obstacle_collection_is_fine(blender):
     bpy.context.scene.motion_planner.obstacles = collection
     plan, report = plan_and_bake(bpy)
     assert plan["status"] == "found" and report["min_clearance_m"] is None
-
-
-def _cmu_subject_9(bpy, tmp_path):
-    armature, run = import_bvh(bpy, "cmu_09_11_run.bvh")
-    _, walk_take = import_bvh(bpy, "cmu_09_12_navigate_walk_uturn.bvh")
-    settings = bpy.context.scene.motion_planner
-    settings.character = armature
-    fps = 120.0005
-    assert bpy.ops.motion_planner.add_motion(action=walk_take.name, kind='WALK', source_fps=fps, frame_start=2,
-                                             frame_end=180, name="walk") == {'FINISHED'}
-    assert bpy.ops.motion_planner.add_motion(action=run.name, kind='RUN', source_fps=fps, name="run") == {'FINISHED'}
-    for source, target in (("walk", "walk"), ("walk", "run"), ("run", "run"), ("run", "walk")):
-        edge = settings.transitions.add()
-        edge.source, edge.target, edge.cost = source, target, 0.1
-    settings.start_motion = "walk"
-    settings.character_radius = 0.3
-    start = armature.matrix_world.translation
-    goal_at(bpy, start.x - 3.0, start.y - 12.0)
-    box(bpy, start.x - 1.0, start.y - 6.0, 1.0, 1.0)
-    problem = problem_of(bpy, tmp_path)
-    plan, report = plan_and_bake(bpy)
-    return problem, plan, report
-
-
-def test_cmu_subject_9_run_and_walk_on_one_armature(blender, tmp_path):
-    problem, plan, report = _cmu_subject_9(blender, tmp_path)
-    assert check_plan(problem, plan) == []
-    assert report["plan_deviation_max_m"] < 0.001
-    assert report["min_clearance_m"] >= -0.01
-    assert report["pose_pop_ratio"] <= 1.2
-    assert report["rotation_flips"] == 0
-    assert report["foot_float_max_m"] <= 0.02
-    assert report["leg_overstretch_frames"] == 0
-
-
-@pytest.mark.xfail(strict=True, reason="a known miss: run -> walk meets the walk take mid-stride with its feet "
-                                       "30 cm and more from the run's, so they must move while the walk has them "
-                                       "planted; skate 0.206 against the clips' 0.029")
-def test_cmu_subject_9_adds_little_skate(blender, tmp_path):
-    _, _, report = _cmu_subject_9(blender, tmp_path)
-    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
 
 
 def test_root_motion_on_a_root_bone_for_game_engines(demo_scene, tmp_path):

@@ -1,0 +1,257 @@
+"""What a viewer sees of a bake, measured on the evaluated scene by code of the test's own.
+
+For every example scene, the demo and two CMU set-ups: no joint jumps further between frames than
+inside the clips themselves (x 1.2), no bone flips that its clip does not, no planted foot floats
+above where its clip has it, no leg is pulled straight, planted feet skate no more than in the clips
+(contact ends left out), the root follows the plan, and every frame shows a pose (also past the end).
+The clips alone are played by Blender itself from the bake's own strips; the report must agree.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mocap import import_bvh, play
+from motion_planner import parse_problem, trajectory
+from motion_planner.validate import check_plan
+from paths import REPO_ROOT
+
+pytestmark = pytest.mark.blender
+
+CMU_FPS = 120.0005
+SCENES = ["open_field", "obstacle_in_front", "hurdles", "moving_carts", "sliding_gate"]
+# where the targets are not met, measured, and why (see the README)
+KNOWN_SKATE_MISSES = {
+    "cmu_09": "run -> walk meets the walk take mid-stride, its feet 30 cm and more from the run's",
+    "cmu_01_01": "the standing stances before the two jumps are a few cm apart and the legs straight",
+}
+
+
+def _goal(bpy, x, y, radius=0.5):
+    bpy.context.scene.cursor.location = (x, y, 0.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    bpy.context.scene.motion_planner.goal_radius = radius
+
+
+def _edges(settings, pairs):
+    for source, target in pairs:
+        edge = settings.transitions.add()
+        edge.source, edge.target, edge.cost = source, target, 0.1
+
+
+def set_up(bpy, name):
+    """Open or build the scene ``name``; the scene is ready for Plan Path."""
+    if name in SCENES:
+        assert bpy.ops.wm.open_mainfile(filepath=str(REPO_ROOT / "sample_blends" / f"{name}.blend")) == {'FINISHED'}
+        return
+    settings = bpy.context.scene.motion_planner
+    if name == "demo":
+        assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+        _goal(bpy, 9.0, 3.0)
+        bpy.context.scene.cursor.location = (4.0, 1.0, 0.0)
+        assert bpy.ops.motion_planner.add_obstacle(size_x=1.0, size_y=2.0, height=1.2) == {'FINISHED'}
+        bpy.context.scene.render.fps = 30  # the clips' own rate; the sample scenes run at 24
+    elif name == "cmu_09":  # subject 9: run and walk on one skeleton
+        armature, run = import_bvh(bpy, "cmu_09_11_run.bvh")
+        _, walk = import_bvh(bpy, "cmu_09_12_navigate_walk_uturn.bvh")
+        settings.character = armature
+        for action, kind, options, motion in ((walk, 'WALK', dict(frame_start=2, frame_end=180), "walk"),
+                                              (run, 'RUN', {}, "run")):
+            assert bpy.ops.motion_planner.add_motion(action=action.name, kind=kind, source_fps=CMU_FPS, name=motion,
+                                                     **options) == {'FINISHED'}
+        _edges(settings, (("walk", "walk"), ("walk", "run"), ("run", "run"), ("run", "walk")))
+        settings.start_motion, settings.character_radius = "walk", 0.3
+        start = armature.matrix_world.translation
+        _goal(bpy, start.x - 3.0, start.y - 12.0)
+        bpy.context.scene.cursor.location = (start.x - 1.0, start.y - 6.0, 0.0)
+        assert bpy.ops.motion_planner.add_obstacle(size_x=1.0, size_y=1.0, height=1.2) == {'FINISHED'}
+    elif name == "cmu_01_01":  # its forward jumps as JUMP clips, an idle from the standing between them
+        armature, take = import_bvh(bpy, "cmu_01_01_forward_jumps_turnaround.bvh")
+        settings.character = armature
+        for kind, a, b, motion in (('IDLE', 314, 373, "idle"), ('JUMP', 150, 314, "jump 1"),
+                                   ('JUMP', 373, 540, "jump 2")):
+            assert bpy.ops.motion_planner.add_motion(action=take.name, kind=kind, source_fps=CMU_FPS, frame_start=a,
+                                                     frame_end=b, name=motion) == {'FINISHED'}
+        _edges(settings, (("idle", "idle"), ("idle", "jump 1"), ("idle", "jump 2"), ("jump 1", "idle"),
+                          ("jump 2", "idle")))
+        settings.start_motion = "idle"
+        start = armature.matrix_world.translation
+        _goal(bpy, start.x, start.y - 1.9, radius=0.3)  # two jumps ahead (the take faces -Y)
+
+
+def _strips(armature):
+    """The bake's strips in time order: (start, scale, action frame at start, action, end)."""
+    tracks = [t for t in armature.animation_data.nla_tracks if t.name in ("MP Bake A", "MP Bake B")]
+    strips = sorted((s for t in tracks for s in t.strips), key=lambda s: s.frame_start)
+    return [(s.frame_start, s.scale, s.action_frame_start, s.action, s.frame_end) for s in strips]
+
+
+def _evaluate(bpy, armature, frames, subframes=None):
+    """Per frame: armature-space bone matrices (B, F, 4, 4) and the object's world matrices (F, 4, 4)."""
+    scene = bpy.context.scene
+    bones = list(armature.pose.bones)
+    out, world = np.empty((len(bones), len(frames), 4, 4)), np.empty((len(frames), 4, 4))
+    for k, frame in enumerate(frames):
+        whole = math.floor(frame + 1e-9)
+        scene.frame_set(int(whole), subframe=float(frame - whole))
+        world[k] = np.array(armature.matrix_world)
+        for b, bone in enumerate(bones):
+            out[b, k] = np.array(bone.matrix)
+    return out, world
+
+
+def _turns(matrices):
+    rotations = matrices[..., :3, :3] / np.linalg.norm(matrices[..., :3, :3], axis=-2)[..., None, :]
+    relative = np.einsum("bfji,bfjk->bfik", rotations[:, :-1], rotations[:, 1:])
+    return np.degrees(np.arccos(np.clip((np.trace(relative, axis1=-2, axis2=-1) - 1) / 2, -1, 1)))
+
+
+def _straight(pose, chain):
+    """(F,) whether the leg (thigh, shin, foot indices) has hip and ankle 99.9% of its length apart."""
+    hip, knee, ankle = (pose[i, :, :3, 3] for i in chain)
+    length = np.linalg.norm(knee - hip, axis=1) + np.linalg.norm(ankle - knee, axis=1)
+    return np.linalg.norm(ankle - hip, axis=1) >= 0.999 * length
+
+
+def _inside(mask):
+    """Contact frames but each contact's first and last (touch-down, lift-off)."""
+    inner = mask.copy()
+    inner[mask & ~np.r_[False, mask[:-1]]] = False
+    inner[mask & ~np.r_[mask[1:], False]] = False
+    return inner
+
+
+def _runs_inside(mask):
+    inner = _inside(mask)
+    return inner[:-1] & inner[1:]
+
+
+def measure(bpy, problem):
+    """The figures of the issue, from Blender's evaluation of the baked scene and of the clips alone."""
+    scene = bpy.context.scene
+    settings = scene.motion_planner
+    armature = settings.character
+    fps = scene.render.fps / scene.render.fps_base
+    frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=float)
+    names = [b.name for b in armature.pose.bones]
+    size = max(abs(v) for v in armature.matrix_world.to_scale())
+    baked, world = _evaluate(bpy, armature, frames)
+    past, _ = _evaluate(bpy, armature, [scene.frame_end + 1, scene.frame_end + 5])
+    rest = np.array([np.array(b.matrix_local) for b in armature.data.bones])[:, None]
+    posed = np.abs(np.concatenate([baked, past], axis=1) - rest).max(axis=(0, 2, 3)) > 1e-3
+
+    strips = _strips(armature)
+    motions = {m.inplace_action.name: m for m in settings.motions}
+    playing = np.searchsorted([s[0] for s in strips], frames + 1e-6, side="right") - 1
+    action_frames = np.array([strips[i][2] + (f - strips[i][0]) / strips[i][1] for f, i in zip(frames, playing)])
+    # the same frames of the clips alone, strip by strip, and each clip over its own range
+    animation = armature.animation_data
+    for track in animation.nla_tracks:
+        track.mute = track.name.startswith("MP Bake")
+    clip = np.empty_like(baked)
+    clip_step = 0.0
+    clip_flips = np.zeros(baked.shape[:2], bool)
+    for i, (start, scale, first, action, end) in enumerate(strips):
+        play(armature, action)
+        rows = np.nonzero(playing == i)[0]
+        pairs = np.r_[rows[0] - 1, rows] if rows[0] > 0 else rows
+        here = action_frames[pairs] if rows[0] == 0 else np.r_[first + (frames[rows[0] - 1] - start) / scale,
+                                                                 action_frames[rows]]
+        alone, _ = _evaluate(bpy, armature, here)
+        clip[:, rows] = alone[:, -len(rows):]
+        if len(pairs) > 1:
+            clip_flips[:, pairs[1:]] = _turns(alone) > 90.0
+        own, _ = _evaluate(bpy, armature, np.arange(first, first + (end - start) / scale + 1e-6, 1.0 / scale))
+        clip_step = max(clip_step, np.linalg.norm(np.diff(own[:, :, :3, 3], axis=1), axis=-1).max())
+    animation.action = None
+    for track in animation.nla_tracks:
+        track.mute = False
+
+    steps = np.linalg.norm(np.diff(baked[:, :, :3, 3], axis=1), axis=-1).max(axis=0)
+    flips = int(((_turns(baked) > 90.0) & ~clip_flips[:, 1:]).sum())
+    float_max, overstretched, skating, planted = 0.0, np.zeros(len(frames), bool), 0, 0
+    for foot in sorted({f for m in settings.motions for f in json.loads(m.contacts_json)}):
+        mask = np.zeros(len(frames), bool)
+        for k, i in enumerate(playing):
+            intervals = json.loads(motions[strips[i][3].name].contacts_json).get(foot, [])
+            mask[k] = any(a - 1e-6 <= action_frames[k] <= b + 1e-6 for a, b in intervals)
+        f = names.index(foot)
+        height = (baked[f, :, 2, 3] - clip[f, :, 2, 3]) * size
+        float_max = max(float_max, float(np.max(np.where(_inside(mask), height, 0.0))))
+        toe = np.einsum("fij,fj->fi", world, np.c_[baked[f, :, :3, 3], np.ones(len(frames))])[:, :2]
+        inside = _runs_inside(mask)
+        planted += int(inside.sum())
+        skating += int((inside & (np.linalg.norm(np.diff(toe, axis=0), axis=1) * fps > 0.3)).sum())
+        bone = armature.data.bones[foot]
+        chain = [names.index(b.name) for b in (bone.parent.parent.parent, bone.parent.parent, bone.parent)]
+        overstretched |= _straight(baked, chain) & ~_straight(clip, chain)
+
+    plan = json.loads(settings.last_plan)
+    by_name = {m.name: m for m in problem.motions}
+    t = (frames - scene.frame_start) / fps
+    deviation = 0.0
+    for k in range(len(frames)):
+        segment = next(s for s in reversed(plan["segments"]) if s["start_time"] <= t[k] + 1e-9)
+        motion = by_name[segment["motion"]]
+        tau = min((t[k] - segment["start_time"]) * segment["speed"], motion.duration)
+        x, y, _ = trajectory.world_path(motion, segment["turn"], segment["position"], segment["heading"], [tau])
+        deviation = max(deviation, math.hypot(world[k, 0, 3] - x[0], world[k, 1, 3] - y[0]))
+    assert check_plan(problem, plan) == []
+    return {"pose_pop_ratio": float(steps.max() / clip_step), "rotation_flips": flips,
+            "foot_float_max_m": float_max, "leg_overstretch_frames": int(overstretched.sum()),
+            "foot_skate_ratio": skating / planted if planted else 0.0, "plan_deviation_max_m": deviation,
+            "unposed_frames": int((~posed).sum())}
+
+
+@pytest.mark.parametrize("name", ["demo", *SCENES, "cmu_09", "cmu_01_01"])
+def test_what_a_viewer_sees_of_the_bake(blender, tmp_path, name):
+    bpy = blender
+    set_up(bpy, name)
+    path = tmp_path / "problem.json"  # before the bake, which keys the character's start pose
+    assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    report = json.loads(bpy.context.scene.motion_planner.last_report)
+    got = measure(bpy, parse_problem(json.loads(path.read_text())))
+    print(name, {k: round(v, 4) for k, v in got.items()})
+    assert got["unposed_frames"] == 0
+    assert got["plan_deviation_max_m"] < 0.001
+    assert report["plan_deviation_max_m"] < 0.001
+    assert report["min_clearance_m"] is None or report["min_clearance_m"] >= -0.01
+    assert got["pose_pop_ratio"] <= 1.2
+    assert got["rotation_flips"] == 0
+    assert got["foot_float_max_m"] <= 0.02
+    assert got["leg_overstretch_frames"] == 0
+    # the report sees the same
+    assert report["pose_pop_ratio"] == pytest.approx(got["pose_pop_ratio"], abs=0.02)
+    assert report["foot_float_max_m"] == pytest.approx(got["foot_float_max_m"], abs=0.002)
+    assert report["foot_skate_ratio"] == pytest.approx(got["foot_skate_ratio"], abs=1e-6)
+    for key in ("rotation_flips", "leg_overstretch_frames"):
+        assert report[key] == got[key], key
+    added = report["foot_skate_ratio"] - report["clip_skate_ratio"]
+    if name in KNOWN_SKATE_MISSES and added >= 0.02:
+        pytest.xfail(f"known miss, skate added {added:.3f}: {KNOWN_SKATE_MISSES[name]}")
+    assert added < 0.02
+
+
+@pytest.mark.parametrize("fps, fps_base", [(24, 1.0), (25, 1.0), (30, 1.001), (60, 1.0)])
+def test_every_frame_is_posed_at_any_frame_rate(blender, fps, fps_base):
+    """The demo's clips are keyed at 30 fps; the bake ends at the plan's end and holds its last pose."""
+    bpy = blender
+    set_up(bpy, "demo")
+    scene = bpy.context.scene
+    scene.render.fps, scene.render.fps_base = fps, fps_base
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    plan = json.loads(scene.motion_planner.last_plan)
+    assert scene.frame_end == math.ceil(scene.frame_start + plan["duration"] * fps / fps_base - 1e-6)
+    armature = scene.motion_planner.character
+    frames = list(range(scene.frame_start, scene.frame_end + 4))
+    pose, world = _evaluate(bpy, armature, frames)
+    rest = np.array([np.array(b.matrix_local) for b in armature.data.bones])[:, None]
+    assert (np.abs(pose - rest).max(axis=(0, 2, 3)) > 1e-3).all(), "a frame shows the rest pose"
+    end = frames.index(scene.frame_end)
+    assert np.allclose(pose[:, end:], pose[:, end:end + 1], atol=1e-5), "the last pose is held"
+    assert np.allclose(world[end:], world[end], atol=1e-5)
