@@ -113,3 +113,29 @@ def test_second_setup_refuses_to_replace_the_library(demo):
     with pytest.raises(RuntimeError, match="already has a motion library"):
         bpy.ops.motion_planner.setup_demo_character()
     assert len(bpy.data.objects) == objects and len(settings.motions) == 4
+
+
+@pytest.mark.parametrize("name", ["walk", "jog", "jump", "idle"])
+def test_no_bone_flips_in_the_clips(demo, name):
+    """No bone turns by more than 90 degrees between frames (the forearms' roll used to flip by 180 whenever
+    they pointed above horizontal), and consecutive quaternion keys stay in one hemisphere."""
+    bpy, settings = demo
+    item = motion(settings, name)
+    armature = settings.character
+    play(armature, item.action)
+    scene = bpy.context.scene
+    frames = np.arange(item.action.frame_range[0], item.action.frame_range[1] + 1)
+    rotations = []
+    for frame in frames:
+        scene.frame_set(int(frame))
+        rotations.append([np.array(b.matrix.to_3x3()) for b in armature.pose.bones])
+    rotations = np.array(rotations)
+    relative = np.einsum("fbji,fbjk->fbik", rotations[:-1], rotations[1:])
+    turn = np.degrees(np.arccos(np.clip((np.trace(relative, axis1=-2, axis2=-1) - 1) / 2, -1, 1)))
+    assert turn.max() < 90.0, f"{armature.pose.bones[int(turn.max(axis=0).argmax())].name} turns {turn.max():.0f} deg"
+    from bpy_extras import anim_utils
+    bag = anim_utils.action_get_channelbag_for_slot(item.action, item.action.slots[0])
+    for bone in armature.pose.bones:
+        curves = [bag.fcurves.find(f'pose.bones["{bone.name}"].rotation_quaternion', index=i) for i in range(4)]
+        q = np.array([[k.co[1] for k in c.keyframe_points] for c in curves]).T
+        assert (np.sum(q[1:] * q[:-1], axis=1) > 0).all(), bone.name

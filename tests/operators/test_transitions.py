@@ -255,3 +255,43 @@ def test_every_frame_is_posed_at_any_frame_rate(blender, fps, fps_base):
     end = frames.index(scene.frame_end)
     assert np.allclose(pose[:, end:], pose[:, end:end + 1], atol=1e-5), "the last pose is held"
     assert np.allclose(world[end:], world[end], atol=1e-5)
+
+
+def _rotation_keys(action, slot):
+    """{(bone, property): (K, n) key values} of an action's bone rotation curves."""
+    from bpy_extras import anim_utils
+    curves = {}
+    for fcurve in anim_utils.action_get_channelbag_for_slot(action, slot).fcurves:
+        bone, _, prop = fcurve.data_path.rpartition(".")
+        if prop in ("rotation_quaternion", "rotation_euler"):
+            curves.setdefault((bone, prop), {})[fcurve.array_index] = [k.co[1] for k in fcurve.keyframe_points]
+    return {key: np.array([channels[i] for i in sorted(channels)]).T for key, channels in curves.items()}
+
+
+@pytest.mark.parametrize("fmt, extension", [('GLTF', "glb"), ('FBX', "fbx")])
+def test_exported_rotations_are_continuous(blender, tmp_path, fmt, extension):
+    """Consecutive quaternion keys in one hemisphere, Euler curves without 180-degree steps, and no bone
+    turning by more than 90 degrees from one frame to the next (the demo's clips have none)."""
+    bpy = blender
+    set_up(bpy, "hurdles")
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    path = tmp_path / f"result.{extension}"
+    assert bpy.ops.motion_planner.export(filepath=str(path), format=fmt) == {'FINISHED'}
+    before = set(bpy.data.objects)
+    if fmt == 'GLTF':
+        assert bpy.ops.import_scene.gltf(filepath=str(path)) == {'FINISHED'}
+    else:
+        assert bpy.ops.import_scene.fbx(filepath=str(path), anim_offset=0.0) == {'FINISHED'}
+    (imported,) = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
+    keys = _rotation_keys(imported.animation_data.action, imported.animation_data.action_slot)
+    quaternions = [k for (_, prop), k in keys.items() if prop == "rotation_quaternion"]
+    assert len(quaternions) >= 15
+    for (bone, prop), values in keys.items():
+        if prop == "rotation_quaternion":
+            assert (np.sum(values[1:] * values[:-1], axis=1) >= 0).all(), f"{bone}: a key flips sign"
+        else:
+            assert (np.abs(np.diff(values, axis=0)) < math.pi).all(), f"{bone}: an Euler curve wraps"
+    scene = bpy.context.scene
+    pose, _ = _evaluate(bpy, imported, list(range(scene.frame_start, scene.frame_end + 1)))
+    assert _turns(pose).max() < 90.0
