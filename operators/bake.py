@@ -176,8 +176,7 @@ def bake(context):
         strip.action_frame_start, strip.action_frame_end = s.item.frame_start, s.item.frame_end
         strip.scale = s.scale
         strip.frame_start_ui = s.start
-    root_action, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale,
-                                              problem.start_heading)
+    _, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale, problem.start_heading)
     frames, x, y, heading = planned
     t = (frames - frame0) / fps
     index = playing_segments(segments, t)
@@ -185,7 +184,7 @@ def bake(context):
     pose = pose_bake.BakedPose(armature, segments, index, t, fps, settings.crossfade_frames, scale)
     if settings.lock_feet:
         pose.lock_feet(world, sorted({foot for s in segments for foot in pose_bake.contacts_of(s.item)}))
-    action, slot = pose.write(pose_action_name(armature), frames)
+    action = pose.write(pose_action_name(armature), frames)
     track = animation.nla_tracks.new()
     track.name = POSE_TRACK
     strip = _new_strip(track, f"{BAKE_PREFIX} pose", action, frame0)
@@ -193,7 +192,6 @@ def bake(context):
     strip.frame_start_ui = frame0
     strip.extrapolation = 'HOLD_FORWARD'  # past the plan's end the character holds its last pose
     animation.nla_tracks[ROOT_TRACK].strips[0].extrapolation = 'HOLD_FORWARD'
-    del root_action, slot
     scene.frame_end = frame_end
     wm = context.window_manager
     wm.progress_begin(0, 2)  # the report steps through every frame of the evaluated scene

@@ -10,6 +10,7 @@ root motion stays on its own track, so none of this moves the character off the 
 
 import json
 
+import bpy
 import numpy as np
 from mathutils import Euler, Matrix
 
@@ -85,7 +86,8 @@ def planted(intervals, action_frames):
 
 
 class BakedPose:
-    """The pose bake of one plan: displayed and clip-alone poses per baked frame, and what was locked."""
+    """The pose bake of one plan: per baked frame, the bones' bases as keyed and the armature-space pose
+    shown (``pose``) and of the playing clip alone (``raw``)."""
 
     def __init__(self, armature, segments, index, t, fps, blend_frames, unit=1.0):
         self.armature, self.segments, self.index, self.t = armature, segments, index, t
@@ -136,7 +138,7 @@ class BakedPose:
                 previous = (k0, None, None, None, None, ext[:, -1], n)
             else:
                 previous = (k0, x0_rot, v0_rot, x0_loc, v0_loc, ext[:, -1], n)
-        self.basis, self.raw_basis = basis, raw
+        self.basis = basis
         self.pose = skeleton.forward_kinematics(rest, parents, basis)
         self.raw = skeleton.forward_kinematics(rest, parents, raw)
 
@@ -216,8 +218,7 @@ class BakedPose:
         self.basis[i] = np.linalg.inv(carried) @ self.pose[i]
 
     def write(self, action_name, frames):
-        """A new action keying every bone's basis at ``frames``; returns (action, slot)."""
-        import bpy
+        """A new action keying every bone's basis at ``frames``."""
         action = bpy.data.actions.new(action_name)
         slot = action.slots.new('OBJECT', self.armature.name)
         bag = clip_data.ensure_channelbag(action, slot)
@@ -230,7 +231,7 @@ class BakedPose:
             channels = keyed.get(name, set())
             clip_data.write_bone_keys(bag, self.armature.pose.bones[name], frames, self.basis[i],
                                       location=not bone.use_connect, scale="scale" in channels)
-        return action, slot
+        return action
 
 
 def object_matrices(armature, x, y, yaw):

@@ -68,8 +68,8 @@ class MOTION_PLANNER_PT_character(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "character_radius")
         if settings.character_radius <= 0 and settings.character is not None:
             unit = unit_scale(context.scene)
-            layout.label(text=f"Automatic radius: {character_radius(settings, unit) * unit:.2f} m "
-                              f"({'posed motions' if any(m.body_radius > 0 for m in settings.motions) else 'rest pose'})")
+            source = "posed motions" if any(m.body_radius > 0 for m in settings.motions) else "rest pose"
+            layout.label(text=f"Automatic radius: {character_radius(settings, unit) * unit:.2f} m ({source})")
         layout.prop_search(settings, "start_motion", settings, "motions")
 
 
