@@ -87,7 +87,8 @@ def armature_pose(armature, action, frames):
 
 def bone_bases(armature, action, frames):
     """Bone names, parent indices, rest matrices and the bones' basis (local) matrices (B, F, 4, 4) as
-    ``action`` keys them at ``frames`` (action frames); unkeyed channels keep the pose bone's value."""
+    ``action`` keys them at ``frames`` (action frames); unkeyed channels are at rest (not at whatever
+    the pose bone was last evaluated to, which after a bake is the bake's own pose)."""
     bones = list(armature.data.bones)
     names = [b.name for b in bones]
     index = {n: i for i, n in enumerate(names)}
@@ -99,22 +100,22 @@ def bone_bases(armature, action, frames):
     for i, bone in enumerate(bones):
         pose_bone = armature.pose.bones[bone.name]
         channels = curves.get(bone.name, {})
-        location = _evaluate(channels, "location", 3, pose_bone.location, frames)
+        location = _evaluate(channels, "location", 3, (0.0, 0.0, 0.0), frames)
         if bone.use_connect:
             location[:] = 0.0  # Blender ignores a connected bone's location
-        scale = _evaluate(channels, "scale", 3, pose_bone.scale, frames)
+        scale = _evaluate(channels, "scale", 3, (1.0, 1.0, 1.0), frames)
         mode = pose_bone.rotation_mode
         if mode == 'QUATERNION':
             rotation = skeleton.quaternion_to_matrix(
-                _evaluate(channels, "rotation_quaternion", 4, pose_bone.rotation_quaternion, frames))
+                _evaluate(channels, "rotation_quaternion", 4, (1.0, 0.0, 0.0, 0.0), frames))
         elif mode == 'AXIS_ANGLE':
-            aa = _evaluate(channels, "rotation_axis_angle", 4, pose_bone.rotation_axis_angle, frames)
+            aa = _evaluate(channels, "rotation_axis_angle", 4, (0.0, 0.0, 1.0, 0.0), frames)
             half = aa[:, 0] / 2.0
             axis = aa[:, 1:] / np.maximum(np.linalg.norm(aa[:, 1:], axis=1, keepdims=True), 1e-12)
             rotation = skeleton.quaternion_to_matrix(np.c_[np.cos(half), axis * np.sin(half)[:, None]])
         else:
             rotation = skeleton.euler_to_matrix(
-                _evaluate(channels, "rotation_euler", 3, pose_bone.rotation_euler, frames), mode)
+                _evaluate(channels, "rotation_euler", 3, (0.0, 0.0, 0.0), frames), mode)
         basis[i] = skeleton.compose(location, rotation, scale)
     return names, parents, rest, basis
 
