@@ -108,7 +108,12 @@ def hold(world, toe, toe_clip, leg, mask, grounded):
             if end - 1 + r < count and not mask[end - 1 + r]:
                 delta[end - 1 + r] += delta[end - 1] * ease
     # on the clip's ground wherever it has the foot planted, also while it must move across a transition
-    delta[grounded, 2] = clip[grounded, 2] - shown[grounded, 2]
+    # (eased in there: the foot may come from anywhere)
+    for start, end in _runs(grounded & ~mask):
+        ease = np.minimum(1.0, np.arange(1, end - start + 1) / (RAMP_FRAMES + 1))
+        if start == 0 or mask[start - 1]:
+            ease[:] = 1.0
+        delta[start:end, 2] = delta[start:end, 2] * (1 - ease) + (clip[start:end, 2] - shown[start:end, 2]) * ease
     new = {name: matrices.copy() for name, matrices in leg.items()}
     for f in np.nonzero(np.abs(delta).sum(axis=1) > 1e-7)[0]:
         hip, knee, ankle = leg["thigh"][f][:3, 3], leg["shin"][f][:3, 3], leg["foot"][f][:3, 3]

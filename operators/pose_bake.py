@@ -17,7 +17,7 @@ from mathutils import Euler, Matrix
 from ..motion_planner import skeleton
 from . import clip_data, foot_lock
 
-CONTACT_MATCH_M = 0.05  # a contact runs on through a transition where both clips have the foot this close
+CONTACT_MATCH_M = 0.15  # a contact runs on through a transition where both clips have the foot this close
 
 
 def rotation_vectors(rotations):
@@ -204,7 +204,7 @@ class BakedPose:
             new = foot_lock.hold(world, self.pose[toe_i], self.raw[toe_i], legs, mask, grounded[toe])
             for name, i in (("thigh", thigh), ("shin", shin), ("foot", foot)):
                 self.pose[i] = new[name]
-            for i in (thigh, shin, foot, toe_i):  # the toe is carried by the foot: its basis stays
+            for i in (thigh, shin, foot):  # the toe is carried by the foot: its basis stays
                 self._rebase(i)
         for i in range(len(self.names)):  # children of the legs' bones follow their new parents
             p = self.parents[i]

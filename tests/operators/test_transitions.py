@@ -24,8 +24,7 @@ CMU_FPS = 120.0005
 SCENES = ["open_field", "obstacle_in_front", "hurdles", "moving_carts", "sliding_gate"]
 # where the targets are not met, measured, and why (see the README)
 KNOWN_SKATE_MISSES = {
-    "cmu_09": "run -> walk meets the walk take mid-stride, its feet 30 cm and more from the run's",
-    "cmu_01_01": "the standing stances before the two jumps are a few cm apart and the legs straight",
+    "cmu_09": "run -> walk meets the walk take mid-stride, its feet 36 and 88 cm from where the run has them",
 }
 
 
