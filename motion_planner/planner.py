@@ -17,12 +17,14 @@ from .geometry import ObstacleSet, disk_outside_bounds, rect_distance, rect_sign
 from .heuristic import CoverageCost, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
+from .reachability import ClearanceGrid, JumpCount, walled_off
 
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
 SAMPLE_STEP_S = 1.0 / 30.0  # ... and, where obstacles move, at most this far apart in real time
 MOVING_STEP_M = 0.15  # ... and no farther than the fastest obstacle moves in that time
 NUMERIC_MARGIN = 5e-4  # m
+BEND_TOLERANCE = 2e-4  # m: root paths may bend this far off the chord between two samples (it is in the margin)
 COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only where those come close
 BATCH = 256  # at most this many states are expanded in one pass (64 where obstacles move: denser samples);
 BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
@@ -41,7 +43,7 @@ def collision_margin(radius, max_obstacle_speed):
     s^2 / (8 r) closer to a rectangle's corner than at the samples; flat sides give no dip.
     """
     step = relative_step(max_obstacle_speed)
-    return step * step / (8.0 * radius) + NUMERIC_MARGIN
+    return step * step / (8.0 * radius) + BEND_TOLERANCE + NUMERIC_MARGIN
 
 
 def _moving_step(max_obstacle_speed):
@@ -77,12 +79,12 @@ class Primitives:
     def __init__(self, motion, dynamic, max_obstacle_speed=0.0):
         self.motion = motion
         self.turns = np.asarray(motion.turns, float)
-        self.static = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M))
+        self.static = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M, bend_tolerance=BEND_TOLERANCE))
         self.end_heading = self.static.heading[:, -1]
         self.moving = None
         if dynamic:
             max_step_s = _moving_step(max_obstacle_speed) * min(motion.speeds)
-            self.moving = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M, max_step_s))
+            self.moving = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M, max_step_s, BEND_TOLERANCE))
 
 
 def _rate_order(speeds):
@@ -187,8 +189,11 @@ class Planner:
         obstacle_speed = max((self.moving.max_speed(i) for i in range(len(self.moving))), default=0.0)
         # Static obstacles see samples at most SAMPLE_STEP_M apart; moving ones, samples farther apart.
         self.radius_plan = p.radius + collision_margin(p.radius, 0.0)
+        # Moving obstacles: a margin for chords, and, near where a track bends, for how far it strays from them.
+        self.moving_step = _moving_step(obstacle_speed)
         self.radius_moving = p.radius + collision_margin(p.radius, obstacle_speed)
-        self.coarse_clearance = self.radius_moving + COARSE / 2 * relative_step(obstacle_speed)
+        bends = np.array([self.moving.track_bend(i, self.moving_step) for i in range(len(self.moving))])
+        self.coarse_clearance = self.radius_moving + bends + COARSE / 2 * relative_step(obstacle_speed)
         self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
         self.names = [m.name for m in p.motions]
         prims = [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions]
@@ -215,6 +220,9 @@ class Planner:
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
         self.heuristic = distance_heuristic(p, self.blocking)
+        low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
+        self.clearance_grid = ClearanceGrid(p, [self.blocking, low])
+        self._set_up_jump_count(len(low))
         self.cost_per_metre = self._cost_per_metre()
         self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
         count = len(p.motions)
@@ -229,6 +237,9 @@ class Planner:
             self.turning = CoverageCost(lengths=[min(180.0, float(np.max(np.abs(prim.end_heading)))) for prim in prims],
                                         max_distance=180.0, resolution=1.0, **graph)
         self.start_row = count if self.start_motion == -1 else self.start_motion
+        # For the horizon: no motion covers more path per second than the fastest, or more than the longest.
+        self.fastest_speed = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
+        self.longest_step = max(trajectory.path_length(m) for m in p.motions)
 
         self.states = States()
         self.lattice = Lattice()
@@ -244,11 +255,22 @@ class Planner:
         start = self.states.add(x=p.start_position[0], y=p.start_position[1], h=p.start_heading, t=0.0,
                                 motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0)
         h0, self.h_start = self._start_estimate()
+        self.states.estimate[start] = self.h_start
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
-        elif not math.isfinite(self.h_start):
+        elif self._jumps_fall_short(start):
+            self.result = self._finish("no_path", start, "the goal cannot be reached: low obstacles lie across "
+                                       "every way and no jump's airborne stretch carries the disk over them "
+                                       f"(it must clear the obstacle and {2 * p.radius:g} m of disk); add a longer "
+                                       "jump, or move the goal or the obstacles")
+        elif not math.isfinite(self.h_start) or walled_off(p, self.clearance_grid):
             self.result = self._finish("no_path", start, "the goal cannot be reached: static obstacles (or the "
-                                       "bounds) wall it off from the start; move the goal or open a way")
+                                       "bounds) wall it off from the start, or leave no gap as wide as the "
+                                       f"character's disk ({2 * p.radius:g} m); move the goal or open a way")
+        elif self._beyond_horizon(0.0, h0):
+            self.result = self._finish("no_path", start, f"the goal is at least {h0:.1f} m away and the fastest "
+                                       f"motion covers {self.fastest_speed:.2f} m/s, so no plan reaches it within the "
+                                       f"horizon of {s.horizon:g} s (settings.horizon); raise the horizon")
         else:
             self._claim(start, self.h_start)
             self._push(start, self.h_start, h0)
@@ -278,21 +300,47 @@ class Planner:
                 raise ProblemError("goal.position", f"the goal lies inside obstacle \"{obstacle.name}\" "
                                    f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal")
 
-    def _cost_per_metre(self):
-        """Lower bound of cost per metre of root path over every motion that can be used at all."""
+    def _jumps_fall_short(self, state):
+        """Whether walls alone leave a way to the goal but no chain of jumps crosses the low obstacles on it."""
+        if self.jump_count is None or math.isfinite(self.jump_count.at(self.states.x[state], self.states.y[state])):
+            return False
+        return math.isfinite(float(self.heuristic.lower_bounds([self.states.x[state]], [self.states.y[state]])[0])) \
+            and not walled_off(self.problem, self.clearance_grid)
+
+    def _cheapest_uses(self):
+        """(motion, the cheapest one use of it costs with the transition into it, its root path length)
+        for every motion the behaviour graph leads into."""
         p = self.problem
         incoming = {b: math.inf for b in range(len(p.motions))}
         for a, children in self.successors.items():
             for b, cost in children:
                 incoming[b] = min(incoming[b], cost)
-        best = math.inf
-        for b, motion in enumerate(p.motions):
-            length = trajectory.path_length(motion)
-            if length <= 0 or not math.isfinite(incoming[b]):
-                continue
-            step = incoming[b] + motion.cost + self.settings.time_weight * motion.duration / max(motion.speeds)
-            best = min(best, step / length)
-        return best if math.isfinite(best) else 0.0
+        return [(motion, incoming[b] + motion.cost + self.settings.time_weight * motion.duration / max(motion.speeds),
+                 trajectory.path_length(motion)) for b, motion in enumerate(p.motions) if math.isfinite(incoming[b])]
+
+    def _cost_per_metre(self):
+        """Lower bound of cost per metre of root path over every motion that can be used at all."""
+        rates = [step / length for _, step, length in self._cheapest_uses() if length > 0]
+        return min(rates) if rates else 0.0
+
+    def _set_up_jump_count(self, low_count):
+        """Where low obstacles part the scene into regions only a jump leaves: the fewest jumps still
+        needed, and what each costs at least beyond covering its length (see :meth:`_cost_to_go`)."""
+        self.jump_count = None
+        uses = self._cheapest_uses()
+        jumps = [(m, step, length) for m, step, length in uses if m.airborne is not None and m.clearance > 0]
+        if not low_count or not jumps:
+            return
+        hop = max(trajectory.path_length(m, *m.airborne) for m, _, _ in jumps)
+        count = JumpCount(self.problem, self.clearance_grid, hop)
+        if not count.useful:
+            return
+        self.jump_count = count
+        self.jump_cost = min(step for _, step, _ in jumps)
+        self.jump_length = max(length for _, _, length in jumps)
+        walking = [step / length for m, step, length in uses if (m.airborne is None or m.clearance <= 0) and length > 0]
+        self.jump_rest_per_metre = min(walking + [self.jump_cost / self.jump_length] if self.jump_length > 0 else walking,
+                                       default=0.0)
 
     # --- states ----------------------------------------------------------------------------------
 
@@ -301,7 +349,15 @@ class Planner:
         x, y = self.problem.start_position
         distance = float(self.heuristic.lower_bounds([x], [y])[0])
         return distance, float(self._cost_to_go(self.start_row, np.array([distance]),
-                                                np.array([self.problem.start_heading]))[0])
+                                                np.array([self.problem.start_heading]), np.array([x]), np.array([y]))[0])
+
+    def _beyond_horizon(self, times, distances):
+        """Which states cannot reach the goal without expanding a state later than the horizon: the last
+        state expanded lies within one motion of the goal disk, and no motion is faster than the fastest.
+        States in the goal disk (distance 0) are never beyond it: they may be goals themselves."""
+        distances = np.asarray(distances, float)
+        late = times + (distances - self.longest_step) / max(self.fastest_speed, 1e-12) > self.settings.horizon
+        return late & (distances > 0)
 
     def _moving_pose(self, index, times):
         """Centre x, y and the cos and sin of the angle of a moving obstacle at these times."""
@@ -314,11 +370,23 @@ class Planner:
         xmin, ymin, xmax, ymax = self.problem.bounds
         return bool((np.minimum(np.minimum(x - xmin, y - ymin), np.minimum(xmax - x, ymax - y)) < reach).any())
 
-    def _cost_to_go(self, motion_rows, distances, headings):
-        """Admissible cost-to-go for states in these motions (rows of the coverage tables) at these distances
-        and headings: the larger of what covering the distance and turning to the goal heading cost."""
+    def _cost_to_go(self, motion_rows, distances, headings, x=None, y=None):
+        """Admissible cost-to-go for states in these motions (rows of the coverage tables) at these distances,
+        headings and positions (where given): the largest of what covering the distance, turning to the goal
+        heading and the jumps still needed cost.
+
+        A plan with n >= k jumps (k: the fewest still needed) costs at least n J (J: the cheapest jump) plus
+        the rest of the distance at the cheapest walking rate; every jump beyond k covers at most the
+        longest jump's length at J, so k J + min(walking, J / longest) x (distance - k longest) bounds all.
+        """
         distances = np.asarray(distances, float)
         cost = np.maximum(self.coverage.cost(motion_rows, distances), distances * self.cost_per_metre)
+        if self.jump_count is not None and x is not None:
+            k = self.jump_count.at(x, y)
+            known = np.isfinite(k)  # inf: no chain of jumps leads to the goal from there
+            k = np.where(known, k, 0.0)
+            jumps = k * self.jump_cost + self.jump_rest_per_metre * np.maximum(distances - k * self.jump_length, 0.0)
+            cost = np.maximum(cost, np.where(known, jumps, np.inf))
         if self.turning is not None:
             p = self.problem
             off = np.abs((p.goal_heading - np.asarray(headings, float) + 180.0) % 360.0 - 180.0)
@@ -566,16 +634,17 @@ class Planner:
                 kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
                 close = rects_hit(px[si, None] + c * kx - sn * ky, py[si, None] + sn * kx + c * ky,
                                   *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
-                                  moving.half[i, 0], moving.half[i, 1], self.coarse_clearance)
+                                  moving.half[i, 0], moving.half[i, 1], self.coarse_clearance[i])
                 pair, column = np.nonzero(close[:, table.nearest_coarse])
                 if not len(pair):
                     continue
                 s, row = si[pair], rows[pair]
                 x, y = mx[row, column], my[row, column]
                 c, sn = ca[s], sa[s]
-                hit = rects_hit(px[s] + c * x - sn * y, py[s] + sn * x + c * y,
-                                *self._moving_pose(i, pt[s] + mtau[row, column] / table.var_rate[vi[pair]]),
-                                moving.half[i, 0], moving.half[i, 1], self.radius_moving)
+                times = pt[s] + mtau[row, column] / table.var_rate[vi[pair]]
+                hit = rects_hit(px[s] + c * x - sn * y, py[s] + sn * x + c * y, *self._moving_pose(i, times),
+                                moving.half[i, 0], moving.half[i, 1],
+                                self.radius_moving + moving.track_bend(i, self.moving_step, times))
                 if table.any_airborne:
                     hit &= ~(mair[row, column] & table.jump_moving[row, i])
                 valid[s[hit], vi[pair[hit]]] = False
@@ -590,7 +659,14 @@ class Planner:
         gs = pg[si] + table.var_cost[parent[si], vi]
         motions = table.var_motion[vi]
         distances = self.heuristic.lower_bounds(xs, ys)
-        bounds = self._cost_to_go(motions, distances, hs)
+        late = self._beyond_horizon(ts, distances)
+        if late.any():
+            live = ~late
+            si, vi, xs, ys, hs, ts, gs, motions, distances = (
+                a[live] for a in (si, vi, xs, ys, hs, ts, gs, motions, distances))
+            if not len(si):
+                return
+        bounds = self._cost_to_go(motions, distances, hs, xs, ys)
         fs = gs + bounds
         # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
         gx, gy = problem.goal_position
@@ -607,7 +683,7 @@ class Planner:
             return
         ids = st.extend(x=xs[pick], y=ys[pick], h=hs[pick], t=ts[pick], g=gs[pick], motion=motions[pick],
                         parent=states[si[pick]], turn=table.var_turn[vi[pick]], speed=table.var_rate[vi[pick]],
-                        slot=slots)
+                        slot=slots, estimate=bounds[pick])
         self.lattice.best_f[slots] = fs[pick]
         self.lattice.best_id[slots] = ids
         self.generated += len(ids)
@@ -646,9 +722,14 @@ class Planner:
 
     def _finish(self, status, state, message):
         seconds = time.perf_counter() - self._clock
+        self.final_state = state
         st = self.states
         end_time, end_x, end_y, end_h = (float(v[state]) for v in (st.t, st.x, st.y, st.h))
         segments = self.segments(state)
+        stats = {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
+                 "heuristic_start": self.h_start if hasattr(self, "h_start") else None}
+        if status == "found":
+            stats["bound"] = self._bound(float(st.g[state]))
         if status == "found" and message is None:
             count = len(segments)
             message = f"reached the goal in {count} motion{'s' if count != 1 else ''}"
@@ -660,9 +741,15 @@ class Planner:
             "duration": end_time,
             "segments": segments,
             "end": {"time": end_time, "position": [end_x, end_y], "heading": end_h},
-            "stats": {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
-                      "heuristic_start": self.h_start if hasattr(self, "h_start") else None},
+            "stats": stats,
         }
+
+    def _bound(self, cost):
+        """How far from the cheapest plan on this lattice a found plan may be, as a factor: every plan
+        the search has not ruled out passes a queued state, whose g + h bounds its cost from below."""
+        queued = np.fromiter((item[-1] for item in self.open), np.int64, len(self.open))
+        lower = min(cost, float(np.min(self.states.g[queued] + self.states.estimate[queued]))) if len(queued) else cost
+        return cost / lower if lower > 0 else 1.0
 
 
 def invalid_plan(error, seconds=0.0):

@@ -5,6 +5,7 @@ import json
 
 import bpy
 
+from ..operators.planning import bound_text
 from ..operators.scene_problem import character_radius, unit_scale
 
 PANEL_CATEGORY = "Motion Planner"
@@ -45,9 +46,14 @@ class MOTION_PLANNER_PT_main(_MotionPlannerPanel, bpy.types.Panel):
         col.operator("motion_planner.bake", icon='NLA')
         row = layout.row(align=True)
         row.operator("motion_planner.clear", icon='TRASH')
-        row = layout.row(align=True)
-        row.operator("motion_planner.export", text="Export FBX", icon='EXPORT').format = 'FBX'
-        row.operator("motion_planner.export", text="Export glTF", icon='EXPORT').format = 'GLTF'
+        settings = context.scene.motion_planner
+        col = layout.column(align=True)
+        col.prop(settings, "export_target", text="Engine")
+        col.prop(settings, "export_animation_name", text="Animation")
+        row = col.row(align=True)
+        for fmt, text in (('FBX', "Export FBX"), ('GLTF', "Export glTF")):
+            op = row.operator("motion_planner.export", text=text, icon='EXPORT')
+            op.format, op.target = fmt, settings.export_target
         row = layout.row(align=True)
         row.operator("motion_planner.add_goal", icon='EMPTY_SINGLE_ARROW')
         row.operator("motion_planner.add_obstacle", icon='MESH_CUBE')
@@ -204,6 +210,9 @@ class MOTION_PLANNER_PT_status(_MotionPlannerPanel, bpy.types.Panel):
                 col.label(text=line)
             if found:
                 col.label(text=f"Cost {plan['cost']:.2f}, {plan['duration']:.2f} s of motion")
+                bound = bound_text(plan)
+                if bound:
+                    col.label(text=bound[0].upper() + bound[1:])
             col.label(text=f"{stats.get('expansions', 0)} expansions in {stats.get('seconds', 0) * 1000:.0f} ms")
         if settings.last_report:
             report = json.loads(settings.last_report)
