@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import outside_tools
+from exports import reimport
 from mocap import import_bvh
 from motion_planner import parse_problem
 
@@ -63,17 +64,6 @@ def joints(bpy, armature, frames, names=None):
             evaluated.to_mesh_clear()
         vertices.append(np.concatenate(points) if points else np.empty((0, 3)))
     return np.array(heads), np.array(vertices), np.array(origin)
-
-
-def reimport(bpy, path):
-    before = set(bpy.data.objects)
-    if path.suffix == ".glb":
-        assert bpy.ops.import_scene.gltf(filepath=str(path)) == {'FINISHED'}
-    else:  # FBX stores time 0 at the first key; the importer's default anim_offset would add a frame
-        assert bpy.ops.import_scene.fbx(filepath=str(path), anim_offset=0.0) == {'FINISHED'}
-    new = [o for o in bpy.data.objects if o not in before]
-    (armature,) = [o for o in new if o.type == 'ARMATURE']
-    return armature, new
 
 
 def _export(bpy, path, target, fmt=None, root_motion='TARGET'):

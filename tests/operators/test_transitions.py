@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from exports import reimport
 from mocap import import_bvh, play
 from motion_planner import parse_problem, trajectory
 from motion_planner.validate import check_plan
@@ -277,12 +278,7 @@ def test_exported_rotations_are_continuous(blender, tmp_path, fmt, extension):
     assert bpy.ops.motion_planner.bake() == {'FINISHED'}
     path = tmp_path / f"result.{extension}"
     assert bpy.ops.motion_planner.export(filepath=str(path), format=fmt) == {'FINISHED'}
-    before = set(bpy.data.objects)
-    if fmt == 'GLTF':
-        assert bpy.ops.import_scene.gltf(filepath=str(path)) == {'FINISHED'}
-    else:
-        assert bpy.ops.import_scene.fbx(filepath=str(path), anim_offset=0.0) == {'FINISHED'}
-    (imported,) = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
+    imported, _ = reimport(bpy, path)
     keys = _rotation_keys(imported.animation_data.action, imported.animation_data.action_slot)
     quaternions = [k for (_, prop), k in keys.items() if prop == "rotation_quaternion"]
     assert len(quaternions) >= 15
