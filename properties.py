@@ -94,6 +94,9 @@ class MotionPlannerMotion(bpy.types.PropertyGroup):
                                 description="Clip time (s) when the second foot leaves the ground")
     flight_end: FloatProperty(name="Touch-down", default=0.0, min=0.0, unit='TIME_ABSOLUTE',
                               description="Clip time (s) when the first foot lands again")
+    body_radius: FloatProperty(name="Body Radius", default=0.0, min=0.0,
+                               description="90th percentile of the joints' horizontal distance from the root over "
+                                           "the motion (m): what the automatic collision radius is made of")
     root_json: StringProperty(name="Root Samples", default="",
                               description="The root trajectory (times, forward, left, turn) as JSON")
     contacts_json: StringProperty(name="Foot Contacts", default="",
@@ -114,7 +117,7 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     forward_axis: EnumProperty(name="Forward Axis", items=FORWARD_AXES, default='-Y',
                                description="Local axis of the character object that faces forward")
     character_radius: FloatProperty(name="Radius", default=0.0, min=0.0, unit='LENGTH',
-                                    description="Collision disk radius (0: from the armature's width)")
+                                    description="Collision disk radius (0: from the motions' posed bodies)")
     start_motion: StringProperty(name="Start Motion", default="",
                                  description="Motion the character is in at the start (empty: any)")
 
@@ -151,9 +154,11 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
                            description="Seconds of planned motion beyond which the search does not look")
     lock_feet: BoolProperty(name="Lock Feet", default=True,
                             description="Keep planted feet still in the bake (two-bone IK on the legs) where "
-                                        "turns and crossfades would make them slide")
-    crossfade_frames: IntProperty(name="Crossfade Frames", default=6, min=0, max=60,
-                                  description="NLA blend in/out between neighbouring strips")
+                                        "turns and transitions would make them slide")
+    crossfade_frames: IntProperty(name="Blend Frames", default=6, min=0, max=60,
+                                  description="Frames over which the bake blends each transition between motions "
+                                              "(inertialization: the previous pose and its motion ease into the next "
+                                              "clip; 0: hard cuts)")
 
     export_target: EnumProperty(name="Target", items=EXPORT_TARGETS, default='GENERIC',
                                 description="The engine the export is for: format, axes, scale and root motion")

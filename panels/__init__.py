@@ -6,6 +6,7 @@ import json
 import bpy
 
 from ..operators.planning import bound_text
+from ..operators.scene_problem import character_radius, unit_scale
 
 PANEL_CATEGORY = "Motion Planner"
 
@@ -71,6 +72,10 @@ class MOTION_PLANNER_PT_character(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "character")
         layout.prop(settings, "forward_axis")
         layout.prop(settings, "character_radius")
+        if settings.character_radius <= 0 and settings.character is not None:
+            unit = unit_scale(context.scene)
+            source = "posed motions" if any(m.body_radius > 0 for m in settings.motions) else "rest pose"
+            layout.label(text=f"Automatic radius: {character_radius(settings, unit) * unit:.2f} m ({source})")
         layout.prop_search(settings, "start_motion", settings, "motions")
 
 
@@ -151,6 +156,7 @@ class MOTION_PLANNER_PT_motions(_MotionPlannerPanel, bpy.types.Panel):
         info.label(text=f"Frames {item.frame_start:g}-{item.frame_end:g} at {item.source_fps:g} fps, "
                         f"{item.duration:.2f} s")
         info.label(text=f"Root bone: {item.root_bone or '-'}")
+        info.label(text=f"Body radius: {item.body_radius:.2f} m")
 
 
 class MOTION_PLANNER_PT_graph(_MotionPlannerPanel, bpy.types.Panel):
@@ -216,6 +222,31 @@ class MOTION_PLANNER_PT_status(_MotionPlannerPanel, bpy.types.Panel):
             clearance = report.get("min_clearance_m")
             box.label(text="Clearance " + (f"{clearance:.3f} m" if clearance is not None else "(no obstacles)"))
             box.label(text=f"Foot skate {report['foot_skate_ratio']:.3f} (clips alone {report['clip_skate_ratio']:.3f})")
+            for line in report_worst(report):
+                box.label(text=line)
+
+
+REPORT_LINES = (  # figure, how to show it, whether it is bad at all
+    ("pose_pop_ratio", "Pose pop {:.2f}x the clips' own", lambda v: v > 1.2),
+    ("rotation_flips", "Rotation flips {:d}", lambda v: v > 0),
+    ("foot_float_max_m", "Foot float {:.3f} m", lambda v: v > 0.02),
+    ("leg_overstretch_frames", "Overstretched legs {:d} frames", lambda v: v > 0),
+)
+
+
+def report_worst(report):
+    """Lines for the transition figures of a bake report, each with the strip where it is worst."""
+    lines = []
+    strips = report.get("per_strip", [])
+    for key, text, bad in REPORT_LINES:
+        if key not in report:
+            continue  # a report from before these figures
+        line = text.format(report[key])
+        worst = max(range(len(strips)), key=lambda i: strips[i].get(key, 0), default=None)
+        if worst is not None and strips[worst].get(key, 0) > 0:
+            line += f", worst in strip {worst} ({strips[worst]['motion']})"
+        lines.append(("! " if bad(report[key]) else "") + line)
+    return lines
 
 
 def _wrap(text, width):

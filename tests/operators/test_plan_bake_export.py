@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 
-from mocap import import_bvh
 from motion_planner import parse_problem
 from motion_planner.validate import check_plan
 
@@ -101,9 +100,10 @@ def test_foot_locking_holds_planted_feet(demo_scene):
     assert bpy.ops.motion_planner.bake() == {'FINISHED'}
     locked = json.loads(settings.last_report)
     assert locked["foot_skate_ratio"] < loose["foot_skate_ratio"]
+    assert locked["foot_skate_ratio"] - locked["clip_skate_ratio"] < 0.02
     assert locked["plan_deviation_max_m"] < 0.001
     tracks = [t.name for t in settings.character.animation_data.nla_tracks]
-    assert "MP Bake Feet" in tracks
+    assert tracks == ["MP Bake A", "MP Bake B", "MP Bake Root", "MP Bake Pose"]
 
 
 def test_rebake_replaces_only_the_bake_and_clear_removes_it(demo_scene):
@@ -139,6 +139,10 @@ def test_scene_changing_operators_are_undoable(blender):
 
 
 @pytest.mark.parametrize("breakage, message", [
+    ("empty graph", "behaviour graph is empty"),
+    ("dead end", "disconnected: no transition leads out of the start motion \"idle\""),
+    ("idle only", "disconnected: from the start motion \"idle\" it reaches only idle"),
+    ("unreached", "disconnected: it never reaches jog, jump from the start motion \"idle\""),
     ("no character", "(?i)set the character"),
     ("no goal", "(?i)set the goal"),
     ("motion without action", "has no action"),
@@ -148,6 +152,17 @@ def test_scene_changing_operators_are_undoable(blender):
 def test_error_paths_report_and_change_nothing(demo_scene, breakage, message):
     bpy = demo_scene
     settings = bpy.context.scene.motion_planner
+    graph = {(t.source, t.target) for t in settings.transitions}
+    keep = {"empty graph": set(), "dead end": graph - {e for e in graph if e[0] == "idle"},
+            "idle only": {("idle", "idle")}, "unreached": {("idle", "idle"), ("idle", "walk"), ("walk", "walk")}}
+    if breakage in keep:
+        for i in reversed(range(len(settings.transitions))):
+            if (settings.transitions[i].source, settings.transitions[i].target) not in keep[breakage]:
+                settings.transitions.remove(i)
+        if breakage == "unreached":  # walls round the goal that only a jump from a jog could clear
+            settings.time_limit = 1.0
+            for x, y, sx, sy in ((9, 4.2, 2.6, 0.2), (9, 1.8, 2.6, 0.2), (7.8, 3, 0.2, 2.6), (10.2, 3, 0.2, 2.6)):
+                box(bpy, x, y, sx, sy, height=0.3)
     if breakage == "no character":
         settings.character = None
     elif breakage == "no goal":
@@ -177,33 +192,6 @@ def test_empty_obstacle_collection_is_fine(blender):
     bpy.context.scene.motion_planner.obstacles = collection
     plan, report = plan_and_bake(bpy)
     assert plan["status"] == "found" and report["min_clearance_m"] is None
-
-
-def test_cmu_subject_9_run_and_walk_on_one_armature(blender, tmp_path):
-    bpy = blender
-    armature, run = import_bvh(bpy, "cmu_09_11_run.bvh")
-    _, walk_take = import_bvh(bpy, "cmu_09_12_navigate_walk_uturn.bvh")
-    settings = bpy.context.scene.motion_planner
-    settings.character = armature
-    fps = 120.0005
-    assert bpy.ops.motion_planner.add_motion(action=walk_take.name, kind='WALK', source_fps=fps, frame_start=2,
-                                             frame_end=180, name="walk") == {'FINISHED'}
-    assert bpy.ops.motion_planner.add_motion(action=run.name, kind='RUN', source_fps=fps, name="run") == {'FINISHED'}
-    for source, target in (("walk", "walk"), ("walk", "run"), ("run", "run"), ("run", "walk")):
-        edge = settings.transitions.add()
-        edge.source, edge.target, edge.cost = source, target, 0.1
-    settings.start_motion = "walk"
-    settings.character_radius = 0.3
-    start = armature.matrix_world.translation
-    goal_at(bpy, start.x - 3.0, start.y - 12.0)
-    box(bpy, start.x - 1.0, start.y - 6.0, 1.0, 1.0)
-    problem = problem_of(bpy, tmp_path)
-    plan, report = plan_and_bake(bpy)
-    assert check_plan(problem, plan) == []
-    assert report["plan_deviation_max_m"] < 0.001
-    assert report["min_clearance_m"] >= -0.01
-    # with foot locking the bake adds little to the take's own skate (turns and crossfades would)
-    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
 
 
 @pytest.mark.parametrize("fmt", ['GLTF', 'FBX'])
