@@ -12,8 +12,7 @@ from ..motion_planner import trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
 from . import clip_data, foot_lock, pose_bake
 from .motions import scene_fps
-from .planning import prepare
-from .scene_problem import SceneError, unit_scale
+from .scene_problem import SceneError, prepare, unit_scale
 
 BAKE_PREFIX = "MP Bake"
 TRACK_NAMES = (f"{BAKE_PREFIX} A", f"{BAKE_PREFIX} B")

@@ -8,8 +8,9 @@ import bpy
 import numpy as np
 from bpy.props import StringProperty
 
-from ..motion_planner import Planner, ProblemError, parse_problem, trajectory
-from .scene_problem import SceneError, build_problem, reachable_motions, unit_scale
+from ..motion_planner import Planner, ProblemError, trajectory
+from .bake import clear_bake
+from .scene_problem import SceneError, build_problem, prepare, reachable_motions, unit_scale
 
 PREVIEW_COLLECTION = "Motion Planner Preview"
 PREVIEW_PREFIX = "MP Preview"
@@ -118,16 +119,6 @@ def summary(plan):
             f"{stats.get('seconds', 0) * 1000:.0f} ms")
     bound = bound_text(plan)
     return f"{text} ({bound})" if bound else text
-
-
-def prepare(context):
-    """(problem dict, parsed problem) for the scene; raises SceneError / ProblemError."""
-    data = build_problem(context)
-    try:
-        problem = parse_problem(data)
-    except ProblemError as error:
-        raise SceneError(f"the scene gives an invalid problem at {error.path}: {error.detail}") from None
-    return data, problem
 
 
 def finish(context, problem, plan):
@@ -257,7 +248,6 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
         return True
 
     def execute(self, context):
-        from .bake import clear_bake
         settings = context.scene.motion_planner
         remove_preview(context.scene)
         if settings.character is not None:

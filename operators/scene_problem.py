@@ -11,7 +11,7 @@ import math
 import numpy as np
 from mathutils import Vector
 
-from ..motion_planner.problem import PROBLEM_FORMAT
+from ..motion_planner.problem import PROBLEM_FORMAT, ProblemError, parse_problem
 from .motions import FORWARD_VECTORS, scene_fps, unit_scale
 
 
@@ -320,3 +320,13 @@ def graph_problem(settings):
                 f"{', '.join(sorted(reachable_motions(settings)))}, none of which travels; add transitions to "
                 "a walk or run")
     return ""
+
+
+def prepare(context):
+    """(problem dict, parsed problem) for the scene; raises SceneError / ProblemError."""
+    data = build_problem(context)
+    try:
+        problem = parse_problem(data)
+    except ProblemError as error:
+        raise SceneError(f"the scene gives an invalid problem at {error.path}: {error.detail}") from None
+    return data, problem

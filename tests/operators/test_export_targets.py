@@ -2,7 +2,6 @@
 ecosystems' own tools (Khronos glTF-Validator, Assimp) read them, and without a trace in the scene."""
 
 import json
-import math
 
 import numpy as np
 import pytest
