@@ -7,12 +7,13 @@ import math
 
 import bpy
 import numpy as np
+from mathutils import Matrix
 
 from ..motion_planner import trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
 from . import clip_data, foot_lock, pose_bake
 from .motions import scene_fps
-from .scene_problem import SceneError, prepare, unit_scale
+from .scene_problem import PRE_BAKE_KEY, SceneError, prepare, unit_scale
 
 BAKE_PREFIX = "MP Bake"
 TRACK_NAMES = (f"{BAKE_PREFIX} A", f"{BAKE_PREFIX} B")
@@ -32,16 +33,21 @@ def pose_action_name(armature):
 
 
 def clear_bake(armature):
-    """Remove our NLA tracks and actions from the character; nothing else."""
+    """Remove our NLA tracks and actions from the character and put it back where it stood before the
+    bake (not wherever the current frame, or the plan's first turn, had put it); nothing else."""
     animation = armature.animation_data
-    if animation is not None:
-        for track in list(animation.nla_tracks):
-            if track.name.startswith(BAKE_PREFIX):
-                animation.nla_tracks.remove(track)
-    for name in (root_action_name(armature), pose_action_name(armature)):
-        action = bpy.data.actions.get(name)
-        if action is not None:
+    ours = [t for t in animation.nla_tracks if t.name.startswith(BAKE_PREFIX)] if animation is not None else []
+    actions = {strip.action for track in ours for strip in track.strips if strip.action is not None}
+    for track in ours:
+        animation.nla_tracks.remove(track)
+    actions |= {bpy.data.actions.get(name) for name in (root_action_name(armature), pose_action_name(armature))}
+    for action in actions - {None}:
+        if action.name.startswith(BAKE_PREFIX):
             bpy.data.actions.remove(action)
+    saved = armature.get(PRE_BAKE_KEY)
+    if saved is not None:
+        armature.matrix_basis = Matrix([list(saved[i:i + 4]) for i in range(0, 16, 4)])
+        del armature[PRE_BAKE_KEY]
 
 
 class Segment:
@@ -158,6 +164,7 @@ def bake(context):
             raise SceneError(f"motion \"{s.item.name}\" has no in-place action: register it again")
 
     clear_bake(armature)
+    armature[PRE_BAKE_KEY] = [v for row in armature.matrix_basis for v in row]
     animation = armature.animation_data_create()
     scale = unit_scale(scene)
     fps = scene_fps(scene)
@@ -400,6 +407,14 @@ class MOTION_PLANNER_OT_bake(bpy.types.Operator):
             report = bake(context)
         except SceneError as error:
             self.report({'ERROR'}, f"Cannot bake: {error}")
+            return {'CANCELLED'}
+        except (ValueError, KeyError, RuntimeError) as error:  # e.g. a bone renamed since Add Motion
+            settings = context.scene.motion_planner
+            if settings.character is not None:
+                clear_bake(settings.character)
+            settings.last_report = ""
+            self.report({'ERROR'}, f"Bake failed and was removed: {error}; if a bone was renamed since Add "
+                                   "Motion, register the motion again")
             return {'CANCELLED'}
         text = (f"Baked {report['strips']} strips over {report['frames']} frames: deviation "
                 f"{report['plan_deviation_max_m'] * 1000:.2f} mm, clearance "

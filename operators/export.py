@@ -271,7 +271,8 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
         raise ExportError(f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
                           f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it")
-    path = bpy.path.abspath(filepath)
+    # The file tidied and reported must be the one the exporter writes.
+    path = export_formats.file_path(bpy.path.abspath(filepath), fmt)
     directory = os.path.dirname(path) or "."
     if not os.path.isdir(directory):
         raise ExportError(f"the folder {directory} does not exist")
@@ -343,6 +344,9 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
                                           self.animation_name)
         except ExportError as error:
             self.report({'ERROR'}, f"Cannot export: {error}")
+            return {'CANCELLED'}
+        except (RuntimeError, OSError) as error:  # the exporter itself failed (disk full, no permission, ...)
+            self.report({'ERROR'}, f"Export failed: {error}")
             return {'CANCELLED'}
         self.report({'INFO'}, f"Exported {path} (animation \"{name}\")")
         return {'FINISHED'}

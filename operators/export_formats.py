@@ -6,6 +6,7 @@ reading and tidying is byte work that tests and tools can use without Blender.
 """
 
 import json
+import os
 import re
 import struct
 from dataclasses import dataclass
@@ -55,6 +56,18 @@ def animation_name(character, scene, custom=""):
 
 
 _GLB_MAGIC, _JSON, _BIN = 0x46546C67, 0x4E4F534A, 0x004E4942
+
+
+def file_path(path, fmt):
+    """The file the exporter writes for ``path``: Blender's glTF exporter turns name.gltf into name.glb
+    and adds .glb to any other name, as ours adds .fbx."""
+    stem, ext = os.path.splitext(path)
+    wanted = ".glb" if fmt == 'GLTF' else ".fbx"
+    if ext.lower() == wanted:
+        return path
+    if fmt == 'GLTF' and ext.lower() == ".gltf":
+        return stem + wanted
+    return path + wanted
 
 
 def read_glb(path):

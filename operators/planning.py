@@ -224,9 +224,10 @@ class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
             status = planner.status()
             limit = planner.settings.time_limit
             context.window_manager.progress_update(min(99, int(100 * status["seconds"] / limit)))
-            context.workspace.status_text_set(
-                f"Planning: {status['expansions']} expansions, {status['seconds']:.1f} s, "
-                f"{status['closest_m']:.1f} m from the goal at best (Esc to cancel)")
+            if context.workspace is not None:
+                context.workspace.status_text_set(
+                    f"Planning: {status['expansions']} expansions, {status['seconds']:.1f} s, "
+                    f"{status['closest_m']:.1f} m from the goal at best (Esc to cancel)")
             return {'RUNNING_MODAL'}
         self._cleanup(context)
         return self._end(context, result)

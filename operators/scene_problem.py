@@ -9,7 +9,7 @@ import json
 import math
 
 import numpy as np
-from mathutils import Vector
+from mathutils import Matrix, Vector
 
 from ..motion_planner.problem import PROBLEM_FORMAT, ProblemError, parse_problem
 from .motions import FORWARD_VECTORS, scene_fps, unit_scale
@@ -215,16 +215,26 @@ def read_obstacles(context, settings, horizon, scale):
     return obstacles
 
 
+PRE_BAKE_KEY = "motion_planner_pre_bake"  # the character's own transform before a bake, kept on the object
+
+
 def character_start(context, settings):
-    """Root position (m) and heading (degrees) of the character at the scene's start frame."""
+    """Root position (m) and heading (degrees) of the character at the scene's start frame: where it stood
+    before a bake, if there is one (the bake's first frame has the plan's first turn in it already)."""
     scene = context.scene
     armature = settings.character
-    current = scene.frame_current, scene.frame_subframe
-    try:
-        scene.frame_set(scene.frame_start)
-        matrix = armature.matrix_world.copy()
-    finally:
-        scene.frame_set(current[0], subframe=current[1])
+    saved = armature.get(PRE_BAKE_KEY)
+    if saved is not None:
+        basis = Matrix([list(saved[i:i + 4]) for i in range(0, 16, 4)])
+        parent = armature.parent
+        matrix = parent.matrix_world @ armature.matrix_parent_inverse @ basis if parent is not None else basis
+    else:
+        current = scene.frame_current, scene.frame_subframe
+        try:
+            scene.frame_set(scene.frame_start)
+            matrix = armature.matrix_world.copy()
+        finally:
+            scene.frame_set(current[0], subframe=current[1])
     heading = heading_of(matrix, settings.forward_axis)
     if heading is None:
         raise SceneError(f"the character's forward axis ({settings.forward_axis}) points straight up or down; "

@@ -33,7 +33,10 @@ def factory_reset(bpy):
 @pytest.fixture
 def bpy_factory():
     """bpy after a factory reset, without the extension."""
-    bpy = pytest.importorskip("bpy")
+    if os.environ.get("CI") == "true":
+        import bpy  # in CI a bpy that does not import (a missing system library) fails the run, not skips it
+    else:
+        bpy = pytest.importorskip("bpy")
     factory_reset(bpy)
     yield bpy
     factory_reset(bpy)

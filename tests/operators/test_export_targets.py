@@ -268,3 +268,17 @@ def test_a_cmu_mocap_rig_exports_faithfully(blender, tmp_path):
         assert joint_error < MM and root_error < MM, (target, joint_error, root_error)
         for obj in new:
             bpy.data.objects.remove(obj)
+
+
+def test_a_path_without_the_formats_extension_gets_it_and_the_file_is_tidied(baked, tmp_path):
+    """The glTF exporter writes name.glb for name.gltf or name: that file is the one named and reported."""
+    import sys
+
+    bpy, _, _ = baked
+    export_formats = next(m for n, m in sys.modules.items() if n.endswith(".operators.export_formats"))
+    for given in ("run.gltf", "run_plain"):
+        assert bpy.ops.motion_planner.export(filepath=str(tmp_path / given), format='GLTF') == {'FINISHED'}
+        written = tmp_path / (given.rsplit(".", 1)[0] + ".glb")
+        gltf, _ = export_formats.read_glb(written)
+        assert [a["name"] for a in gltf["animations"]] == [export_formats.animation_name(
+            bpy.context.scene.motion_planner.character.name, bpy.context.scene.name)]

@@ -128,6 +128,47 @@ def test_rebake_replaces_only_the_bake_and_clear_removes_it(demo_scene):
     assert bpy.context.scene.motion_planner.last_plan == ""
 
 
+def _root_path(bpy, frames):
+    armature = bpy.context.scene.motion_planner.character
+    out = []
+    for frame in frames:
+        bpy.context.scene.frame_set(frame)
+        out.append(np.array(armature.matrix_world))
+    return np.array(out)
+
+
+def test_a_rebake_from_another_frame_keys_the_same_root_and_clear_leaves_the_start_pose(demo_scene):
+    """The bake's base pose is the start pose, not wherever the current frame left the character."""
+    bpy = demo_scene
+    scene = bpy.context.scene
+    armature = scene.motion_planner.character
+    start = np.array(armature.matrix_world)
+    plan_and_bake(bpy)
+    frames = list(range(scene.frame_start, scene.frame_end + 1, 7))
+    first = _root_path(bpy, frames)
+    scene.frame_set((scene.frame_start + scene.frame_end) // 2)
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    assert np.allclose(_root_path(bpy, frames), first, atol=1e-6)
+    scene.frame_set(scene.frame_end)
+    assert bpy.ops.motion_planner.clear() == {'FINISHED'}
+    assert scene.frame_current == scene.frame_end  # the user's frame is kept
+    assert np.allclose(np.array(armature.matrix_world), start, atol=1e-6)
+    assert not [a.name for a in bpy.data.actions if a.name.startswith("MP Bake")]
+
+
+def test_a_bake_that_fails_half_way_leaves_no_half_bake(demo_scene):
+    """A foot bone renamed since Add Motion: the bake stops with a message and leaves no tracks of its own."""
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    plan_and_bake(bpy)
+    settings.character.data.bones["toe.R"].name = "toe.R.renamed"
+    with pytest.raises(RuntimeError, match="Bake failed and was removed.*register the motion again"):
+        bpy.ops.motion_planner.bake()
+    assert not [t.name for t in settings.character.animation_data.nla_tracks if t.name.startswith("MP Bake")]
+    assert not [a.name for a in bpy.data.actions if a.name.startswith("MP Bake")]
+    assert settings.last_report == ""
+
+
 def test_scene_changing_operators_are_undoable(blender):
     """Undo needs a window, which background Blender lacks: check that every operator that edits the
     scene registers an undo step."""

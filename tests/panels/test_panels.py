@@ -119,12 +119,10 @@ def test_the_status_shows_how_close_a_weighted_plan_is_to_the_cheapest(blender):
     bpy.ops.motion_planner.add_goal()
     bpy.context.scene.motion_planner.weight = 1.5
     assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
-    bound = __import__("json").loads(bpy.context.scene.motion_planner.last_plan)["stats"]["bound"]
+    bound = json.loads(bpy.context.scene.motion_planner.last_plan)["stats"]["bound"]
+    assert 1.0005 < bound <= 1.5  # weighted: the proof stops short of the cheapest plan
     labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
-    if bound > 1.0005:
-        assert f"Within {100 * (bound - 1):.1f}% of the cheapest plan" in labels
-    else:
-        assert "The cheapest plan on the lattice" in labels
+    assert f"Within {100 * (bound - 1):.1f}% of the cheapest plan" in labels
 
 
 @pytest.mark.parametrize("operator, message", [
