@@ -86,18 +86,6 @@ def _segments(context, problem, plan):
     return out
 
 
-def _new_strip(track, name, action, start):
-    strip = track.strips.new(name, int(math.floor(start)), action)
-    slot = clip_data.object_slot(action)
-    if slot is not None and hasattr(strip, "action_slot"):
-        strip.action_slot = slot
-    strip.blend_type = 'REPLACE'
-    strip.use_auto_blend = False
-    strip.extrapolation = 'NOTHING'
-    strip.use_sync_length = False
-    return strip
-
-
 def _write_root_motion(context, armature, segments, frame0, frame_end, scale, start_heading):
     """Key the character object along the planned root path, every frame; the yaw turns from the
     object's own start rotation by the plan's heading change, whatever its forward axis."""
@@ -125,7 +113,7 @@ def _write_root_motion(context, armature, segments, frame0, frame_end, scale, st
                           "Object Transforms")
     track = armature.animation_data.nla_tracks.new()
     track.name = ROOT_TRACK
-    strip = _new_strip(track, f"{BAKE_PREFIX} root", action, frame0)
+    strip = clip_data.new_strip(track, f"{BAKE_PREFIX} root", action, frame0)
     strip.action_frame_start, strip.action_frame_end = frame0, frame_end
     strip.frame_start_ui = frame0
     return action, (frames, x, y, heading)
@@ -176,7 +164,7 @@ def bake(context):
         track.name = name
         tracks.append(track)
     for i, s in enumerate(segments):  # the plan's cuts, for reading it in the NLA editor; the pose track shows
-        strip = _new_strip(tracks[i % 2], f"{BAKE_PREFIX} {i:03d} {s.item.name}", s.item.inplace_action, s.start)
+        strip = clip_data.new_strip(tracks[i % 2], f"{BAKE_PREFIX} {i:03d} {s.item.name}", s.item.inplace_action, s.start)
         strip.scale = 1.0
         strip.repeat = 1.0
         strip.action_frame_start, strip.action_frame_end = s.item.frame_start, s.item.frame_end
@@ -193,7 +181,7 @@ def bake(context):
     action = pose.write(pose_action_name(armature), frames)
     track = animation.nla_tracks.new()
     track.name = POSE_TRACK
-    strip = _new_strip(track, f"{BAKE_PREFIX} pose", action, frame0)
+    strip = clip_data.new_strip(track, f"{BAKE_PREFIX} pose", action, frame0)
     strip.action_frame_start, strip.action_frame_end = frame0, frame_end
     strip.frame_start_ui = frame0
     strip.extrapolation = 'HOLD_FORWARD'  # past the plan's end the character holds its last pose

@@ -5,6 +5,7 @@ Actions are slotted (layers, strips, channelbags): F-curves are reached through 
 the slot that animates an object, never through ``Action.fcurves`` (gone in Blender 5.0).
 """
 
+import math
 import re
 
 import bpy
@@ -24,6 +25,20 @@ def object_slot(action):
         if slot.target_id_type in {'OBJECT', 'UNSPECIFIED'}:
             return slot
     return None
+
+
+def new_strip(track, name, action, start):
+    """An NLA strip of ``action`` in its object slot, with blend, extrapolation and sync set explicitly."""
+    strip = track.strips.new(name, int(math.floor(start)), action)
+    slot = object_slot(action)
+    if slot is not None:
+        strip.action_slot = slot
+    strip.name = name
+    strip.blend_type = 'REPLACE'
+    strip.use_auto_blend = False
+    strip.extrapolation = 'NOTHING'
+    strip.use_sync_length = False
+    return strip
 
 
 def channelbag(action, slot=None):

@@ -201,11 +201,7 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
         clip_data.write_bone_keys(bag, pb, frames, bases[pb.name], location=True, scale=True)
     animation = copy.animation_data_create()
     if fmt == 'FBX':  # one NLA strip: the FBX exporter names the take after it and starts it at 0
-        track = animation.nla_tracks.new()
-        strip = track.strips.new(name, int(frames[0]), action)
-        if hasattr(strip, "action_slot"):
-            strip.action_slot = slot
-        strip.name = name
+        clip_data.new_strip(animation.nla_tracks.new(), name, action, frames[0])
     else:
         animation.action = action
         if hasattr(animation, "action_slot"):
