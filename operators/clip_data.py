@@ -69,7 +69,7 @@ def bone_curves(action):
     for fcurve in bag.fcurves:
         match = _BONE_PATH.match(fcurve.data_path)
         if match and len(fcurve.keyframe_points):
-            name = match.group(1).replace('\\"', '"')
+            name = bpy.utils.unescape_identifier(match.group(1))
             curves.setdefault(name, {}).setdefault(match.group(2), {})[fcurve.array_index] = fcurve
     return curves
 
@@ -183,7 +183,7 @@ def write_bone_keys(bag, pose_bone, frames, bases, location=True, scale=False):
         channels.append(("location", locations))
     if scale:
         channels.append(("scale", scales))
-    path = f'pose.bones["{pose_bone.name}"]'
+    path = f'pose.bones["{bpy.utils.escape_identifier(pose_bone.name)}"]'
     for name, values in channels:
         values = np.asarray(values)
         for index in range(values.shape[1]):

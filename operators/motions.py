@@ -137,7 +137,7 @@ def _check_scale(samples, root, first, last, name, kind, low=0.0):
     speed = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)) / seconds)
     if not low <= speed <= SPEED_RANGE[1]:
         raise clips.ClipError(f"\"{name}\" moves its root at {speed:.3g} m/s, outside the {SPEED_RANGE[0]:g}-"
-                              f"{SPEED_RANGE[1]:g} m/s a {kind.lower()} can have (is Source FPS right?); {SCALE_HINT}")
+                              f"{SPEED_RANGE[1]:g} m/s a {kind.lower()} motion can have (is Source FPS right?); {SCALE_HINT}")
 
 
 def body_radius(joints, root):

@@ -1,6 +1,6 @@
 // Validate glTF files with the Khronos glTF-Validator (npm package gltf-validator) and print one
 // JSON report per file on stdout: node tools/gltf_validate.mjs FILE...
-// The package is looked up in NODE_PATH or in the virtualenv's node_modules (make gltf-validator).
+// The package is looked up in NODE_PATH or in the virtualenv's node_modules (make tools).
 import { readFile } from "node:fs/promises";
 import { createRequire } from "node:module";
 import path from "node:path";
