@@ -104,13 +104,6 @@ class DistanceHeuristic:
         keep = ~self.blocked[index]
         self.g[index[keep]] = self.tentative[index[keep]] = np.maximum(0.0, d[seeds[keep]] - self.goal_radius)
 
-    def cell_index(self, x, y):
-        col = int(math.floor((x - self.origin[0]) / self.cell))
-        row = int(math.floor((y - self.origin[1]) / self.cell))
-        if 0 <= col < self.nx and 0 <= row < self.ny:
-            return (row + 1) * self.width + col + 1
-        return None
-
     def _resume(self, targets):
         """Make cells final, a bucket at a time, until every one of ``targets`` is (or nothing more is reachable)."""
         g, closed, blocked, tentative = self.g, self.closed, self.blocked, self.tentative

@@ -224,8 +224,9 @@ class Planner:
         self.low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
         self._grid = None
         self._walls_checked = False
-        self._set_up_jump_count(len(self.low))
-        self.cost_per_metre = self._cost_per_metre()
+        uses = self._cheapest_uses()
+        self._set_up_jump_count(uses)
+        self.cost_per_metre = min((step / length for _, step, length in uses if length > 0), default=0.0)
         self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
         count = len(p.motions)
         graph = dict(step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
@@ -260,7 +261,7 @@ class Planner:
         self.states.estimate[start] = self.h_start
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
-        elif self._jumps_fall_short(start):
+        elif self._jumps_fall_short(start, h0):
             self.result = self._finish("no_path", start, "the goal cannot be reached: low obstacles lie across "
                                        "every way and no jump's airborne stretch carries the disk over them "
                                        f"(it must clear the obstacle and {2 * p.radius:g} m of disk); add a longer "
@@ -310,12 +311,12 @@ class Planner:
             self._grid = ClearanceGrid(self.problem, [self.blocking, self.low])
         return self._grid
 
-    def _jumps_fall_short(self, state):
-        """Whether walls alone leave a way to the goal but no chain of jumps crosses the low obstacles on it."""
+    def _jumps_fall_short(self, state, distance):
+        """Whether walls alone leave a way to the goal (``distance``: the state's distance bound) but no
+        chain of jumps crosses the low obstacles on it."""
         if self.jump_count is None or math.isfinite(self.jump_count.at(self.states.x[state], self.states.y[state])):
             return False
-        return math.isfinite(float(self.heuristic.lower_bounds([self.states.x[state]], [self.states.y[state]])[0])) \
-            and not walled_off(self.problem, self._clearance_grid())
+        return math.isfinite(distance) and not walled_off(self.problem, self._clearance_grid())
 
     def _cheapest_uses(self):
         """(motion, the cheapest one use of it costs with the transition into it, its root path length)
@@ -328,18 +329,13 @@ class Planner:
         return [(motion, incoming[b] + motion.cost + self.settings.time_weight * motion.duration / max(motion.speeds),
                  trajectory.path_length(motion)) for b, motion in enumerate(p.motions) if math.isfinite(incoming[b])]
 
-    def _cost_per_metre(self):
-        """Lower bound of cost per metre of root path over every motion that can be used at all."""
-        rates = [step / length for _, step, length in self._cheapest_uses() if length > 0]
-        return min(rates) if rates else 0.0
-
-    def _set_up_jump_count(self, low_count):
+    def _set_up_jump_count(self, uses):
         """Where low obstacles part the scene into regions only a jump leaves: the fewest jumps still
-        needed, and what each costs at least beyond covering its length (see :meth:`_cost_to_go`)."""
+        needed, and what each costs at least beyond covering its length (see :meth:`_cost_to_go`).
+        ``uses``: :meth:`_cheapest_uses`."""
         self.jump_count = None
-        uses = self._cheapest_uses()
         jumps = [(m, step, length) for m, step, length in uses if m.airborne is not None and m.clearance > 0]
-        if not low_count or not jumps:
+        if not len(self.low) or not jumps:
             return
         hop = max(trajectory.path_length(m, *m.airborne) for m, _, _ in jumps)
         count = JumpCount(self.problem, self._clearance_grid(), hop)
@@ -348,9 +344,10 @@ class Planner:
         self.jump_count = count
         self.jump_cost = min(step for _, step, _ in jumps)
         self.jump_length = max(length for _, _, length in jumps)
-        walking = [step / length for m, step, length in uses if (m.airborne is None or m.clearance <= 0) and length > 0]
-        self.jump_rest_per_metre = min(walking + [self.jump_cost / self.jump_length] if self.jump_length > 0 else walking,
-                                       default=0.0)
+        rates = [step / length for m, step, length in uses if (m.airborne is None or m.clearance <= 0) and length > 0]
+        if self.jump_length > 0:
+            rates.append(self.jump_cost / self.jump_length)
+        self.jump_rest_per_metre = min(rates, default=0.0)
 
     # --- states ----------------------------------------------------------------------------------
 

@@ -66,14 +66,15 @@ class ClearanceGrid:
             closed[r0:r1, c0:c1] |= sd < r - self.half_diagonal
         return closed
 
-    def cells_near(self, px, py, within):
-        """Flat indices of the cells whose centres lie within ``within`` of (px, py)."""
-        c0, c1 = np.searchsorted(self.xs, [px - within, px + within], side="left")[0], np.searchsorted(
-            self.xs, px + within, side="right")
+    def labels_near(self, image, point, within):
+        """The component labels (of ``image``, from :meth:`components`) of the open cells whose centres lie
+        within ``within`` of ``point``."""
+        px, py = point
+        c0, c1 = np.searchsorted(self.xs, px - within, side="left"), np.searchsorted(self.xs, px + within, side="right")
         r0, r1 = np.searchsorted(self.ys, py - within, side="left"), np.searchsorted(self.ys, py + within, side="right")
         gx, gy = np.meshgrid(np.arange(c0, c1), np.arange(r0, r1))
         near = np.hypot(self.xs[gx] - px, self.ys[gy] - py) <= within
-        return (gy[near] * self.nx + gx[near]).astype(np.int64)
+        return set(image[gy[near] * self.nx + gx[near]].tolist()) - {-1}
 
     def components(self, closed):
         """A component label per cell of the open cells (8-connected); -1 where closed."""
@@ -94,9 +95,8 @@ def walled_off(problem, grid):
         return False
     image = grid.components(grid.closed[0])
     near = grid.half_diagonal + 1e-9
-    start = set(image[grid.cells_near(*problem.start_position, near)].tolist()) - {-1}
-    goal = set(image[grid.cells_near(*problem.goal_position, problem.goal_radius + near)].tolist()) - {-1}
-    return not (start & goal)
+    return not grid.labels_near(image, problem.start_position, near) & grid.labels_near(
+        image, problem.goal_position, problem.goal_radius + near)
 
 
 def _straight_way_clear(problem, group):
@@ -120,17 +120,17 @@ class JumpCount:
     the low obstacles closed: a hop between two regions is a jump, possible only where they come
     within ``hop`` (the longest airborne stretch of any jump) of each other."""
 
-
     def __init__(self, problem, grid, hop):
         """``grid``: a ClearanceGrid of the obstacles no jump clears and of those some jump may."""
         self.grid = grid
         image = grid.components(grid.closed[0] | grid.closed[1])
         count = int(image.max()) + 1
-        goal = set(image[grid.cells_near(*problem.goal_position, problem.goal_radius + grid.half_diagonal)].tolist())
-        start = set(image[grid.cells_near(*problem.start_position, grid.half_diagonal + 1e-9)].tolist())
+        near = grid.half_diagonal + 1e-9
+        goal = grid.labels_near(image, problem.goal_position, problem.goal_radius + near)
+        start = grid.labels_near(image, problem.start_position, near)
         # Only where the start needs a jump is the count worth its set-up (low boxes in clutter part off
         # pockets, not the way).
-        self.useful = 1 < count <= MAX_REGIONS and not (start & goal) - {-1}
+        self.useful = 1 < count <= MAX_REGIONS and not start & goal
         if not self.useful:
             return
         # Each region's cells on its edge (an open cell beside a closed one) are where a hop leaves or lands.
@@ -163,7 +163,7 @@ class JumpCount:
                 hit = np.unique(whose[close.any(axis=0)])
                 linked[a, hit] = linked[hit, a] = True
         jumps = np.full(count, np.inf)  # a region no chain of hops reaches: the goal is out of reach from it
-        frontier = sorted(goal - {-1})
+        frontier = sorted(goal)
         jumps[frontier] = 0
         depth = 0
         while frontier:

@@ -48,8 +48,6 @@ def path_length(motion, start=None, end=None):
     """Length of the root path, or of its part between clip times ``start`` and ``end`` (the same for
     every turn and playback rate)."""
     root = motion.root
-    if start is None and end is None:
-        return float(np.sum(np.hypot(np.diff(root.forward), np.diff(root.left))))
     start, end = max(0.0, start or 0.0), min(motion.duration, motion.duration if end is None else end)
     tau = np.union1d(root.times[(root.times > start) & (root.times < end)], [start, end])
     f, l = np.interp(tau, root.times, root.forward), np.interp(tau, root.times, root.left)
