@@ -7,13 +7,12 @@ import math
 
 import bpy
 import numpy as np
-from mathutils import Matrix
 
 from ..motion_planner import trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
 from . import clip_data, foot_lock, pose_bake
 from .motions import scene_fps
-from .scene_problem import PRE_BAKE_KEY, SceneError, prepare, unit_scale
+from .scene_problem import PRE_BAKE_KEY, SceneError, pre_bake_basis, prepare, unit_scale
 
 BAKE_PREFIX = "MP Bake"
 TRACK_NAMES = (f"{BAKE_PREFIX} A", f"{BAKE_PREFIX} B")
@@ -44,9 +43,9 @@ def clear_bake(armature):
     for action in actions - {None}:
         if action.name.startswith(BAKE_PREFIX):
             bpy.data.actions.remove(action)
-    saved = armature.get(PRE_BAKE_KEY)
-    if saved is not None:
-        armature.matrix_basis = Matrix([list(saved[i:i + 4]) for i in range(0, 16, 4)])
+    basis = pre_bake_basis(armature)
+    if basis is not None:
+        armature.matrix_basis = basis
         del armature[PRE_BAKE_KEY]
 
 

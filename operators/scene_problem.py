@@ -218,14 +218,19 @@ def read_obstacles(context, settings, horizon, scale):
 PRE_BAKE_KEY = "motion_planner_pre_bake"  # the character's own transform before a bake, kept on the object
 
 
+def pre_bake_basis(armature):
+    """The character's own ``matrix_basis`` from before a bake, or None where there is no bake."""
+    saved = armature.get(PRE_BAKE_KEY)
+    return None if saved is None else Matrix([list(saved[i:i + 4]) for i in range(0, 16, 4)])
+
+
 def character_start(context, settings):
     """Root position (m) and heading (degrees) of the character at the scene's start frame: where it stood
     before a bake, if there is one (the bake's first frame has the plan's first turn in it already)."""
     scene = context.scene
     armature = settings.character
-    saved = armature.get(PRE_BAKE_KEY)
-    if saved is not None:
-        basis = Matrix([list(saved[i:i + 4]) for i in range(0, 16, 4)])
+    basis = pre_bake_basis(armature)
+    if basis is not None:
         parent = armature.parent
         matrix = parent.matrix_world @ armature.matrix_parent_inverse @ basis if parent is not None else basis
     else:
