@@ -6,16 +6,18 @@ the Blender side is ``operators`` and the UI is ``panels``.
 """
 
 if "bpy" in locals():
-    # Script reload (F3 > Reload Scripts): pick up edited submodules.
-    import importlib
+    # Reload Scripts re-runs this file only. Forget every submodule (the core's too), so that the
+    # imports below run the edited files afresh and in their own dependency order; a module-by-module
+    # importlib.reload would leave names bound by ``from .x import y`` pointing at the old code.
+    import sys
 
-    importlib.reload(properties)
-    importlib.reload(operators)
-    importlib.reload(panels)
-else:
-    from . import properties, operators, panels
+    for _name in [name for name in sys.modules if name.startswith(__name__ + ".")]:
+        del sys.modules[_name]
+    del properties, operators, panels
 
-import bpy  # noqa: F401  (kept so the reload test above works)
+from . import properties, operators, panels  # noqa: E402
+
+import bpy  # noqa: E402,F401  (its presence in locals() marks a reload)
 
 _modules = (properties, operators, panels)
 

@@ -19,8 +19,14 @@ def test_motion_planner_imports_without_bpy():
                 return None
 
         sys.meta_path.insert(0, _BlockBlender())
+        import importlib
+        import pkgutil
+
         import motion_planner
-        import motion_planner.cli  # the command line too
+
+        for module in pkgutil.walk_packages(motion_planner.__path__, "motion_planner."):
+            if not module.name.endswith("__main__"):  # every module: the CLI, the benchmark, the generators
+                importlib.import_module(module.name)
         print("ok", [m for m in sys.modules if m.split(".")[0] in ("bpy", "mathutils")])
         """
     )

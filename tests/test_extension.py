@@ -56,9 +56,24 @@ def test_register_unregister_register_leaves_nothing_behind(blender):
 
     addon_utils.enable(module, default_set=True)
     assert _registered(bpy) == enabled
+    classes = _extension_classes(bpy, module)
+    assert len(classes) > 20 and all(cls.is_registered for cls in classes)
     addon_utils.disable(module, default_set=True)
     assert _registered(bpy) == disabled
+    assert [cls.__name__ for cls in classes if cls.is_registered] == []
     addon_utils.enable(module, default_set=True)
+
+
+def _extension_classes(bpy, module):
+    """Every Blender type (operator, panel, property group, ...) that a module of the extension defines."""
+    classes = set()
+    for name, loaded in list(sys.modules.items()):
+        if name == module or name.startswith(module + "."):
+            for value in vars(loaded).values():
+                if (isinstance(value, type) and issubclass(value, bpy.types.bpy_struct)
+                        and value.__module__ == name):
+                    classes.add(value)
+    return sorted(classes, key=lambda cls: cls.__name__)
 
 
 def test_add_goal_and_obstacle_from_the_3d_cursor(blender):
@@ -105,3 +120,32 @@ def test_built_zip_installs_with_blenders_operator(bpy_factory, tmp_path):
     assert hasattr(bpy.types, "MOTION_PLANNER_PT_main")
     assert bpy.ops.preferences.addon_disable(module=module) == {'FINISHED'}
     assert not hasattr(bpy.types.Scene, "motion_planner")
+
+
+def test_reload_scripts_runs_every_edited_submodule(bpy_factory, tmp_path):
+    """F3 > Reload Scripts picks up edits anywhere in the package, the core and helper modules included."""
+    import shutil
+
+    bpy = bpy_factory
+    package = tmp_path / "reload_repo" / EXTENSION_ID
+    shutil.copytree(REPO_ROOT, package, ignore=shutil.ignore_patterns(
+        ".git", ".venv*", "tests", "dist", "demo_output", "sample_blends", "docs", "__pycache__"))
+    bpy.context.preferences.extensions.repos.new(name="Reload", module="reload_repo",
+                                                 custom_directory=str(package.parent), source='USER')
+    module = f"bl_ext.reload_repo.{EXTENSION_ID}"
+    assert bpy.ops.preferences.addon_enable(module=module) == {'FINISHED'}
+    edited = ("motion_planner/geometry.py", "operators/scene_problem.py", "panels/__init__.py")
+    for relative in edited:
+        with open(package / relative, "a", encoding="utf-8") as handle:
+            handle.write("\nRELOAD_MARKER = 'edited'\n")
+    planning_before = sys.modules[f"{module}.operators.planning"]
+    try:
+        bpy.utils.load_scripts(reload_scripts=True)
+        for relative in edited:
+            name = f"{module}." + relative.removesuffix(".py").removesuffix("/__init__").replace("/", ".")
+            assert getattr(sys.modules[name], "RELOAD_MARKER", None) == "edited", name
+        # a module that imports from an edited one runs again too, so it binds the new code
+        assert sys.modules[f"{module}.operators.planning"] is not planning_before
+        assert hasattr(bpy.ops.motion_planner, "plan_path") and hasattr(bpy.types, "MOTION_PLANNER_PT_main")
+    finally:
+        bpy.ops.preferences.addon_disable(module=module)
