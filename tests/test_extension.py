@@ -104,6 +104,7 @@ def test_built_zip_installs_with_blenders_operator(bpy_factory, tmp_path):
                             "--output-dir", str(tmp_path / "dist")], capture_output=True, text=True)
     assert build.returncode == 0, build.stdout + build.stderr
     zip_path = build.stdout.strip().splitlines()[-1]
+    _check_zip_contents(zip_path, tmp_path / "unpacked")
 
     repo_dir = tmp_path / "user_repo"
     repo_dir.mkdir()
@@ -149,3 +150,25 @@ def test_reload_scripts_runs_every_edited_submodule(bpy_factory, tmp_path):
         assert hasattr(bpy.ops.motion_planner, "plan_path") and hasattr(bpy.types, "MOTION_PLANNER_PT_main")
     finally:
         bpy.ops.preferences.addon_disable(module=module)
+
+
+DEVELOPER_MODULES = ("bench", "examples", "families", "fuzz", "seed")
+
+
+def _check_zip_contents(zip_path, unpack_dir):
+    """The zip holds the extension's code and manifest only, and its core runs without the developer tools."""
+    import zipfile
+
+    with zipfile.ZipFile(zip_path) as archive:
+        names = archive.namelist()
+        archive.extractall(unpack_dir)
+    assert "blender_manifest.toml" in names and "motion_planner/planner.py" in names
+    assert [n for n in names if not (n.endswith(".py") or n == "blender_manifest.toml")] == []
+    assert [n for n in names if n.split("/")[0] not in ("motion_planner", "operators", "panels")
+            and "/" in n] == []
+    assert [n for n in names if n.removeprefix("motion_planner/").removesuffix(".py") in DEVELOPER_MODULES] == []
+    script = ("import importlib, pkgutil, motion_planner\n"
+              "for m in pkgutil.walk_packages(motion_planner.__path__, 'motion_planner.'):\n"
+              "    m.name.endswith('__main__') or importlib.import_module(m.name)\n")
+    result = subprocess.run([sys.executable, "-c", script], cwd=unpack_dir, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
