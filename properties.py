@@ -15,6 +15,8 @@ from bpy.props import (
     StringProperty,
 )
 
+from . import summaries
+
 FORWARD_AXES = (
     ('-Y', "-Y", "The character faces its local -Y axis (Blender's usual front view)"),
     ('Y', "Y", "The character faces its local +Y axis"),
@@ -111,6 +113,40 @@ class MotionPlannerTransition(bpy.types.PropertyGroup):
     cost: FloatProperty(name="Cost", default=0.0, min=0.0, description="Extra cost of taking this transition")
 
 
+class MotionPlannerPlanSummary(bpy.types.PropertyGroup):
+    """What ``last_plan`` says, filled when it is set (summaries.fill_plan)."""
+
+    status: StringProperty(name="Status")
+    message: StringProperty(name="Message")
+    cost: FloatProperty(name="Cost")
+    duration: FloatProperty(name="Duration", unit='TIME_ABSOLUTE')
+    expansions: IntProperty(name="Expansions")
+    seconds: FloatProperty(name="Planning Seconds")
+    bound: FloatProperty(name="Cost Bound", description="Proven ratio to the cheapest plan (0: none)")
+
+
+class MotionPlannerReportSummary(bpy.types.PropertyGroup):
+    """What ``last_report`` says, filled when it is set (summaries.fill_report)."""
+
+    valid: BoolProperty(name="Valid")
+    strips: IntProperty(name="Strips")
+    frames: IntProperty(name="Frames")
+    deviation_m: FloatProperty(name="Plan Deviation")
+    has_clearance: BoolProperty(name="Has Clearance")
+    clearance_m: FloatProperty(name="Clearance")
+    foot_skate: FloatProperty(name="Foot Skate")
+    clip_skate: FloatProperty(name="Clip Skate")
+    worst: StringProperty(name="Transition Figures", description="One line per figure, with its worst strip")
+
+
+def _summarise_plan(settings, _context):
+    summaries.fill_plan(settings.plan_summary, settings.last_plan)
+
+
+def _summarise_report(settings, _context):
+    summaries.fill_report(settings.report_summary, settings.last_report)
+
+
 class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     character: PointerProperty(name="Character", type=bpy.types.Object, poll=_is_armature,
                                description="The armature to plan for; its pose at the start frame is the start")
@@ -170,8 +206,12 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     new_motion_kind: EnumProperty(name="Kind", items=MOTION_KINDS, default='WALK',
                                   description="What kind of motion Add Motion registers")
 
-    last_plan: StringProperty(name="Last Plan", default="", description="The last plan as JSON")
-    last_report: StringProperty(name="Last Report", default="", description="The last bake's quality report as JSON")
+    last_plan: StringProperty(name="Last Plan", default="", description="The last plan as JSON",
+                              update=_summarise_plan)
+    last_report: StringProperty(name="Last Report", default="", description="The last bake's quality report as JSON",
+                                update=_summarise_report)
+    plan_summary: PointerProperty(type=MotionPlannerPlanSummary)
+    report_summary: PointerProperty(type=MotionPlannerReportSummary)
 
 
 class MotionPlannerObjectSettings(bpy.types.PropertyGroup):
@@ -182,6 +222,8 @@ class MotionPlannerObjectSettings(bpy.types.PropertyGroup):
 _classes = (
     MotionPlannerMotion,
     MotionPlannerTransition,
+    MotionPlannerPlanSummary,
+    MotionPlannerReportSummary,
     MotionPlannerSceneSettings,
     MotionPlannerObjectSettings,
 )

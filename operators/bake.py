@@ -8,6 +8,7 @@ import math
 import bpy
 import numpy as np
 
+from .. import summaries
 from ..motion_planner import trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
 from . import clip_data, foot_lock, pose_bake
@@ -384,7 +385,7 @@ class MOTION_PLANNER_OT_bake(bpy.types.Operator):
         if not settings.last_plan:
             cls.poll_message_set("Plan a path first")
             return False
-        if json.loads(settings.last_plan).get("status") != "found":
+        if settings.plan_summary.status not in ("found", ""):  # "": a plan from before summaries; bake() checks
             cls.poll_message_set("The last plan did not reach the goal")
             return False
         return True
@@ -403,10 +404,7 @@ class MOTION_PLANNER_OT_bake(bpy.types.Operator):
             self.report({'ERROR'}, f"Bake failed and was removed: {error}; if a bone was renamed since Add "
                                    "Motion, register the motion again")
             return {'CANCELLED'}
-        text = (f"Baked {report['strips']} strips over {report['frames']} frames: deviation "
-                f"{report['plan_deviation_max_m'] * 1000:.2f} mm, clearance "
-                f"{report['min_clearance_m'] if report['min_clearance_m'] is not None else float('inf'):.3f} m, "
-                f"foot skate {report['foot_skate_ratio']:.3f} (clips alone {report['clip_skate_ratio']:.3f})")
+        text = summaries.report_text(context.scene.motion_planner.report_summary)
         if bpy.app.background:
             print(json.dumps(report, indent=1))
         self.report({'INFO'}, text)

@@ -8,6 +8,7 @@ import bpy
 import numpy as np
 from bpy.props import StringProperty
 
+from .. import summaries
 from ..motion_planner import Planner, ProblemError, trajectory
 from .bake import clear_bake
 from .scene_problem import SceneError, build_problem, prepare, reachable_motions, unit_scale
@@ -102,25 +103,6 @@ def draw_preview(scene, problem, plan):
     return collection
 
 
-def bound_text(plan):
-    """How close to the cheapest plan a found plan is proven to be ("" where the plan says nothing)."""
-    bound = plan.get("stats", {}).get("bound")
-    if plan.get("status") != "found" or bound is None:
-        return ""
-    if bound <= 1.0005:
-        return "the cheapest plan on the lattice"
-    return f"within {100 * (bound - 1):.1f}% of the cheapest plan"
-
-
-def summary(plan):
-    stats = plan.get("stats", {})
-    text = (f"{plan['status']}: {plan['message']} - cost {plan.get('cost', 0):.2f}, "
-            f"{plan.get('duration', 0):.2f} s of motion, {stats.get('expansions', 0)} expansions in "
-            f"{stats.get('seconds', 0) * 1000:.0f} ms")
-    bound = bound_text(plan)
-    return f"{text} ({bound})" if bound else text
-
-
 def finish(context, problem, plan):
     settings = context.scene.motion_planner
     settings.last_plan = json.dumps(plan)
@@ -166,13 +148,13 @@ class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
     def _end(self, context, plan):
         finish(context, self._problem, plan)
         if plan["status"] == "found":
-            self.report({'INFO'}, summary(plan))
+            self.report({'INFO'}, summaries.plan_text(context.scene.motion_planner.plan_summary))
             return {'FINISHED'}
         settings = context.scene.motion_planner
         unreached = sorted({m.name for m in settings.motions} - reachable_motions(settings))
         note = (f" (the behaviour graph is disconnected: it never reaches {', '.join(unreached)} from the start "
                 f"motion \"{settings.start_motion}\")" if unreached else "")
-        self.report({'ERROR'}, summary(plan) + note)
+        self.report({'ERROR'}, summaries.plan_text(settings.plan_summary) + note)
         return {'CANCELLED'}
 
     def execute(self, context):

@@ -1,11 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The N-panel (3D viewport sidebar, tab "Motion Planner")."""
 
-import json
-
 import bpy
 
-from ..operators.planning import bound_text
+from .. import summaries
 from ..operators.scene_problem import character_radius, unit_scale
 
 PANEL_CATEGORY = "Motion Planner"
@@ -202,62 +200,12 @@ class MOTION_PLANNER_PT_status(_MotionPlannerPanel, bpy.types.Panel):
         if not settings.last_plan:
             col.label(text="No plan yet", icon='INFO')
         else:
-            plan = json.loads(settings.last_plan)
-            stats = plan.get("stats", {})
-            found = plan.get("status") == "found"
-            col.label(text=plan.get("status", "?").replace("_", " ").title(), icon='CHECKMARK' if found else 'ERROR')
-            for line in _wrap(plan.get("message") or "", 40):
-                col.label(text=line)
-            if found:
-                col.label(text=f"Cost {plan['cost']:.2f}, {plan['duration']:.2f} s of motion")
-                bound = bound_text(plan)
-                if bound:
-                    col.label(text=bound[0].upper() + bound[1:])
-            col.label(text=f"{stats.get('expansions', 0)} expansions in {stats.get('seconds', 0) * 1000:.0f} ms")
-        if settings.last_report:
-            report = json.loads(settings.last_report)
+            for text, icon in summaries.plan_lines(settings.plan_summary):
+                col.label(text=text, icon=icon)
+        if settings.last_report and settings.report_summary.valid:
             box = layout.box().column(align=True)
-            box.label(text=f"Baked {report['strips']} strips, {report['frames']} frames", icon='NLA')
-            box.label(text=f"Deviation {report['plan_deviation_max_m'] * 1000:.2f} mm")
-            clearance = report.get("min_clearance_m")
-            box.label(text="Clearance " + (f"{clearance:.3f} m" if clearance is not None else "(no obstacles)"))
-            box.label(text=f"Foot skate {report['foot_skate_ratio']:.3f} (clips alone {report['clip_skate_ratio']:.3f})")
-            for line in report_worst(report):
-                box.label(text=line)
-
-
-REPORT_LINES = (  # figure, how to show it, whether it is bad at all
-    ("pose_pop_ratio", "Pose pop {:.2f}x the clips' own", lambda v: v > 1.2),
-    ("rotation_flips", "Rotation flips {:d}", lambda v: v > 0),
-    ("foot_float_max_m", "Foot float {:.3f} m", lambda v: v > 0.02),
-    ("leg_overstretch_frames", "Overstretched legs {:d} frames", lambda v: v > 0),
-)
-
-
-def report_worst(report):
-    """Lines for the transition figures of a bake report, each with the strip where it is worst."""
-    lines = []
-    strips = report.get("per_strip", [])
-    for key, text, bad in REPORT_LINES:
-        if key not in report:
-            continue  # a report from before these figures
-        line = text.format(report[key])
-        worst = max(range(len(strips)), key=lambda i: strips[i].get(key, 0), default=None)
-        if worst is not None and strips[worst].get(key, 0) > 0:
-            line += f", worst in strip {worst} ({strips[worst]['motion']})"
-        lines.append(("! " if bad(report[key]) else "") + line)
-    return lines
-
-
-def _wrap(text, width):
-    lines, line = [], ""
-    for word in text.split():
-        if line and len(line) + 1 + len(word) > width:
-            lines.append(line)
-            line = word
-        else:
-            line = f"{line} {word}".strip()
-    return lines + ([line] if line else [])
+            for index, text in enumerate(summaries.report_lines(settings.report_summary)):
+                box.label(text=text, icon='NLA' if index == 0 else 'NONE')
 
 
 _classes = (

@@ -5,19 +5,18 @@ from pathlib import Path
 
 from paths import REPO_ROOT
 
-LAYERS = {"motion_planner": 0, "properties": 1, "operators": 1, "panels": 2, "": 3}
+LAYERS = {"motion_planner": 0, "summaries": 1, "properties": 1, "operators": 2, "panels": 3, "": 4}
 
 
 def _modules():
     """Module name (dotted, relative to the extension) -> path, for every Python file that ships."""
     found = {}
     for path in REPO_ROOT.rglob("*.py"):
-        relative = path.relative_to(REPO_ROOT)
-        if relative.parts[0] not in LAYERS and relative.parts != ("__init__.py",) or path.stem == "__main__":
-            continue
-        parts = list(relative.with_suffix("").parts)
+        parts = list(path.relative_to(REPO_ROOT).with_suffix("").parts)
         if parts[-1] == "__init__":
             parts.pop()
+        if (parts[0] if parts else "") not in LAYERS or path.stem == "__main__":
+            continue
         found[".".join(parts)] = path
     return found
 
@@ -97,5 +96,5 @@ def test_the_checker_sees_imports_of_each_form():
     graph = _graph()
     assert "operators.scene_problem" in graph["operators.planning"]
     assert "motion_planner.planner" in graph["motion_planner.cli"]
-    assert "operators" in graph[""] and "panels" in graph[""]
+    assert "operators" in graph[""] and "panels" in graph[""] and "summaries" in graph["properties"]
     assert any(target.startswith("motion_planner") for target in graph["operators.bake"])

@@ -2,6 +2,7 @@
 
 import json
 import types
+from unittest import mock
 
 import pytest
 
@@ -106,6 +107,13 @@ def test_panels_draw_for_a_set_up_scene(blender):
     worst = max(range(report["strips"]), key=lambda i: report["per_strip"][i]["pose_pop_ratio"])
     assert any(f"worst in strip {worst} " in label for label in labels if label.startswith("Pose pop"))
     settings = bpy.context.scene.motion_planner
+    with mock.patch.object(json, "loads", side_effect=AssertionError("a panel parsed JSON in draw")):
+        assert [r[1] for r in draw_all(bpy) if r[0] == "label"] == labels
+    settings.last_plan = '{"status": "no_path", "message": "set by a script", "stats": {"expansions": 7}}'
+    settings.last_report = ""
+    labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
+    assert labels[labels.index("No Path"):][:3] == ["No Path", "set by a script", "7 expansions in 0 ms"]
+    assert not any(label.startswith("Baked") for label in labels)
     settings.character_radius = 0.0
     radius = max(m.body_radius for m in settings.motions)
     labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
