@@ -10,7 +10,7 @@ GLTF_VALIDATOR := gltf-validator@2.0.0-dev.3.10
 APT_PACKAGES = $(if $(shell command -v node),,nodejs) $(if $(shell command -v npm),,npm) \
 	$(if $(shell command -v assimp),,assimp-utils)
 
-.PHONY: venv venv45 tools demo test test45 build bench samples ci clean
+.PHONY: venv venv45 tools demo test test45 lint build bench samples ci clean
 
 venv: $(VENV)/.installed
 $(VENV)/.installed: requirements.txt
@@ -40,6 +40,12 @@ demo: venv
 
 test: venv
 	$(PY) -m pytest
+
+# ruff (lint and format check) over everything; mypy over the core (settings in pyproject.toml)
+lint: venv
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+	$(PY) -m mypy
 
 test45: venv45
 	$(PY45) -m pytest -m blender
