@@ -49,3 +49,14 @@ def blender(bpy_factory):
     module = blender_env.enable_extension(bpy, _user_resources)
     yield bpy
     bpy.ops.preferences.addon_disable(module=module)
+
+
+def pytest_collection_modifyitems(items):
+    """The repository root is the extension package: pytest collects it as a package of tests and, before
+    the first test, imports its ``__init__.py`` under the clone directory's name, which fails for a name
+    like ``character-motion-planner`` (and imports Blender for any other). Nothing there is a test."""
+    root = TESTS_DIR.parent
+    for item in items:
+        for node in item.listchain():
+            if isinstance(node, pytest.Package) and Path(node.path).resolve() == root:
+                node.setup = lambda: None
