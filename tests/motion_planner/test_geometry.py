@@ -257,6 +257,26 @@ def test_track_bend_bounds_how_far_any_corner_strays_from_its_chord(seed):
     assert strayed > 0.01  # the tracks do bend: the bound was tested where it matters
 
 
+def test_track_bend_bounds_short_cycles_whose_windows_span_periods():
+    """A cycle shorter than two windows: one bound for all times, and it still holds."""
+    rng = np.random.default_rng(35)
+    for _ in range(6):
+        tr = random_track(rng, True)
+        tr.times = tr.times[0] + (tr.times - tr.times[0]) * 0.3 / (tr.times[-1] - tr.times[0])  # a 0.3 s period
+        group = ObstacleSet([moving(tr, size=(0.6, 0.3))])
+        dt = 0.2
+        a = rng.uniform(-2, 2, 800)
+        b = a + dt * rng.uniform(0.2, 1.0, len(a))
+        at_a, at_b = corner_paths(group, 0, a), corner_paths(group, 0, b)
+        worst = np.zeros(len(a))
+        for u in np.linspace(0.0, 1.0, 81):
+            between = corner_paths(group, 0, a + u * (b - a))
+            worst = np.maximum(worst, np.hypot(*(between - (at_a + u * (at_b - at_a))).transpose(2, 0, 1)).max(axis=1))
+        bound = group.track_bend(0, dt, a)
+        assert np.ptp(bound) == 0.0 and bound[0] == group.track_bend(0, dt)
+        assert (worst <= bound + 1e-9).all()
+
+
 def test_track_bend_is_zero_for_still_and_straight_obstacles():
     still = Obstacle("crate", (0, 0), (1, 1), 0.0, 1.0)
     straight = moving(track([0.0, 4.0], [[0, 0], [8, 2]], [30.0, 30.0], False))

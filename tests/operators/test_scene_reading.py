@@ -192,6 +192,18 @@ def test_a_turned_scaled_obstacle_gives_its_footprint_angle_and_top(blender):
     assert "track" not in wedge
 
 
+@pytest.mark.xfail(strict=True, reason="_footprint multiplies the box's extents by Matrix.to_scale(), which Blender "
+                                       "negates on all three axes when the matrix mirrors (an odd number of "
+                                       "negative scales): a box mirrored in X (scale -1.5, 1, 1) gets size [-3, -1] "
+                                       "and is refused with 'has no footprint: it is flat in X or Y'")
+def test_a_mirrored_obstacle_is_read_like_any_other(blender):
+    s = Scene(blender)
+    s.box("Mirrored", (3.0, 1.0, 0.0), lo=(-1.0, -0.5, 0.0), hi=(1.0, 0.5, 1.0), scale=(-1.5, 1.0, 1.0))
+    mirrored = by_name(s.problem())["Mirrored"]
+    assert mirrored["size"] == pytest.approx([3.0, 1.0]) and mirrored["center"] == pytest.approx([3.0, 1.0])
+    assert mirrored["height"] == pytest.approx(1.0)
+
+
 def test_obstacles_come_from_the_collection_and_its_children_by_name_with_height_override(blender):
     s = Scene(blender)
     child = s.bpy.data.collections.new("Hurdles")
