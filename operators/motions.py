@@ -242,7 +242,7 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
                                             for a, b in clips._runs(mask)] for foot, mask in clip.contacts.items()})
     if clip.airborne is not None:
         item.airborne_start, item.airborne_end = clip.airborne
-        item.clearance = clip.clearance
+        item.clearance = clip.clearance / unit  # a length property: scene units, as the panel shows it
     if clip.flight is not None:
         item.flight_start, item.flight_end = clip.flight
     settings.active_motion_index = len(settings.motions) - 1

@@ -71,7 +71,7 @@ def motion_entry(item, scale):
              "turns": [item.turn_min, item.turn_max, item.turn_step], "turn_mode": item.turn_mode.lower()}
     if item.airborne_end > item.airborne_start:
         entry["airborne"] = [item.airborne_start, item.airborne_end]
-        entry["clearance"] = item.clearance * factor
+        entry["clearance"] = item.clearance * scale  # scene units, as typed
     return entry
 
 
@@ -85,7 +85,8 @@ def _footprint(obj, matrix, scale):
     corners = [Vector(c) for c in obj.bound_box]
     lo = Vector((min(c.x for c in corners), min(c.y for c in corners), min(c.z for c in corners)))
     hi = Vector((max(c.x for c in corners), max(c.y for c in corners), max(c.z for c in corners)))
-    sx, sy, _ = matrix.to_scale()
+    # the axes' lengths: to_scale() negates all three for a mirroring matrix
+    sx, sy = ((matrix.to_3x3() @ Vector(axis)).length for axis in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)))
     centre = matrix @ ((lo + hi) / 2.0)
     axis_x = matrix.to_3x3() @ Vector((1.0, 0.0, 0.0))
     top = max((matrix @ c).z for c in corners)
@@ -162,9 +163,9 @@ def read_obstacles(context, settings, horizon, scale):
         for obj in moving:
             period = _cycle_period(obj)
             if period is not None:
-                first, last = period
-                frames = np.arange(math.floor(first), math.ceil(last) + 1, dtype=float)
-                plans[obj.name] = (frames, True)
+                first, last = period  # keys may sit between frames: the track spans exactly one period
+                inner = np.arange(math.floor(first) + 1, math.ceil(last), dtype=float)
+                plans[obj.name] = (np.unique(np.concatenate([[first], inner, [last]])), True)
             else:
                 last_key = _last_key(obj)
                 end = start + horizon * fps
@@ -176,7 +177,8 @@ def read_obstacles(context, settings, horizon, scale):
         current = scene.frame_current, scene.frame_subframe
         try:
             for frame in wanted:
-                scene.frame_set(int(frame))
+                whole = math.floor(frame)
+                scene.frame_set(whole, subframe=frame - whole)
                 for obj in moving:
                     if frame in plans[obj.name][0]:
                         poses[obj.name][frame] = obj.matrix_world.copy()

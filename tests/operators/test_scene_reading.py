@@ -106,8 +106,9 @@ def test_unit_scale_0_01_gives_every_length_in_metres(blender):
     bounds = s.box("Bounds", (0.0, 0.0, 0.0), lo=(-1000.0, -800.0, 0.0), hi=(2000.0, 1000.0, 10.0),
                    collection=s.scene.collection)
     s.settings.bounds = bounds
-    # a jump prepared at this unit scale (its root is metres already) and a walk prepared at unit scale 1
-    s.motion("jump", 'JUMP', forward=[0.0, 2.5], airborne_start=0.3, airborne_end=0.7, clearance=0.45)
+    # a jump prepared at this unit scale (its root is metres already, its clearance a length property in
+    # scene units, as the panel shows it) and a walk prepared at unit scale 1
+    s.motion("jump", 'JUMP', forward=[0.0, 2.5], airborne_start=0.3, airborne_end=0.7, clearance=45.0)
     s.motion("old_walk", 'WALK', forward=[0.0, 1.3], prepared_unit=1.0)
     p = s.problem()
     assert p["character"]["position"] == pytest.approx([3.0, -2.0])
@@ -124,10 +125,6 @@ def test_unit_scale_0_01_gives_every_length_in_metres(blender):
     assert motions["old_walk"]["root"]["forward"] == pytest.approx([0.0, 0.013])
 
 
-@pytest.mark.xfail(strict=True, reason="a motion's Clearance is declared unit='LENGTH' (the panel shows and takes it "
-                                       "in scene units, times the unit scale) but build_problem reads it as metres "
-                                       "(clip preparation stores metres): at unit scale 0.01, typing 45 cm stores "
-                                       "45 and the problem gets a clearance of 45 m")
 def test_a_clearance_typed_in_the_panel_is_read_in_the_scenes_units(blender):
     s = Scene(blender, unit=0.01)
     s.motion("jump", 'JUMP', forward=[0.0, 2.5], airborne_start=0.3, airborne_end=0.7)
@@ -192,10 +189,6 @@ def test_a_turned_scaled_obstacle_gives_its_footprint_angle_and_top(blender):
     assert "track" not in wedge
 
 
-@pytest.mark.xfail(strict=True, reason="_footprint multiplies the box's extents by Matrix.to_scale(), which Blender "
-                                       "negates on all three axes when the matrix mirrors (an odd number of "
-                                       "negative scales): a box mirrored in X (scale -1.5, 1, 1) gets size [-3, -1] "
-                                       "and is refused with 'has no footprint: it is flat in X or Y'")
 def test_a_mirrored_obstacle_is_read_like_any_other(blender):
     s = Scene(blender)
     s.box("Mirrored", (3.0, 1.0, 0.0), lo=(-1.0, -0.5, 0.0), hi=(1.0, 0.5, 1.0), scale=(-1.5, 1.0, 1.0))
@@ -293,11 +286,6 @@ def test_a_cyclic_obstacle_is_one_period_that_repeats_as_blender_plays_it(blende
     assert np.abs(planned - shown).max() < 1e-4
 
 
-@pytest.mark.xfail(strict=True, reason="read_obstacles samples a cycle at whole frames from floor(first key) to "
-                                       "ceil(last key), so a period of a fractional number of frames (Move Back and "
-                                       "Forth at 1.3 m/s over 4 m at 24 fps: 147.7 frames) becomes a 148-frame track "
-                                       "whose last sample is already into the next cycle; the planner's cart falls "
-                                       "behind Blender's by 0.3 frame a period: 3 cm at frame 400, 30 cm at 2800")
 def test_a_cycle_of_a_fractional_number_of_frames_repeats_as_blender_plays_it(blender):
     s = Scene(blender)
     s.scene.render.fps = 24
