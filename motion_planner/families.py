@@ -20,7 +20,7 @@ import numpy as np
 from .examples import _root, box, pingpong_track, problem
 from .geometry import rect_distance
 
-FAMILIES = ("open", "clutter", "hurdles", "maze", "rooms", "grid", "moving", "gate")
+FAMILIES = ("open", "clutter", "hurdles", "maze", "rooms", "grid", "moving", "gate", "routes")
 INVALID_PER_FAMILY = 3
 TIME_LIMIT = 10.0  # s, the planner's default: a generated problem never asks for more
 MAX_RADIUS = 0.4  # m; the constructions keep passages wider than twice this
@@ -664,14 +664,128 @@ def _gate(rng, lib, radius):
             None)
 
 
+def winding_route(pieces, step=0.1):
+    """A polyline (points ``step`` apart) from the origin heading +X through ``pieces``: ("straight",
+    length) or ("arc", radius, degrees; positive turns left)."""
+    x, y, h = 0.0, 0.0, 0.0
+    points = [(x, y)]
+    for piece in pieces:
+        if piece[0] == "straight":
+            n = max(1, int(round(piece[1] / step)))
+            ds, dh = piece[1] / n, 0.0
+        else:
+            _, radius, degrees = piece
+            length = radius * math.radians(abs(degrees))
+            n = max(1, int(round(length / step)))
+            ds, dh = length / n, math.radians(degrees) / n
+        for _ in range(n):  # each step along the chord of its arc piece
+            x += ds * math.cos(h + dh / 2) * (1.0 if dh == 0 else math.sin(dh / 2) / (dh / 2))
+            y += ds * math.sin(h + dh / 2) * (1.0 if dh == 0 else math.sin(dh / 2) / (dh / 2))
+            h += dh
+            points.append((round(x, 6), round(y, 6)))
+    return points
+
+
+def serpentine(rng, length, min_radius=3.0):
+    """Pieces of a winding route about ``length`` long: straights joined by hairpins (U-turns) of radius
+    ``min_radius``-2x that, alternately left and right, and now and then a wiggle (a bend and its opposite)
+    that shifts a row toward the side the route winds on, so that rows never come near each other."""
+    pieces, total, side = [], 0.0, 1
+    while total < length:
+        straight = _u(rng, 2.0, 10.0)
+        pieces.append(("straight", straight))
+        total += straight
+        if rng.random() < 0.3:
+            bend, radius = _u(rng, 30.0, 90.0, 1), _u(rng, min_radius, 2 * min_radius)
+            pieces += [("arc", radius, side * bend), ("straight", _u(rng, 0.0, 3.0)), ("arc", radius, -side * bend)]
+            total += 2 * radius * math.radians(bend)
+        if total >= length:
+            break
+        radius = _u(rng, min_radius, 2 * min_radius)
+        pieces.append(("arc", radius, side * 180.0))
+        total += math.pi * radius
+        side = -side
+    return pieces
+
+
+def _follows(lib, radius, half_width):
+    """Whether some travelling motion of the library turns at least as tightly as ``radius`` (an arc of its
+    widest spread turn, or a pivot whose straight stride bulges less than half the half width)."""
+    for m in lib.motions:
+        root = m["root"]
+        length = float(np.sum(np.hypot(np.diff(root["forward"]), np.diff(root["left"]))))
+        widest = math.radians(max(abs(m["turns"][0]), abs(m["turns"][1])))
+        if length < 0.3 or widest == 0 or m.get("airborne"):
+            continue
+        if m.get("turn_mode") == "spread" and length / widest <= 0.8 * radius:
+            return True
+        if m.get("turn_mode", "start") == "start" and length * length / (8 * radius) < half_width / 2 and (
+                widest >= length / radius):
+            return True
+    return False
+
+
+def _routes(rng, lib, radius):
+    """A winding route of 20-100 m with hairpins of 3-6 m radius and a corridor of 0.5-2 m half width,
+    half of them with boxes on the route (tall ones at the side that leave half a metre of the corridor
+    free for the root, low steps across it where the library jumps), half with waypoints on it."""
+    length, half_width = _u(rng, 20.0, 100.0, 1), _u(rng, 0.5, 2.0, 2)
+    min_radius = _u(rng, 3.0, 6.0, 2)
+    points = np.array(winding_route(serpentine(rng, length, min_radius)))
+    a = _u(rng, 0.0, 360.0, 1)
+    c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
+    origin = np.array([_u(rng, -20, 20), _u(rng, -20, 20)])
+    points = np.round(origin + points @ np.array([[c, s], [-s, c]]), 4)
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
+    obstacles, waypoints = [], []
+    if rng.random() < 0.5:
+        for k in range(int(rng.integers(1, 5))):
+            at = _u(rng, 4.0, arc[-1] - 4.0)
+            i = int(np.searchsorted(arc, at))
+            d = points[min(i + 1, len(points) - 1)] - points[max(i - 1, 0)]
+            heading = math.degrees(math.atan2(d[1], d[0]))
+            u, n = d / np.hypot(*d), np.array([-d[1], d[0]]) / np.hypot(*d)
+            if lib.jump is not None and rng.random() < 0.5:  # a low step across the corridor, to jump
+                depth = _u(rng, 0.1, 0.3)
+                centre = points[i]
+                obstacles.append(box(f"step{k}", round(float(centre[0]), 3), round(float(centre[1]), 3), depth,
+                                     round(2 * half_width + 2.0, 3), height=round(_u(rng, 0.3, 0.9) * lib.jump["clearance"], 3),
+                                     angle=round(heading, 2)))
+            else:  # a tall box from one side, its inner edge at e across the corridor
+                side = float(rng.choice([-1.0, 1.0]))
+                edge = _u(rng, radius + 0.5 - half_width, half_width + 0.3)
+                depth, span = _u(rng, 0.4, 1.5), _u(rng, 0.5, 2.0)
+                centre = points[i] + side * n * (edge + span / 2)
+                obstacles.append(box(f"box{k}", round(float(centre[0]), 3), round(float(centre[1]), 3), depth,
+                                     span, height=_u(rng, 1.0, 2.0), angle=round(heading, 2)))
+    if rng.random() < 0.5:
+        at = 0.0
+        while True:
+            at += _u(rng, 5.0, 12.0)
+            if at > arc[-1] - 3.0:
+                break
+            i = int(np.searchsorted(arc, at))
+            waypoints.append({"position": [float(points[i][0]), float(points[i][1])], "radius": _u(rng, 0.5, 1.0, 2)})
+    start, goal = tuple(points[0]), tuple(points[-1])
+    near = [o for o in obstacles if min(np.hypot(*(np.array(o["center"]) - np.array(p))) for p in (start, goal)) < 3.0]
+    obstacles = [o for o in obstacles if o not in near]
+    label = "route" if not obstacles and _follows(lib, min_radius, half_width) else "unknown"
+    why = (f"{arc[-1]:.0f} m route, hairpins from {min_radius:g} m radius, half width {half_width:g} m, "
+           f"{len(obstacles)} obstacles on it, {len(waypoints)} waypoints")
+    extra = {"corridor": {"points": points.tolist(), "half_width": half_width}}
+    if waypoints:
+        extra["waypoints"] = waypoints
+    return start, goal, obstacles, None, label, why, float(arc[-1]), extra
+
+
 BUILDERS = {"open": _open, "clutter": _clutter, "hurdles": _hurdles, "maze": _maze, "rooms": _rooms, "grid": _grid,
-            "moving": _moving, "gate": _gate}
+            "moving": _moving, "gate": _gate, "routes": _routes}
 
 
 def _build(rng, family):
     lib = motion_library(rng, jump_share=0.9 if family == "hurdles" else 0.75)
     radius = _u(rng, 0.25, MAX_RADIUS, 2)
-    start, goal, obstacles, bounds, label, why, route = BUILDERS[family](rng, lib, radius)
+    start, goal, obstacles, bounds, label, why, route, *extra = BUILDERS[family](rng, lib, radius)
     # The horizon (s of planned motion) must not be what makes a far goal unreachable: 120 s, the
     # default, or 3 x what the fastest motion needs along the route, whichever is more.
     route = route or math.hypot(goal[0] - start[0], goal[1] - start[1])
@@ -682,6 +796,8 @@ def _build(rng, family):
                    goal_radius=_u(rng, 0.4, 1.0, 2), bounds=bounds, motions=lib.motions,
                    transitions=lib.transitions, radius=radius, settings={"time_limit": TIME_LIMIT, "horizon": horizon},
                    goal_heading=goal_heading, goal_motions=goal_motions)
+    for fields in extra:  # a family's own optional fields (routes: corridor, waypoints)
+        data.update(fields)
     return data, label, why
 
 
@@ -730,6 +846,16 @@ def _corruptions(data):
     for k in range(len(data["transitions"])):
         out.append(("a transition to a motion that is not in the library", f"transitions[{k}].to",
                     lambda d, k=k: d["transitions"][k].update(to=UNKNOWN_MOTION)))
+    if data.get("corridor"):
+        out += [("a corridor of negative half width", "corridor.half_width",
+                 lambda d: d["corridor"].update(half_width=-d["corridor"]["half_width"])),
+                ("a corridor of one point", "corridor.points",
+                 lambda d: d["corridor"].update(points=d["corridor"]["points"][:1]))]
+    for k in range(len(data.get("waypoints") or [])):
+        out.append(("a waypoint inside an obstacle", f"waypoints[{k}].position",
+                    lambda d, k=k: d["obstacles"].append(box("on_waypoint", *d["waypoints"][k]["position"],
+                                                             2 * d["waypoints"][k]["radius"] + 1.0,
+                                                             2 * d["waypoints"][k]["radius"] + 1.0, height=1.0))))
     if obstacles:
         k = len(obstacles) - 1
         out.append(("an obstacle of size 0", f"obstacles[{k}].size[1]",

@@ -27,12 +27,15 @@ MAX_CELLS = 400_000
 
 
 class DistanceHeuristic:
-    def __init__(self, problem, blocking, *, cell=0.2, margin=2.0):
-        """``blocking``: an ObstacleSet of the static obstacles no jump can clear."""
+    def __init__(self, problem, blocking, *, cell=0.2, margin=2.0, corridor=None):
+        """``blocking``: an ObstacleSet of the static obstacles no jump can clear. ``corridor``: a
+        route.CorridorGrid; then only cells that may hold a root within the corridor are open."""
         self.goal = np.asarray(problem.goal_position, float)
         self.goal_radius = problem.goal_radius
         radius = problem.radius
-        if problem.bounds is not None:
+        if corridor is not None:
+            (xmin, ymin), (xmax, ymax) = corridor.extent(margin=cell)
+        elif problem.bounds is not None:
             xmin, ymin, xmax, ymax = problem.bounds
         else:
             points = [problem.start_position, problem.goal_position]
@@ -72,6 +75,9 @@ class DistanceHeuristic:
             xmin_b, ymin_b, xmax_b, ymax_b = problem.bounds
             inside = np.minimum.reduce([bx - xmin_b, by - ymin_b, xmax_b - bx, ymax_b - by])
             inner |= inside < inflate
+        if corridor is not None:
+            bx, by = np.meshgrid(cx, cy)
+            inner |= corridor.lower(bx, by) > corridor.half_width + half_diagonal
         blocked[1:-1, 1:-1] = inner
         self.blocked = blocked.ravel()
         size = self.blocked.size

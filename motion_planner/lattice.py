@@ -9,7 +9,7 @@ import numpy as np
 
 FIELDS = (("x", np.float64), ("y", np.float64), ("h", np.float64), ("t", np.float64), ("g", np.float64),
           ("motion", np.int64), ("parent", np.int64), ("turn", np.float64), ("speed", np.float64),
-          ("slot", np.int64), ("estimate", np.float64))
+          ("slot", np.int64), ("estimate", np.float64), ("passed", np.int64))
 
 
 class States:

@@ -18,6 +18,7 @@ from .heuristic import CoverageCost, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 from .reachability import ClearanceGrid, JumpCount, walled_off
+from .route import Route, RouteHeuristic, check_route, corridor_margin
 
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
@@ -218,9 +219,11 @@ class Planner:
         self.tables = {a: table({a: children}) for a, children in self.successors.items()} if self.dynamic else None
 
         self._check_start_and_goal()
+        check_route(p)
+        self.route = Route(p, corridor_margin(SAMPLE_STEP_M, BEND_TOLERANCE, NUMERIC_MARGIN), SAMPLE_STEP_M)
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
-        self.heuristic = distance_heuristic(p, self.blocking)
+        self.heuristic = RouteHeuristic(p, distance_heuristic(p, self.blocking), self.blocking, self.route.grid)
         self.low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
         self._grid = None
         self._walls_checked = False
@@ -256,7 +259,7 @@ class Planner:
         self.res_t = s.time_resolution
         self._set_up_codes()
         start = self.states.add(x=p.start_position[0], y=p.start_position[1], h=p.start_heading, t=0.0,
-                                motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0)
+                                motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0, passed=0)
         h0, self.h_start = self._start_estimate()
         self.states.estimate[start] = self.h_start
         if self._is_goal(start):
@@ -267,7 +270,7 @@ class Planner:
                                        f"(it must clear the obstacle and {2 * p.radius:g} m of disk); add a longer "
                                        "jump, or move the goal or the obstacles")
         elif not math.isfinite(self.h_start):
-            self.result = self._finish("no_path", start, self._walled_off_message())
+            self.result = self._finish("no_path", start, self._walled_off_message(start))
         elif self._beyond_horizon(0.0, h0):
             self.result = self._finish("no_path", start, f"the goal is at least {h0:.1f} m away and the fastest "
                                        f"motion covers {self.fastest_speed:.2f} m/s, so no plan reaches it within the "
@@ -301,9 +304,29 @@ class Planner:
                 raise ProblemError("goal.position", f"the goal lies inside obstacle \"{obstacle.name}\" "
                                    f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal")
 
-    def _walled_off_message(self):
+    def _walled_off_message(self, start=None):
+        p = self.problem
+        if start is not None and self.heuristic.corridor_closed(*p.start_position):
+            return (f"the corridor (half width {p.corridor.half_width:g} m) does not lead from the start to the goal: "
+                    "static obstacles close it, or leave no gap in it as wide as the character's disk "
+                    f"({2 * p.radius:g} m); move the obstacles off the route or widen the corridor")
         return ("the goal cannot be reached: static obstacles (or the bounds) wall it off from the start, or leave "
                 f"no gap as wide as the character's disk ({2 * self.problem.radius:g} m); move the goal or open a way")
+
+    def _exhausted_message(self):
+        p = self.problem
+        if p.corridor is not None or p.waypoints:
+            st = self.states
+            ids = np.arange(0, st.count, max(1, st.count // 4000))
+            best = (st.x[self.closest[1]], st.y[self.closest[1]])
+            if p.corridor is not None and len(ids):
+                from .route import polyline_distance
+                _, along = polyline_distance(p.corridor.points, st.x[ids], st.y[ids], arc=True)
+                k = ids[int(np.argmax(along))]
+                best = (float(st.x[k]), float(st.y[k]))
+            return self.route.exhausted_message(self.settings.horizon, best)
+        return (f"no path within the horizon of {self.settings.horizon:g} s: every reachable state was explored; "
+                "move the goal, remove an obstacle, or allow more motions or turns")
 
     def _clearance_grid(self):
         """The grid of what the disk's centre cannot reach, made when first needed (easy problems never are)."""
@@ -354,7 +377,7 @@ class Planner:
     def _start_estimate(self):
         """(distance lower bound, cost-to-go lower bound) at the start; inf when walled off."""
         x, y = self.problem.start_position
-        distance = float(self.heuristic.lower_bounds([x], [y])[0])
+        distance = float(self.heuristic.lower_bounds([x], [y], [0])[0])
         return distance, float(self._cost_to_go(self.start_row, np.array([distance]),
                                                 np.array([self.problem.start_heading]), np.array([x]), np.array([y]))[0])
 
@@ -447,11 +470,11 @@ class Planner:
         headings = math.floor(360.0 / self.res_h) + 1
         times = math.floor((s.horizon + longest) / self.res_t) + 2 if self.dynamic else 1
         self.radices = (headings, len(p.motions) + 1, times)
-        if 2 * positions * headings * (len(p.motions) + 1) * times >= 2 ** 62:
+        if 2 * positions * headings * (len(p.motions) + 1) * times * (len(p.waypoints) + 1) >= 2 ** 62:
             raise ProblemError("settings.position_resolution", "the duplicate-detection lattice is too fine for "
                                "the size of this problem; use a coarser position, heading or time resolution")
 
-    def _codes(self, x, y, h, t, m, to_goal=None):
+    def _codes(self, x, y, h, t, m, to_goal=None, passed=None):
         """Lattice cell codes of states given as arrays (``to_goal``: their distances to the goal centre).
 
         States that meet the goal get cells of their own: a plan that is complete never gives way to a
@@ -475,13 +498,15 @@ class Planner:
         code = (cell * nh + kh) * nm + (m + 1)
         if self.dynamic:
             code = code * nt + np.clip(np.floor(t / self.res_t).astype(np.int64), 0, nt - 1)
-        return 2 * code + self._meets_goal(to_goal, h, m)
+        if self.route.count:  # a state that has passed more waypoints is another state
+            code = code * (self.route.count + 1) + passed
+        return 2 * code + self._meets_goal(to_goal, h, m, passed)
 
     def _claim(self, state, f):
         """Let ``state`` hold its lattice cell with estimate ``f``."""
         st = self.states
         code = self._codes(st.x[state:state + 1], st.y[state:state + 1], st.h[state:state + 1],
-                           st.t[state:state + 1], st.motion[state:state + 1])
+                           st.t[state:state + 1], st.motion[state:state + 1], passed=st.passed[state:state + 1])
         slot = self.lattice.slots(code)
         self.lattice.best_f[slot] = f
         self.lattice.best_id[slot] = state
@@ -491,10 +516,13 @@ class Planner:
         """Which of these states still hold their lattice cell (a better one may have taken it since)."""
         return self.lattice.best_id[self.states.slot[ids]] == ids
 
-    def _meets_goal(self, to_goal, h, m):
-        """Whether states at these distances from the goal centre, headings and motions meet the goal."""
+    def _meets_goal(self, to_goal, h, m, passed=None):
+        """Whether states at these distances from the goal centre, headings and motions (and counts of
+        waypoints passed) meet the goal."""
         p = self.problem
         ok = to_goal <= p.goal_radius
+        if self.route.count:
+            ok &= (passed if passed is not None else 0) >= self.route.count
         if p.goal_heading is not None:
             ok &= np.abs((h - p.goal_heading + 180.0) % 360.0 - 180.0) <= p.goal_heading_tolerance + 1e-9
         if self.goal_motions is not None:
@@ -505,7 +533,7 @@ class Planner:
         """Which of these states meet the goal."""
         p, st = self.problem, self.states
         to_goal = np.hypot(st.x[ids] - p.goal_position[0], st.y[ids] - p.goal_position[1])
-        return self._meets_goal(to_goal, st.h[ids], st.motion[ids])
+        return self._meets_goal(to_goal, st.h[ids], st.motion[ids], st.passed[ids])
 
     def _is_goal(self, state):
         return bool(self._goals(np.array([state]))[0])
@@ -528,9 +556,7 @@ class Planner:
         done = 0
         while done < max_expansions:
             if not self.open:
-                self.result = self._finish("no_path", self.closest[1], f"no path within the horizon of "
-                                           f"{s.horizon:g} s: every reachable state was explored; move the goal, "
-                                           "remove an obstacle, or allow more motions or turns")
+                self.result = self._finish("no_path", self.closest[1], self._exhausted_message())
                 return self.result
             if not self._walls_checked and self.expansions >= WALLS_CHECKED_AFTER:
                 self._walls_checked = True
@@ -630,6 +656,7 @@ class Planner:
                     hit &= ~(table.airborne[row] & table.jump_static[row, j][:, None])
                 hit = hit.any(axis=1)
                 ok[s[hit], row[hit]] = False
+        self.route.reject(ok, px, py, ca, sa, cx, cy, table)
         valid = ok[:, table.var_row]
         if self.moving_circles:
             mx, my, mtau, mair = table.moving
@@ -670,12 +697,15 @@ class Planner:
         ts = pt[si] + table.var_duration[vi]
         gs = pg[si] + table.var_cost[parent[si], vi]
         motions = table.var_motion[vi]
-        distances = self.heuristic.lower_bounds(xs, ys)
+        passed = st.passed[states[si]]
+        if self.route.count:
+            passed = self.route.advance(passed, xs, ys)
+        distances = self.heuristic.lower_bounds(xs, ys, passed)
         late = self._beyond_horizon(ts, distances)
         if late.any():
             live = ~late
-            si, vi, xs, ys, hs, ts, gs, motions, distances = (
-                a[live] for a in (si, vi, xs, ys, hs, ts, gs, motions, distances))
+            si, vi, xs, ys, hs, ts, gs, motions, distances, passed = (
+                a[live] for a in (si, vi, xs, ys, hs, ts, gs, motions, distances, passed))
             if not len(si):
                 return
         bounds = self._cost_to_go(motions, distances, hs, xs, ys)
@@ -683,7 +713,7 @@ class Planner:
         # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
         gx, gy = problem.goal_position
         to_goal = np.hypot(xs - gx, ys - gy)
-        codes = self._codes(xs, ys, hs, ts, motions, to_goal)
+        codes = self._codes(xs, ys, hs, ts, motions, to_goal, passed)
         order = np.lexsort((fs, codes))
         first = np.ones(len(order), bool)
         first[1:] = codes[order[1:]] != codes[order[:-1]]
@@ -695,7 +725,7 @@ class Planner:
             return
         ids = st.extend(x=xs[pick], y=ys[pick], h=hs[pick], t=ts[pick], g=gs[pick], motion=motions[pick],
                         parent=states[si[pick]], turn=table.var_turn[vi[pick]], speed=table.var_rate[vi[pick]],
-                        slot=slots, estimate=bounds[pick])
+                        slot=slots, estimate=bounds[pick], passed=passed[pick])
         self.lattice.best_f[slots] = fs[pick]
         self.lattice.best_id[slots] = ids
         self.generated += len(ids)
@@ -738,6 +768,12 @@ class Planner:
         st = self.states
         end_time, end_x, end_y, end_h = (float(v[state]) for v in (st.t, st.x, st.y, st.h))
         segments = self.segments(state)
+        passed = None
+        if self.problem.waypoints:
+            chain = [state]
+            while st.parent[chain[-1]] >= 0:
+                chain.append(int(st.parent[chain[-1]]))
+            passed = self.route.passed_list(st.passed[chain[::-1]])
         stats = {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
                  "heuristic_start": self.h_start if hasattr(self, "h_start") else None}
         if status == "found":
@@ -745,7 +781,7 @@ class Planner:
         if status == "found" and message is None:
             count = len(segments)
             message = f"reached the goal in {count} motion{'s' if count != 1 else ''}"
-        return {
+        result = {
             "format": PLAN_FORMAT,
             "status": status,
             "message": message,
@@ -755,6 +791,9 @@ class Planner:
             "end": {"time": end_time, "position": [end_x, end_y], "heading": end_h},
             "stats": stats,
         }
+        if passed is not None:
+            result["waypoints_passed"] = passed
+        return result
 
     def _bound(self, cost):
         """How far from the cheapest plan on this lattice a found plan may be, as a factor: every plan

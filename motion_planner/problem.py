@@ -65,6 +65,19 @@ class Obstacle:
 
 
 @dataclass
+class Waypoint:
+    position: tuple
+    radius: float
+    name: str = None  # optional, beyond the contract: what the scene calls it (an empty's name)
+
+
+@dataclass
+class Corridor:
+    points: np.ndarray  # (n, 2), n >= 2
+    half_width: float
+
+
+@dataclass
 class Settings:
     time_limit: float = 10.0
     max_expansions: int = 1_000_000
@@ -93,6 +106,8 @@ class Problem:
     transitions: dict  # (from, to) -> cost
     obstacles: list
     settings: Settings = field(default_factory=Settings)
+    waypoints: list = field(default_factory=list)  # Waypoint, to be passed in order before the goal
+    corridor: Corridor = None
 
 # --- small typed readers -------------------------------------------------------------------------
 
@@ -247,6 +262,36 @@ def _obstacle(raw, path, index):
     return Obstacle(name, center, size, angle, height, track)
 
 
+def _waypoints(raw):
+    if raw is None:
+        return []
+    if not isinstance(raw, list):
+        raise ProblemError("waypoints", "expected a list of {\"position\": [x, y], \"radius\": r}")
+    out = []
+    for i, item in enumerate(raw):
+        path = f"waypoints[{i}]"
+        position = _vector(_get(item, "position", path), f"{path}.position", 2)
+        radius = _number(_get(item, "radius", path, 0.5), f"{path}.radius", minimum=0.0, exclusive=True)
+        name = _get(item, "name", path, None)
+        if name is not None and not isinstance(name, str):
+            raise ProblemError(f"{path}.name", "expected a string")
+        out.append(Waypoint(position, radius, name))
+    return out
+
+
+def _corridor(raw):
+    if raw is None:
+        return None
+    points = _get(raw, "points", "corridor")
+    if not isinstance(points, list) or len(points) < 2:
+        raise ProblemError("corridor.points", "a corridor needs a polyline of at least 2 points")
+    points = np.array([_vector(p, f"corridor.points[{i}]", 2) for i, p in enumerate(points)], float)
+    if np.all(np.hypot(*(points - points[0]).T) < 1e-9):
+        raise ProblemError("corridor.points", "all points of the polyline are the same: it has no length")
+    half_width = _number(_get(raw, "half_width", "corridor"), "corridor.half_width", minimum=0.0)
+    return Corridor(points, half_width)
+
+
 def _settings(raw):
     if raw is None:
         return Settings()
@@ -336,7 +381,8 @@ def parse_problem(data):
                    start_motion=start_motion, goal_position=goal_position, goal_radius=goal_radius,
                    goal_heading=goal_heading, goal_heading_tolerance=tolerance, goal_motions=goal_motions,
                    bounds=bounds, motions=motions, transitions=transitions, obstacles=obstacles,
-                   settings=_settings(data.get("settings")))
+                   settings=_settings(data.get("settings")),
+                   waypoints=_waypoints(data.get("waypoints")), corridor=_corridor(data.get("corridor")))
 
 
 def load_problem(path):

@@ -12,7 +12,10 @@ PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8
 
 
 def _extent(problem, plan, explored):
-    points = [problem.start_position, problem.goal_position]
+    points = [problem.start_position, problem.goal_position] + [w.position for w in problem.waypoints]
+    if problem.corridor is not None:
+        points += (problem.corridor.points + problem.corridor.half_width).tolist()
+        points += (problem.corridor.points - problem.corridor.half_width).tolist()
     for o in problem.obstacles:
         r = math.hypot(*o.size) / 2
         centers = o.track.centers.tolist() if o.track is not None else [o.center]
@@ -28,6 +31,25 @@ def _extent(problem, plan, explored):
     pts = np.asarray(points, float)
     lo, hi = pts.min(axis=0) - 1.0, pts.max(axis=0) + 1.0
     return lo, hi
+
+
+def _route(problem, px, scale):
+    """The corridor as a band (its half width either side of the polyline) and the waypoints, numbered."""
+    out = []
+    corridor = problem.corridor
+    if corridor is not None:
+        line = " ".join("{:.1f},{:.1f}".format(*px(x, y)) for x, y in corridor.points)
+        out.append(f'<polyline points="{line}" fill="none" stroke="#f1c40f" stroke-opacity="0.35" '
+                   f'stroke-width="{2 * corridor.half_width * scale:.1f}" stroke-linecap="round" stroke-linejoin="round">'
+                   f'<title>corridor, half width {corridor.half_width:g} m</title></polyline>')
+        out.append(f'<polyline points="{line}" fill="none" stroke="#b7950b" stroke-dasharray="5 4" stroke-width="1"/>')
+    for i, w in enumerate(problem.waypoints):
+        cx, cy = px(*w.position)
+        out.append(f'<circle cx="{cx:.1f}" cy="{cy:.1f}" r="{w.radius * scale:.1f}" fill="#e67e22" fill-opacity="0.25" '
+                   f'stroke="#d35400"><title>waypoint {i}{" " + escape(w.name) if w.name else ""}</title></circle>')
+        out.append(f'<text x="{cx:.1f}" y="{cy + 4:.1f}" text-anchor="middle" font-family="sans-serif" font-size="11" '
+                   f'fill="#873600">{i + 1}</text>')
+    return out
 
 
 def render_svg(problem, plan=None, explored=None, pixels_per_metre=30.0):
@@ -46,6 +68,7 @@ def render_svg(problem, plan=None, explored=None, pixels_per_metre=30.0):
         x1, y1 = px(problem.bounds[2], problem.bounds[1])
         out.append(f'<rect x="{x0:.1f}" y="{y0:.1f}" width="{x1 - x0:.1f}" height="{y1 - y0:.1f}" fill="none" '
                    'stroke="#999" stroke-dasharray="6 4"/>')
+    out += _route(problem, px, scale)
     max_height = max([o.height for o in problem.obstacles] + [1.0])
     for o in problem.obstacles:
         shade = int(200 - 150 * min(1.0, o.height / max_height))

@@ -7,6 +7,7 @@ import numpy as np
 from . import trajectory
 from .geometry import ObstacleSet, disk_outside_bounds, rect_distance
 from .problem import TURN_SLACK
+from .route import RouteCheck
 
 POSITION_TOLERANCE = 1e-3  # m
 HEADING_TOLERANCE = 1e-3  # degrees
@@ -43,6 +44,7 @@ def check_plan(problem, plan, sample_step=SAMPLE_STEP):
     heading, clock = problem.start_heading, 0.0
     previous = problem.start_motion
     cost = 0.0
+    route = RouteCheck(problem)
     segments = plan.get("segments") or []
     for i, segment in enumerate(segments):
         where = f"segments[{i}]"
@@ -76,6 +78,7 @@ def check_plan(problem, plan, sample_step=SAMPLE_STEP):
         wx, wy, wh = trajectory.world_path(motion, turn, (px, py), segment["heading"], real * speed)
         times = segment["start_time"] + real
         errors += _collisions(problem, obstacles, motion, wx, wy, times, real * speed, where)
+        errors += route.segment(i, wx, wy, times)
         x, y, heading, clock = float(wx[-1]), float(wy[-1]), float(wh[-1]), segment["start_time"] + duration
         cost += motion.cost + problem.settings.time_weight * duration
         previous = name
@@ -87,6 +90,7 @@ def check_plan(problem, plan, sample_step=SAMPLE_STEP):
     if problem.goal_heading is not None and abs(_angle_difference(heading, problem.goal_heading)) > (
             problem.goal_heading_tolerance + HEADING_TOLERANCE):
         errors.append(f"end: heading {heading:g} is not within {problem.goal_heading_tolerance:g} of the goal's")
+    errors += route.final(plan)
     if problem.goal_motions is not None:
         last = segments[-1]["motion"] if segments else problem.start_motion
         if last not in problem.goal_motions:

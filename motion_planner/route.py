@@ -1,0 +1,360 @@
+"""Routes (formats.md, "Routes"): waypoints passed in order and a corridor the root never leaves.
+
+The planner's state counts the waypoints passed so far (a waypoint counts when a motion *ends* within
+its radius, the next one only after it), and a corridor is a constraint on the root, checked at the
+same root samples as the obstacles against a precomputed grid of distances to the polyline. The
+heuristic is the remaining route's length: along the corridor (a distance field over the corridor's
+cells, from the goal) and through the waypoints still to pass, never the straight line alone.
+"""
+
+import math
+
+import numpy as np
+
+from .heuristic import DistanceHeuristic
+from .problem import ProblemError
+
+GRID_CELL = 0.05  # m: the corridor distance grid; finer for narrow corridors
+MAX_GRID_CELLS = 3_000_000
+FIELD_CELL = 0.2  # m: the distance field along the corridor (the heuristic)
+COARSE = 4  # the corridor test tries every COARSE-th root sample first
+
+
+def polyline_distance(points, x, y, arc=False):
+    """Exact distance of each point (x, y) to the polyline ``points`` (n, 2); with ``arc``, also the
+    arc length along the polyline of the nearest point on it."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    shape = np.broadcast(x, y).shape
+    px, py = np.broadcast_to(x, shape).ravel(), np.broadcast_to(y, shape).ravel()
+    a, ab = points[:-1], np.diff(points, axis=0)
+    length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-18)
+    starts = np.concatenate(([0.0], np.cumsum(np.sqrt(np.sum(ab * ab, axis=1)))))[:-1]
+    best = np.empty(len(px))
+    where = np.empty(len(px))
+    chunk = max(1, 2_000_000 // len(a))
+    for s in range(0, len(px), chunk):
+        qx, qy = px[s:s + chunk, None], py[s:s + chunk, None]
+        t = np.clip(((qx - a[:, 0]) * ab[:, 0] + (qy - a[:, 1]) * ab[:, 1]) / length2, 0.0, 1.0)
+        d2 = (qx - a[:, 0] - t * ab[:, 0]) ** 2 + (qy - a[:, 1] - t * ab[:, 1]) ** 2
+        k = np.argmin(d2, axis=1)
+        rows = np.arange(len(k))
+        best[s:s + chunk] = np.sqrt(d2[rows, k])
+        where[s:s + chunk] = starts[k] + t[rows, k] * np.sqrt(length2[k])
+    if arc:
+        return best.reshape(shape), where.reshape(shape)
+    return best.reshape(shape)
+
+
+def polyline_length(points):
+    return float(np.sum(np.hypot(*np.diff(points, axis=0).T)))
+
+
+class CorridorGrid:
+    """Distances to the corridor's polyline at the nodes of a grid around it (inf beyond half_width plus
+    a cell), for bounds of the distance at any point: the distance is 1-Lipschitz, so a point's lies
+    within its nearest node's distance plus or minus how far the point is from that node."""
+
+    def __init__(self, corridor):
+        self.points, self.half_width = corridor.points, corridor.half_width
+        reach = self.half_width
+        lo, hi = self.points.min(axis=0), self.points.max(axis=0)
+        cell = min(GRID_CELL, max(0.01, self.half_width / 10.0))
+        area = (hi[0] - lo[0] + 2 * reach + 0.5) * (hi[1] - lo[1] + 2 * reach + 0.5)
+        self.cell = cell = max(cell, math.sqrt(area / MAX_GRID_CELLS))
+        band = reach + 2 * cell + FIELD_CELL  # every node this near the polyline gets its distance (the field's
+        # cells are closed by the lower bound at their centres: it must be finite up to half a diagonal out)
+        self.origin = lo - band
+        self.nx, self.ny = (np.ceil((hi - lo + 2 * band) / cell).astype(int) + 1)
+        self.distance = np.full((self.ny, self.nx), np.inf)
+        xs, ys = self.origin[0] + np.arange(self.nx) * cell, self.origin[1] + np.arange(self.ny) * cell
+        for a, b in zip(self.points[:-1], self.points[1:]):
+            c0, c1 = np.searchsorted(xs, [min(a[0], b[0]) - band, max(a[0], b[0]) + band])
+            r0, r1 = np.searchsorted(ys, [min(a[1], b[1]) - band, max(a[1], b[1]) + band])
+            if c0 >= c1 or r0 >= r1:
+                continue
+            d = polyline_distance(np.array([a, b]), xs[None, c0:c1], ys[r0:r1, None])
+            window = self.distance[r0:r1, c0:c1]
+            np.minimum(window, d, out=window)
+
+    def inside_cells(self, limit, strict_by):
+        """Lookups of the cells (each ``cell`` wide, centred on the nodes) every point of which lies within
+        ``limit`` of the polyline, and within ``limit - strict_by``; :meth:`inside` reads them."""
+        self._inside = [self.distance + self.cell / math.sqrt(2.0) <= limit - by for by in (0.0, strict_by)]
+        for inside in self._inside:  # the border: where points off the grid are clipped to
+            inside[[0, -1], :] = False
+            inside[:, [0, -1]] = False
+
+    def inside(self, x, y, both=False):
+        """Whether each point surely lies within the limit of :meth:`inside_cells` (and with ``both``, also
+        whether within the strict limit)."""
+        col = np.clip(np.rint((x - self.origin[0]) * (1.0 / self.cell)).astype(np.int64), 0, self.nx - 1)
+        row = np.clip(np.rint((y - self.origin[1]) * (1.0 / self.cell)).astype(np.int64), 0, self.ny - 1)
+        index = row * self.nx + col
+        if both:
+            return self._inside[0].ravel()[index], self._inside[1].ravel()[index]
+        return self._inside[0].ravel()[index]
+
+    def extent(self, margin=0.0):
+        """(lo, hi) corners of the corridor (half_width around the polyline) grown by ``margin``."""
+        reach = self.half_width + margin
+        return self.points.min(axis=0) - reach, self.points.max(axis=0) + reach
+
+    def _nearest(self, x, y):
+        col = np.rint((x - self.origin[0]) / self.cell).astype(np.int64)
+        row = np.rint((y - self.origin[1]) / self.cell).astype(np.int64)
+        inside = (col >= 0) & (col < self.nx) & (row >= 0) & (row < self.ny)
+        col, row = np.clip(col, 0, self.nx - 1), np.clip(row, 0, self.ny - 1)
+        offset = np.hypot(x - (self.origin[0] + col * self.cell), y - (self.origin[1] + row * self.cell))
+        return np.where(inside, self.distance[row, col], np.inf), offset
+
+    def upper(self, x, y):
+        """At least the distance of each point to the polyline (inf: surely farther than half_width)."""
+        d, offset = self._nearest(np.asarray(x, float), np.asarray(y, float))
+        return d + offset
+
+    def lower(self, x, y):
+        """At most the distance of each point to the polyline (inf: farther than half_width + a cell)."""
+        d, offset = self._nearest(np.asarray(x, float), np.asarray(y, float))
+        return d - offset
+
+
+def check_route(problem):
+    """Route input no plan can satisfy, as a :class:`ProblemError` naming the field: a waypoint inside an
+    obstacle, a corridor that does not hold the start, a waypoint or the goal out of the corridor's reach."""
+    from .geometry import rect_signed_distance
+    corridor = problem.corridor
+    for i, waypoint in enumerate(problem.waypoints):
+        label = f"waypoint \"{waypoint.name}\"" if waypoint.name else "the waypoint"
+        for j, obstacle in enumerate(problem.obstacles):
+            if obstacle.track is not None:
+                continue
+            sd = rect_signed_distance(waypoint.position[0], waypoint.position[1], obstacle.center[0],
+                                      obstacle.center[1], obstacle.angle, obstacle.size[0] / 2, obstacle.size[1] / 2)
+            if sd + waypoint.radius < problem.radius:
+                raise ProblemError(f"waypoints[{i}].position", f"{label} lies inside obstacle \"{obstacle.name}\" "
+                                   f"(obstacles[{j}]): no pose within its radius is clear of it; move the waypoint "
+                                   "or the obstacle")
+    if corridor is None:
+        return
+    hw = corridor.half_width
+    d = float(polyline_distance(corridor.points, *problem.start_position))
+    if d > hw:
+        raise ProblemError("corridor", f"the corridor does not contain the start: the character stands {d:.2f} m "
+                           f"from the route, more than its half width {hw:g} m; move the character onto the route, "
+                           "start the route where the character stands, or widen it")
+    for i, waypoint in enumerate(problem.waypoints):
+        d = float(polyline_distance(corridor.points, *waypoint.position))
+        if d - waypoint.radius > hw:
+            label = f"waypoint \"{waypoint.name}\"" if waypoint.name else "the waypoint"
+            raise ProblemError(f"waypoints[{i}].position", f"{label} lies outside the corridor ({d:.2f} m from the "
+                               f"route, more than its half width {hw:g} m plus the waypoint's radius); move it "
+                               "onto the route")
+    d = float(polyline_distance(corridor.points, *problem.goal_position))
+    if d - problem.goal_radius > hw:
+        raise ProblemError("goal.position", f"the goal lies outside the corridor ({d:.2f} m from the route, more "
+                           f"than its half width {hw:g} m plus the goal radius); move the goal onto the route or "
+                           "end the route at the goal")
+
+
+class RouteHeuristic:
+    """Lower bounds of the path length left: the obstacle heuristic's, the distance along the corridor
+    (a :class:`DistanceHeuristic` whose open cells are the corridor's), and, while waypoints are still
+    to pass, the shortest tour through the waypoint disks still to pass and on to the goal.
+
+    The tour: a shortest path from outside a disk visits it first at its boundary, and the rest of a tour
+    is 1-Lipschitz in where it starts, so with each disk's boundary sampled at TOUR_SAMPLES points no
+    more than ``delta`` from any boundary point, the best tour over the samples, less 2 ``delta`` per disk,
+    bounds every tour from below (a disk holding the query point may also be passed where it stands).
+    """
+
+    TOUR_SAMPLES = 48
+
+    def __init__(self, problem, base, blocking, grid):
+        self.base = base
+        self.field = None
+        if grid is not None:
+            self.field = DistanceHeuristic(problem, blocking, cell=FIELD_CELL, corridor=grid)
+        self.goal, self.goal_radius = np.asarray(problem.goal_position, float), problem.goal_radius
+        waypoints = problem.waypoints
+        self.count = len(waypoints)
+        angles = np.linspace(0.0, 2.0 * math.pi, self.TOUR_SAMPLES, endpoint=False)
+        self.centre = np.array([w.position for w in waypoints], float).reshape(-1, 2)
+        self.radius = np.array([w.radius for w in waypoints], float)
+        self.delta = 2.0 * self.radius * math.sin(math.pi / (2 * self.TOUR_SAMPLES))
+        self.sx = self.centre[:, 0, None] + self.radius[:, None] * np.cos(angles)
+        self.sy = self.centre[:, 1, None] + self.radius[:, None] * np.sin(angles)
+        self.rest = np.zeros((self.count, self.TOUR_SAMPLES))  # tour on from each sample of disk k (k passed)
+        for k in reversed(range(self.count)):
+            self.rest[k] = self._tour(self.sx[k], self.sy[k], np.full(self.TOUR_SAMPLES, k + 1))
+        longest = float(self.rest[0].max()) + 2 * float(self.radius[0]) if self.count else 0.0
+        if grid is not None:
+            longest = max(longest, 2.0 * polyline_length(grid.points))
+        self.max_distance = base.max_distance + 2.0 * longest + 4.0
+
+    def _to_goal(self, xs, ys):
+        d = np.maximum(self.base.lower_bounds(xs, ys), np.hypot(xs - self.goal[0], ys - self.goal[1]) - self.goal_radius)
+        if self.field is not None:
+            d = np.maximum(d, self.field.lower_bounds(xs, ys))
+        return np.maximum(d, 0.0)
+
+    def _tour(self, xs, ys, passed):
+        """Lower bounds of the tour from each point through the disks from ``passed`` on to the goal."""
+        out = self._to_goal(xs, ys)
+        for k in np.unique(passed[passed < self.count]).tolist():
+            at = np.nonzero(passed == k)[0]
+            px, py = xs[at], ys[at]
+            via = np.hypot(px[:, None] - self.sx[k], py[:, None] - self.sy[k]) + self.rest[k]
+            tour = np.maximum(via.min(axis=1) - 2.0 * self.delta[k], 0.0)
+            inside = np.hypot(px - self.centre[k, 0], py - self.centre[k, 1]) <= self.radius[k]
+            if inside.any():  # the disk may be visited where the point stands
+                tour[inside] = np.minimum(tour[inside], self._tour(px[inside], py[inside], np.full(inside.sum(), k + 1)))
+            out[at] = np.maximum(out[at], tour)
+        return out
+
+    def lower_bounds(self, xs, ys, passed=None):
+        xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+        if self.count and passed is not None:
+            return self._tour(xs, ys, np.asarray(passed))
+        return self._to_goal(xs, ys)
+
+    def corridor_closed(self, x, y):
+        """Whether the corridor field proves the goal unreachable from this point."""
+        return self.field is not None and not math.isfinite(float(self.field.lower_bounds([x], [y])[0]))
+
+
+# What the planner adds to half_width's complement so that clear samples mean a clear path: a root path
+# point between two samples s apart lies within s/2 of one of them (the distance is 1-Lipschitz), plus the
+# bend tolerance of the samples and numerical slack.
+def corridor_margin(sample_step, bend_tolerance, numeric):
+    return sample_step / 2.0 + bend_tolerance + numeric
+
+
+class Route:
+    """The planner's side of a route: waypoint counting and the corridor test of children."""
+
+    def __init__(self, problem, margin, sample_step):
+        self.problem = problem
+        self.count = len(problem.waypoints)
+        self.wx = np.array([w.position[0] for w in problem.waypoints], float)
+        self.wy = np.array([w.position[1] for w in problem.waypoints], float)
+        self.wr = np.array([w.radius for w in problem.waypoints], float)
+        self.grid = CorridorGrid(problem.corridor) if problem.corridor is not None else None
+        self.limit = problem.corridor.half_width - margin if problem.corridor is not None else None
+        if self.grid is not None:
+            self.grid.inside_cells(self.limit, COARSE / 2 * sample_step)
+
+    def advance(self, passed, xs, ys):
+        """Waypoints passed after motions ending at (xs, ys) by states that had passed ``passed``."""
+        passed = np.array(passed, np.int64)
+        for _ in range(self.count):
+            k = np.minimum(passed, self.count - 1)
+            hit = (passed < self.count) & (np.hypot(xs - self.wx[k], ys - self.wy[k]) <= self.wr[k])
+            if not hit.any():
+                break
+            passed += hit
+        return passed
+
+    def reject(self, ok, px, py, ca, sa, cx, cy, table):
+        """Clear ``ok`` (states, rows) where a child's root leaves the corridor at one of its samples. A row
+        whose circle (centre cx, cy, radius table.circle_r) lies inside the corridor needs no samples."""
+        if self.grid is None:
+            return
+        s, row = np.nonzero(ok & (self.grid.upper(cx, cy) + table.circle_r > self.limit))
+        if not len(s):
+            return
+        # Every COARSE-th sample first, against the limit less how far the samples between stray from
+        # them (at most COARSE/2 sample steps of path); only the pairs where that fails get every sample.
+        columns = np.unique(np.append(np.arange(0, table.x.shape[1], COARSE), table.x.shape[1] - 1))
+        c, sn = ca[s, None], sa[s, None]
+        kx, ky = table.x[row[:, None], columns], table.y[row[:, None], columns]
+        inside, strict = self.grid.inside(px[s, None] + c * kx - sn * ky, py[s, None] + sn * kx + c * ky, both=True)
+        out = ~inside.all(axis=1)  # a coarse sample fails the test every sample must pass
+        ok[s[out], row[out]] = False
+        unsure = ~out & ~strict.all(axis=1)
+        s, row = s[unsure], row[unsure]
+        if not len(s):
+            return
+        c, sn = ca[s, None], sa[s, None]
+        x = px[s, None] + c * table.x[row] - sn * table.y[row]
+        y = py[s, None] + sn * table.x[row] + c * table.y[row]
+        out = ~self.grid.inside(x, y).all(axis=1)
+        ok[s[out], row[out]] = False
+
+    def passed_list(self, counts):
+        """``waypoints_passed`` from the passed counts at the start and after each segment."""
+        out = []
+        for index in range(1, len(counts)):
+            out += [index - 1] * int(counts[index] - counts[index - 1])
+        return out
+
+    def exhausted_message(self, horizon, best):
+        """Why the search ran dry, for a route: what held it back and where (``best``: the end position of
+        the partial plan that got farthest)."""
+        parts = []
+        corridor = self.problem.corridor
+        if corridor is not None:
+            length = polyline_length(corridor.points)
+            _, along = polyline_distance(corridor.points, *best, arc=True)
+            parts.append(f"no sequence of motions stays inside the corridor (half width {corridor.half_width:g} m) "
+                         f"all the way: the best got {float(along):.1f} m of the route's {length:.1f} m, to "
+                         f"({best[0]:.2f}, {best[1]:.2f}), where the route turns tighter than the clips can follow; "
+                         "widen the corridor, smooth the route there, or add motions that turn more sharply")
+        else:
+            parts.append(f"no path passes the {self.count} waypoint(s) in order within the horizon of {horizon:g} s; "
+                         "move the waypoints, or allow more motions or turns")
+        return parts[0]
+
+
+class RouteCheck:
+    """The checker's side (formats.md: waypoints held exactly as the goal, the corridor at the checker's
+    samples with 1 cm slack): fed each segment's samples in order, it lists what breaks the route."""
+
+    CORRIDOR_TOLERANCE = 0.01  # m
+    POSITION_TOLERANCE = 1e-3  # m, as the goal's
+
+    def __init__(self, problem):
+        self.problem = problem
+        self.passed = []  # segment index at whose end each waypoint was passed
+        self.early = {}  # waypoint -> (segment, time) of a segment end in it before its turn came
+
+    def segment(self, index, wx, wy, times):
+        errors = []
+        corridor = self.problem.corridor
+        if corridor is not None:
+            d = polyline_distance(corridor.points, wx, wy)
+            if d.max() > corridor.half_width + self.CORRIDOR_TOLERANCE:
+                k = int(np.argmax(d > corridor.half_width + self.CORRIDOR_TOLERANCE))
+                errors.append(f"segments[{index}]: the root leaves the corridor at t={times[k]:.3f} s: "
+                              f"{d[k]:.3f} m from the route, more than its half width {corridor.half_width:g} m")
+        waypoints = self.problem.waypoints
+        x, y, t = float(wx[-1]), float(wy[-1]), float(times[-1])
+        while len(self.passed) < len(waypoints):
+            w = waypoints[len(self.passed)]
+            if math.hypot(x - w.position[0], y - w.position[1]) > w.radius + self.POSITION_TOLERANCE:
+                break
+            self.passed.append(index)
+        for k in range(len(self.passed) + 1, len(waypoints)):
+            w = waypoints[k]
+            if k not in self.early and math.hypot(x - w.position[0], y - w.position[1]) <= w.radius:
+                self.early[k] = (index, t)
+        return errors
+
+    def final(self, plan):
+        errors = []
+        waypoints = self.problem.waypoints
+        if len(self.passed) < len(waypoints):
+            k = len(self.passed)
+            later = sorted(j for j in self.early if j > k)
+            if later:
+                index, t = self.early[later[0]]
+                errors.append(f"waypoints[{k}]: skipped: segments[{index}] ends in waypoints[{later[0]}] at "
+                              f"t={t:.3f} s, but no segment end passes waypoints[{k}] before the plan ends")
+            else:
+                errors.append(f"waypoints[{k}]: never passed: no segment after "
+                              + (f"segments[{self.passed[-1]}]" if self.passed else "the start")
+                              + f" ends within its radius {waypoints[k].radius:g} m")
+        claimed = plan.get("waypoints_passed")
+        if claimed is not None and list(claimed) != self.passed:
+            errors.append(f"waypoints_passed: {claimed} but replaying the segments passes them at {self.passed}")
+        return errors
+
