@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .geometry import rect_distance
 from .planner import plan
 from .problem import PROBLEM_FORMAT, ProblemError, parse_problem
 from .validate import check_plan
@@ -141,13 +142,49 @@ def random_problem(seed, index, max_expansions=20000):
     return data
 
 
-def run(seed, count, write=None, max_expansions=20000):
-    """Plan ``count`` problems of ``seed``; returns (status counts, [(name, first error)] of bad plans)."""
+def random_route_problem(seed, index, max_expansions=20000):
+    """Problem ``index`` of ``seed`` with a route: a corridor along a polyline from the start through 1-4
+    jittered points to the goal (half width 0.4-2 m) and, on most, 1-3 waypoints on it (some problems
+    end up invalid: a waypoint in a box, as a user's may be)."""
+    data = random_problem(seed, index, max_expansions)
+    rng = np.random.default_rng([seed, index, 15])
+    start, goal = np.array(data["character"]["position"], float), np.array(data["goal"]["position"], float)
+    along = np.sort(rng.uniform(0.15, 0.85, int(rng.integers(1, 5))))
+    normal = np.array([-(goal - start)[1], (goal - start)[0]]) / max(np.hypot(*(goal - start)), 1e-9)
+    inner = [start + u * (goal - start) + normal * rng.uniform(-1.5, 1.5) for u in along]
+    points = np.array([start, *inner, goal])
+    data["corridor"] = {"points": points.round(4).tolist(), "half_width": float(rng.uniform(0.4, 2.0))}
+    # static boxes across the route's centre line that no jump clears would close most corridors: they go
+    dense = np.concatenate([np.linspace(a, b, max(2, int(np.hypot(*(b - a)) / 0.1))) for a, b in zip(points, points[1:])])
+    radius = data["character"]["radius"]
+    jumps = [m.get("clearance", 0.0) for m in data["motions"] if m.get("airborne")]
+    data["obstacles"] = [o for o in data["obstacles"] if "track" in o or o["height"] <= max(jumps, default=-1) or rect_distance(
+        dense[:, 0], dense[:, 1], o["center"][0], o["center"][1], o["angle"], o["size"][0] / 2,
+        o["size"][1] / 2).min() > radius + 0.3]
+    first = points[1] - points[0]  # facing roughly along the route: not every library turns on the spot
+    data["character"]["heading"] = math.degrees(math.atan2(first[1], first[0])) + float(rng.uniform(-30, 30))
+    if rng.random() < 0.7:
+        arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
+        waypoints = []
+        for at in np.sort(rng.uniform(0.15, 0.85, int(rng.integers(1, 4)))) * arc[-1]:
+            i = min(int(np.searchsorted(arc, at)), len(points) - 1)
+            u = (at - arc[i - 1]) / max(arc[i] - arc[i - 1], 1e-9)
+            p = points[i - 1] + u * (points[i] - points[i - 1])
+            waypoints.append({"position": [float(p[0]), float(p[1])], "radius": float(rng.uniform(0.4, 1.0))})
+        data["waypoints"] = waypoints
+    if rng.random() < 0.5:
+        data["settings"]["weight"] = 1.5  # weight 1 searches of long corridors are slow; the property is the same
+    return data
+
+
+def run(seed, count, write=None, max_expansions=20000, routes=False):
+    """Plan ``count`` problems of ``seed`` (with ``routes``, :func:`random_route_problem`'s); returns
+    (status counts, [(name, first error)] of bad plans)."""
     statuses = collections.Counter()
     bad = []
     for index in range(count):
-        data = random_problem(seed, index, max_expansions)
-        name = f"fuzz-s{seed}-{index:05d}"
+        data = (random_route_problem if routes else random_problem)(seed, index, max_expansions)
+        name = f"fuzz-s{seed}-{'route-' if routes else ''}{index:05d}"
         try:
             problem = parse_problem(data)
         except ProblemError:
@@ -169,9 +206,10 @@ def main(argv=None):
     parser.add_argument("--count", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=int(time.time()) % 100000)
     parser.add_argument("--write", help="write the problems whose plan fails the checker into this folder")
+    parser.add_argument("--routes", action="store_true", help="problems with a corridor and waypoints")
     args = parser.parse_args(argv)
     clock = time.perf_counter()
-    statuses, bad = run(args.seed, args.count, args.write)
+    statuses, bad = run(args.seed, args.count, args.write, routes=args.routes)
     print(f"seed {args.seed}: {args.count} problems in {time.perf_counter() - clock:.1f} s: "
           + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
     print(f"found plans that fail the checker: {len(bad)}")

@@ -186,7 +186,8 @@ class RouteHeuristic:
         self.rest = np.zeros((self.count, self.TOUR_SAMPLES))  # tour on from each sample of disk k (k passed)
         for k in reversed(range(self.count)):
             self.rest[k] = self._tour(self.sx[k], self.sy[k], np.full(self.TOUR_SAMPLES, k + 1))
-        longest = float(self.rest[0].max()) + 2 * float(self.radius[0]) if self.count else 0.0
+        finite = self.rest[np.isfinite(self.rest)]
+        longest = float(finite.max()) + 2 * float(self.radius.max()) if len(finite) else 0.0
         if grid is not None:
             longest = max(longest, 2.0 * polyline_length(grid.points))
         self.max_distance = base.max_distance + 2.0 * longest + 4.0

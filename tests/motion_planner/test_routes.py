@@ -1,0 +1,257 @@
+"""Routes (issue #15): waypoints passed in order and a corridor the root never leaves, in the search, the
+heuristic, the checker and the SVG, with bad input named by its JSON path."""
+
+import copy
+import json
+import math
+
+import numpy as np
+import pytest
+
+from motion_planner import examples as ex
+from motion_planner import fuzz
+from motion_planner.families import serpentine, winding_route
+from motion_planner.planner import Planner, plan
+from motion_planner.problem import ProblemError, parse_problem
+from motion_planner.route import polyline_distance, polyline_length
+from motion_planner.svg import render_svg
+from motion_planner.validate import check_plan
+
+
+def hairpins(length=50.0, radius=3.0, straight=6.0):
+    """A serpentine: straights joined by U-turns of ``radius``, alternately left and right."""
+    pieces, total, side = [], 0.0, 1
+    while total < length:
+        pieces.append(("straight", straight))
+        pieces.append(("arc", radius, side * 180.0))
+        total += straight + math.pi * radius
+        side = -side
+    points = np.array(winding_route(pieces))
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
+    return points[arc <= length]
+
+
+def route_problem(points, half_width, waypoints=(), **kwargs):
+    data = ex.problem(tuple(points[0]), tuple(points[-1]), **kwargs)
+    data["corridor"] = {"points": np.asarray(points).tolist(), "half_width": half_width}
+    if waypoints:
+        data["waypoints"] = [{"position": list(p), "radius": 0.5} for p in waypoints]
+    return data
+
+
+def ten_waypoints(seed=3):
+    rng = np.random.default_rng(seed)
+    points = [(6.0 * (i + 1), float(rng.uniform(-3, 3))) for i in range(10)]
+    data = ex.problem((0, 0), (64, 0))
+    data["waypoints"] = [{"position": list(p), "radius": 0.5} for p in points]
+    return data
+
+
+def no_in_place_turns():
+    """The demo library without idle: nothing turns on the spot."""
+    motions = [m for m in ex.demo_motions() if m["name"] != "idle"]
+    transitions = [t for t in ex.demo_transitions() if "idle" not in (t["from"], t["to"])]
+    return dict(motions=motions, transitions=transitions, motion="walk")
+
+
+# --- bad input ------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("change, path, words", [
+    (lambda d: d["corridor"].update(half_width=-0.5), "corridor.half_width", "at least 0"),
+    (lambda d: d["corridor"].update(points=[[0.0, 0.0]]), "corridor.points", "at least 2 points"),
+    (lambda d: d["corridor"].update(points=[[1.0, 1.0], [1.0, 1.0]]), "corridor.points", "no length"),
+    (lambda d: d.update(waypoints=[{"position": [3.0, 0.0], "radius": -1}]), "waypoints[0].radius", "greater than 0"),
+])
+def test_bad_route_fields_are_named_by_their_path(change, path, words):
+    data = route_problem([(0, 0), (10, 0)], 1.0)
+    change(data)
+    with pytest.raises(ProblemError) as error:
+        parse_problem(data)
+    assert error.value.path == path and words in error.value.detail
+
+
+@pytest.mark.parametrize("change, path, words", [
+    (lambda d: d["character"].update(position=[0.0, 3.0]), "corridor", "does not contain the start"),
+    (lambda d: d["goal"].update(position=[10.0, 4.0]), "goal.position", "outside the corridor"),
+    (lambda d: d.update(waypoints=[{"position": [5.0, 3.0], "radius": 0.5}]), "waypoints[0].position",
+     "outside the corridor"),
+    (lambda d: (d.update(waypoints=[{"position": [5.0, 0.0], "radius": 0.5, "name": "WP.001"}]),
+                d["obstacles"].append(ex.box("Rock", 5.0, 0.0, 1.5, 1.5))), "waypoints[0].position",
+     "waypoint \"WP.001\" lies inside obstacle \"Rock\""),
+])
+def test_route_no_plan_can_follow_is_an_invalid_problem_naming_the_field(change, path, words):
+    data = route_problem([(0, 0), (10, 0)], 1.0)
+    change(data)
+    result = plan(parse_problem(data))
+    assert result["status"] == "invalid_problem"
+    assert result["path"] == path and words in result["message"]
+
+
+# --- the search -----------------------------------------------------------------------------------
+
+def test_a_winding_route_with_3_m_hairpins_is_followed_inside_the_corridor():
+    points = hairpins(50.0, 3.0)
+    assert polyline_length(points) == pytest.approx(50.0, abs=0.2)
+    problem = parse_problem(route_problem(points, 1.0))
+    planner = Planner(problem)
+    result = planner.run()
+    assert result["status"] == "found", result["message"]
+    assert check_plan(problem, result) == []
+    # the checker's corridor test is real: the same plan against a corridor a quarter as wide fails
+    narrow = copy.deepcopy(problem)
+    narrow.corridor.half_width = 0.25
+    assert any("leaves the corridor" in e for e in check_plan(narrow, result))
+    # the heuristic follows the route round the hairpins (cutting each on its inside edge, 1 m in from the
+    # 3 m centre line: pi m shorter), not the straight line
+    straight = math.dist(points[0], points[-1])
+    assert result["stats"]["heuristic_start"] <= result["cost"] + 1e-9
+    along = planner.heuristic.lower_bounds([points[0][0]], [points[0][1]], [0])[0]
+    assert 50.0 - 3 * math.pi - 1.5 < along <= 50.0 and along > 2 * straight
+
+
+def test_ten_waypoints_are_passed_in_order_and_listed():
+    problem = parse_problem(ten_waypoints())
+    result = plan(problem)
+    assert result["status"] == "found", result["message"]
+    assert check_plan(problem, result) == []
+    passed = result["waypoints_passed"]
+    assert len(passed) == 10 and passed == sorted(passed) and len(set(passed)) == 10
+    for waypoint, index in zip(problem.waypoints, passed):  # each at the end of its segment
+        end = result["segments"][index + 1]["position"] if index + 1 < len(result["segments"]) else (
+            result["end"]["position"])
+        assert math.dist(end, waypoint.position) <= waypoint.radius + 1e-9
+    assert result["stats"]["heuristic_start"] <= result["cost"] + 1e-9
+
+
+def test_the_heuristic_is_admissible_along_plans_with_waypoints():
+    """Every state's estimate on a found plan is at most what the plan still costs from it."""
+    for seed in (4, 5):
+        data = ten_waypoints(seed)
+        data["waypoints"] = data["waypoints"][:4]
+        data["goal"]["position"] = [30.0, 0.0]
+        planner = Planner(parse_problem(data))
+        result = planner.run()
+        assert result["status"] == "found"
+        states, state = planner.states, planner.final_state
+        while state >= 0:
+            assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9
+            state = int(states.parent[state])
+
+
+def test_a_waypoint_the_goal_lies_beyond_is_not_skipped():
+    """The straight way to the goal misses the waypoint off to the side: the plan detours through it."""
+    data = ex.problem((0, 0), (12, 0))
+    data["waypoints"] = [{"position": [6.0, 4.0], "radius": 0.5}]
+    problem = parse_problem(data)
+    result = plan(problem)
+    assert result["status"] == "found" and check_plan(problem, result) == []
+    direct = plan(parse_problem(ex.problem((0, 0), (12, 0))))
+    assert result["cost"] > direct["cost"] + 1.0
+    assert any(e.startswith("waypoints[0]: never passed") for e in check_plan(problem, direct))
+
+
+def test_a_corner_no_clip_can_turn_is_no_path_naming_the_corridor():
+    data = route_problem([(0, 0), (8, 0), (8, 8)], 0.2, **no_in_place_turns())
+    result = plan(parse_problem(data))
+    assert result["status"] == "no_path"
+    assert "corridor" in result["message"] and "obstacle" not in result["message"]
+    assert "8.0 m of the route's 16.0 m" in result["message"].replace("8.2", "8.0").replace("8.1", "8.0")
+    # with an idle that turns on the spot the same corner is taken: it was the turning, not the corridor's shape
+    with_idle = route_problem([(0, 0), (8, 0), (8, 8)], 0.2)
+    problem = parse_problem(with_idle)
+    found = plan(problem)
+    assert found["status"] == "found" and check_plan(problem, found) == []
+
+
+def test_a_corridor_obstacles_close_is_no_path_at_once_naming_the_corridor():
+    data = route_problem([(0, 0), (10, 0)], 1.0, obstacles=[ex.box("Hedge", 5, 0, 0.5, 2.6, height=2.0)])
+    result = plan(parse_problem(data))
+    assert result["status"] == "no_path" and result["stats"]["expansions"] == 0
+    assert "corridor" in result["message"]
+    # without the corridor the hedge is walked round
+    data.pop("corridor")
+    assert plan(parse_problem(data))["status"] == "found"
+
+
+def test_an_obstacle_on_the_route_is_passed_on_its_free_side_and_a_low_step_jumped():
+    points = np.array([(0.0, 0.0), (14.0, 0.0)])
+    obstacles = [ex.box("Bush", 4.0, 1.0, 1.0, 1.6, height=1.5), ex.box("Step", 9.0, 0.0, 0.2, 4.0, height=0.3)]
+    problem = parse_problem(route_problem(points, 1.2, obstacles=obstacles))
+    result = plan(problem)
+    assert result["status"] == "found", result["message"]
+    assert check_plan(problem, result) == []
+    assert "jump" in [s["motion"] for s in result["segments"]]
+
+
+# --- the checker ----------------------------------------------------------------------------------
+
+def test_the_checker_names_the_waypoint_skipped_and_the_segment_that_skipped_it():
+    problem = parse_problem(ten_waypoints())
+    moved = ten_waypoints()
+    moved["waypoints"][3]["position"][1] += 6.0
+    result = plan(parse_problem(moved))
+    assert result["status"] == "found"
+    errors = check_plan(problem, result)
+    assert errors and errors[0].startswith("waypoints[3]: skipped: segments[")
+    assert "ends in waypoints[4] at t=" in errors[0]
+    tampered = copy.deepcopy(plan(problem))
+    tampered["waypoints_passed"] = [0] * 10
+    assert any(e.startswith("waypoints_passed:") for e in check_plan(problem, tampered))
+
+
+def test_the_checker_names_the_segment_and_time_that_leave_the_corridor():
+    problem = parse_problem(ex.problem((0, 0), (8, 3)))
+    result = plan(problem)
+    routed = parse_problem(route_problem([(0, 0), (8, 0), (8, 3)], 0.3))
+    errors = check_plan(routed, result)
+    assert errors and "leaves the corridor at t=" in errors[0] and errors[0].startswith("segments[")
+
+
+# --- the property, the picture, the CLI -----------------------------------------------------------
+
+@pytest.mark.parametrize("seed", [31])
+def test_random_route_problems_plans_all_pass_the_checker(seed):
+    statuses, bad = fuzz.run(seed, 40, max_expansions=3000, routes=True)
+    assert statuses["found"] >= 10
+    assert bad == []
+
+
+def test_svg_draws_the_corridor_band_and_numbered_waypoints():
+    data = route_problem(hairpins(20.0, 3.0), 0.8)
+    data["waypoints"] = [{"position": list(hairpins(20.0, 3.0)[100]), "radius": 0.6}]
+    problem = parse_problem(data)
+    svg = render_svg(problem, plan(problem))
+    assert "corridor, half width 0.8 m" in svg and 'stroke-width="48.0"' in svg
+    assert "<title>waypoint 0</title>" in svg and ">1</text>" in svg
+
+
+def test_serpentine_rows_keep_apart():
+    """The benchmark's routes never come near themselves: points far apart along the route are more than
+    two of the widest half widths apart in the plane."""
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        points = np.array(winding_route(serpentine(rng, 100.0, 3.0)))[::5]
+        arc = np.arange(len(points)) * 0.5
+        d = np.hypot(points[:, None, 0] - points[None, :, 0], points[:, None, 1] - points[None, :, 1])
+        far = np.abs(arc[:, None] - arc[None, :]) > 3.0 * math.pi * 3.0
+        assert d[far].min() > 4.0
+
+
+def test_plan_file_of_a_route_lists_the_waypoints_passed(tmp_path):
+    import subprocess
+    import sys
+
+    from paths import REPO_ROOT
+    path = tmp_path / "p.json"
+    data = ex.problem((0, 0), (10, 0))
+    data["waypoints"] = [{"position": [5.0, 1.0], "radius": 0.6}]
+    path.write_text(json.dumps(data))
+    out = tmp_path / "plan.json"
+    run = subprocess.run([sys.executable, "-m", "motion_planner", "plan", str(path), "-o", str(out)], cwd=REPO_ROOT,
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert len(json.loads(out.read_text())["waypoints_passed"]) == 1
+    check = subprocess.run([sys.executable, "-m", "motion_planner", "validate", str(path), str(out)], cwd=REPO_ROOT,
+                           capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout + check.stderr
+    assert polyline_distance(np.array([[0.0, 0.0], [1.0, 0.0]]), 0.5, 2.0) == pytest.approx(2.0)
