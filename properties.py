@@ -56,6 +56,10 @@ def _is_empty(_self, obj):
     return obj.type == 'EMPTY'
 
 
+def _is_curve(_self, obj):
+    return obj.type == 'CURVE'
+
+
 class MotionPlannerMotion(bpy.types.PropertyGroup):
     """One entry of the motion library."""
 
@@ -137,6 +141,15 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     bounds: PointerProperty(name="Bounds", type=bpy.types.Object,
                             description="Optional object whose footprint the character must stay inside")
 
+    waypoints: PointerProperty(name="Waypoints", type=bpy.types.Collection,
+                               description="Optional: the empties in this collection, in name order, are passed "
+                                           "in turn before the goal (each at the end of a motion)")
+    route_curve: PointerProperty(name="Route", type=bpy.types.Object, poll=_is_curve,
+                                 description="Optional: a curve the character's root follows, never farther from it "
+                                             "than the half width (without a goal, its end is the goal)")
+    route_half_width: FloatProperty(name="Half Width", default=1.0, soft_min=0.0, unit='LENGTH',
+                                    description="How far the root may stray from the route curve on either side")
+
     motions: CollectionProperty(name="Motions", type=MotionPlannerMotion)
     active_motion_index: IntProperty(name="Active Motion", default=0)
     transitions: CollectionProperty(name="Transitions", type=MotionPlannerTransition)
@@ -177,6 +190,8 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
 class MotionPlannerObjectSettings(bpy.types.PropertyGroup):
     height_override: FloatProperty(name="Height Override", default=0.0, min=0.0, unit='LENGTH',
                                    description="Obstacle height a jump must clear (0: the object's top)")
+    waypoint_radius: FloatProperty(name="Waypoint Radius", default=0.0, min=0.0, unit='LENGTH',
+                                   description="How close a motion must end to this waypoint (0: the goal radius)")
 
 
 _classes = (

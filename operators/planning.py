@@ -10,6 +10,7 @@ from bpy.props import StringProperty
 
 from ..motion_planner import Planner, ProblemError, trajectory
 from .bake import clear_bake
+from .route_scene import draw_corridor, has_route
 from .scene_problem import SceneError, build_problem, prepare, reachable_motions, unit_scale
 
 PREVIEW_COLLECTION = "Motion Planner Preview"
@@ -99,6 +100,7 @@ def draw_preview(scene, problem, plan):
     mesh.update()
     states = bpy.data.objects.new(f"{PREVIEW_PREFIX} States", mesh)
     collection.objects.link(states)
+    draw_corridor(collection, problem, scale, colour_material(f"{PREVIEW_PREFIX} Corridor", (0.95, 0.77, 0.06, 1)))
     return collection
 
 
@@ -147,8 +149,8 @@ class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
         if settings.character is None:
             cls.poll_message_set("Set the character (an armature) first")
             return False
-        if settings.goal is None:
-            cls.poll_message_set("Set the goal (an empty) first")
+        if settings.goal is None and not has_route(settings):
+            cls.poll_message_set("Set the goal (an empty) or a route first")
             return False
         if not len(settings.motions):
             cls.poll_message_set("Add motions to the library first")
@@ -272,8 +274,8 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if settings.character is None or settings.goal is None:
-            cls.poll_message_set("Set the character and the goal first")
+        if settings.character is None or (settings.goal is None and not has_route(settings)):
+            cls.poll_message_set("Set the character and the goal (or a route) first")
             return False
         return True
 

@@ -6,6 +6,7 @@ from bpy.props import EnumProperty, FloatProperty
 from mathutils import Vector
 
 OBSTACLES_COLLECTION_NAME = "Obstacles"
+WAYPOINTS_COLLECTION_NAME = "Waypoints"
 
 
 def _obstacle_collection(context):
@@ -61,6 +62,33 @@ class MOTION_PLANNER_OT_add_goal(_AddAtCursor, bpy.types.Operator):
         context.collection.objects.link(goal)
         context.scene.motion_planner.goal = goal
         self.report({'INFO'}, f"Added goal \"{goal.name}\"")
+        return {'FINISHED'}
+
+
+class MOTION_PLANNER_OT_add_waypoint(_AddAtCursor, bpy.types.Operator):
+    """Add an empty at the 3D cursor to the waypoints collection (made if missing): passed after the others"""
+
+    bl_idname = "motion_planner.add_waypoint"
+    bl_label = "Add Waypoint"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def execute(self, context):
+        settings = context.scene.motion_planner
+        if settings.waypoints is None:
+            collection = bpy.data.collections.new(WAYPOINTS_COLLECTION_NAME)
+            context.scene.collection.children.link(collection)
+            settings.waypoints = collection
+        collection = settings.waypoints
+        # named to sort after the ones there, as waypoints are taken in name order
+        count = len([o for o in collection.all_objects if o.type == 'EMPTY'])
+        waypoint = bpy.data.objects.new(f"Waypoint {count + 1:03d}", None)
+        waypoint.empty_display_type = 'CIRCLE'
+        waypoint.empty_display_size = settings.goal_radius
+        waypoint.rotation_euler.x = 1.5707963267948966  # the circle lies on the ground
+        cursor = context.scene.cursor.location
+        waypoint.location = (cursor.x, cursor.y, 0.0)
+        collection.objects.link(waypoint)
+        self.report({'INFO'}, f"Added waypoint \"{waypoint.name}\" to \"{collection.name}\"")
         return {'FINISHED'}
 
 
@@ -154,5 +182,6 @@ class MOTION_PLANNER_OT_make_pingpong(bpy.types.Operator):
         return {'FINISHED'}
 
 
-_classes = (MOTION_PLANNER_OT_add_goal, MOTION_PLANNER_OT_add_obstacle, MOTION_PLANNER_OT_make_pingpong)
+_classes = (MOTION_PLANNER_OT_add_goal, MOTION_PLANNER_OT_add_waypoint, MOTION_PLANNER_OT_add_obstacle,
+            MOTION_PLANNER_OT_make_pingpong)
 register, unregister = bpy.utils.register_classes_factory(_classes)

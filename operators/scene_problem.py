@@ -12,7 +12,9 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from ..motion_planner.problem import PROBLEM_FORMAT, ProblemError, parse_problem
+from ..motion_planner.route import check_route
 from .motions import FORWARD_VECTORS, scene_fps, unit_scale
+from .route_scene import RouteError, has_route, name_objects, read_route
 
 
 class SceneError(ValueError):
@@ -254,8 +256,8 @@ def build_problem(context):
     scale = unit_scale(scene)
     if settings.character is None or settings.character.type != 'ARMATURE':
         raise SceneError("set the character (an armature) in the Motion Planner panel")
-    if settings.goal is None:
-        raise SceneError("set the goal (an empty) in the Motion Planner panel")
+    if settings.goal is None and not has_route(settings):
+        raise SceneError("set the goal (an empty), or a route, in the Motion Planner panel")
     if not len(settings.motions):
         raise SceneError("the motion library is empty: add motions (or the demo character) first")
     matrix, heading = character_start(context, settings)
@@ -273,8 +275,14 @@ def build_problem(context):
     graph = graph_problem(settings)
     if graph:
         raise SceneError(graph)
-    goal = settings.goal.matrix_world
-    goal_entry = {"position": [goal.translation.x * scale, goal.translation.y * scale],
+    try:
+        route, route_end = read_route(context, settings, scale)
+    except RouteError as error:
+        raise SceneError(str(error)) from None
+    if settings.goal is None and settings.goal_use_heading:
+        raise SceneError("Arrive Facing Goal needs a goal empty to face like; set the goal or turn it off")
+    goal = settings.goal.matrix_world if settings.goal is not None else None
+    goal_entry = {"position": [goal.translation.x * scale, goal.translation.y * scale] if goal else route_end,
                   "radius": settings.goal_radius * scale, "heading": None,
                   "heading_tolerance": settings.goal_heading_tolerance, "motions": None}
     if settings.goal_use_heading:
@@ -297,6 +305,7 @@ def build_problem(context):
         "obstacles": read_obstacles(context, settings, settings.horizon, scale),
         "settings": {"time_limit": settings.time_limit, "max_expansions": settings.max_expansions,
                      "weight": settings.weight, "time_weight": settings.time_weight, "horizon": settings.horizon},
+        **route,
     }
     if settings.bounds is not None:
         corners = [settings.bounds.matrix_world @ Vector(c) for c in settings.bounds.bound_box]
@@ -342,6 +351,10 @@ def prepare(context):
     data = build_problem(context)
     try:
         problem = parse_problem(data)
+        check_route(problem)
     except ProblemError as error:
+        where = name_objects(context.scene.motion_planner, error.path)
+        if where:
+            raise SceneError(f"{where}: {error.detail}") from None
         raise SceneError(f"the scene gives an invalid problem at {error.path}: {error.detail}") from None
     return data, problem

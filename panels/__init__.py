@@ -96,6 +96,31 @@ class MOTION_PLANNER_PT_goal(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "goal_end_at_rest")
 
 
+class MOTION_PLANNER_PT_route(_MotionPlannerPanel, bpy.types.Panel):
+    bl_label = "Route"
+    bl_parent_id = "MOTION_PLANNER_PT_main"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        settings = context.scene.motion_planner
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(settings, "route_curve")
+        sub = layout.column()
+        sub.active = settings.route_curve is not None
+        sub.prop(settings, "route_half_width")
+        layout.prop(settings, "waypoints")
+        layout.operator("motion_planner.add_waypoint", icon='EMPTY_AXIS')
+        obj = context.active_object
+        if obj is not None and obj.type == 'EMPTY' and settings.waypoints is not None and (
+                obj.name in settings.waypoints.all_objects):
+            box = layout.box()
+            box.label(text=obj.name, icon='EMPTY_AXIS')
+            box.prop(obj.motion_planner, "waypoint_radius")
+        if settings.goal is None and (settings.route_curve is not None or settings.waypoints is not None):
+            layout.label(text="No goal: the route's end is the goal", icon='INFO')
+
+
 class MOTION_PLANNER_PT_obstacles(_MotionPlannerPanel, bpy.types.Panel):
     bl_label = "Obstacles"
     bl_parent_id = "MOTION_PLANNER_PT_main"
@@ -266,6 +291,7 @@ _classes = (
     MOTION_PLANNER_PT_main,
     MOTION_PLANNER_PT_character,
     MOTION_PLANNER_PT_goal,
+    MOTION_PLANNER_PT_route,
     MOTION_PLANNER_PT_obstacles,
     MOTION_PLANNER_PT_motions,
     MOTION_PLANNER_PT_graph,

@@ -8,7 +8,7 @@ import pytest
 pytestmark = pytest.mark.blender
 
 PANELS = ("MOTION_PLANNER_PT_main", "MOTION_PLANNER_PT_character", "MOTION_PLANNER_PT_goal",
-          "MOTION_PLANNER_PT_obstacles", "MOTION_PLANNER_PT_motions", "MOTION_PLANNER_PT_graph",
+          "MOTION_PLANNER_PT_route", "MOTION_PLANNER_PT_obstacles", "MOTION_PLANNER_PT_motions", "MOTION_PLANNER_PT_graph",
           "MOTION_PLANNER_PT_settings", "MOTION_PLANNER_PT_status")
 
 
@@ -136,7 +136,7 @@ def test_the_status_shows_how_close_a_weighted_plan_is_to_the_cheapest(blender):
     ("default_graph", "Add motions to the library first"),
     ("clear", "There is no plan or bake to clear"),
     ("make_pingpong", "Select the obstacles (mesh objects) to move"),
-    ("export_problem", "Set the character and the goal first"),
+    ("export_problem", "Set the character and the goal (or a route) first"),
 ])
 def test_poll_messages_on_an_empty_scene(blender, operator, message):
     with pytest.raises(RuntimeError) as error:
@@ -153,7 +153,7 @@ def test_poll_messages_step_by_step(blender):
             getattr(bpy.ops.motion_planner, operator)()
         return str(error.value)
 
-    assert "Set the goal (an empty) first" in message("plan_path")
+    assert "Set the goal (an empty) or a route first" in message("plan_path")
     assert "Plan a path first" in message("bake")
     assert "Bake to the timeline first" in message("export")
     bpy.context.scene.cursor.location = (5, 0, 0)

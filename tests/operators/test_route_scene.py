@@ -1,0 +1,221 @@
+"""Routes in Blender (issue #15): waypoint empties and a route curve of any kind read into the problem,
+planned, previewed and baked with the baked root inside the corridor; bad input named and refused."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from motion_planner import parse_problem
+from motion_planner.route import polyline_distance
+from motion_planner.validate import check_plan
+
+pytestmark = pytest.mark.blender
+
+WINDING = [(0, 0, 0), (0, -6, 0), (4, -9, 0), (8, -6, 0), (8, 0, 0), (12, 3, 0)]  # the demo faces -Y
+
+
+def route_curve(bpy, points=WINDING, kind='BEZIER', name="Path"):
+    data = bpy.data.curves.new(name, 'CURVE')
+    data.dimensions = '3D'
+    spline = data.splines.new(kind)
+    if kind == 'BEZIER':
+        spline.bezier_points.add(len(points) - 1)
+        for point, co in zip(spline.bezier_points, points):
+            point.co = co
+            point.handle_left_type = point.handle_right_type = 'AUTO'
+    else:
+        spline.points.add(len(points) - 1)
+        for point, co in zip(spline.points, points):
+            point.co = (*co, 1.0)
+        if kind == 'NURBS':
+            spline.use_endpoint_u = True
+            spline.order_u = 4
+    obj = bpy.data.objects.new(name, data)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def exported(bpy, tmp_path):
+    path = tmp_path / "problem.json"
+    assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
+    data = json.loads(path.read_text())
+    return data, parse_problem(data)
+
+
+@pytest.fixture
+def demo(blender):
+    assert blender.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    return blender
+
+
+def dense_curve(bpy, obj):
+    """The curve's own points at a resolution far finer than the route reader uses, in world space."""
+    data = obj.data
+    saved = data.resolution_u, data.bevel_depth
+    data.resolution_u, data.bevel_depth = 256, 0.0
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    evaluated = obj.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    co = np.array([evaluated.matrix_world @ v.co for v in mesh.vertices])[:, :2]
+    evaluated.to_mesh_clear()
+    data.resolution_u, data.bevel_depth = saved
+    return co
+
+
+def test_a_route_curve_is_planned_previewed_baked_and_the_baked_root_stays_in_the_corridor(demo, tmp_path):
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    curve = route_curve(bpy)
+    settings.route_curve, settings.route_half_width = curve, 1.0
+    assert settings.goal is None
+    data, problem = exported(bpy, tmp_path)
+    assert data["corridor"]["half_width"] == 1.0
+    assert data["goal"]["position"] == pytest.approx([12.0, 3.0], abs=1e-6)  # no goal empty: the curve's end
+    assert curve.data.resolution_u == 12  # put back after the read
+    # at most 10 cm of chord error against the curve itself
+    assert polyline_distance(problem.corridor.points, *dense_curve(bpy, curve).T).max() <= 0.1
+
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    plan = json.loads(settings.last_plan)
+    assert check_plan(problem, plan) == []
+    preview = bpy.data.collections["Motion Planner Preview"]
+    assert "MP Preview Corridor" in preview.objects
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}  # re-planning replaces the preview
+    assert [o.name for o in bpy.data.collections["Motion Planner Preview"].objects].count("MP Preview Corridor") == 1
+
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    report = json.loads(settings.last_report)
+    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
+    scene, armature = bpy.context.scene, settings.character
+    roots = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        roots.append(tuple(armature.matrix_world.translation)[:2])
+    roots = np.array(roots)
+    assert len(roots) > 200
+    assert polyline_distance(problem.corridor.points, roots[:, 0], roots[:, 1]).max() <= 1.0 + 0.01
+    assert np.hypot(*(roots[-1] - [12.0, 3.0])) <= settings.goal_radius + 0.01
+
+    assert bpy.ops.motion_planner.clear() == {'FINISHED'}
+    assert "MP Preview Corridor" not in bpy.data.objects
+    assert "Path" in bpy.data.objects and settings.route_curve == curve
+
+
+@pytest.mark.parametrize("kind", ['NURBS', 'POLY'])
+def test_nurbs_and_poly_curves_with_a_transform_and_a_modifier_are_read_in_world_space(demo, tmp_path, kind):
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    curve = route_curve(bpy, [(0, 0, 0), (0, -4, 0), (3, -6, 0), (6, -4, 0)], kind)
+    curve.location = (0.0, 0.0, 0.0)
+    curve.scale = (1.5, 1.5, 1.0)
+    modifier = curve.modifiers.new("Bend", 'SIMPLE_DEFORM')
+    modifier.deform_method, modifier.angle, modifier.deform_axis = 'BEND', math.radians(20), 'Z'
+    curve.data.bevel_depth = 0.3  # a thick curve: the route is still its centre line
+    settings.route_curve, settings.route_half_width = curve, 1.5
+    data, problem = exported(bpy, tmp_path)
+    assert curve.data.bevel_depth == pytest.approx(0.3)
+    evaluated = dense_curve(bpy, curve) if kind == 'NURBS' else None
+    if evaluated is not None:
+        assert polyline_distance(problem.corridor.points, *evaluated.T).max() <= 0.1
+    assert abs(data["corridor"]["points"][-1][1]) > 4.0  # scaled and bent, not the raw control points
+    assert data["corridor"]["points"][-1] != pytest.approx([6.0 * 1.5, -4.0 * 1.5], abs=1e-3)
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert check_plan(problem, json.loads(settings.last_plan)) == []
+
+
+def test_waypoints_are_added_at_the_cursor_taken_in_name_order_and_passed_in_order(demo, tmp_path):
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    bpy.context.scene.cursor.location = (9.0, -3.0, 0.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    for x, y in ((0.0, -4.0), (5.0, -6.0), (5.0, 0.0)):
+        bpy.context.scene.cursor.location = (x, y, 0.0)
+        assert bpy.ops.motion_planner.add_waypoint() == {'FINISHED'}
+    assert settings.waypoints.name == "Waypoints"
+    assert bpy.types.MOTION_PLANNER_OT_add_waypoint.bl_options >= {'REGISTER', 'UNDO'}
+    names = [o.name for o in settings.waypoints.objects]
+    assert names == sorted(names) and len(names) == 3
+    settings.waypoints.objects[names[1]].motion_planner.waypoint_radius = 0.8
+    data, problem = exported(bpy, tmp_path)
+    assert [w["name"] for w in data["waypoints"]] == names
+    assert [w["radius"] for w in data["waypoints"]] == pytest.approx([0.5, 0.8, 0.5])
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    plan = json.loads(settings.last_plan)
+    assert check_plan(problem, plan) == [] and plan["waypoints_passed"] == sorted(plan["waypoints_passed"])
+
+
+def test_the_scene_unit_scale_is_honoured(demo, tmp_path):
+    bpy = demo
+    scene = bpy.context.scene
+    scene.unit_settings.system, scene.unit_settings.scale_length = 'METRIC', 2.0
+    settings = scene.motion_planner
+    settings.route_curve, settings.route_half_width = route_curve(bpy, [(0, 0, 0), (0, -5, 0)], 'POLY'), 0.5
+    data, _ = exported(bpy, tmp_path)
+    assert data["corridor"]["points"][-1] == pytest.approx([0.0, -10.0])
+    assert data["corridor"]["half_width"] == pytest.approx(1.0)
+
+
+def _refused(bpy, words):
+    settings = bpy.context.scene.motion_planner
+    before = settings.last_plan
+    with pytest.raises(RuntimeError) as error:  # a CANCELLED operator's ERROR report raises in background
+        bpy.ops.motion_planner.plan_path()
+    for word in words:
+        assert word in str(error.value)
+    assert settings.last_plan == before and "Motion Planner Preview" not in bpy.data.collections
+
+
+def test_bad_routes_are_refused_naming_the_object(demo):
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    one = route_curve(bpy, [(0, -3, 0)], 'POLY', name="Stub")
+    settings.route_curve = one
+    _refused(bpy, ['"Stub"', "only 1 point"])
+
+    mesh = bpy.data.objects.new("Lawn", bpy.data.meshes.new("Lawn"))
+    bpy.context.scene.collection.objects.link(mesh)
+    settings.route_curve = mesh
+    _refused(bpy, ['"Lawn"', "not a curve"])
+
+    settings.route_curve = route_curve(bpy, name="Track")
+    settings.route_half_width = -0.5
+    _refused(bpy, ['"Track"', "must not be negative"])
+
+    settings.route_half_width = 1.0
+    settings.route_curve = route_curve(bpy, [(5, 0, 0), (5, -6, 0)], 'POLY', name="Away")
+    _refused(bpy, ['route curve "Away"', "does not contain the start"])
+
+    settings.route_curve = None
+    bpy.context.scene.cursor.location = (0.0, -4.0, 0.0)
+    assert bpy.ops.motion_planner.add_waypoint() == {'FINISHED'}
+    bpy.context.scene.cursor.location = (0.0, -8.0, 0.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    bpy.context.scene.cursor.location = (0.0, -4.0, 0.0)
+    assert bpy.ops.motion_planner.add_obstacle(size_x=2.0, size_y=2.0, height=1.0) == {'FINISHED'}
+    obstacle = settings.obstacles.objects[-1]
+    obstacle.name = "Fountain"
+    _refused(bpy, ['waypoint "Waypoint 001"', 'obstacle "Fountain"'])
+
+
+def test_the_route_panel_draws_its_rows(demo):
+    import importlib.util
+    import types
+
+    from paths import REPO_ROOT
+    spec = importlib.util.spec_from_file_location("panel_tests", REPO_ROOT / "tests" / "panels" / "test_panels.py")
+    panel_tests = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(panel_tests)
+    RecordingLayout = panel_tests.RecordingLayout  # the panels' stand-in for UILayout
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    settings.route_curve = route_curve(bpy)
+    bpy.ops.motion_planner.add_waypoint()
+    bpy.context.view_layer.objects.active = settings.waypoints.objects[0]
+    record = []
+    bpy.types.MOTION_PLANNER_PT_route.draw(types.SimpleNamespace(layout=RecordingLayout(bpy, record)), bpy.context)
+    props = {r[2] for r in record if r[0] == "prop"}
+    assert {"route_curve", "route_half_width", "waypoints", "waypoint_radius"} <= props
+    assert ("operator", "motion_planner.add_waypoint") in record
+    assert ("label", "No goal: the route's end is the goal") in record
