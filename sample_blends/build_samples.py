@@ -108,8 +108,30 @@ def sliding_gate(bpy):
     _bounds(bpy, -5.0, -12.0, 5.0, 2.0)
 
 
+def garden_path(bpy):
+    """A winding gravel path through hedges, drawn as a Bezier curve, with a low step across it to jump: the
+    character follows the path (its corridor, 1.2 m either side) to its end, which is the goal."""
+    data = bpy.data.curves.new("Garden Path", 'CURVE')
+    data.dimensions = '3D'
+    spline = data.splines.new('BEZIER')
+    points = [(0, 0), (0, -4), (2.5, -7.5), (6, -7.5), (8, -4), (8, -1), (8, 2), (11, 4.5), (14, 2), (14, -2)]
+    spline.bezier_points.add(len(points) - 1)
+    for point, (x, y) in zip(spline.bezier_points, points):
+        point.co = (x, y, 0.0)
+        point.handle_left_type = point.handle_right_type = 'AUTO'
+    path = bpy.data.objects.new("Garden Path", data)
+    bpy.context.scene.collection.objects.link(path)
+    settings = bpy.context.scene.motion_planner
+    settings.route_curve, settings.route_half_width = path, 1.2
+    for name, x, y, sx, sy in (("Hedge Inner", 4.0, -2.0, 0.8, 7.0), ("Hedge West", -2.2, -3.0, 0.8, 6.0),
+                               ("Hedge South", 4.0, -10.0, 9.0, 0.8), ("Hedge Middle", 11.0, -1.0, 0.8, 6.0),
+                               ("Hedge East", 16.2, 1.0, 0.8, 6.0)):
+        _box(bpy, name, x, y, sx, sy, 1.2)
+    _box(bpy, "Step", 8.0, -2.5, 3.0, 0.2, 0.3)
+
+
 SCENES = {"open_field": open_field, "obstacle_in_front": obstacle_in_front, "hurdles": hurdles,
-          "moving_carts": moving_carts, "sliding_gate": sliding_gate}
+          "moving_carts": moving_carts, "sliding_gate": sliding_gate, "garden_path": garden_path}
 
 
 def build(bpy, name, directory=HERE, resources=None):

@@ -10,7 +10,7 @@ from paths import REPO_ROOT
 
 pytestmark = pytest.mark.blender
 
-SCENES = ["open_field", "obstacle_in_front", "hurdles", "moving_carts", "sliding_gate"]
+SCENES = ["open_field", "obstacle_in_front", "hurdles", "moving_carts", "sliding_gate", "garden_path"]
 
 
 @pytest.mark.parametrize("name", SCENES)
@@ -19,7 +19,8 @@ def test_sample_scene_plans_and_bakes(blender, tmp_path, name):
     path = REPO_ROOT / "sample_blends" / f"{name}.blend"
     assert bpy.ops.wm.open_mainfile(filepath=str(path)) == {'FINISHED'}
     settings = bpy.context.scene.motion_planner
-    assert settings.character is not None and settings.goal is not None and len(settings.motions) == 4
+    assert settings.character is not None and len(settings.motions) == 4
+    assert (settings.goal is not None) != (name == "garden_path")  # the garden path's end is its goal
     assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
     problem_file = tmp_path / "problem.json"
     assert bpy.ops.motion_planner.export_problem(filepath=str(problem_file)) == {'FINISHED'}
@@ -34,5 +35,8 @@ def test_sample_scene_plans_and_bakes(blender, tmp_path, name):
     motions = [s["motion"] for s in plan["segments"]]
     if name == "hurdles":
         assert motions.count("jump") == 3
+    if name == "garden_path":
+        assert problem.corridor is not None and "jump" in motions  # the low step
+        assert problem.goal_position == pytest.approx(problem.corridor.points[-1].tolist())
     if name in ("moving_carts", "sliding_gate"):
         assert any(o.track is not None for o in problem.obstacles)
