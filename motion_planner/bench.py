@@ -70,9 +70,13 @@ def main(argv=None):
     parser.add_argument("--only", help="run only problems whose name contains this")
     parser.add_argument("--repeat", type=int, default=5, help="runs per search; the fastest counts (default 5)")
     parser.add_argument("--json", help="also write the numbers as JSON here")
+    parser.add_argument("--routes", action="store_true", help="the route targets of issue #15 (with --seed, --count)")
+    parser.add_argument("--weight", type=float, default=None, help="--routes: plan with this settings.weight")
     args = parser.parse_args(argv)
     if args.families:
         return families_main(args)
+    if args.routes:
+        return routes_main(args)
 
     rows = []
     header = (f"{'problem':<22} {'status':<8} {'ok':<3} {'cost':>7} {'dur s':>6} {'exp':>7} {'ms':>8} {'ms/s':>7}"
@@ -340,6 +344,47 @@ def families_main(args):
         for r in rows:
             r.pop("plan", None)
         Path(args.json).write_text(json.dumps({"seed": seeds, "summaries": summaries, "rows": rows}, indent=1))
+    return 1 if failures else 0
+
+
+def routes_main(args):
+    """The route targets, ``--count`` cases each (default 10) from ``--seed``: each planned ``--repeat``
+    times, the fastest run counting (as for the suite); percentiles of the seconds, found plans checked,
+    the tight corners' answers checked for no_path naming the corridor. Exit 1 on any wrong answer."""
+    count = args.count if args.count is not None else 10
+    failures, lines = [], []
+    print(f"route targets, seed {args.seed}, {count} each, fastest of {max(1, args.repeat)} runs"
+          + (f", weight {args.weight:g}" if args.weight is not None else ""), flush=True)
+    for target in families.ROUTE_TARGETS:
+        seconds, expansions, costs = [], [], []
+        for index in range(count):
+            data, expect = families.route_target(target, args.seed, index)
+            if args.weight is not None:
+                data["settings"]["weight"] = args.weight
+            problem = parse_problem(data)
+            result = _fastest(plan, problem, max(1, args.repeat))
+            seconds.append(result["stats"]["seconds"])
+            costs.append(result["cost"])
+            expansions.append(result["stats"]["expansions"])
+            if expect == "route":
+                errors = check_plan(problem, result) if result["status"] == "found" else [result["message"]]
+                if problem.waypoints and not errors and len(result["waypoints_passed"]) != len(problem.waypoints):
+                    errors = ["not every waypoint passed"]
+            else:
+                errors = [] if result["status"] == "no_path" and "corridor" in result["message"] and (
+                    "obstacle" not in result["message"]) else [f"{result['status']}: {result['message']}"]
+            if errors:
+                failures.append(f"{target} {index}: {errors[0]}")
+            print(f"  {target:<13} {index:>3} {result['status']:<8} {result['stats']['seconds']:7.3f} s "
+                  f"{result['stats']['expansions']:>7} expansions", flush=True)
+        p = _percentiles(seconds)
+        lines.append(f"{target:<13} n={count:<3} wrong {sum(f.startswith(target) for f in failures):<3} seconds "
+                     f"p50/p95/max {_fmt(p, 1, 3)}  expansions p50 {int(np.median(expansions))}  cost sum {sum(costs):.1f}")
+    print()
+    for line in lines:
+        print(line)
+    for failure in failures:
+        print(f"FAIL {failure}")
     return 1 if failures else 0
 
 

@@ -883,3 +883,55 @@ def make_invalid(family, seed, index):
     change(data)
     return Case(case_name(family, seed, index, invalid=True), family, seed, index, data, "invalid",
                 f"invalid by construction: {what}", path)
+
+
+# --- the route targets of issue #15 ----------------------------------------------------------------
+
+ROUTE_TARGETS = ("winding_50m", "waypoints_10", "tight_corner")
+
+
+def _demo_library(in_place_turns=True):
+    from .examples import demo_motions, demo_transitions
+    motions, transitions = demo_motions(), demo_transitions()
+    if not in_place_turns:  # nothing turns on the spot: a corner tighter than the arcs cannot be taken
+        motions = [m for m in motions if m["name"] != "idle"]
+        transitions = [t for t in transitions if "idle" not in (t["from"], t["to"])]
+    return motions, transitions
+
+
+def route_target(target, seed, index):
+    """Case ``index`` of one of the issue's route targets, drawn from the seed with the demo library:
+    ``winding_50m``: a 50 m serpentine with hairpins of 3-6 m radius, half width 1 m (expect a plan);
+    ``waypoints_10``: 10 waypoints (radius 0.5 m) 5-7 m apart, 3 m either side of a 60 m line (expect a
+    plan passing them in order); ``tight_corner``: a 0.2 m half width corridor with a 90 degree corner
+    and no motion that turns on the spot (expect no_path naming the corridor)."""
+    rng = np.random.default_rng([int(seed), zlib.crc32(target.encode()), int(index)])
+    if target == "winding_50m":
+        points = np.array(winding_route(serpentine(rng, 52.0, 3.0)))
+        arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
+        points = points[arc <= 50.0]
+        motions, transitions = _demo_library()
+        data = problem(tuple(points[0]), tuple(points[-1]), heading=0.0, motions=motions, transitions=transitions)
+        data["corridor"] = {"points": points.tolist(), "half_width": 1.0}
+        return data, "route"
+    if target == "waypoints_10":
+        x, points = 0.0, []
+        for _ in range(10):
+            x += _u(rng, 5.0, 7.0)
+            points.append([round(x, 3), _u(rng, -3.0, 3.0)])
+        motions, transitions = _demo_library()
+        data = problem((0.0, 0.0), (round(x + _u(rng, 3.0, 6.0), 3), 0.0), motions=motions, transitions=transitions)
+        data["waypoints"] = [{"position": p, "radius": 0.5} for p in points]
+        return data, "route"
+    if target == "tight_corner":
+        first, second = _u(rng, 4.0, 15.0), _u(rng, 4.0, 15.0)
+        side = float(rng.choice([-1.0, 1.0]))
+        a = _u(rng, 0.0, 360.0, 1)
+        c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
+        points = np.array([(0.0, 0.0), (first, 0.0), (first, side * second)]) @ np.array([[c, s], [-s, c]])
+        motions, transitions = _demo_library(in_place_turns=False)
+        data = problem(tuple(points[0]), tuple(points[-1]), heading=a, motion="walk", motions=motions,
+                       transitions=transitions)
+        data["corridor"] = {"points": points.round(4).tolist(), "half_width": 0.2}
+        return data, "unsolvable"
+    raise ValueError(f"no route target {target!r}; known: {', '.join(ROUTE_TARGETS)}")

@@ -14,7 +14,7 @@ import numpy as np
 from .heuristic import DistanceHeuristic
 from .problem import ProblemError
 
-GRID_CELL = 0.05  # m: the corridor distance grid; finer for narrow corridors
+GRID_CELL = 0.1  # m: the corridor distance grid at most; a fifteenth of the half width where that is finer
 MAX_GRID_CELLS = 3_000_000
 FIELD_CELL = 0.2  # m: the distance field along the corridor (the heuristic)
 COARSE = 4  # the corridor test tries every COARSE-th root sample first
@@ -34,8 +34,14 @@ def polyline_distance(points, x, y, arc=False):
     chunk = max(1, 2_000_000 // len(a))
     for s in range(0, len(px), chunk):
         qx, qy = px[s:s + chunk, None], py[s:s + chunk, None]
-        t = np.clip(((qx - a[:, 0]) * ab[:, 0] + (qy - a[:, 1]) * ab[:, 1]) / length2, 0.0, 1.0)
-        d2 = (qx - a[:, 0] - t * ab[:, 0]) ** 2 + (qy - a[:, 1] - t * ab[:, 1]) ** 2
+        dx, dy = qx - a[:, 0], qy - a[:, 1]
+        t = np.clip((dx * ab[:, 0] + dy * ab[:, 1]) / length2, 0.0, 1.0)
+        dx -= t * ab[:, 0]
+        dy -= t * ab[:, 1]
+        d2 = dx * dx + dy * dy
+        if not arc:
+            best[s:s + chunk] = np.sqrt(d2.min(axis=1))
+            continue
         k = np.argmin(d2, axis=1)
         rows = np.arange(len(k))
         best[s:s + chunk] = np.sqrt(d2[rows, k])
@@ -58,7 +64,7 @@ class CorridorGrid:
         self.points, self.half_width = corridor.points, corridor.half_width
         reach = self.half_width
         lo, hi = self.points.min(axis=0), self.points.max(axis=0)
-        cell = min(GRID_CELL, max(0.01, self.half_width / 10.0))
+        cell = min(GRID_CELL, max(0.015, self.half_width / 15.0))
         area = (hi[0] - lo[0] + 2 * reach + 0.5) * (hi[1] - lo[1] + 2 * reach + 0.5)
         self.cell = cell = max(cell, math.sqrt(area / MAX_GRID_CELLS))
         band = reach + 2 * cell + FIELD_CELL  # every node this near the polyline gets its distance (the field's
@@ -67,12 +73,17 @@ class CorridorGrid:
         self.nx, self.ny = (np.ceil((hi - lo + 2 * band) / cell).astype(int) + 1)
         self.distance = np.full((self.ny, self.nx), np.inf)
         xs, ys = self.origin[0] + np.arange(self.nx) * cell, self.origin[1] + np.arange(self.ny) * cell
-        for a, b in zip(self.points[:-1], self.points[1:]):
-            c0, c1 = np.searchsorted(xs, [min(a[0], b[0]) - band, max(a[0], b[0]) + band])
-            r0, r1 = np.searchsorted(ys, [min(a[1], b[1]) - band, max(a[1], b[1]) + band])
+        # Pieces of the polyline about as long as the band is wide, each over the nodes of its own box.
+        arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(self.points, axis=0).T))))
+        cuts = np.unique(np.append(np.searchsorted(arc, np.arange(0.0, arc[-1], max(band, 0.5))), len(arc) - 1))
+        for i, j in zip(cuts[:-1], cuts[1:]):
+            piece = self.points[i:j + 1]
+            (x0, y0), (x1, y1) = piece.min(axis=0) - band, piece.max(axis=0) + band
+            c0, c1 = np.searchsorted(xs, [x0, x1])
+            r0, r1 = np.searchsorted(ys, [y0, y1])
             if c0 >= c1 or r0 >= r1:
                 continue
-            d = polyline_distance(np.array([a, b]), xs[None, c0:c1], ys[r0:r1, None])
+            d = polyline_distance(piece, xs[None, c0:c1], ys[r0:r1, None])
             window = self.distance[r0:r1, c0:c1]
             np.minimum(window, d, out=window)
 
