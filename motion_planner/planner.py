@@ -316,15 +316,7 @@ class Planner:
     def _exhausted_message(self):
         p = self.problem
         if p.corridor is not None or p.waypoints:
-            st = self.states
-            ids = np.arange(0, st.count, max(1, st.count // 4000))
-            best = (st.x[self.closest[1]], st.y[self.closest[1]])
-            if p.corridor is not None and len(ids):
-                from .route import polyline_distance
-                _, along = polyline_distance(p.corridor.points, st.x[ids], st.y[ids], arc=True)
-                k = ids[int(np.argmax(along))]
-                best = (float(st.x[k]), float(st.y[k]))
-            return self.route.exhausted_message(self.settings.horizon, best)
+            return self.route.exhausted_message(self.settings.horizon, self.states)
         return (f"no path within the horizon of {self.settings.horizon:g} s: every reachable state was explored; "
                 "move the goal, remove an obstacle, or allow more motions or turns")
 

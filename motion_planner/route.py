@@ -299,22 +299,21 @@ class Route:
             out += [index - 1] * int(counts[index] - counts[index - 1])
         return out
 
-    def exhausted_message(self, horizon, best):
-        """Why the search ran dry, for a route: what held it back and where (``best``: the end position of
-        the partial plan that got farthest)."""
-        parts = []
+    def exhausted_message(self, horizon, states):
+        """Why the search ran dry, for a route: with a corridor, how far along it the search got (the
+        state farthest along, of at most 4000 spread over all) and where."""
         corridor = self.problem.corridor
-        if corridor is not None:
-            length = polyline_length(corridor.points)
-            _, along = polyline_distance(corridor.points, *best, arc=True)
-            parts.append(f"no sequence of motions stays inside the corridor (half width {corridor.half_width:g} m) "
-                         f"all the way: the best got {float(along):.1f} m of the route's {length:.1f} m, to "
-                         f"({best[0]:.2f}, {best[1]:.2f}), where the route turns tighter than the clips can follow; "
-                         "widen the corridor, smooth the route there, or add motions that turn more sharply")
-        else:
-            parts.append(f"no path passes the {self.count} waypoint(s) in order within the horizon of {horizon:g} s; "
-                         "move the waypoints, or allow more motions or turns")
-        return parts[0]
+        if corridor is None:
+            return (f"no path passes the {self.count} waypoint(s) in order within the horizon of {horizon:g} s; "
+                    "move the waypoints, or allow more motions or turns")
+        ids = np.arange(0, states.count, max(1, states.count // 4000))
+        _, along = polyline_distance(corridor.points, states.x[ids], states.y[ids], arc=True)
+        k = int(np.argmax(along))
+        x, y = float(states.x[ids[k]]), float(states.y[ids[k]])
+        return (f"no sequence of motions stays inside the corridor (half width {corridor.half_width:g} m) all the "
+                f"way: the best got {float(along[k]):.1f} m of the route's {polyline_length(corridor.points):.1f} m, "
+                f"to ({x:.2f}, {y:.2f}), where the route turns tighter than the clips can follow; widen the "
+                "corridor, smooth the route there, or add motions that turn more sharply")
 
 
 class RouteCheck:
