@@ -737,6 +737,7 @@ def _routes(rng, lib, radius):
     origin = np.array([_u(rng, -20, 20), _u(rng, -20, 20)])
     points = np.round(origin + points @ np.array([[c, s], [-s, c]]), 4)
     arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
+    points, arc = points[arc <= length], arc[arc <= length]
     obstacles, waypoints = [], []
     if rng.random() < 0.5:
         for k in range(int(rng.integers(1, 5))):
@@ -772,7 +773,10 @@ def _routes(rng, lib, radius):
     label = "route" if not obstacles and _follows(lib, min_radius, half_width) else "unknown"
     why = (f"{arc[-1]:.0f} m route, hairpins from {min_radius:g} m radius, half width {half_width:g} m, "
            f"{len(obstacles)} obstacles on it, {len(waypoints)} waypoints")
-    extra = {"corridor": {"points": points.tolist(), "half_width": half_width}}
+    # facing along the route, give or take 20 degrees: a corridor leaves no room to turn round in
+    extra = {"corridor": {"points": points.tolist(), "half_width": half_width},
+             "character": {"heading": round(a + _u(rng, -20.0, 20.0, 1), 1)},
+             "goal": {"heading": None}}  # the route decides how the character arrives
     if waypoints:
         extra["waypoints"] = waypoints
     return start, goal, obstacles, None, label, why, float(arc[-1]), extra
@@ -796,8 +800,12 @@ def _build(rng, family):
                    goal_radius=_u(rng, 0.4, 1.0, 2), bounds=bounds, motions=lib.motions,
                    transitions=lib.transitions, radius=radius, settings={"time_limit": TIME_LIMIT, "horizon": horizon},
                    goal_heading=goal_heading, goal_motions=goal_motions)
-    for fields in extra:  # a family's own optional fields (routes: corridor, waypoints)
-        data.update(fields)
+    for fields in extra:  # a family's own fields (routes: corridor, waypoints, the start heading)
+        for key, value in fields.items():
+            if isinstance(data.get(key), dict):
+                data[key].update(value)
+            else:
+                data[key] = value
     return data, label, why
 
 

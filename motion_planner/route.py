@@ -310,8 +310,19 @@ class Route:
         _, along = polyline_distance(corridor.points, states.x[ids], states.y[ids], arc=True)
         k = int(np.argmax(along))
         x, y = float(states.x[ids[k]]), float(states.y[ids[k]])
+        length = polyline_length(corridor.points)
+        if along[k] >= length - corridor.half_width - self.problem.goal_radius:
+            most = int(states.passed[:states.count].max()) if self.count else 0
+            what = [f"passes the waypoints in order (the best passed {most} of {self.count})"] if self.count else []
+            if self.problem.goal_heading is not None:
+                what.append("arrives facing the goal heading")
+            if self.problem.goal_motions is not None:
+                what.append(f"ends in one of {self.problem.goal_motions}")
+            return (f"the search reached the end of the corridor (half width {corridor.half_width:g} m), but no "
+                    f"sequence of motions inside it {' and '.join(what) or 'ends in the goal'}; give the waypoints or "
+                    "the goal more room (a larger radius or a wider corridor), or add motions that turn more sharply")
         return (f"no sequence of motions stays inside the corridor (half width {corridor.half_width:g} m) all the "
-                f"way: the best got {float(along[k]):.1f} m of the route's {polyline_length(corridor.points):.1f} m, "
+                f"way: the best got {float(along[k]):.1f} m of the route's {length:.1f} m, "
                 f"to ({x:.2f}, {y:.2f}), where the route turns tighter than the clips can follow; widen the "
                 "corridor, smooth the route there, or add motions that turn more sharply")
 
