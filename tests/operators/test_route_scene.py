@@ -103,6 +103,37 @@ def test_a_route_curve_is_planned_previewed_baked_and_the_baked_root_stays_in_th
     assert "Path" in bpy.data.objects and settings.route_curve == curve
 
 
+def test_the_issue_target_a_50_m_route_with_3_m_hairpins_bakes_inside_its_1_m_corridor_without_added_skate(demo):
+    """The serpentine of the core tests (6 m straights, U-turns of 3 m radius), turned to start along the
+    demo character's -Y: planned, baked, and the baked root read back every frame."""
+    from motion_planner.families import winding_route
+    bpy = demo
+    pieces, side = [], 1
+    for _ in range(4):
+        pieces += [("straight", 6.0), ("arc", 3.0, side * 180.0)]
+        side = -side
+    points = np.array(winding_route(pieces))
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
+    points = points[arc <= 50.0] @ np.array([[0.0, -1.0], [1.0, 0.0]])  # +X -> -Y
+    settings = bpy.context.scene.motion_planner
+    settings.route_curve = route_curve(bpy, [(x, y, 0.0) for x, y in points], 'POLY', name="Serpentine")
+    settings.route_half_width = 1.0
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    plan = json.loads(settings.last_plan)
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    report = json.loads(settings.last_report)
+    assert report["plan_deviation_max_m"] < 0.001
+    assert report["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
+    scene, armature = bpy.context.scene, settings.character
+    roots = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        roots.append(tuple(armature.matrix_world.translation)[:2])
+    roots = np.array(roots)
+    assert len(roots) >= plan["duration"] * 24 - 2
+    assert polyline_distance(points, roots[:, 0], roots[:, 1]).max() <= 1.0 + 0.01
+
+
 @pytest.mark.parametrize("kind", ['NURBS', 'POLY'])
 def test_nurbs_and_poly_curves_with_a_transform_and_a_modifier_are_read_in_world_space(demo, tmp_path, kind):
     bpy = demo
