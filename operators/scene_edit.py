@@ -82,9 +82,8 @@ class MOTION_PLANNER_OT_add_waypoint(_AddAtCursor, bpy.types.Operator):
         # named to sort after the ones there, as waypoints are taken in name order
         count = len([o for o in collection.all_objects if o.type == 'EMPTY'])
         waypoint = bpy.data.objects.new(f"Waypoint {count + 1:03d}", None)
-        waypoint.empty_display_type = 'CIRCLE'
+        waypoint.empty_display_type = 'SPHERE'  # as big as the radius it is passed within
         waypoint.empty_display_size = settings.goal_radius
-        waypoint.rotation_euler.x = 1.5707963267948966  # the circle lies on the ground
         cursor = context.scene.cursor.location
         waypoint.location = (cursor.x, cursor.y, 0.0)
         collection.objects.link(waypoint)
