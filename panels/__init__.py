@@ -235,6 +235,8 @@ class MOTION_PLANNER_PT_status(_MotionPlannerPanel, bpy.types.Panel):
                 col.label(text=line)
             if found:
                 col.label(text=f"Cost {plan['cost']:.2f}, {plan['duration']:.2f} s of motion")
+                if plan.get("waypoints_passed"):
+                    col.label(text=f"Passed {len(plan['waypoints_passed'])} waypoints in order")
                 bound = bound_text(plan)
                 if bound:
                     col.label(text=bound[0].upper() + bound[1:])

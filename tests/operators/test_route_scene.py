@@ -1,11 +1,14 @@
 """Routes in Blender (issue #15): waypoint empties and a route curve of any kind read into the problem,
 planned, previewed and baked with the baked root inside the corridor; bad input named and refused."""
 
+import importlib.util
 import json
 import math
+import types
 
 import numpy as np
 import pytest
+from paths import REPO_ROOT
 
 from motion_planner import parse_problem
 from motion_planner.route import polyline_distance
@@ -175,6 +178,11 @@ def test_waypoints_are_added_at_the_cursor_taken_in_name_order_and_passed_in_ord
     assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
     plan = json.loads(settings.last_plan)
     assert check_plan(problem, plan) == [] and plan["waypoints_passed"] == sorted(plan["waypoints_passed"])
+    assert len(plan["waypoints_passed"]) == 3
+    record = []
+    bpy.types.MOTION_PLANNER_PT_status.draw(types.SimpleNamespace(layout=_recording_layout()(bpy, record)),
+                                            bpy.context)
+    assert ("label", "Passed 3 waypoints in order") in record
 
 
 def test_the_scene_unit_scale_is_honoured(demo, tmp_path):
@@ -230,15 +238,16 @@ def test_bad_routes_are_refused_naming_the_object(demo):
     _refused(bpy, ['waypoint "Waypoint 001"', 'obstacle "Fountain"'])
 
 
-def test_the_route_panel_draws_its_rows(demo):
-    import importlib.util
-    import types
-
-    from paths import REPO_ROOT
+def _recording_layout():
+    """The panel tests' stand-in for UILayout (tests/panels/test_panels.py)."""
     spec = importlib.util.spec_from_file_location("panel_tests", REPO_ROOT / "tests" / "panels" / "test_panels.py")
     panel_tests = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(panel_tests)
-    RecordingLayout = panel_tests.RecordingLayout  # the panels' stand-in for UILayout
+    return panel_tests.RecordingLayout
+
+
+def test_the_route_panel_draws_its_rows(demo):
+    RecordingLayout = _recording_layout()
     bpy = demo
     settings = bpy.context.scene.motion_planner
     settings.route_curve = route_curve(bpy)
