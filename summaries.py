@@ -37,6 +37,7 @@ def fill_plan(summary, text):
     summary.expansions = stats.get("expansions") or 0
     summary.seconds = stats.get("seconds") or 0.0
     summary.bound = stats.get("bound") or 0.0
+    summary.waypoints_passed = len(plan.get("waypoints_passed") or ())
 
 
 def bound_text(summary):
@@ -65,6 +66,8 @@ def plan_lines(summary):
     rows += [(line, 'NONE') for line in wrap(summary.message, 40)]
     if found:
         rows.append((f"Cost {summary.cost:.2f}, {summary.duration:.2f} s of motion", 'NONE'))
+        if summary.waypoints_passed:
+            rows.append((f"Passed {summary.waypoints_passed} waypoints in order", 'NONE'))
         bound = bound_text(summary)
         if bound:
             rows.append((bound[0].upper() + bound[1:], 'NONE'))
