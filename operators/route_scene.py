@@ -6,6 +6,8 @@ The curve is read from its evaluated geometry (Bezier, NURBS and poly splines, m
 world space and metres, with at most MAX_CHORD_ERROR between the curve and its polyline.
 """
 
+import re
+
 import bpy
 import numpy as np
 
@@ -20,11 +22,17 @@ class RouteError(ValueError):
     """The route in the scene cannot be read; the message names the object and what to change."""
 
 
+def natural_key(name):
+    """Name order as the outliner shows it: "WP 2" before "WP 10"."""
+    return [(0, int(part), "") if part.isdigit() else (1, 0, part.casefold())
+            for part in re.split(r"(\d+)", name) if part]
+
+
 def waypoint_objects(settings):
-    """The waypoint empties, in name order."""
+    """The waypoint empties, in name order (numbers in names counted as numbers, as the outliner does)."""
     if settings.waypoints is None:
         return []
-    return sorted((o for o in settings.waypoints.all_objects if o.type == 'EMPTY'), key=lambda o: o.name)
+    return sorted((o for o in settings.waypoints.all_objects if o.type == 'EMPTY'), key=lambda o: natural_key(o.name))
 
 
 def has_route(settings):
@@ -66,6 +74,8 @@ def _evaluated_points(context, obj):
     depsgraph = context.evaluated_depsgraph_get()
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
+    if mesh is None:  # a curve with no splines left
+        raise RouteError(f"route curve \"{obj.name}\" has no points: draw the route in it, or pick another curve")
     try:
         vertices = np.empty(len(mesh.vertices) * 3)
         mesh.vertices.foreach_get("co", vertices)
@@ -137,9 +147,13 @@ def read_route(context, settings, scale):
         fields["waypoints"] = waypoints
         end = waypoints[-1]["position"]
     if settings.route_curve is not None:
-        if settings.route_half_width < 0:
-            raise RouteError(f"the route's half width is {settings.route_half_width:g}: it must not be negative "
-                             f"(route curve \"{settings.route_curve.name}\"); set Half Width to 0 or more")
+        curve = settings.route_curve
+        if curve.name not in context.scene.objects:
+            raise RouteError(f"route curve \"{curve.name}\" is not in this scene (deleted?): pick a curve of the "
+                             "scene as Route, or clear it")
+        if settings.route_half_width <= 0:
+            raise RouteError(f"the route's half width is {settings.route_half_width:g} (route curve "
+                             f"\"{curve.name}\"): the root must have room to move; set Half Width above 0")
         points = curve_points(context, settings.route_curve, scale)
         fields["corridor"] = {"points": points.tolist(), "half_width": settings.route_half_width * scale}
         end = points[-1].tolist()

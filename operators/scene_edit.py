@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Helpers that build a planning scene from the panel: a goal and obstacles at the 3D cursor."""
 
+import re
+
 import bpy
 from bpy.props import EnumProperty, FloatProperty
 from mathutils import Vector
@@ -80,8 +82,9 @@ class MOTION_PLANNER_OT_add_waypoint(_AddAtCursor, bpy.types.Operator):
             settings.waypoints = collection
         collection = settings.waypoints
         # named to sort after the ones there, as waypoints are taken in name order
-        count = len([o for o in collection.all_objects if o.type == 'EMPTY'])
-        waypoint = bpy.data.objects.new(f"Waypoint {count + 1:03d}", None)
+        numbers = [int(m.group(1)) for o in collection.all_objects if o.type == 'EMPTY'
+                   for m in [re.search(r"(\d+)\D*$", o.name)] if m]
+        waypoint = bpy.data.objects.new(f"Waypoint {max(numbers, default=0) + 1:03d}", None)
         waypoint.empty_display_type = 'SPHERE'  # as big as the radius it is passed within
         waypoint.empty_display_size = settings.goal_radius
         cursor = context.scene.cursor.location

@@ -14,7 +14,7 @@ from mathutils import Matrix, Vector
 from ..motion_planner.problem import PROBLEM_FORMAT, ProblemError, parse_problem
 from ..motion_planner.route import check_route
 from .motions import FORWARD_VECTORS, scene_fps, unit_scale
-from .route_scene import RouteError, has_route, name_objects, read_route
+from .route_scene import RouteError, has_route, name_objects, read_route, waypoint_objects
 
 
 class SceneError(ValueError):
@@ -284,6 +284,13 @@ def build_problem(context):
     if settings.goal is None and settings.goal_use_heading:
         raise SceneError("Arrive Facing Goal needs a goal empty to face like; set the goal or turn it off")
     goal = settings.goal.matrix_world if settings.goal is not None else None
+    start = matrix.translation * scale
+    if goal is None and math.hypot(route_end[0] - start.x, route_end[1] - start.y) <= settings.goal_radius * scale:
+        route = (f"route curve \"{settings.route_curve.name}\" ends" if settings.route_curve is not None
+                 else f"the last waypoint, \"{waypoint_objects(settings)[-1].name}\", is")
+        raise SceneError(f"{route} where the character stands, and without a goal empty the route's end is the "
+                         "goal: draw the route away from the character (for a curve: Curve > Switch Direction), or "
+                         "set a goal empty (for a loop)")
     goal_entry = {"position": [goal.translation.x * scale, goal.translation.y * scale] if goal else route_end,
                   "radius": settings.goal_radius * scale, "heading": None,
                   "heading_tolerance": settings.goal_heading_tolerance, "motions": None}
@@ -356,7 +363,11 @@ def prepare(context):
         check_route(problem)
     except ProblemError as error:
         where = name_objects(context.scene.motion_planner, error.path)
+        if where and where in error.detail:
+            raise SceneError(error.detail) from None
         if where:
             raise SceneError(f"{where}: {error.detail}") from None
+        if error.path.startswith("goal") and context.scene.motion_planner.goal is not None:
+            raise SceneError(f"goal \"{context.scene.motion_planner.goal.name}\": {error.detail}") from None
         raise SceneError(f"the scene gives an invalid problem at {error.path}: {error.detail}") from None
     return data, problem

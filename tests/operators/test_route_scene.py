@@ -219,8 +219,9 @@ def test_bad_routes_are_refused_naming_the_object(demo):
     _refused(bpy, ['"Lawn"', "not a curve"])
 
     settings.route_curve = route_curve(bpy, name="Track")
-    settings.route_half_width = -0.5
-    _refused(bpy, ['"Track"', "must not be negative"])
+    for width in (-0.5, 0.0):
+        settings.route_half_width = width
+        _refused(bpy, ['"Track"', "set Half Width above 0"])
 
     settings.route_half_width = 1.0
     settings.route_curve = route_curve(bpy, [(5, 0, 0), (5, -6, 0)], 'POLY', name="Away")
@@ -236,6 +237,46 @@ def test_bad_routes_are_refused_naming_the_object(demo):
     obstacle = settings.obstacles.objects[-1]
     obstacle.name = "Fountain"
     _refused(bpy, ['waypoint "Waypoint 001"', 'obstacle "Fountain"'])
+    with pytest.raises(RuntimeError) as error:
+        bpy.ops.motion_planner.plan_path()
+    assert str(error.value).count('"Waypoint 001"') == 1  # named once, not once by the scene and once by the core
+
+
+def test_routes_that_cannot_be_read_or_end_at_the_start_are_refused_naming_the_curve(demo):
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    empty = route_curve(bpy, [(0, -3, 0), (0, -6, 0)], 'POLY', name="Emptied")
+    empty.data.splines.clear()
+    settings.route_curve = empty
+    _refused(bpy, ['"Emptied"', "has no points"])
+
+    gone = route_curve(bpy, name="Gone")
+    settings.route_curve = gone
+    bpy.context.scene.collection.objects.unlink(gone)  # deleted in the viewport: the field still holds it
+    _refused(bpy, ['"Gone"', "not in this scene"])
+
+    back = route_curve(bpy, [(6, -6, 0), (0, -6, 0), (0, 0, 0)], 'POLY', name="Backwards")
+    settings.route_curve = back  # drawn from the far end to the character, no goal empty
+    _refused(bpy, ['route curve "Backwards" ends where the character stands', "Switch Direction"])
+
+
+def test_waypoints_are_taken_in_the_outliners_name_order_and_added_after_the_last(demo, tmp_path):
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    for y in (-2.0, -4.0, -6.0):
+        bpy.context.scene.cursor.location = (0.0, y, 0.0)
+        assert bpy.ops.motion_planner.add_waypoint() == {'FINISHED'}
+    first, second, third = (settings.waypoints.objects[f"Waypoint 00{i}"] for i in (1, 2, 3))
+    bpy.data.objects.remove(first)
+    bpy.data.objects.remove(second)
+    bpy.context.scene.cursor.location = (0.0, -8.0, 0.0)
+    assert bpy.ops.motion_planner.add_waypoint() == {'FINISHED'}
+    data, _ = exported(bpy, tmp_path)
+    assert [w["name"] for w in data["waypoints"]] == ["Waypoint 003", "Waypoint 004"]  # the new one comes last
+    for obj, name in ((third, "WP 10"), (settings.waypoints.objects["Waypoint 004"], "WP 2")):
+        obj.name = name
+    data, _ = exported(bpy, tmp_path)
+    assert [w["name"] for w in data["waypoints"]] == ["WP 2", "WP 10"]  # numbers as numbers
 
 
 def _recording_layout():
