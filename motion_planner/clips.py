@@ -42,9 +42,9 @@ class PreparedClip:
     heading: np.ndarray
     height_slope: float  # m/s of root height drift removed from the in-place copy
     contacts: dict  # foot name -> (F,) bool
-    airborne: tuple = None  # (t0, t1) clip seconds, or None
+    airborne: tuple[float, float] | None = None  # (t0, t1) clip seconds, or None
     clearance: float = 0.0
-    flight: tuple = None  # (t0, t1) clip seconds while both feet are off the ground (lift-off to touch-down)
+    flight: tuple[float, float] | None = None  # (t0, t1) clip seconds while both feet are off the ground (lift-off to touch-down)
     notes: list = field(default_factory=list)
 
     def root_samples(self, fps):

@@ -36,7 +36,7 @@ class Case:
     data: dict  # the motion-planner-problem/1 JSON
     expect: str  # "route", "unsolvable", "unknown" or "invalid"
     why: str
-    path: str = None  # for "invalid": the JSON path the answer must name
+    path: str | None = None  # for "invalid": the JSON path the answer must name
 
 
 def case_name(family, seed, index, invalid=False):

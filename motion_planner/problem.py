@@ -7,6 +7,8 @@ the scene it came from.
 import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +20,7 @@ TURN_SLACK = 1e-9
 class ProblemError(ValueError):
     """A problem that cannot be planned; ``path`` is the JSON path of the bad field."""
 
-    def __init__(self, path, message):
+    def __init__(self, path: str, message: str):
         super().__init__(f"{path}: {message}" if path else message)
         self.path = path
         self.detail = message
@@ -38,11 +40,11 @@ class Motion:
     duration: float
     cost: float
     root: RootPath
-    speeds: list
-    turns: list  # the distinct extra turns T the planner may choose, in the order the range gives them
-    turn_range: tuple
+    speeds: list[float]
+    turns: list[float]  # the distinct extra turns T the planner may choose, in the order the range gives them
+    turn_range: tuple[float, float, float]
     turn_mode: str = "start"
-    airborne: tuple = None
+    airborne: tuple[float, float] | None = None
     clearance: float = 0.0
 
 
@@ -57,18 +59,18 @@ class Track:
 @dataclass
 class Obstacle:
     name: str
-    center: tuple
-    size: tuple
+    center: tuple[float, float]
+    size: tuple[float, float]
     angle: float
     height: float
-    track: Track = None
+    track: Track | None = None
 
 
 @dataclass
 class Waypoint:
-    position: tuple
+    position: tuple[float, float]
     radius: float
-    name: str = None  # optional, beyond the contract: what the scene calls it (an empty's name)
+    name: str | None = None  # optional, beyond the contract: what the scene calls it (an empty's name)
 
 
 @dataclass
@@ -92,22 +94,22 @@ class Settings:
 
 @dataclass
 class Problem:
-    start_position: tuple
+    start_position: tuple[float, float]
     start_heading: float
     radius: float
-    start_motion: str  # None = any first motion
-    goal_position: tuple
+    start_motion: str | None  # None = any first motion
+    goal_position: tuple[float, float]
     goal_radius: float
-    goal_heading: float  # None = any
+    goal_heading: float | None  # None = any
     goal_heading_tolerance: float
-    goal_motions: list  # None = any
-    bounds: tuple  # None or (xmin, ymin, xmax, ymax)
-    motions: list
-    transitions: dict  # (from, to) -> cost
-    obstacles: list
+    goal_motions: list[str] | None  # None = any
+    bounds: tuple[float, float, float, float] | None  # None or (xmin, ymin, xmax, ymax)
+    motions: list[Motion]
+    transitions: dict[tuple[str, str], float]  # (from, to) -> cost
+    obstacles: list[Obstacle]
     settings: Settings = field(default_factory=Settings)
-    waypoints: list = field(default_factory=list)  # Waypoint, to be passed in order before the goal
-    corridor: Corridor = None
+    waypoints: list[Waypoint] = field(default_factory=list)  # Waypoint, to be passed in order before the goal
+    corridor: Corridor | None = None
 
 # --- small typed readers -------------------------------------------------------------------------
 
@@ -311,7 +313,7 @@ def _settings(raw):
     return settings
 
 
-def parse_problem(data):
+def parse_problem(data: Any) -> Problem:
     """Turn decoded JSON into a checked :class:`Problem` (raises :class:`ProblemError`)."""
     if not isinstance(data, dict):
         raise ProblemError("", "the problem must be a JSON object")
@@ -361,7 +363,7 @@ def parse_problem(data):
     transitions_raw = _get(data, "transitions", "", [])
     if not isinstance(transitions_raw, list):
         raise ProblemError("transitions", "expected a list")
-    transitions = {}
+    transitions: dict[tuple[str, str], float] = {}
     for i, t in enumerate(transitions_raw):
         path = f"transitions[{i}]"
         src = _get(t, "from", path)
@@ -385,7 +387,7 @@ def parse_problem(data):
                    waypoints=_waypoints(data.get("waypoints")), corridor=_corridor(data.get("corridor")))
 
 
-def load_problem(path):
+def load_problem(path: str | Path) -> Problem:
     """Read a problem file; malformed JSON is a :class:`ProblemError` too."""
     try:
         with open(path, encoding="utf-8") as handle:
@@ -395,7 +397,7 @@ def load_problem(path):
     return parse_problem(data)
 
 
-def parse_problem_text(text):
+def parse_problem_text(text: str) -> Problem:
     try:
         data = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as error:

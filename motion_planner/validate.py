@@ -6,7 +6,7 @@ import numpy as np
 
 from . import trajectory
 from .geometry import ObstacleSet, disk_outside_bounds, rect_distance
-from .problem import TURN_SLACK
+from .problem import TURN_SLACK, Problem
 from .route import RouteCheck
 
 POSITION_TOLERANCE = 1e-3  # m
@@ -31,7 +31,7 @@ def _turn_allowed(motion, turn):
     return abs(tmin + k * step - turn) <= TURN_SLACK * max(1.0, abs(turn))
 
 
-def check_plan(problem, plan, sample_step=SAMPLE_STEP):
+def check_plan(problem: Problem, plan: dict, sample_step: float = SAMPLE_STEP) -> list[str]:
     """Reasons the plan is not acceptable (an empty list: valid)."""
     errors = []
     if not isinstance(plan, dict) or plan.get("format") != "motion-planner-plan/1":
