@@ -9,6 +9,7 @@ import json
 import sys
 import time
 
+from . import crowd
 from .planner import Planner, invalid_plan
 from .problem import ProblemError, load_problem
 from .svg import render_svg
@@ -30,7 +31,33 @@ def _write_json(path, data):
         handle.write("\n")
 
 
+def _read_crowd(path):
+    """The decoded file when it is a crowd (``format`` says so), else None (a problem, or unreadable:
+    the single-problem path reports that)."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            data = json.load(handle)
+    except (OSError, ValueError):
+        return None
+    return data if crowd.is_crowd(data) else None
+
+
+def _plan_crowd(args, data):
+    try:
+        status, line = crowd.cli_plan(data, args.output, _write_json)
+    except OSError as error:
+        print(f"error: cannot write {error.filename}: {error.strerror}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.svg:
+        line += " (no SVG for crowds)"
+    print(line, file=sys.stderr)
+    return EXIT_FOUND if status == "found" else EXIT_INVALID if status == "invalid_problem" else EXIT_NOT_FOUND
+
+
 def _plan(args):
+    data = _read_crowd(args.problem)
+    if data is not None:
+        return _plan_crowd(args, data)
     clock = time.perf_counter()
     problem = None
     try:
@@ -65,6 +92,9 @@ def _plan(args):
 
 
 def _validate(args):
+    data = _read_crowd(args.problem)
+    if data is not None:
+        return _validate_crowd(args, data)
     try:
         problem = load_problem(args.problem)
     except ProblemError as error:
@@ -86,6 +116,27 @@ def _validate(args):
         print(f"invalid: {len(errors)} problem(s), the first: {errors[0]}", file=sys.stderr)
         return 1
     print(f"valid: {len(plan.get('segments') or [])} segments, cost {plan['cost']:.3f}", file=sys.stderr)
+    return 0
+
+
+def _validate_crowd(args, data):
+    try:
+        with open(args.plan, encoding="utf-8") as handle:
+            plan = json.load(handle)
+    except (OSError, json.JSONDecodeError) as error:
+        print(f"error: cannot read the plan {args.plan}: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        errors = crowd.cli_validate(data, plan)
+    except ProblemError as error:
+        print(f"invalid crowd: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    if errors:
+        for line in errors:
+            print(line)
+        print(f"invalid: {len(errors)} problem(s), the first: {errors[0]}", file=sys.stderr)
+        return 1
+    print(f"valid: {len(plan.get('characters') or [])} characters, none touching another", file=sys.stderr)
     return 0
 
 

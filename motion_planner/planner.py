@@ -178,16 +178,21 @@ class Planner:
 
     batch_size = BATCH
 
-    def __init__(self, problem: Problem, *, progress=None, cancel=None):
+    def __init__(self, problem: Problem, *, progress=None, cancel=None, others=None):
+        """``others``: other characters as moving disks (crowd_index.Others), or None."""
         self._clock = time.perf_counter()
+        self.others = others
         self.problem = p = problem
         self.settings = s = problem.settings
         self.progress = progress
         self.cancel = cancel
         self.static = ObstacleSet([o for o in p.obstacles if o.track is None])
         self.moving = ObstacleSet([o for o in p.obstacles if o.track is not None])
-        self.dynamic = len(self.moving) > 0
+        self.dynamic = len(self.moving) > 0 or others is not None
         obstacle_speed = max((self.moving.max_speed(i) for i in range(len(self.moving))), default=0.0)
+        if others is not None:
+            obstacle_speed = max(obstacle_speed, others.max_speed)
+        self.obstacle_speed = obstacle_speed
         # Static obstacles see samples at most SAMPLE_STEP_M apart; moving ones, samples farther apart.
         self.radius_plan = p.radius + collision_margin(p.radius, 0.0)
         # Moving obstacles: a margin for chords, and, near where a track bends, for how far it strays from them.
@@ -505,7 +510,10 @@ class Planner:
         """Which of these states meet the goal."""
         p, st = self.problem, self.states
         to_goal = np.hypot(st.x[ids] - p.goal_position[0], st.y[ids] - p.goal_position[1])
-        return self._meets_goal(to_goal, st.h[ids], st.motion[ids])
+        ok = self._meets_goal(to_goal, st.h[ids], st.motion[ids])
+        if self.others is not None and ok.any():  # a crowd's character stands at its goal for ever
+            ok[ok] = self.others.can_stay(self, st.x[ids[ok]], st.y[ids[ok]], st.t[ids[ok]])
+        return ok
 
     def _is_goal(self, state):
         return bool(self._goals(np.array([state]))[0])
@@ -660,6 +668,8 @@ class Planner:
                 if table.any_airborne:
                     hit &= ~(mair[row, column] & table.jump_moving[row, i])
                 valid[s[hit], vi[pair[hit]]] = False
+        if self.others is not None:
+            self.others.exclude(self, table, valid, px, py, pt, ca, sa)
         si, vi = np.nonzero(valid)
         if not len(si):
             return
@@ -733,6 +743,8 @@ class Planner:
         return segments
 
     def _finish(self, status, state, message):
+        if self.others is not None and status != "found":  # a partial plan ends where it can stand
+            state = self.others.last_standable(self, state)
         seconds = time.perf_counter() - self._clock
         self.final_state = state
         st = self.states
