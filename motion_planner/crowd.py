@@ -87,7 +87,7 @@ def parse_crowd(data):
         raise ProblemError("characters", "expected a list of characters")
     if not raw_characters:
         raise ProblemError("characters", "the crowd is empty: add at least one character")
-    characters, names = [], {}
+    characters, names, shared = [], {}, {}
     for i, raw in enumerate(raw_characters):
         path = f"characters[{i}]"
         if not isinstance(raw, dict):
@@ -124,17 +124,27 @@ def parse_crowd(data):
             detail = error.detail if where == error.path and not where.startswith("characters") else (
                 f"character \"{name}\": {error.detail}")
             raise ProblemError(where, detail) from None
-        characters.append(CrowdCharacter(name, i, _on_own_clock(problem, start_time, speed_scale), start_time,
-                                         speed_scale))
+        # Characters with the same motions share one list (and the planner its samples of them).
+        motions_key = ("motions", i if "motions" in raw else None, speed_scale)
+        if motions_key not in shared:
+            shared[motions_key] = _scaled(problem.motions, speed_scale)
+        problem.motions = shared[motions_key]
+        problem.transitions = shared.setdefault(("transitions", i if "transitions" in raw else None),
+                                                problem.transitions)
+        characters.append(CrowdCharacter(name, i, _on_own_clock(problem, start_time), start_time, speed_scale))
     _check_starts_and_goals(characters)
     return Crowd(characters, data)
 
 
-def _on_own_clock(problem, start_time, speed_scale):
-    """The problem with every playback rate times ``speed_scale`` and moving tracks shifted so that its
-    time 0 is ``start_time`` on the shared clock."""
-    if speed_scale != 1.0:
-        problem.motions = [dataclasses.replace(m, speeds=[s * speed_scale for s in m.speeds]) for m in problem.motions]
+def _scaled(motions, speed_scale):
+    """Every playback rate times ``speed_scale``."""
+    if speed_scale == 1.0:
+        return motions
+    return [dataclasses.replace(m, speeds=[s * speed_scale for s in m.speeds]) for m in motions]
+
+
+def _on_own_clock(problem, start_time):
+    """The problem with moving tracks shifted so that its time 0 is ``start_time`` on the shared clock."""
     if start_time:
         problem.obstacles = [o if o.track is None else dataclasses.replace(
             o, track=Track(o.track.times - start_time, o.track.centers, o.track.angles, o.track.cycle))
@@ -284,6 +294,7 @@ def _trajectory_clear(index, character, entry, speed, owner):
 def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clock):
     """Plan every character in ``order``, reusing ``previous`` entries that are still clear."""
     index = CrowdIndex(box, reach)
+    cache = crowd.__dict__.setdefault("_planner_cache", {})
     for c in crowd.characters:
         if c.start_time > 0:
             index.add_hold(c.index, *c.problem.start_position, c.radius, 0.0, c.start_time)
@@ -300,7 +311,7 @@ def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clo
             entry = _entry(character, _not_planned(character, "cancelled", "planning was cancelled"))
         else:
             planner = Planner(character.problem, cancel=cancel,
-                              others=Others(index, character.start_time, speed, owner=i))
+                              others=Others(index, character.start_time, speed, owner=i, cache=cache))
             result = planner.run()
             entry = _entry(character, result)
             cancelled = result["status"] == "cancelled"

@@ -19,11 +19,13 @@ import math
 import numpy as np
 
 from . import trajectory
+from .heuristic import DistanceHeuristic, VisibilityHeuristic
 from .planner import COARSE, relative_step
 
 TIME_BIN = 0.5  # s
 CELL = 2.0  # m
-KEY_SPAN = 1.0e5  # s: (character, time) -> one sortable number; times stay below this
+TICK = 1.0 / 60.0  # s: paths are kept as their positions at these ticks
+HEURISTIC_CELL = 0.4  # m
 WINDOW = 1.0 / 30.0  # s: the planner's real-time sample spacing is at most this (planner.SAMPLE_STEP_S)
 
 
@@ -50,24 +52,18 @@ def root_knots(problem, segments, start_time=0.0, clock_offset=0.0):
     return t[keep], x[keep], y[keep]
 
 
-def velocity_bend(times, x, y, window=WINDOW):
-    """How far a path linear between these knots strays, within any time window of ``window``, from the
-    chord between its ends: window / 4 times the largest sum of velocity steps inside one window."""
+def velocity_steps(times, x, y, window):
+    """The largest sum of velocity steps (m/s) at the knots inside any time window of ``window`` of a
+    path linear between these knots, standing before the first and after the last."""
     if len(times) < 2:
         return 0.0
     dt = np.diff(times)
     vx, vy = np.diff(x) / dt, np.diff(y) / dt
-    vx, vy = np.concatenate([[0.0], vx, [0.0]]), np.concatenate([[0.0], vy, [0.0]])  # stands before and after
+    vx, vy = np.concatenate([[0.0], vx, [0.0]]), np.concatenate([[0.0], vy, [0.0]])
     steps = np.hypot(np.diff(vx), np.diff(vy))  # at each knot
     total = np.concatenate([[0.0], np.cumsum(steps)])
     upto = np.searchsorted(times, times + window, side="right")
-    return float(window / 4.0 * np.max(total[upto] - total[:-1]))
-
-
-def path_speed(times, x, y):
-    if len(times) < 2:
-        return 0.0
-    return float(np.max(np.hypot(np.diff(x), np.diff(y)) / np.diff(times)))
+    return float(np.max(total[upto] - total[:-1]))
 
 
 class _Grid:
@@ -103,7 +99,8 @@ class _Grid:
 
 
 class _Buckets:
-    """key -> item ids, as sorted arrays (rebuilt when items were added since the last query)."""
+    """key -> item ids in compressed rows (rebuilt when items were added since the last query); keys at
+    or past the last one asked for are empty."""
 
     def __init__(self):
         self.keys, self.items = [], []
@@ -114,20 +111,23 @@ class _Buckets:
         self.items.append(np.asarray(items, np.int64))
         self._dirty = True
 
-    def _build(self):
+    def build(self, size):
+        """Make keys 0 .. size - 1 ready (``size`` past every key added)."""
+        if not self._dirty and len(self.start) == size + 1:
+            return
         keys = np.concatenate(self.keys) if self.keys else np.zeros(0, np.int64)
         items = np.concatenate(self.items) if self.items else np.zeros(0, np.int64)
-        order = np.argsort(keys, kind="stable")
-        self.sorted_keys, self.sorted_items = keys[order], items[order]
+        self.sorted_items = items[np.argsort(keys, kind="stable")]
+        self.start = np.concatenate([[0], np.cumsum(np.bincount(keys, minlength=size))])
         self._dirty = False
+
+    def counts(self, keys):
+        return self.start[keys + 1] - self.start[keys]
 
     def pairs(self, keys):
         """(query index, item) for every item listed under each query's key."""
-        if self._dirty:
-            self._build()
-        lo = np.searchsorted(self.sorted_keys, keys, side="left")
-        hi = np.searchsorted(self.sorted_keys, keys, side="right")
-        n = hi - lo
+        lo = self.start[keys]
+        n = self.start[keys + 1] - lo
         total = int(n.sum())
         if not total:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
@@ -139,6 +139,9 @@ class _Buckets:
 class CrowdIndex:
     """Planned characters' root paths and the poses characters hold, indexed by time bin and grid cell.
 
+    Paths are kept as their exact positions every ``TICK`` s, linear between ticks: a lookup is one
+    index operation, and it strays from the true path by at most TICK / 4 times the velocity steps
+    within a tick (added to that character's clearance, with its bend within a planner's sample spacing).
     ``reach``: the widest clearance a query asks for beyond the other's radius (the coarse test's).
     """
 
@@ -147,13 +150,14 @@ class CrowdIndex:
         self.reach = reach
         self.moving = _Buckets()  # (time bin, cell) -> path
         self.holding = _Buckets()  # cell -> held pose
-        self.knot_key, self.knot_x, self.knot_y = [], [], []
-        self.first_knot, self.last_knot = [], []
-        self.path_radius, self.path_bend, self.path_end, self.path_owner = [], [], [], []
+        self.bins = 1  # time bins holding any path (one more, empty, follows)
+        self.ticks_x, self.ticks_y, self.tick_first, self.tick_count = [], [], [], []
+        self.knots = []
+        self.path_radius, self.path_bend, self.path_error, self.path_end, self.path_owner = [], [], [], [], []
         self.hold_x, self.hold_y, self.hold_radius, self.hold_from, self.hold_until, self.hold_owner = ([] for _ in
                                                                                                           range(6))
         self._arrays = None
-        self.owners = set()
+        self._ticks_total = 0
 
     def __len__(self):
         return len(self.path_radius)
@@ -162,24 +166,30 @@ class CrowdIndex:
 
     def add_path(self, owner, times, x, y, radius):
         """A planned character: its knots (from time 0) and, from its last knot on, its end pose for ever."""
+        times, x, y = (np.asarray(v, float) for v in (times, x, y))
         index = len(self.path_radius)
-        self.knot_key.append(index * KEY_SPAN + np.asarray(times, float))
-        self.knot_x.append(np.asarray(x, float))
-        self.knot_y.append(np.asarray(y, float))
-        start = sum(len(k) for k in self.knot_key[:-1])
-        self.first_knot.append(start)
-        self.last_knot.append(start + len(times) - 1)
-        self.path_radius.append(radius)
-        self.path_bend.append(velocity_bend(times, x, y))
-        self.path_end.append(float(times[-1]))
-        self.path_owner.append(owner)
-        self.owners.add(owner)
-        # Swept box per time bin: the knots inside and the positions at the bin edges.
         end = float(times[-1])
+        count = max(2, int(math.ceil(end / TICK - 1e-9)) + 1)
+        ticks = np.arange(count) * TICK
+        self.ticks_x.append(np.interp(ticks, times, x))
+        self.ticks_y.append(np.interp(ticks, times, y))
+        self.tick_first.append(self._ticks_total)
+        self.tick_count.append(count)
+        self._ticks_total += count
+        self.knots.append((times, x, y))
+        error = TICK / 4.0 * velocity_steps(times, x, y, TICK)
+        self.path_radius.append(float(radius))
+        self.path_error.append(error)
+        # a tick's velocity is an average over it: the ticks' steps within a window lie within the path's
+        # steps within the window and a tick each side
+        self.path_bend.append(error + WINDOW / 4.0 * velocity_steps(times, x, y, WINDOW + 2 * TICK))
+        self.path_end.append(end)
+        self.path_owner.append(owner)
+        # Swept box per time bin: the knots inside and the positions at the bin edges.
         bins = int(math.floor(end / TIME_BIN)) + 1
         edges = np.arange(bins + 1) * TIME_BIN
         ex, ey = np.interp(edges, times, x), np.interp(edges, times, y)
-        kb = np.minimum(np.floor(np.asarray(times) / TIME_BIN).astype(np.int64), bins - 1)
+        kb = np.minimum(np.floor(times / TIME_BIN).astype(np.int64), bins - 1)
         lo_x, hi_x = np.minimum(ex[:-1], ex[1:]), np.maximum(ex[:-1], ex[1:])
         lo_y, hi_y = np.minimum(ey[:-1], ey[1:]), np.maximum(ey[:-1], ey[1:])
         np.minimum.at(lo_x, kb, x)
@@ -189,18 +199,15 @@ class CrowdIndex:
         grow = radius + self.path_bend[-1] + self.reach
         box, cells = self.grid.boxes(lo_x - grow, lo_y - grow, hi_x + grow, hi_y + grow)
         self.moving.add(box * self.grid.count + cells, np.full(len(box), index))
+        self.bins = max(self.bins, bins)
         self.add_hold(owner, x[-1], y[-1], radius, end, math.inf)
-        self._arrays = None
 
     def add_hold(self, owner, x, y, radius, start, until):
         """A pose held from ``start`` to ``until`` (a character not planned yet stands at its start)."""
         index = len(self.hold_radius)
-        self.hold_x.append(float(x))
-        self.hold_y.append(float(y))
-        self.hold_radius.append(float(radius))
-        self.hold_from.append(float(start))
-        self.hold_until.append(float(until))
-        self.hold_owner.append(owner)
+        for values, value in ((self.hold_x, x), (self.hold_y, y), (self.hold_radius, radius), (self.hold_from, start),
+                              (self.hold_until, until), (self.hold_owner, owner)):
+            values.append(value)
         grow = radius + self.reach
         _, cells = self.grid.boxes(np.array([x - grow]), np.array([y - grow]), np.array([x + grow]),
                                    np.array([y + grow]))
@@ -209,34 +216,53 @@ class CrowdIndex:
 
     def _ready(self):
         if self._arrays is None:
-            key = np.concatenate(self.knot_key) if self.knot_key else np.zeros(0)
+            def cat(parts):
+                return np.concatenate(parts) if parts else np.zeros(0)
+            self.moving.build((self.bins + 1) * self.grid.count)
+            self.holding.build(self.grid.count)
             self._arrays = dict(
-                key=key, kx=np.concatenate(self.knot_x) if self.knot_x else np.zeros(0),
-                ky=np.concatenate(self.knot_y) if self.knot_y else np.zeros(0),
-                first=np.array(self.first_knot, np.int64), last=np.array(self.last_knot, np.int64),
-                radius=np.array(self.path_radius), bend=np.array(self.path_bend),
+                tx=cat(self.ticks_x), ty=cat(self.ticks_y), first=np.array(self.tick_first, np.int64),
+                last=np.array(self.tick_count, np.int64) - 2, radius=np.array(self.path_radius),
+                bend=np.array(self.path_bend), error=np.array(self.path_error),
                 path_owner=np.array(self.path_owner, np.int64),
-                hx=np.array(self.hold_x), hy=np.array(self.hold_y), hr=np.array(self.hold_radius),
-                hfrom=np.array(self.hold_from), huntil=np.array(self.hold_until),
+                hx=np.array(self.hold_x, float), hy=np.array(self.hold_y, float), hr=np.array(self.hold_radius, float),
+                hfrom=np.array(self.hold_from, float), huntil=np.array(self.hold_until, float),
                 hold_owner=np.array(self.hold_owner, np.int64))
         return self._arrays
 
     def positions(self, paths, t):
-        """Exact root positions of these paths at these times (standing before the first knot and after
-        the last)."""
+        """Root positions of these paths at these times (standing after their end)."""
         a = self._ready()
-        key = paths * KEY_SPAN + t
-        j = np.clip(np.searchsorted(a["key"], key, side="right"), a["first"][paths] + 1, a["last"][paths])
-        j = np.maximum(j, 1)
-        t0, t1 = a["key"][j - 1], a["key"][j]
-        span = t1 - t0
-        u = np.clip(np.where(span > 0, (key - t0) / np.where(span > 0, span, 1.0), 0.0), 0.0, 1.0)
-        single = a["first"][paths] == a["last"][paths]
-        u = np.where(single, 0.0, u)
-        j0 = np.where(single, j, j - 1)
-        return a["kx"][j0] + u * (a["kx"][j] - a["kx"][j0]), a["ky"][j0] + u * (a["ky"][j] - a["ky"][j0])
+        f = t / TICK
+        k = np.clip(np.floor(f).astype(np.int64), 0, a["last"][paths])
+        u = np.clip(f - k, 0.0, 1.0)
+        j = a["first"][paths] + k
+        tx, ty = a["tx"], a["ty"]
+        return tx[j] + u * (tx[j + 1] - tx[j]), ty[j] + u * (ty[j + 1] - ty[j])
+
+    def _bin_keys(self, t, cells):
+        bins = np.minimum(np.floor(t / TIME_BIN).astype(np.int64), self.bins)  # past every path: the empty bin
+        return bins * self.grid.count + cells
 
     # --- queries -----------------------------------------------------------------------------
+
+    def anyone_near(self, x, y, reach, t0, t1):
+        """Whether any path or held pose is listed in a cell within ``reach`` of (x, y) in a time bin
+        from t0 to t1 (arrays: one answer each): where not, no query there can find anyone."""
+        a = self._ready()
+        box, cells = self.grid.boxes(x - reach, y - reach, x + reach, y + reach)
+        found = np.zeros(len(x), bool)
+        if len(self.hold_radius):
+            found[box[self.holding.counts(cells) > 0]] = True
+        if len(self.path_radius):
+            b0 = np.minimum(np.floor(t0 / TIME_BIN).astype(np.int64), self.bins)
+            b1 = np.minimum(np.floor(t1 / TIME_BIN).astype(np.int64), self.bins)
+            span = (b1 - b0 + 1)[box]
+            which = np.repeat(np.arange(len(box)), span)
+            bins = b0[box][which] + np.arange(int(span.sum())) - np.repeat(np.cumsum(span) - span, span)
+            listed = self.moving.counts(bins * self.grid.count + cells[which]) > 0
+            found[box[which[listed]]] = True
+        return found
 
     def near(self, x, y, t, clearance, bend=True, ignore=-1):
         """Whether each point (x, y) at time t lies closer than ``clearance`` + the other's radius (+ its
@@ -249,13 +275,13 @@ class CrowdIndex:
         a = self._ready()
         cells = self.grid.cells(x, y)
         if len(self.path_radius):
-            bins = np.floor(t / TIME_BIN).astype(np.int64)
-            q, paths = self.moving.pairs(bins * self.grid.count + cells)
+            q, paths = self.moving.pairs(self._bin_keys(t, cells))
             if len(q):
-                keep = a["path_owner"][paths] != ignore
-                q, paths = q[keep], paths[keep]
+                if ignore >= 0:
+                    keep = a["path_owner"][paths] != ignore
+                    q, paths = q[keep], paths[keep]
                 px, py = self.positions(paths, t[q])
-                reach = clearance + a["radius"][paths] + (a["bend"][paths] if bend else 0.0)
+                reach = clearance + a["radius"][paths] + (a["bend"][paths] if bend else a["error"][paths])
                 close = (px - x[q]) ** 2 + (py - y[q]) ** 2 < reach * reach
                 hit[q[close]] = True
         if len(self.hold_radius):
@@ -271,42 +297,89 @@ class CrowdIndex:
 
     def clear_from(self, x, y, t, clearance, ignore=-1):
         """Whether a disk standing at each (x, y) from time t on for ever keeps ``clearance`` + the
-        other's radius from every other character (exactly: the distance to each path's pieces after t)."""
+        other's radius from every other character (exactly: the distance to each path's pieces after t;
+        ``clearance`` at most ``reach``)."""
         x, y, t = (np.atleast_1d(np.asarray(v, float)) for v in (x, y, t))
         ok = np.ones(len(x), bool)
         if not len(x):
             return ok
         a = self._ready()
         if len(self.hold_radius):
-            reach = clearance + a["hr"]
-            live = (a["huntil"][None, :] >= t[:, None]) & (a["hold_owner"] != ignore)[None, :]
-            close = (a["hx"][None, :] - x[:, None]) ** 2 + (a["hy"][None, :] - y[:, None]) ** 2 < reach[None, :] ** 2
-            ok &= ~(live & close).any(axis=1)
-        if len(self.path_radius):
+            q, holds = self.holding.pairs(self.grid.cells(x, y))
+            live = (a["huntil"][holds] >= t[q]) & (a["hold_owner"][holds] != ignore)
+            reach = clearance + a["hr"][holds]
+            close = (a["hx"][holds] - x[q]) ** 2 + (a["hy"][holds] - y[q]) ** 2 < reach ** 2
+            ok[q[live & close]] = False
+        if len(self.path_radius) and ok.any():
             s = self._segments()
-            for i in np.nonzero(ok)[0]:
-                live = s["t1"] >= t[i]
-                ax, ay, dx, dy, span = s["ax"][live], s["ay"][live], s["dx"][live], s["dy"][live], s["span"][live]
-                u = np.clip(((x[i] - ax) * dx + (y[i] - ay) * dy) / span, 0.0, 1.0)
-                reach = clearance + s["radius"][live]
-                close = (ax + u * dx - x[i]) ** 2 + (ay + u * dy - y[i]) ** 2 < reach * reach
-                ok[i] = not (close & (s["owner"][live] != ignore)).any()
+            q, pieces = s["buckets"].pairs(self.grid.cells(x, y))
+            live = (s["t1"][pieces] >= t[q]) & (s["owner"][pieces] != ignore)
+            q, pieces = q[live], pieces[live]
+            ax, ay, dx, dy = s["ax"][pieces], s["ay"][pieces], s["dx"][pieces], s["dy"][pieces]
+            u = np.clip(((x[q] - ax) * dx + (y[q] - ay) * dy) / s["span"][pieces], 0.0, 1.0)
+            reach = clearance + s["radius"][pieces]
+            close = (ax + u * dx - x[q]) ** 2 + (ay + u * dy - y[q]) ** 2 < reach * reach
+            ok[q[close]] = False
         return ok
 
     def _segments(self):
-        """Every path's pieces between knots, as arrays (for :meth:`clear_from`)."""
+        """Every path's pieces between knots, as arrays with a cell index (for :meth:`clear_from`)."""
         a = self._ready()
-        if "ax" not in a:
-            kx, ky, key = a["kx"], a["ky"], a["key"]
-            inner = np.ones(len(kx), bool)
-            inner[a["last"]] = False  # a piece runs from each knot but a path's last to the next
-            start = np.nonzero(inner)[0]
-            paths = np.searchsorted(a["last"], start)  # the path each piece belongs to
-            dx, dy = kx[start + 1] - kx[start], ky[start + 1] - ky[start]
+        if "buckets" not in a:
+            ax, ay, bx, by, t1, radius, owner = [], [], [], [], [], [], []
+            for p, (times, x, y) in enumerate(self.knots):
+                if len(times) == 1:
+                    times, x, y = np.append(times, times), np.append(x, x), np.append(y, y)
+                ax.append(x[:-1])
+                ay.append(y[:-1])
+                bx.append(x[1:])
+                by.append(y[1:])
+                t1.append(times[1:])
+                radius.append(np.full(len(times) - 1, self.path_radius[p]))
+                owner.append(np.full(len(times) - 1, self.path_owner[p]))
+            ax, ay, bx, by, t1, radius, owner = (np.concatenate(v) for v in (ax, ay, bx, by, t1, radius, owner))
+            dx, dy = bx - ax, by - ay
             span = dx * dx + dy * dy
-            a.update(ax=kx[start], ay=ky[start], dx=dx, dy=dy, span=np.where(span > 0, span, 1.0),
-                     t1=key[start + 1] - paths * KEY_SPAN, radius=a["radius"][paths], owner=a["path_owner"][paths])
+            grow = radius + self.reach
+            pieces, cells = self.grid.boxes(np.minimum(ax, bx) - grow, np.minimum(ay, by) - grow,
+                                            np.maximum(ax, bx) + grow, np.maximum(ay, by) + grow)
+            buckets = _Buckets()
+            buckets.add(cells, pieces)
+            buckets.build(self.grid.count)
+            a.update(ax=ax, ay=ay, dx=dx, dy=dy, span=np.where(span > 0, span, 1.0), t1=t1, radius=radius,
+                     owner=owner, buckets=buckets)
         return a
+
+
+class GridHeuristic(DistanceHeuristic):
+    """The grid distance bound with each bucket of the backward search expanded toward all 16
+    neighbours in one pass (a crowd makes one per character: the per-neighbour loop was most of it)."""
+
+    def _resume(self, targets):
+        g, closed, blocked, tentative = self.g, self.closed, self.blocked, self.tentative
+        size = len(blocked)
+        offsets, steps = self.offsets[None, :], self.steps[None, :]
+        via_a, via_b = self.via[None, :, 0], self.via[None, :, 1]
+        knight = (self.via[:, 0] != self.via[:, 1])[None, :]
+        while not closed[targets].all():
+            low = tentative.min()
+            if not math.isfinite(low):
+                return
+            bucket = np.nonzero(tentative < low + self.cell)[0]
+            closed[bucket] = True
+            tentative[bucket] = math.inf
+            b = bucket[:, None]
+            n = b + offsets
+            ok = (n >= 0) & (n < size)
+            n = np.where(ok, n, 0)
+            ok &= ~blocked[n] & ~closed[n]
+            ok &= ~(knight & blocked[np.clip(b + via_a, 0, size - 1)] & blocked[np.clip(b + via_b, 0, size - 1)])
+            if not ok.any():
+                continue
+            n, reached = n[ok], (g[bucket][:, None] + steps)[ok]
+            np.minimum.at(g, n, reached)
+            tentative[n] = g[n]
+
 
 class Others:
     """The planner's hook (``Planner(..., others=...)``): other characters as moving disks.
@@ -315,18 +388,29 @@ class Others:
     ``max_speed``: the fastest any other character's root moves (for the planner's sample spacing).
     """
 
-    def __init__(self, index, offset, max_speed, owner=-1):
+    def __init__(self, index, offset, max_speed, owner=-1, cache=None):
         self.index = index
         self.offset = offset
         self.max_speed = max_speed
         self.owner = owner
+        self.cache = {} if cache is None else cache
+
+    def shared(self, key, make):
+        """What ``make()`` gives, made once per key for the whole crowd (the key names what it depends on;
+        ids of the crowd's shared motion lists, which the crowd keeps alive)."""
+        if key not in self.cache:
+            self.cache[key] = make()
+        return self.cache[key]
 
     def exclude(self, planner, table, valid, px, py, pt, ca, sa):
         """Clear ``valid`` (states, variants) where a child's samples come too close to another character."""
-        si, vi = np.nonzero(valid)
+        index = self.index
+        # Broad phase: states with no one listed within their children's reach in the bins they span.
+        t0 = self.offset + pt
+        crowded = index.anyone_near(px, py, table.reach, t0, t0 + float(table.var_duration.max()))
+        si, vi = np.nonzero(valid & crowded[:, None])
         if not len(si):
             return
-        index = self.index
         mx, my, mtau, _ = table.moving
         coarse = table.coarse_columns
         rows = table.var_row[vi]
@@ -347,6 +431,13 @@ class Others:
         hit = index.near(px[s] + c * x - sn * y, py[s] + sn * x + c * y, times, planner.radius_moving,
                          ignore=self.owner)
         valid[s[hit], vi[pair[hit]]] = False
+
+    def heuristic(self, problem, blocking):
+        """The distance bound for the planner: the grid's, on cells of ``HEURISTIC_CELL`` (a crowd plans
+        one search per character, and the grid's backward search is most of a character's set-up)."""
+        if len(blocking) <= 12:
+            return VisibilityHeuristic(problem, blocking)
+        return GridHeuristic(problem, blocking, cell=HEURISTIC_CELL)
 
     def can_stay(self, planner, x, y, t):
         """Whether the character may end there at t (on its own clock) and stand for ever."""

@@ -202,7 +202,10 @@ class Planner:
         self.coarse_clearance = self.radius_moving + bends + COARSE / 2 * relative_step(obstacle_speed)
         self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
         self.names = [m.name for m in p.motions]
-        prims = [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions]
+        # A crowd's characters share their motions' samples and tables (others.shared: key -> made once).
+        shared = others.shared if others is not None else (lambda key, make: make())
+        prims = shared(("primitives", id(p.motions), obstacle_speed),
+                       lambda: [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions])
 
         self.successors = {}
         for a in range(len(p.motions)):
@@ -217,15 +220,19 @@ class Planner:
         def table(successors):
             return ChildTable(successors, prims, p.motions, self.static, self.moving, s.time_weight, self.dynamic)
 
-        self.children = table(self.successors)
+        key = ("tables", id(p.motions), id(p.transitions), p.start_motion, obstacle_speed, s.time_weight,
+               tuple(self.static.height), tuple(self.moving.height))
+        self.children = shared(key + ("all",), lambda: table(self.successors))
         # Where obstacles move, samples are dense in time and rows are padded to the longest clip in their
         # table: there one table per motion, each as wide as its own children, is faster than one for all.
-        self.tables = {a: table({a: children}) for a, children in self.successors.items()} if self.dynamic else None
+        self.tables = shared(key, lambda: {a: table({a: children}) for a, children in self.successors.items()}
+                             ) if self.dynamic else None
 
         self._check_start_and_goal()
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
-        self.heuristic = distance_heuristic(p, self.blocking)
+        self.heuristic = (distance_heuristic(p, self.blocking) if others is None
+                          else others.heuristic(p, self.blocking))
         self.low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
         self._grid = None
         self._walls_checked = False
