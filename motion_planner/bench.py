@@ -1,7 +1,8 @@
 """Benchmark: ``python -m motion_planner.bench [--no-seed] [--only NAME] [--repeat N] [--json FILE]``.
 
 ``--families [--seed N] [--count K] [--family NAME] [--reference K] [--write DIR]`` runs the generated
-families of :mod:`motion_planner.families` instead (see :func:`families_main`).
+families of :mod:`motion_planner.families` instead (see :func:`families_main`); ``--crowds [--seed N]
+[--scenario NAME] [--crowd-seeds K]`` the crowd scenarios (:mod:`motion_planner.crowd_bench`).
 
 Runs the shipped suite (motion_planner/benchmarks/*.json) with the planner and, in the same run, with
 seed mode (the original project's search), checks every plan with the validator and prints a table.
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import families
+from . import crowd_bench, families
 from .planner import invalid_plan, plan
 from .problem import ProblemError, load_problem, parse_problem
 from .seed import SEED_TIME_CAP, seed_plan
@@ -66,6 +67,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m motion_planner.bench", description=__doc__.splitlines()[0])
     parser.add_argument("--families", action="store_true", help="run the generated problem families, not the suite")
     family_options(parser)
+    crowd_bench.options(parser)
     parser.add_argument("--no-seed", action="store_true", help="skip seed mode")
     parser.add_argument("--only", help="run only problems whose name contains this")
     parser.add_argument("--repeat", type=int, default=5, help="runs per search; the fastest counts (default 5)")
@@ -73,6 +75,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.families:
         return families_main(args)
+    if args.crowds:
+        return crowd_bench.main(args)
 
     rows = []
     header = (f"{'problem':<22} {'status':<8} {'ok':<3} {'cost':>7} {'dur s':>6} {'exp':>7} {'ms':>8} {'ms/s':>7}"

@@ -35,6 +35,7 @@ CROWD_PLAN_FORMAT = "motion-planner-crowd-plan/1"
 CONTACT_TOLERANCE = 0.01  # m: a checker accepts pairs no closer than the sum of the radii minus this
 SAMPLE_STEP = 1.0 / 60.0  # s on the shared clock
 MAX_ROUNDS = 4
+ORDER_SIGN = 1  # ties: the shorter way first (doorway swaps: fewer stuck behind the first through)
 CHARACTER_KEYS = ("position", "heading", "radius", "motion")
 
 
@@ -276,7 +277,7 @@ def initial_order(crowd):
 
     score = on_ways(goal) - on_ways(start)
     length = np.hypot(*(goal - start).T)
-    return sorted(range(n), key=lambda i: (score[i], -length[i], i))
+    return sorted(range(n), key=lambda i: (score[i], ORDER_SIGN * length[i], i))
 
 
 def _trajectory_clear(index, character, entry, speed, owner):
@@ -310,9 +311,16 @@ def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clo
         elif cancelled:
             entry = _entry(character, _not_planned(character, "cancelled", "planning was cancelled"))
         else:
-            planner = Planner(character.problem, cancel=cancel,
-                              others=Others(index, character.start_time, speed, owner=i, cache=cache))
-            result = planner.run()
+            p = character.problem
+            free = index.free_from(*p.goal_position, p.goal_radius, p.radius + 1e-3, ignore=i)
+            if math.isinf(free):
+                taken = _goal_taker(crowd, index, character)
+                result = _not_planned(character, "no_path", f"its goal is taken for good by {taken} standing there "
+                                      "(planned earlier); it waits at its start")
+            else:
+                others = Others(index, character.start_time, speed, owner=i, cache=cache, goal_free=free,
+                                cost_per_second=_cost_per_second(p))
+                result = Planner(_free_goal(index, character), cancel=cancel, others=others).run()
             entry = _entry(character, result)
             cancelled = result["status"] == "cancelled"
         t, x, y = knots(character, entry)
@@ -323,6 +331,45 @@ def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clo
         if progress is not None:
             progress(done, len(order), character.name)
     return entries, cancelled
+
+
+def _free_goal(index, character, least=0.05):
+    """The character's problem with its goal disk narrowed, where others stand in part of it for ever,
+    to the widest disk inside it that none of them touches (a plan ending there ends in the goal)."""
+    p = character.problem
+    gx, gy = p.goal_position
+    held = [(x, y, r) for owner, x, y, r, until in zip(index.hold_owner, index.hold_x, index.hold_y,
+                                                        index.hold_radius, index.hold_until)
+            if owner != character.index and math.isinf(until)
+            and math.hypot(x - gx, y - gy) < p.goal_radius + r + p.radius]
+    if not held:
+        return p
+    k = np.linspace(-p.goal_radius, p.goal_radius, 21)
+    cx, cy = (v.ravel() for v in np.meshgrid(gx + k, gy + k))
+    room = p.goal_radius - np.hypot(cx - gx, cy - gy)  # stays inside the goal
+    for x, y, r in held:
+        room = np.minimum(room, np.hypot(cx - x, cy - y) - r - p.radius - 1e-3)  # keeps clear of the one standing
+    best = int(np.argmax(room))
+    if room[best] < least:
+        return p
+    return dataclasses.replace(p, goal_position=(float(cx[best]), float(cy[best])), goal_radius=float(room[best]))
+
+
+def _cost_per_second(problem):
+    """The least any motion costs per second of playback (at its fastest rate)."""
+    tw = problem.settings.time_weight
+    return min((m.cost + tw * m.duration / max(m.speeds)) / (m.duration / max(m.speeds)) for m in problem.motions)
+
+
+def _goal_taker(crowd, index, character):
+    """The name of a character standing for ever where this one's goal is."""
+    p = character.problem
+    for owner, x, y, r, until in zip(index.hold_owner, index.hold_x, index.hold_y, index.hold_radius,
+                                     index.hold_until):
+        if owner != character.index and math.isinf(until) and math.hypot(
+                x - p.goal_position[0], y - p.goal_position[1]) < p.goal_radius + r + p.radius:
+            return f"\"{crowd.characters[owner].name}\""
+    return "others"
 
 
 def _not_planned(character, status, message):

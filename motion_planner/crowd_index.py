@@ -322,11 +322,45 @@ class CrowdIndex:
             ok[q[close]] = False
         return ok
 
+    def free_from(self, x, y, goal_radius, clearance, ignore=-1, spacing=0.1):
+        """A lower bound of the earliest time from which some disk centred in the goal disk (x, y,
+        ``goal_radius``) keeps ``clearance`` + the others' radii from everyone for ever (inf: never).
+
+        On grid points ``spacing`` apart over the disk, with the clearance less half a diagonal (every
+        centre lies that close to a grid point), the last time someone comes that close is at least the
+        start of the nearest path piece that does; the least over the grid points bounds the truth."""
+        a = self._ready()
+        half = spacing / math.sqrt(2.0)
+        k = np.arange(-math.ceil((goal_radius + half) / spacing), math.ceil((goal_radius + half) / spacing) + 1)
+        gx, gy = np.meshgrid(x + k * spacing, y + k * spacing)
+        inside = np.hypot(gx - x, gy - y) <= goal_radius + half
+        px, py = gx[inside], gy[inside]
+        latest = np.zeros(len(px))
+        clearance = clearance - half
+        cells = self.grid.cells(px, py)
+        if len(self.hold_radius):
+            q, holds = self.holding.pairs(cells)
+            reach = clearance + a["hr"][holds]
+            close = ((a["hx"][holds] - px[q]) ** 2 + (a["hy"][holds] - py[q]) ** 2 < reach ** 2) & (
+                a["hold_owner"][holds] != ignore)
+            np.maximum.at(latest, q[close], a["huntil"][holds[close]])
+        if len(self.path_radius):
+            s = self._segments()
+            q, pieces = s["buckets"].pairs(cells)
+            keep = s["owner"][pieces] != ignore
+            q, pieces = q[keep], pieces[keep]
+            ax, ay, dx, dy = s["ax"][pieces], s["ay"][pieces], s["dx"][pieces], s["dy"][pieces]
+            u = np.clip(((px[q] - ax) * dx + (py[q] - ay) * dy) / s["span"][pieces], 0.0, 1.0)
+            reach = clearance + s["radius"][pieces]
+            close = (ax + u * dx - px[q]) ** 2 + (ay + u * dy - py[q]) ** 2 < reach * reach
+            np.maximum.at(latest, q[close], s["t0"][pieces[close]])
+        return float(latest.min()) if len(latest) else 0.0
+
     def _segments(self):
         """Every path's pieces between knots, as arrays with a cell index (for :meth:`clear_from`)."""
         a = self._ready()
         if "buckets" not in a:
-            ax, ay, bx, by, t1, radius, owner = [], [], [], [], [], [], []
+            ax, ay, bx, by, t0, t1, radius, owner = [], [], [], [], [], [], [], []
             for p, (times, x, y) in enumerate(self.knots):
                 if len(times) == 1:
                     times, x, y = np.append(times, times), np.append(x, x), np.append(y, y)
@@ -334,10 +368,12 @@ class CrowdIndex:
                 ay.append(y[:-1])
                 bx.append(x[1:])
                 by.append(y[1:])
+                t0.append(times[:-1])
                 t1.append(times[1:])
                 radius.append(np.full(len(times) - 1, self.path_radius[p]))
                 owner.append(np.full(len(times) - 1, self.path_owner[p]))
-            ax, ay, bx, by, t1, radius, owner = (np.concatenate(v) for v in (ax, ay, bx, by, t1, radius, owner))
+            ax, ay, bx, by, t0, t1, radius, owner = (np.concatenate(v) for v in
+                                                     (ax, ay, bx, by, t0, t1, radius, owner))
             dx, dy = bx - ax, by - ay
             span = dx * dx + dy * dy
             grow = radius + self.reach
@@ -346,7 +382,7 @@ class CrowdIndex:
             buckets = _Buckets()
             buckets.add(cells, pieces)
             buckets.build(self.grid.count)
-            a.update(ax=ax, ay=ay, dx=dx, dy=dy, span=np.where(span > 0, span, 1.0), t1=t1, radius=radius,
+            a.update(ax=ax, ay=ay, dx=dx, dy=dy, span=np.where(span > 0, span, 1.0), t0=t0, t1=t1, radius=radius,
                      owner=owner, buckets=buckets)
         return a
 
@@ -388,12 +424,20 @@ class Others:
     ``max_speed``: the fastest any other character's root moves (for the planner's sample spacing).
     """
 
-    def __init__(self, index, offset, max_speed, owner=-1, cache=None):
+    def __init__(self, index, offset, max_speed, owner=-1, cache=None, goal_free=0.0, cost_per_second=0.0):
+        self.goal_free = goal_free
+        self.cost_per_second = cost_per_second
         self.index = index
         self.offset = offset
         self.max_speed = max_speed
         self.owner = owner
         self.cache = {} if cache is None else cache
+
+    def wait_cost(self, times):
+        """A lower bound of the cost left for states at these times (own clock): the plan cannot end
+        before ``free_from`` (the goal's earliest time to stand for ever), and no motion costs less per
+        second than ``cost_per_second``."""
+        return self.cost_per_second * np.maximum(self.goal_free - self.offset - np.asarray(times, float), 0.0)
 
     def shared(self, key, make):
         """What ``make()`` gives, made once per key for the whole crowd (the key names what it depends on;

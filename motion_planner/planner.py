@@ -270,6 +270,8 @@ class Planner:
         start = self.states.add(x=p.start_position[0], y=p.start_position[1], h=p.start_heading, t=0.0,
                                 motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0)
         h0, self.h_start = self._start_estimate()
+        if others is not None:
+            self.h_start = max(self.h_start, float(others.wait_cost(np.zeros(1))[0]))
         self.states.estimate[start] = self.h_start
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
@@ -696,6 +698,8 @@ class Planner:
             if not len(si):
                 return
         bounds = self._cost_to_go(motions, distances, hs, xs, ys)
+        if self.others is not None:  # in a crowd, the goal may be taken until others have passed
+            bounds = np.maximum(bounds, self.others.wait_cost(ts))
         fs = gs + bounds
         # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
         gx, gy = problem.goal_position
