@@ -1,6 +1,6 @@
 """Random small problems for the property "every found plan passes the checker".
 
-``python -m motion_planner.fuzz [--count N] [--seed S] [--write DIR]`` plans N random problems (random
+``python -m motion_planner.fuzz [--count N] [--seed S] [--write DIR] [--crowds]`` plans N random problems (random
 motion libraries and behaviour graphs, static, low and moving obstacles, bounds or none, goal headings
 and motions) and checks every found plan with the validator; the test suite runs a few hundred, this
 command as many thousands as one likes. Problem ``i`` of seed ``S`` is the same on every machine.
@@ -164,14 +164,82 @@ def run(seed, count, write=None, max_expansions=20000):
     return statuses, bad
 
 
+def random_crowd(seed, index, max_expansions=20000):
+    """Crowd ``index`` of ``seed``: 2-5 characters (one sometimes with a library of its own) in a bounded
+    field of 8-14 m with up to 5 boxes and maybe a moving cart, starts and goals apart, start delays and
+    speed scales at random."""
+    from .crowd import CROWD_FORMAT  # the crowd module imports the planner, as this one does
+
+    rng = np.random.default_rng([seed, index, 14])
+    motions, transitions = random_motions(rng)
+    size = float(rng.uniform(8.0, 14.0))
+    count = int(rng.integers(2, 6))
+    radii = rng.uniform(0.2, 0.4, count)
+    spots = []
+    while len(spots) < 2 * count:
+        p = rng.uniform(0.5, size - 0.5, 2)
+        if all(math.dist(p, q) > 1.0 + 2 * radii.max() for q in spots):
+            spots.append(p)
+    obstacles = []
+    for i in range(int(rng.integers(0, 6))):
+        x, y = rng.uniform(1.0, size - 1.0, 2)
+        if min(math.dist((x, y), q) for q in spots) > 2.0 + radii.max():
+            obstacles.append(_box(rng, f"box{i}", float(x), float(y), tall=rng.random() < 0.7))
+    cart_x = [x for x in rng.uniform(1.0, size - 1.0, 8) if min(abs(x - q[0]) for q in spots) > 1.0 + radii.max()]
+    if rng.random() < 0.3 and cart_x:  # a cart going up and down a line no start or goal lies near
+        x = float(cart_x[0])
+        times = np.linspace(0.0, 4.0, 5)
+        ys = size / 2 + 3.0 * np.cos(2 * math.pi * times / 4.0)
+        obstacles.append({"name": "cart", "center": [x, float(ys[0])], "size": [0.6, 0.6], "angle": 0.0, "height": 1.2,
+                          "track": {"times": times.tolist(), "centers": [[x, float(v)] for v in ys],
+                                    "angles": [0.0] * 5, "cycle": True}})
+    characters = []
+    for i in range(count):
+        start, goal = spots[2 * i], spots[2 * i + 1]
+        character = {"name": f"c{i}", "position": [float(v) for v in start], "heading": float(rng.uniform(-180, 180)),
+                     "radius": float(radii[i]), "motion": motions[0]["name"] if rng.random() < 0.8 else None,
+                     "goal": {"position": [float(v) for v in goal], "radius": float(rng.uniform(0.3, 0.7))},
+                     "start_time": float(rng.choice([0.0, rng.uniform(0.0, 3.0)])),
+                     "speed_scale": float(rng.choice([1.0, rng.uniform(0.8, 1.25)]))}
+        if i == 0 and rng.random() < 0.3:
+            character["motions"], character["transitions"] = random_motions(rng)
+            character["motion"] = character["motions"][0]["name"]
+        characters.append(character)
+    return {"format": CROWD_FORMAT, "bounds": [-0.5, -0.5, size + 0.5, size + 0.5], "obstacles": obstacles,
+            "motions": motions, "transitions": transitions, "characters": characters,
+            "settings": {"time_limit": 3.0, "max_expansions": max_expansions,
+                         "weight": float(rng.choice([1.0, 1.5, 2.0])), "horizon": 40.0}}
+
+
+def run_crowds(seed, count, write=None):
+    """Plan ``count`` random crowds of ``seed``; returns (status counts, [(name, first error)] of bad plans)."""
+    from .crowd import plan_crowd, validate_crowd
+
+    statuses = collections.Counter()
+    bad = []
+    for index in range(count):
+        data = random_crowd(seed, index)
+        name = f"crowd-s{seed}-{index:05d}"
+        result = plan_crowd(data)
+        statuses[result["status"]] += 1
+        errors = validate_crowd(data, result) if result["status"] in ("found", "partial") else []
+        if errors:
+            bad.append((name, errors[0]))
+            if write:
+                Path(write).mkdir(parents=True, exist_ok=True)
+                (Path(write) / f"{name}.json").write_text(json.dumps(data, indent=1))
+    return statuses, bad
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m motion_planner.fuzz", description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=int(time.time()) % 100000)
     parser.add_argument("--write", help="write the problems whose plan fails the checker into this folder")
+    parser.add_argument("--crowds", action="store_true", help="random small crowds instead (motion-planner-crowd/1)")
     args = parser.parse_args(argv)
     clock = time.perf_counter()
-    statuses, bad = run(args.seed, args.count, args.write)
+    statuses, bad = (run_crowds if args.crowds else run)(args.seed, args.count, args.write)
     print(f"seed {args.seed}: {args.count} problems in {time.perf_counter() - clock:.1f} s: "
           + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
     print(f"found plans that fail the checker: {len(bad)}")
