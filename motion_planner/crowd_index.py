@@ -20,7 +20,7 @@ import numpy as np
 
 from . import trajectory
 from .heuristic import DistanceHeuristic, VisibilityHeuristic
-from .planner import COARSE, relative_step
+from .planner import COARSE
 
 TIME_BIN = 0.5  # s
 CELL = 2.0  # m
@@ -50,6 +50,12 @@ def root_knots(problem, segments, start_time=0.0, clock_offset=0.0):
     # Segment joins repeat a knot (the next start agrees with the previous end within 1 mm): keep one.
     keep = np.concatenate([[True], np.diff(t) > 1e-9])
     return t[keep], x[keep], y[keep]
+
+
+def path_speed(times, x, y):
+    """The fastest the path moves between two knots (m/s)."""
+    dt = np.diff(times)
+    return float(np.max(np.hypot(np.diff(x), np.diff(y))[dt > 0] / dt[dt > 0], initial=0.0))
 
 
 def velocity_steps(times, x, y, window):
@@ -154,6 +160,7 @@ class CrowdIndex:
         self.ticks_x, self.ticks_y, self.tick_first, self.tick_count = [], [], [], []
         self.knots = []
         self.path_radius, self.path_bend, self.path_error, self.path_end, self.path_owner = [], [], [], [], []
+        self.path_speed = []
         self.hold_x, self.hold_y, self.hold_radius, self.hold_from, self.hold_until, self.hold_owner = ([] for _ in
                                                                                                           range(6))
         self._arrays = None
@@ -185,8 +192,10 @@ class CrowdIndex:
         self.path_bend.append(error + WINDOW / 4.0 * velocity_steps(times, x, y, WINDOW + 2 * TICK))
         self.path_end.append(end)
         self.path_owner.append(owner)
-        # Swept box per time bin: the knots inside and the positions at the bin edges.
-        bins = int(math.floor(end / TIME_BIN)) + 1
+        self.path_speed.append(path_speed(times, x, y))
+        # Swept box per time bin: the knots inside and the positions at the bin edges; one bin more, standing
+        # at the end (a coarse sample just after the end stands for fine ones just before it).
+        bins = int(math.floor(end / TIME_BIN)) + 2
         edges = np.arange(bins + 1) * TIME_BIN
         ex, ey = np.interp(edges, times, x), np.interp(edges, times, y)
         kb = np.minimum(np.floor(times / TIME_BIN).astype(np.int64), bins - 1)
@@ -223,7 +232,7 @@ class CrowdIndex:
             self._arrays = dict(
                 tx=cat(self.ticks_x), ty=cat(self.ticks_y), first=np.array(self.tick_first, np.int64),
                 last=np.array(self.tick_count, np.int64) - 2, radius=np.array(self.path_radius),
-                bend=np.array(self.path_bend), error=np.array(self.path_error),
+                bend=np.array(self.path_bend), error=np.array(self.path_error), speed=np.array(self.path_speed),
                 path_owner=np.array(self.path_owner, np.int64),
                 hx=np.array(self.hold_x, float), hy=np.array(self.hold_y, float), hr=np.array(self.hold_radius, float),
                 hfrom=np.array(self.hold_from, float), huntil=np.array(self.hold_until, float),
@@ -263,6 +272,28 @@ class CrowdIndex:
             listed = self.moving.counts(bins * self.grid.count + cells[which]) > 0
             found[box[which[listed]]] = True
         return found
+
+    def path_candidates(self, x, y, t, ignore=-1):
+        """(point, path) for every path listed in each point's cell and time bin but ``ignore``'s."""
+        self._ready()
+        if not len(self.path_radius):
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        q, paths = self.moving.pairs(self._bin_keys(t, self.grid.cells(x, y)))
+        if ignore >= 0 and len(q):
+            keep = self._arrays["path_owner"][paths] != ignore
+            q, paths = q[keep], paths[keep]
+        return q, paths
+
+    def hold_candidates(self, x, y, ignore=-1):
+        """(point, held pose) for every held pose listed in each point's cell but ``ignore``'s."""
+        self._ready()
+        if not len(self.hold_radius):
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        q, holds = self.holding.pairs(self.grid.cells(x, y))
+        if len(q):
+            keep = self._arrays["hold_owner"][holds] != ignore
+            q, holds = q[keep], holds[keep]
+        return q, holds
 
     def near(self, x, y, t, clearance, bend=True, ignore=-1):
         """Whether each point (x, y) at time t lies closer than ``clearance`` + the other's radius (+ its
@@ -447,7 +478,12 @@ class Others:
         return self.cache[key]
 
     def exclude(self, planner, table, valid, px, py, pt, ca, sa):
-        """Clear ``valid`` (states, variants) where a child's samples come too close to another character."""
+        """Clear ``valid`` (states, variants) where a child's samples come too close to another character.
+
+        Every COARSE-th sample first, against each character listed in its cell, with the clearance grown
+        by how far the two can move apart in COARSE / 2 samples (this row's sample spacing, that
+        character's top speed); then the samples around a coarse one that came close, against only the
+        characters it came close to."""
         index = self.index
         # Broad phase: states with no one listed within their children's reach in the bins they span.
         t0 = self.offset + pt
@@ -455,26 +491,83 @@ class Others:
         si, vi = np.nonzero(valid & crowded[:, None])
         if not len(si):
             return
+        a = index._ready()
         mx, my, mtau, _ = table.moving
         coarse = table.coarse_columns
+        own_step, clip_step, lo, hi = self._spacing(table)
         rows = table.var_row[vi]
-        rate = table.var_rate[vi][:, None]
+        rate = table.var_rate[vi]
+        base = planner.radius_moving
+        width = len(coarse)
         c, sn = ca[si, None], sa[si, None]
         kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
-        times = self.offset + pt[si, None] + mtau[rows[:, None], coarse] / rate
-        step = relative_step(planner.obstacle_speed)
-        close = index.near(px[si, None] + c * kx - sn * ky, py[si, None] + sn * kx + c * ky, times,
-                           planner.radius_moving + COARSE / 2 * step, bend=False, ignore=self.owner)
-        pair, column = np.nonzero(close[:, table.nearest_coarse])
+        wx = (px[si, None] + c * kx - sn * ky).ravel()
+        wy = (py[si, None] + sn * kx + c * ky).ravel()
+        wt = (self.offset + pt[si, None] + mtau[rows[:, None], coarse] / rate[:, None]).ravel()
+        spread = COARSE / 2.0 * own_step[rows]  # own travel to any sample a coarse one stands for
+        seconds = COARSE / 2.0 * clip_step[rows] / rate
+
+        groups = []  # (pair, coarse column index, kind 0 path / 1 hold, item)
+        q, paths = index.path_candidates(wx, wy, wt, self.owner)
+        if len(q):
+            pair = q // width
+            ox, oy = index.positions(paths, wt[q])
+            reach = base + a["radius"][paths] + a["bend"][paths] + spread[pair] + a["speed"][paths] * seconds[pair]
+            close = (ox - wx[q]) ** 2 + (oy - wy[q]) ** 2 < reach * reach
+            groups.append((pair[close], q[close] % width, np.zeros(int(close.sum()), np.int64), paths[close]))
+        q, holds = index.hold_candidates(wx, wy, self.owner)
+        if len(q):
+            pair = q // width
+            tq = wt[q]
+            # a pose held over [from, until] may matter to a coarse sample up to ``seconds`` away
+            live = (tq >= a["hfrom"][holds] - seconds[pair]) & (tq <= a["huntil"][holds] + seconds[pair])
+            reach = base + a["hr"][holds] + spread[pair]
+            close = live & ((a["hx"][holds] - wx[q]) ** 2 + (a["hy"][holds] - wy[q]) ** 2 < reach * reach)
+            groups.append((pair[close], q[close] % width, np.ones(int(close.sum()), np.int64), holds[close]))
+        if not groups:
+            return
+        pair, column, kind, item = (np.concatenate(v) for v in zip(*groups))
         if not len(pair):
             return
+        # The samples each close coarse one stands for (a contiguous run of columns).
+        n = hi[column] - lo[column]
+        k = np.repeat(np.arange(len(pair)), n)
+        fine = lo[column][k] + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        pair, kind, item = pair[k], kind[k], item[k]
         s, row = si[pair], rows[pair]
-        x, y = mx[row, column], my[row, column]
+        x, y = mx[row, fine], my[row, fine]
         c, sn = ca[s], sa[s]
-        times = self.offset + pt[s] + mtau[row, column] / table.var_rate[vi[pair]]
-        hit = index.near(px[s] + c * x - sn * y, py[s] + sn * x + c * y, times, planner.radius_moving,
-                         ignore=self.owner)
+        fx, fy = px[s] + c * x - sn * y, py[s] + sn * x + c * y
+        ft = self.offset + pt[s] + mtau[row, fine] / rate[pair]
+        hit = np.zeros(len(pair), bool)
+        on_path = kind == 0
+        if on_path.any():
+            paths = item[on_path]
+            ox, oy = index.positions(paths, ft[on_path])
+            reach = base + a["radius"][paths] + a["bend"][paths]
+            hit[on_path] = (ox - fx[on_path]) ** 2 + (oy - fy[on_path]) ** 2 < reach * reach
+        held = ~on_path
+        if held.any():
+            holds = item[held]
+            reach = base + a["hr"][holds]
+            t = ft[held]
+            hit[held] = ((a["hx"][holds] - fx[held]) ** 2 + (a["hy"][holds] - fy[held]) ** 2 < reach * reach) & (
+                t >= a["hfrom"][holds]) & (t <= a["huntil"][holds])
         valid[s[hit], vi[pair[hit]]] = False
+
+    def _spacing(self, table):
+        """Per row of a child table: the longest step between its samples (m, relative to the parent),
+        the longest in clip time (s), and for each coarse column the run of columns it stands for."""
+        key = ("spacing", id(table))
+        if key not in self.cache:
+            mx, my, mtau, _ = table.moving
+            own = np.max(np.hypot(np.diff(mx, axis=1), np.diff(my, axis=1)), axis=1, initial=0.0)
+            clip = np.max(np.diff(mtau, axis=1), axis=1, initial=0.0)
+            columns = np.arange(len(table.coarse_columns))
+            lo = np.searchsorted(table.nearest_coarse, columns, side="left")
+            hi = np.searchsorted(table.nearest_coarse, columns, side="right")
+            self.cache[key] = (own, clip, lo, hi, table)  # the table is kept so that its id stays its own
+        return self.cache[key][:4]
 
     def heuristic(self, problem, blocking):
         """The distance bound for the planner: the grid's, on cells of ``HEURISTIC_CELL`` (a crowd plans
