@@ -379,6 +379,11 @@ def _not_planned(character, status, message):
             "stats": {"expansions": 0, "generated": 0, "seconds": 0.0}}
 
 
+def _touching(crowd, entries):
+    plan = {"characters": [entries[i] for i in range(len(crowd))]}
+    return bool(closest_pairs(crowd, plan, within=-CONTACT_TOLERANCE))
+
+
 def _score(entries):
     found = sum(e["status"] == "found" for e in entries.values())
     return (found, -sum(e["cost"] for e in entries.values() if e["status"] == "found"))
@@ -404,19 +409,22 @@ def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROU
     box = _box(crowd)
     reach = _reach(crowd, max(fastest, carts))
     order = list(order) if order is not None else initial_order(crowd)
-    best, best_order, previous, tried = None, order, {}, []
-    for round_number in range(rounds):
+    best, previous, tried = None, {}, []
+    while True:
         entries, cancelled = _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clock)
         tried.append(order)
-        if best is None or _score(entries) > _score(best):
-            best, best_order = entries, order
         failed = [i for i in order if entries[i]["status"] != "found"]
-        if cancelled or not failed:
-            break
+        # A failed character that could not stop anywhere clear stands at its start for ever, which those
+        # planned before it avoided only until its start_time: such a round is not clean.
+        clean = not failed or not _touching(crowd, entries)
+        score = (clean,) + _score(entries)
+        if best is None or score > best[0]:
+            best = (score, entries, order)
         order = failed + [i for i in order if i not in failed]
-        if order in tried:
+        if cancelled or not failed or order in tried or len(tried) >= rounds + (not clean):
             break
         previous = entries
+    (clean, *_), best, best_order = best
     characters = [best[i] for i in range(len(crowd))]
     statuses = [e["status"] for e in characters]
     found = statuses.count("found")
@@ -428,6 +436,8 @@ def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROU
         missing = [f"{e['name']} ({e['status']}: {e['message']})" for e in characters if e["status"] != "found"]
         status = "partial"
         message = f"{found} of {len(crowd)} characters reach their goals; not: " + "; ".join(missing)
+        if not clean:
+            message += "; the ones not planned stand where others pass: check the plan"
     else:
         status = next(s for s in statuses if s != "found")
         message = f"no character reaches its goal; the first: {characters[0]['message']}"
