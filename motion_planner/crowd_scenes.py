@@ -40,7 +40,8 @@ def _spread(rng, count, low, high, gap, tries=2000):
 
 def plaza(seed, count=100, size=40.0, boxes=30, settings=None):
     """A bounded square plaza with ``boxes`` boxes; characters start along all four edges (spread evenly,
-    a little jitter) and walk to random goals in the band along the opposite edge, a few seconds apart."""
+    a little jitter, in staggered rows where one row has no room) and walk to random goals in the band
+    along the opposite edge (at least 1.4 m apart), starting within 3 s of each other."""
     rng = np.random.default_rng([seed, count])
     half = size / 2
     obstacles = []
@@ -55,10 +56,13 @@ def plaza(seed, count=100, size=40.0, boxes=30, settings=None):
     characters = []
     goals_taken = []
     for (direction, heading), n in zip(sides, per_side):
-        along = np.linspace(-half + 2, half - 2, n) + rng.uniform(-0.2, 0.2, n) if n else []
-        for s in along:
+        # one row along the edge while there is 1.2 m each, else staggered rows 1.2 m apart
+        rows = max(1, math.ceil(n * 1.2 / (size - 7.0)))
+        along = np.linspace(-half + 3.5, half - 3.5, n) + rng.uniform(-0.1, 0.1, n) if n else []
+        for k, s in enumerate(along):
             dx, dy = direction
-            start = (-dx * (half - 1.0), s) if dx else (s, -dy * (half - 1.0))
+            inset = 1.0 + 1.2 * (k % rows)
+            start = (-dx * (half - inset), s) if dx else (s, -dy * (half - inset))
             for _ in range(1000):
                 depth = rng.uniform(1.5, 8.0)
                 lateral = rng.uniform(-half + 1.5, half - 1.5)
