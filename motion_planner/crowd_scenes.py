@@ -5,8 +5,15 @@ import math
 
 import numpy as np
 
-from . import examples as ex
 from .crowd import CROWD_FORMAT
+
+
+def _examples():
+    """The example library, imported when a scene is made: it is a developer tool the extension's zip
+    may leave out, and this module must still import there."""
+    from . import examples
+
+    return examples
 
 
 def character(name, position, goal, *, heading=0.0, radius=0.3, goal_radius=0.5, start_time=0.0, motion="idle",
@@ -18,6 +25,7 @@ def character(name, position, goal, *, heading=0.0, radius=0.3, goal_radius=0.5,
 
 
 def crowd(characters, obstacles=(), *, bounds=None, settings=None, motions=None, transitions=None):
+    ex = _examples()
     data = {"format": CROWD_FORMAT, "motions": motions if motions is not None else ex.demo_motions(),
             "transitions": transitions if transitions is not None else ex.demo_transitions(),
             "obstacles": list(obstacles), "settings": settings or {"time_limit": 10.0}, "characters": list(characters)}
@@ -42,6 +50,7 @@ def plaza(seed, count=100, size=40.0, boxes=30, settings=None):
     """A bounded square plaza with ``boxes`` boxes; characters start along all four edges (spread evenly,
     a little jitter, in staggered rows where one row has no room) and walk to random goals in the band
     along the opposite edge (at least 1.4 m apart), starting within 3 s of each other."""
+    ex = _examples()
     rng = np.random.default_rng([seed, count])
     half = size / 2
     obstacles = []
@@ -80,6 +89,7 @@ def plaza(seed, count=100, size=40.0, boxes=30, settings=None):
 def doorway(seed, per_side=10, door=1.5, settings=None):
     """A wall across a room with one door of ``door`` m; ``per_side`` characters on each side, each to a
     goal on the other side (10 each way: the issue's swap)."""
+    ex = _examples()
     rng = np.random.default_rng([seed, per_side])
     half_h = 8.0
     wall = 0.3
