@@ -35,6 +35,7 @@ CROWD_PLAN_FORMAT = "motion-planner-crowd-plan/1"
 CONTACT_TOLERANCE = 0.01  # m: a checker accepts pairs no closer than the sum of the radii minus this
 SAMPLE_STEP = 1.0 / 60.0  # s on the shared clock
 MAX_ROUNDS = 4
+WAY_MARGIN = 0.0  # m: a point this near another's straight way (beyond the radii) lies on it
 ORDER_SIGN = 1  # ties: the shorter way first (doorway swaps: fewer stuck behind the first through)
 CHARACTER_KEYS = ("position", "heading", "radius", "motion")
 
@@ -271,7 +272,7 @@ def initial_order(crowd):
         span = np.where(dx * dx + dy * dy > 0, dx * dx + dy * dy, 1.0)
         u = np.clip(((points[:, None, 0] - ax) * dx + (points[:, None, 1] - ay) * dy) / span, 0.0, 1.0)
         d = np.hypot(ax + u * dx - points[:, None, 0], ay + u * dy - points[:, None, 1])
-        hit = d < radius[:, None] + radius[None, :]
+        hit = d < radius[:, None] + radius[None, :] + WAY_MARGIN
         np.fill_diagonal(hit, False)
         return hit.sum(axis=1)
 

@@ -390,7 +390,7 @@ class CrowdIndex:
     def _segments(self):
         """Every path's pieces between knots, as arrays with a cell index (for :meth:`clear_from`)."""
         a = self._ready()
-        if "buckets" not in a:
+        if "pieces" not in a:
             ax, ay, bx, by, t0, t1, radius, owner = [], [], [], [], [], [], [], []
             for p, (times, x, y) in enumerate(self.knots):
                 if len(times) == 1:
@@ -413,9 +413,9 @@ class CrowdIndex:
             buckets = _Buckets()
             buckets.add(cells, pieces)
             buckets.build(self.grid.count)
-            a.update(ax=ax, ay=ay, dx=dx, dy=dy, span=np.where(span > 0, span, 1.0), t0=t0, t1=t1, radius=radius,
-                     owner=owner, buckets=buckets)
-        return a
+            a["pieces"] = dict(ax=ax, ay=ay, dx=dx, dy=dy, span=np.where(span > 0, span, 1.0), t0=t0, t1=t1,
+                               radius=radius, owner=owner, buckets=buckets)
+        return a["pieces"]
 
 
 class GridHeuristic(DistanceHeuristic):

@@ -236,6 +236,7 @@ def test_index_never_misses_what_brute_force_finds():
     for times, xy, radius in paths:
         px, py = np.interp(t, times, xy[:, 0]), np.interp(t, times, xy[:, 1])
         truth |= np.hypot(px - x, py - y) < clearance + radius
+    stay = index.clear_from(x[:200], y[:200], t[:200], clearance)  # first: its tables must not change near's
     found = index.near(x, y, t, clearance)
     assert truth.any() and not (truth & ~found).any()
     # and no looser than each path's stated bend
@@ -244,7 +245,6 @@ def test_index_never_misses_what_brute_force_finds():
         px, py = np.interp(t, times, xy[:, 0]), np.interp(t, times, xy[:, 1])
         loose |= np.hypot(px - x, py - y) < clearance + radius + bend + 1e-9
     assert not (found & ~loose).any()
-    stay = index.clear_from(x[:200], y[:200], t[:200], clearance)
     for i in range(200):
         future = False
         for times, xy, radius in paths:
