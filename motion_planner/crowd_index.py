@@ -165,6 +165,7 @@ class CrowdIndex:
                                                                                                           range(6))
         self._arrays = None
         self._ticks_total = 0
+        self._pieces, self._piece_buckets, self._piece_total = [], _Buckets(), 0
 
     def __len__(self):
         return len(self.path_radius)
@@ -193,6 +194,7 @@ class CrowdIndex:
         self.path_end.append(end)
         self.path_owner.append(owner)
         self.path_speed.append(path_speed(times, x, y))
+        self._add_pieces(index, times, x, y)
         # Swept box per time bin: the knots inside and the positions at the bin edges; one bin more, standing
         # at the end (a coarse sample just after the end stands for fine ones just before it).
         bins = int(math.floor(end / TIME_BIN)) + 2
@@ -391,31 +393,27 @@ class CrowdIndex:
         """Every path's pieces between knots, as arrays with a cell index (for :meth:`clear_from`)."""
         a = self._ready()
         if "pieces" not in a:
-            ax, ay, bx, by, t0, t1, radius, owner = [], [], [], [], [], [], [], []
-            for p, (times, x, y) in enumerate(self.knots):
-                if len(times) == 1:
-                    times, x, y = np.append(times, times), np.append(x, x), np.append(y, y)
-                ax.append(x[:-1])
-                ay.append(y[:-1])
-                bx.append(x[1:])
-                by.append(y[1:])
-                t0.append(times[:-1])
-                t1.append(times[1:])
-                radius.append(np.full(len(times) - 1, self.path_radius[p]))
-                owner.append(np.full(len(times) - 1, self.path_owner[p]))
-            ax, ay, bx, by, t0, t1, radius, owner = (np.concatenate(v) for v in
-                                                     (ax, ay, bx, by, t0, t1, radius, owner))
-            dx, dy = bx - ax, by - ay
-            span = dx * dx + dy * dy
-            grow = radius + self.reach
-            pieces, cells = self.grid.boxes(np.minimum(ax, bx) - grow, np.minimum(ay, by) - grow,
-                                            np.maximum(ax, bx) + grow, np.maximum(ay, by) + grow)
-            buckets = _Buckets()
-            buckets.add(cells, pieces)
-            buckets.build(self.grid.count)
-            a["pieces"] = dict(ax=ax, ay=ay, dx=dx, dy=dy, span=np.where(span > 0, span, 1.0), t0=t0, t1=t1,
-                               radius=radius, owner=owner, buckets=buckets)
+            pieces = {key: np.concatenate([part[key] for part in self._pieces]) for key in self._pieces[0]}
+            self._piece_buckets.build(self.grid.count)
+            pieces["buckets"] = self._piece_buckets
+            a["pieces"] = pieces
         return a["pieces"]
+
+    def _add_pieces(self, index, times, x, y):
+        if len(times) == 1:
+            times, x, y = np.append(times, times), np.append(x, x), np.append(y, y)
+        ax, ay, bx, by = x[:-1], y[:-1], x[1:], y[1:]
+        dx, dy = bx - ax, by - ay
+        span = dx * dx + dy * dy
+        n = len(ax)
+        grow = self.path_radius[index] + self.reach
+        piece, cells = self.grid.boxes(np.minimum(ax, bx) - grow, np.minimum(ay, by) - grow,
+                                       np.maximum(ax, bx) + grow, np.maximum(ay, by) + grow)
+        self._piece_buckets.add(cells, piece + self._piece_total)
+        self._piece_total += n
+        self._pieces.append(dict(ax=ax, ay=ay, dx=dx, dy=dy, span=np.where(span > 0, span, 1.0), t0=times[:-1],
+                                 t1=times[1:], radius=np.full(n, self.path_radius[index]),
+                                 owner=np.full(n, self.path_owner[index])))
 
 
 class GridHeuristic(DistanceHeuristic):
