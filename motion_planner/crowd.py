@@ -35,6 +35,8 @@ CROWD_PLAN_FORMAT = "motion-planner-crowd-plan/1"
 CONTACT_TOLERANCE = 0.01  # m: a checker accepts pairs no closer than the sum of the radii minus this
 SAMPLE_STEP = 1.0 / 60.0  # s on the shared clock
 MAX_ROUNDS = 4
+START_GRACE = 2.0  # s
+GHOST_MARGIN = 0.05  # m
 WAY_MARGIN = 0.0  # m: a point this near another's straight way (beyond the radii) lies on it
 ORDER_SIGN = 1  # ties: the shorter way first (doorway swaps: fewer stuck behind the first through)
 CHARACTER_KEYS = ("position", "heading", "radius", "motion")
@@ -297,11 +299,12 @@ def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clo
     """Plan every character in ``order``, reusing ``previous`` entries that are still clear."""
     index = CrowdIndex(box, reach)
     cache = crowd.__dict__.setdefault("_planner_cache", {})
-    for c in crowd.characters:
-        if c.start_time > 0:
-            index.add_hold(c.index, *c.problem.start_position, c.radius, 0.0, c.start_time)
-        else:  # it is there at time 0 at least
-            index.add_hold(c.index, *c.problem.start_position, c.radius, 0.0, 0.0)
+    # Those not planned yet stand at their start until their start_time, and are given START_GRACE more
+    # to get away (a character planned later could not leave a start that others pass right after it),
+    # held GHOST_MARGIN wider than they are: planned later, they keep the planner's margins and the
+    # others' bends from those who passed them, and must not find themselves boxed in at the start.
+    ghosts = {c.index: index.add_hold(c.index, *c.problem.start_position, c.radius + GHOST_MARGIN, 0.0,
+                                      c.start_time + START_GRACE) for c in crowd.characters}
     entries, seconds, cancelled = {}, {}, False
     for done, i in enumerate(order, start=1):
         character = crowd.characters[i]
@@ -326,6 +329,7 @@ def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clo
             cancelled = result["status"] == "cancelled"
         t, x, y = knots(character, entry)
         index.add_path(i, t, x, y, character.radius)
+        index.end_hold(ghosts[i], character.start_time)  # its path says where it is from now on
         entries[i] = entry
         seconds[i] = time.perf_counter() - started
         entry.setdefault("stats", {})["seconds"] = seconds[i]

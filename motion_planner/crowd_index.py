@@ -224,6 +224,12 @@ class CrowdIndex:
                                    np.array([y + grow]))
         self.holding.add(cells, np.full(len(cells), index))
         self._arrays = None
+        return index
+
+    def end_hold(self, index, until):
+        """Let held pose ``index`` end at ``until`` (earlier than it was said to)."""
+        self.hold_until[index] = min(self.hold_until[index], float(until))
+        self._arrays = None
 
     def _ready(self):
         if self._arrays is None:
