@@ -29,13 +29,12 @@ HEURISTIC_CELL = 0.4  # m
 WINDOW = 1.0 / 30.0  # s: the planner's real-time sample spacing is at most this (planner.SAMPLE_STEP_S)
 
 
-def root_knots(problem, segments, start_time=0.0, clock_offset=0.0):
+def root_knots(problem, segments, clock_offset=0.0):
     """(times, x, y) of a plan's root path on the shared clock: the start pose at 0, every clip root
-    sample of every segment, and the end; the path is linear between them.
+    sample of every segment, and the end; the path is linear between them, and the character stands at
+    its start until its first segment begins.
 
-    ``segments``' start_time are on the character's own clock, which starts at ``clock_offset`` on the
-    shared clock (and the character stands at its start until ``start_time`` there, its first motion
-    starting at ``start_time``)."""
+    ``segments``' start_time count from ``clock_offset`` on the shared clock."""
     motions = {m.name: m for m in problem.motions}
     times, xs, ys = [np.array([0.0])], [np.array([problem.start_position[0]])], [np.array([problem.start_position[1]])]
     for segment in segments:
@@ -266,7 +265,7 @@ class CrowdIndex:
     def anyone_near(self, x, y, reach, t0, t1):
         """Whether any path or held pose is listed in a cell within ``reach`` of (x, y) in a time bin
         from t0 to t1 (arrays: one answer each): where not, no query there can find anyone."""
-        a = self._ready()
+        self._ready()
         box, cells = self.grid.boxes(x - reach, y - reach, x + reach, y + reach)
         found = np.zeros(len(x), bool)
         if len(self.hold_radius):

@@ -3,7 +3,6 @@ partial answers, the index against brute force, and the command line."""
 
 import copy
 import json
-import math
 import subprocess
 import sys
 
