@@ -179,16 +179,21 @@ class Planner:
 
     batch_size = BATCH
 
-    def __init__(self, problem: Problem, *, progress=None, cancel=None):
+    def __init__(self, problem: Problem, *, progress=None, cancel=None, others=None):
+        """``others``: other characters as moving disks (crowd_index.Others), or None."""
         self._clock = time.perf_counter()
+        self.others = others
         self.problem = p = problem
         self.settings = s = problem.settings
         self.progress = progress
         self.cancel = cancel
         self.static = ObstacleSet([o for o in p.obstacles if o.track is None])
         self.moving = ObstacleSet([o for o in p.obstacles if o.track is not None])
-        self.dynamic = len(self.moving) > 0
+        self.dynamic = len(self.moving) > 0 or others is not None
         obstacle_speed = max((self.moving.max_speed(i) for i in range(len(self.moving))), default=0.0)
+        if others is not None:
+            obstacle_speed = max(obstacle_speed, others.max_speed)
+        self.obstacle_speed = obstacle_speed
         # Static obstacles see samples at most SAMPLE_STEP_M apart; moving ones, samples farther apart.
         self.radius_plan = p.radius + collision_margin(p.radius, 0.0)
         # Moving obstacles: a margin for chords, and, near where a track bends, for how far it strays from them.
@@ -198,7 +203,10 @@ class Planner:
         self.coarse_clearance = self.radius_moving + bends + COARSE / 2 * relative_step(obstacle_speed)
         self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
         self.names = [m.name for m in p.motions]
-        prims = [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions]
+        # A crowd's characters share their motions' samples and tables (others.shared: key -> made once).
+        shared = others.shared if others is not None else (lambda key, make: make())
+        prims = shared(("primitives", id(p.motions), obstacle_speed),
+                       lambda: [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions])
 
         self.successors = {}
         for a in range(len(p.motions)):
@@ -213,17 +221,21 @@ class Planner:
         def table(successors):
             return ChildTable(successors, prims, p.motions, self.static, self.moving, s.time_weight, self.dynamic)
 
-        self.children = table(self.successors)
+        key = ("tables", id(p.motions), id(p.transitions), p.start_motion, obstacle_speed, s.time_weight,
+               tuple(self.static.height), tuple(self.moving.height))
+        self.children = shared(key + ("all",), lambda: table(self.successors))
         # Where obstacles move, samples are dense in time and rows are padded to the longest clip in their
         # table: there one table per motion, each as wide as its own children, is faster than one for all.
-        self.tables = {a: table({a: children}) for a, children in self.successors.items()} if self.dynamic else None
+        self.tables = shared(key, lambda: {a: table({a: children}) for a, children in self.successors.items()}
+                             ) if self.dynamic else None
 
         self._check_start_and_goal()
         check_route(p)
         self.route = Route(p, corridor_margin(SAMPLE_STEP_M, BEND_TOLERANCE, NUMERIC_MARGIN), SAMPLE_STEP_M)
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
-        self.heuristic = RouteHeuristic(p, distance_heuristic(p, self.blocking), self.blocking, self.route.grid)
+        base = distance_heuristic(p, self.blocking) if others is None else others.heuristic(p, self.blocking)
+        self.heuristic = RouteHeuristic(p, base, self.blocking, self.route.grid)
         self.low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
         self._grid = None
         self._walls_checked = False
@@ -261,6 +273,8 @@ class Planner:
         start = self.states.add(x=p.start_position[0], y=p.start_position[1], h=p.start_heading, t=0.0,
                                 motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0, passed=0)
         h0, self.h_start = self._start_estimate()
+        if others is not None:
+            self.h_start = max(self.h_start, float(others.wait_cost(np.zeros(1))[0]))
         self.states.estimate[start] = self.h_start
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
@@ -525,7 +539,10 @@ class Planner:
         """Which of these states meet the goal."""
         p, st = self.problem, self.states
         to_goal = np.hypot(st.x[ids] - p.goal_position[0], st.y[ids] - p.goal_position[1])
-        return self._meets_goal(to_goal, st.h[ids], st.motion[ids], st.passed[ids])
+        ok = self._meets_goal(to_goal, st.h[ids], st.motion[ids], st.passed[ids])
+        if self.others is not None and ok.any():  # a crowd's character stands at its goal for ever
+            ok[ok] = self.others.can_stay(self, st.x[ids[ok]], st.y[ids[ok]], st.t[ids[ok]])
+        return ok
 
     def _is_goal(self, state):
         return bool(self._goals(np.array([state]))[0])
@@ -679,6 +696,8 @@ class Planner:
                 if table.any_airborne:
                     hit &= ~(mair[row, column] & table.jump_moving[row, i])
                 valid[s[hit], vi[pair[hit]]] = False
+        if self.others is not None:
+            self.others.exclude(self, table, valid, px, py, pt, ca, sa)
         si, vi = np.nonzero(valid)
         if not len(si):
             return
@@ -701,6 +720,8 @@ class Planner:
             if not len(si):
                 return
         bounds = self._cost_to_go(motions, distances, hs, xs, ys)
+        if self.others is not None:  # in a crowd, the goal may be taken until others have passed
+            bounds = np.maximum(bounds, self.others.wait_cost(ts))
         fs = gs + bounds
         # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
         gx, gy = problem.goal_position
@@ -755,6 +776,8 @@ class Planner:
         return segments
 
     def _finish(self, status, state, message):
+        if self.others is not None and status != "found":  # a partial plan ends where it can stand
+            state = self.others.last_standable(self, state)
         seconds = time.perf_counter() - self._clock
         self.final_state = state
         st = self.states

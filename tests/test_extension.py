@@ -152,7 +152,7 @@ def test_reload_scripts_runs_every_edited_submodule(bpy_factory, tmp_path):
         bpy.ops.preferences.addon_disable(module=module)
 
 
-DEVELOPER_MODULES = ("bench", "examples", "families", "fuzz", "seed")
+DEVELOPER_MODULES = ("bench", "crowd_bench", "crowd_scenes", "examples", "families", "fuzz", "seed")
 
 
 def _check_zip_contents(zip_path, unpack_dir):
