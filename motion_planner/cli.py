@@ -25,13 +25,13 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_USAGE)
 
 
-def _write_json(path, data):
+def _write_json(path: str, data: dict) -> None:
     with open(path, "w", encoding="utf-8") as handle:
         json.dump(data, handle, indent=1)
         handle.write("\n")
 
 
-def _read_crowd(path):
+def _read_crowd(path: str) -> dict | None:
     """The decoded file when it is a crowd (``format`` says so), else None (a problem, or unreadable:
     the single-problem path reports that)."""
     try:
@@ -42,7 +42,7 @@ def _read_crowd(path):
     return data if crowd.is_crowd(data) else None
 
 
-def _plan_crowd(args, data):
+def _plan_crowd(args: argparse.Namespace, data: dict) -> int:
     try:
         status, line = crowd.cli_plan(data, args.output, _write_json)
     except OSError as error:
@@ -54,7 +54,7 @@ def _plan_crowd(args, data):
     return EXIT_FOUND if status == "found" else EXIT_INVALID if status == "invalid_problem" else EXIT_NOT_FOUND
 
 
-def _plan(args):
+def _plan(args: argparse.Namespace) -> int:
     data = _read_crowd(args.problem)
     if data is not None:
         return _plan_crowd(args, data)
@@ -91,7 +91,7 @@ def _plan(args):
     return EXIT_INVALID if status == "invalid_problem" else EXIT_NOT_FOUND
 
 
-def _validate(args):
+def _validate(args: argparse.Namespace) -> int:
     data = _read_crowd(args.problem)
     if data is not None:
         return _validate_crowd(args, data)
@@ -119,7 +119,7 @@ def _validate(args):
     return 0
 
 
-def _validate_crowd(args, data):
+def _validate_crowd(args: argparse.Namespace, data: dict) -> int:
     try:
         with open(args.plan, encoding="utf-8") as handle:
             plan = json.load(handle)
@@ -140,7 +140,7 @@ def _validate_crowd(args, data):
     return 0
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     parser = _Parser(prog="python -m motion_planner", description="Behaviour planning for character animation.")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     plan = commands.add_parser("plan", help="plan a problem file and write the plan file")

@@ -15,6 +15,20 @@ FIELDS = (("x", np.float64), ("y", np.float64), ("h", np.float64), ("t", np.floa
 class States:
     """Parallel growable arrays, one entry per search state (index = state id)."""
 
+    # one array per FIELDS entry, made in __init__
+    x: np.ndarray
+    y: np.ndarray
+    h: np.ndarray
+    t: np.ndarray
+    g: np.ndarray
+    motion: np.ndarray
+    parent: np.ndarray
+    turn: np.ndarray
+    speed: np.ndarray
+    slot: np.ndarray
+    estimate: np.ndarray
+    passed: np.ndarray
+
     def __init__(self, capacity=1024):
         self.count = 0
         for name, dtype in FIELDS:

@@ -9,6 +9,8 @@ time bin where obstacles move) only decides which of two states reaching the sam
 import heapq
 import math
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +21,9 @@ from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 from .reachability import ClearanceGrid, JumpCount, walled_off
 from .route import Route, RouteHeuristic, check_route, corridor_margin
+
+if TYPE_CHECKING:  # the crowd's hook imports the planner's margins; only the type is needed here
+    from .crowd_index import Others
 
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
@@ -179,7 +184,8 @@ class Planner:
 
     batch_size = BATCH
 
-    def __init__(self, problem: Problem, *, progress=None, cancel=None, others=None):
+    def __init__(self, problem: Problem, *, progress: Callable[[dict], object] | None = None,
+                 cancel: Callable[[], bool] | None = None, others: "Others | None" = None):
         """``others``: other characters as moving disks (crowd_index.Others), or None."""
         self._clock = time.perf_counter()
         self.others = others
@@ -261,10 +267,10 @@ class Planner:
 
         self.states = States()
         self.lattice = Lattice()
-        self.open = []
+        self.open: list[tuple[float, float, float, int]] = []  # (f, -g, distance to goal, state)
         self.expansions = 0
         self.generated = 0
-        self.result = None
+        self.result: dict | None = None
         self.closest = (math.inf, 0)
         self.res_p = s.position_resolution
         self.res_h = s.heading_resolution
@@ -549,7 +555,7 @@ class Planner:
 
     # --- search ----------------------------------------------------------------------------------
 
-    def step(self, max_expansions=1000):
+    def step(self, max_expansions: int = 1000) -> dict | None:
         """Expand up to ``max_expansions`` states; returns the plan dict when the search has ended.
 
         States that leave the queue with f within ``BATCH_F_WINDOW`` of the least are expanded together
@@ -576,7 +582,7 @@ class Planner:
             if self.dynamic:
                 batch_size = min(batch_size, BATCH // 4)
             room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
-            f0, popped = self.open[0][0], []
+            f0, popped = self.open[0][0], list[int]()
             while self.open and len(popped) < room and self.open[0][0] <= f0 + BATCH_F_WINDOW:
                 popped.append(heapq.heappop(self.open)[-1])
             ids = np.array(popped, np.int64)
@@ -610,15 +616,15 @@ class Planner:
             self.progress(self.status())
         return self.result
 
-    def status(self):
+    def status(self) -> dict:
         """Progress of a running search, for a status bar."""
         return {"expansions": self.expansions, "generated": self.generated, "open": len(self.open),
                 "seconds": time.perf_counter() - self._clock, "closest_m": self.closest[0]}
 
-    def run(self):
-        while self.step(4096) is None:
+    def run(self) -> dict:
+        while (result := self.step(4096)) is None:
             pass
-        return self.result
+        return result
 
     def _expand(self, states, table):
         """Expand states, all children of all of them in one set of array operations."""
@@ -818,14 +824,14 @@ class Planner:
         return cost / lower if lower > 0 else 1.0
 
 
-def invalid_plan(error, seconds=0.0):
+def invalid_plan(error: ProblemError, seconds: float = 0.0) -> dict:
     """The plan file written for a problem that cannot be planned."""
     return {"format": PLAN_FORMAT, "status": "invalid_problem", "message": str(error),
             "path": getattr(error, "path", ""), "cost": 0.0, "duration": 0.0, "segments": [],
             "end": None, "stats": {"expansions": 0, "generated": 0, "seconds": seconds}}
 
 
-def plan(problem, **kwargs):
+def plan(problem: Problem, **kwargs) -> dict:
     """Plan a parsed problem to the end; bad input gives an ``invalid_problem`` plan, never an exception."""
     clock = time.perf_counter()
     try:
