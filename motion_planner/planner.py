@@ -179,6 +179,33 @@ class ChildTable:
                 np.vstack([np.repeat(pad(s.airborne[None, :]), n, axis=0) for s, n in zip(samples, turns)]))
 
 
+class _Batch:
+    """The states expanded together: their poses and costs as arrays, and each child row's bounding
+    circle placed in the world from each of them, (states, rows)."""
+
+    def __init__(self, st, states, table):
+        self.states = states
+        self.px, self.py, self.ph, self.pt, self.pg = st.x[states], st.y[states], st.h[states], st.t[states], st.g[states]
+        self.parent = st.motion[states] + 1  # the row of the behaviour graph's tables (0: before any motion)
+        radians = np.radians(self.ph)
+        self.ca, self.sa = np.cos(radians), np.sin(radians)
+        ca, sa = self.ca[:, None], self.sa[:, None]
+        self.cx = self.px[:, None] + ca * table.circle_x - sa * table.circle_y
+        self.cy = self.py[:, None] + sa * table.circle_x + ca * table.circle_y
+
+
+class _Children:
+    """Candidate children of a batch, one entry per valid (state ``si``, variant ``vi``) pair."""
+
+    FIELDS = ("si", "vi", "xs", "ys", "hs", "ts", "gs", "motions", "passed", "distances")
+
+    def __init__(self, **arrays):
+        self.__dict__.update(arrays)
+
+    def where(self, keep):
+        return _Children(**{name: getattr(self, name)[keep] for name in self.FIELDS})
+
+
 class Planner:
     """Incremental A*: call :meth:`step` until it returns a plan dict (or use :func:`plan`)."""
 
@@ -189,16 +216,33 @@ class Planner:
         """``others``: other characters as moving disks (crowd_index.Others), or None."""
         self._clock = time.perf_counter()
         self.others = others
-        self.problem = p = problem
-        self.settings = s = problem.settings
+        self.problem = problem
+        self.settings = problem.settings
         self.progress = progress
         self.cancel = cancel
+        self._set_up_obstacles()
+        # A crowd's characters share their motions' samples and tables (others.shared: key -> made once).
+        shared = others.shared if others is not None else (lambda key, make: make())
+        prims = shared(("primitives", id(problem.motions), self.obstacle_speed),
+                       lambda: [Primitives(m, self.dynamic, self.obstacle_speed) for m in problem.motions])
+        self._set_up_behaviour_graph()
+        self._set_up_child_tables(prims, shared)
+        self._check_start_and_goal()
+        check_route(problem)
+        self.route = Route(problem, corridor_margin(SAMPLE_STEP_M, BEND_TOLERANCE, NUMERIC_MARGIN), SAMPLE_STEP_M)
+        self._set_up_heuristic(prims)
+        self._set_up_search()
+        self._start()
+
+    def _set_up_obstacles(self):
+        """Static and moving obstacles, and the margins that make the samples' tests conservative."""
+        p = self.problem
         self.static = ObstacleSet([o for o in p.obstacles if o.track is None])
         self.moving = ObstacleSet([o for o in p.obstacles if o.track is not None])
-        self.dynamic = len(self.moving) > 0 or others is not None
+        self.dynamic = len(self.moving) > 0 or self.others is not None
         obstacle_speed = max((self.moving.max_speed(i) for i in range(len(self.moving))), default=0.0)
-        if others is not None:
-            obstacle_speed = max(obstacle_speed, others.max_speed)
+        if self.others is not None:
+            obstacle_speed = max(obstacle_speed, self.others.max_speed)
         self.obstacle_speed = obstacle_speed
         # Static obstacles see samples at most SAMPLE_STEP_M apart; moving ones, samples farther apart.
         self.radius_plan = p.radius + collision_margin(p.radius, 0.0)
@@ -208,12 +252,11 @@ class Planner:
         bends = np.array([self.moving.track_bend(i, self.moving_step) for i in range(len(self.moving))])
         self.coarse_clearance = self.radius_moving + bends + COARSE / 2 * relative_step(obstacle_speed)
         self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
-        self.names = [m.name for m in p.motions]
-        # A crowd's characters share their motions' samples and tables (others.shared: key -> made once).
-        shared = others.shared if others is not None else (lambda key, make: make())
-        prims = shared(("primitives", id(p.motions), obstacle_speed),
-                       lambda: [Primitives(m, self.dynamic, obstacle_speed) for m in p.motions])
 
+    def _set_up_behaviour_graph(self):
+        """Per motion (index; -1 before the first) the motions that may follow it and at what cost."""
+        p = self.problem
+        self.names = [m.name for m in p.motions]
         self.successors = {}
         for a in range(len(p.motions)):
             self.successors[a] = [(self.names.index(dst), cost) for (src, dst), cost in sorted(
@@ -224,10 +267,15 @@ class Planner:
         else:
             self.successors[-1] = self.successors[self.names.index(p.start_motion)]
         self.start_motion = -1 if p.start_motion is None else self.names.index(p.start_motion)
+        self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
+
+    def _set_up_child_tables(self, prims, shared):
+        p, s = self.problem, self.settings
+
         def table(successors):
             return ChildTable(successors, prims, p.motions, self.static, self.moving, s.time_weight, self.dynamic)
 
-        key = ("tables", id(p.motions), id(p.transitions), p.start_motion, obstacle_speed, s.time_weight,
+        key = ("tables", id(p.motions), id(p.transitions), p.start_motion, self.obstacle_speed, s.time_weight,
                tuple(self.static.height), tuple(self.moving.height))
         self.children = shared(key + ("all",), lambda: table(self.successors))
         # Where obstacles move, samples are dense in time and rows are padded to the longest clip in their
@@ -235,12 +283,13 @@ class Planner:
         self.tables = shared(key, lambda: {a: table({a: children}) for a, children in self.successors.items()}
                              ) if self.dynamic else None
 
-        self._check_start_and_goal()
-        check_route(p)
-        self.route = Route(p, corridor_margin(SAMPLE_STEP_M, BEND_TOLERANCE, NUMERIC_MARGIN), SAMPLE_STEP_M)
+    def _set_up_heuristic(self, prims):
+        """The distance bound (obstacles a jump cannot clear block it) and the cost tables over it."""
+        p, s = self.problem, self.settings
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
-        base = distance_heuristic(p, self.blocking) if others is None else others.heuristic(p, self.blocking)
+        base = (distance_heuristic(p, self.blocking) if self.others is None
+                else self.others.heuristic(p, self.blocking))
         self.heuristic = RouteHeuristic(p, base, self.blocking, self.route.grid)
         self.low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
         self._grid = None
@@ -248,7 +297,6 @@ class Planner:
         uses = self._cheapest_uses()
         self._set_up_jump_count(uses)
         self.cost_per_metre = min((step / length for _, step, length in uses if length > 0), default=0.0)
-        self.goal_motions = None if p.goal_motions is None else {self.names.index(n) for n in p.goal_motions}
         count = len(p.motions)
         graph = dict(step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
                      successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
@@ -265,6 +313,8 @@ class Planner:
         self.fastest_speed = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
         self.longest_step = max(trajectory.path_length(m) for m in p.motions)
 
+    def _set_up_search(self):
+        s = self.settings
         self.states = States()
         self.lattice = Lattice()
         self.open: list[tuple[float, float, float, int]] = []  # (f, -g, distance to goal, state)
@@ -276,11 +326,15 @@ class Planner:
         self.res_h = s.heading_resolution
         self.res_t = s.time_resolution
         self._set_up_codes()
+
+    def _start(self):
+        """The start state: queued, or the search's answer already where the set-up proves one."""
+        p = self.problem
         start = self.states.add(x=p.start_position[0], y=p.start_position[1], h=p.start_heading, t=0.0,
                                 motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0, passed=0)
         h0, self.h_start = self._start_estimate()
-        if others is not None:
-            self.h_start = max(self.h_start, float(others.wait_cost(np.zeros(1))[0]))
+        if self.others is not None:
+            self.h_start = max(self.h_start, float(self.others.wait_cost(np.zeros(1))[0]))
         self.states.estimate[start] = self.h_start
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
@@ -294,7 +348,7 @@ class Planner:
         elif self._beyond_horizon(0.0, h0):
             self.result = self._finish("no_path", start, f"the goal is at least {h0:.1f} m away and the fastest "
                                        f"motion covers {self.fastest_speed:.2f} m/s, so no plan reaches it within the "
-                                       f"horizon of {s.horizon:g} s (settings.horizon); raise the horizon")
+                                       f"horizon of {self.settings.horizon:g} s (settings.horizon); raise the horizon")
         else:
             self._claim(start, self.h_start)
             self._push(start, self.h_start, h0)
@@ -627,112 +681,133 @@ class Planner:
         return result
 
     def _expand(self, states, table):
-        """Expand states, all children of all of them in one set of array operations."""
-        st = self.states
+        """Expand states, all children of all of them in one set of array operations: what the behaviour
+        graph allows, less what leaves the bounds, hits an obstacle (static, moving, another character)
+        or the corridor's edge, queued where it beats the holder of its lattice cell."""
         if not table.count:
             return
-        problem, static, moving = self.problem, self.static, self.moving
-        r = self.radius_plan
-        states = np.asarray(states)
-        px, py, ph, pt, pg = st.x[states], st.y[states], st.h[states], st.t[states], st.g[states]
-        parent = st.motion[states] + 1
-        radians = np.radians(ph)
-        ca, sa = np.cos(radians), np.sin(radians)
-        ok = table.allowed[parent]  # (states, rows): what the behaviour graph allows each
-        # Each row's circle in the world, (states, rows); then samples only for the (state, row) pairs
-        # whose circle reaches an obstacle or out of the bounds.
-        cx = px[:, None] + ca[:, None] * table.circle_x - sa[:, None] * table.circle_y
-        cy = py[:, None] + sa[:, None] * table.circle_x + ca[:, None] * table.circle_y
-
-        def samples(s, row):
-            c, sn = ca[s, None], sa[s, None]
-            return px[s, None] + c * table.x[row] - sn * table.y[row], py[s, None] + sn * table.x[row] + c * table.y[row]
-
-        if problem.bounds is not None and self._near_bounds(px, py, table.reach + r):
-            s, row = np.nonzero((disk_outside_bounds(cx, cy, table.circle_r + r, problem.bounds) > 0) & ok)
-            if len(s):
-                out = (disk_outside_bounds(*samples(s, row), r, problem.bounds) > 0).any(axis=1)
-                ok[s[out], row[out]] = False
-        if len(static):
-            # Broad phase on the exact distance to each rectangle (long walls defeat bounding circles),
-            # then the row circles of the (state, obstacle) pairs that are near, then the samples of
-            # the (state, row, obstacle) triples whose circle reaches the obstacle: three array passes.
-            centre, half, cos, sin = static.center, static.half, static.cos, static.sin
-            s, j = np.nonzero(rects_hit(px[:, None], py[:, None], centre[:, 0], centre[:, 1], cos, sin, half[:, 0],
-                                        half[:, 1], table.reach + r))
-            if len(s):
-                pair, row = np.nonzero(rects_hit(cx[s], cy[s], centre[j, 0, None], centre[j, 1, None], cos[j, None],
-                                                 sin[j, None], half[j, 0, None], half[j, 1, None], table.circle_r + r)
-                                       & ok[s])
-                s, j = s[pair], j[pair]
-                hit = rects_hit(*samples(s, row), centre[j, 0, None], centre[j, 1, None], cos[j, None], sin[j, None],
-                                half[j, 0, None], half[j, 1, None], r)
-                if table.any_airborne:
-                    hit &= ~(table.airborne[row] & table.jump_static[row, j][:, None])
-                hit = hit.any(axis=1)
-                ok[s[hit], row[hit]] = False
-        self.route.reject(ok, px, py, ca, sa, cx, cy, table)
-        valid = ok[:, table.var_row]
-        if self.moving_circles:
-            mx, my, mtau, mair = table.moving
-            for i, (center, reach) in enumerate(self.moving_circles):
-                near = np.hypot(center[0] - px, center[1] - py) <= table.reach + r + reach
-                si, vi = np.nonzero(valid & near[:, None])
-                if not len(si):
-                    continue
-                # Every sample lies within COARSE/2 sample steps (relative to the obstacle) of its nearest
-                # coarse one: only the samples whose coarse one comes close need testing.
-                coarse = table.coarse_columns
-                rows = table.var_row[vi]
-                c, sn = ca[si, None], sa[si, None]
-                kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
-                close = rects_hit(px[si, None] + c * kx - sn * ky, py[si, None] + sn * kx + c * ky,
-                                  *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
-                                  moving.half[i, 0], moving.half[i, 1], self.coarse_clearance[i])
-                pair, column = np.nonzero(close[:, table.nearest_coarse])
-                if not len(pair):
-                    continue
-                s, row = si[pair], rows[pair]
-                x, y = mx[row, column], my[row, column]
-                c, sn = ca[s], sa[s]
-                times = pt[s] + mtau[row, column] / table.var_rate[vi[pair]]
-                hit = rects_hit(px[s] + c * x - sn * y, py[s] + sn * x + c * y, *self._moving_pose(i, times),
-                                moving.half[i, 0], moving.half[i, 1],
-                                self.radius_moving + moving.track_bend(i, self.moving_step, times))
-                if table.any_airborne:
-                    hit &= ~(mair[row, column] & table.jump_moving[row, i])
-                valid[s[hit], vi[pair[hit]]] = False
+        batch = _Batch(self.states, np.asarray(states), table)
+        ok = table.allowed[batch.parent]  # (states, rows): what the behaviour graph allows each
+        self._reject_outside_bounds(batch, table, ok)
+        self._reject_static_hits(batch, table, ok)
+        self.route.reject(ok, batch.px, batch.py, batch.ca, batch.sa, batch.cx, batch.cy, table)
+        valid = ok[:, table.var_row]  # (states, variants): each row at each of its playback rates
+        self._reject_moving_hits(batch, table, valid)
         if self.others is not None:
-            self.others.exclude(self, table, valid, px, py, pt, ca, sa)
+            self.others.exclude(self, table, valid, batch.px, batch.py, batch.pt, batch.ca, batch.sa)
+        children = self._children(batch, table, valid)
+        if children is not None:
+            self._queue_best_per_cell(batch, table, children)
+
+    def _samples(self, batch, s, row, table):
+        """World positions of the root samples of rows ``row`` from states ``s`` of the batch."""
+        c, sn = batch.ca[s, None], batch.sa[s, None]
+        return (batch.px[s, None] + c * table.x[row] - sn * table.y[row],
+                batch.py[s, None] + sn * table.x[row] + c * table.y[row])
+
+    def _reject_outside_bounds(self, batch, table, ok):
+        bounds, r = self.problem.bounds, self.radius_plan
+        if bounds is None or not self._near_bounds(batch.px, batch.py, table.reach + r):
+            return
+        s, row = np.nonzero((disk_outside_bounds(batch.cx, batch.cy, table.circle_r + r, bounds) > 0) & ok)
+        if len(s):
+            out = (disk_outside_bounds(*self._samples(batch, s, row, table), r, bounds) > 0).any(axis=1)
+            ok[s[out], row[out]] = False
+
+    def _reject_static_hits(self, batch, table, ok):
+        """Broad phase on the exact distance to each rectangle (long walls defeat bounding circles), then
+        the row circles of the (state, obstacle) pairs that are near, then the samples of the (state, row,
+        obstacle) triples whose circle reaches the obstacle: three array passes."""
+        static, r = self.static, self.radius_plan
+        if not len(static):
+            return
+        centre, half, cos, sin = static.center, static.half, static.cos, static.sin
+        s, j = np.nonzero(rects_hit(batch.px[:, None], batch.py[:, None], centre[:, 0], centre[:, 1], cos, sin,
+                                    half[:, 0], half[:, 1], table.reach + r))
+        if not len(s):
+            return
+        pair, row = np.nonzero(rects_hit(batch.cx[s], batch.cy[s], centre[j, 0, None], centre[j, 1, None],
+                                         cos[j, None], sin[j, None], half[j, 0, None], half[j, 1, None],
+                                         table.circle_r + r) & ok[s])
+        s, j = s[pair], j[pair]
+        hit = rects_hit(*self._samples(batch, s, row, table), centre[j, 0, None], centre[j, 1, None], cos[j, None],
+                        sin[j, None], half[j, 0, None], half[j, 1, None], r)
+        if table.any_airborne:
+            hit &= ~(table.airborne[row] & table.jump_static[row, j][:, None])
+        hit = hit.any(axis=1)
+        ok[s[hit], row[hit]] = False
+
+    def _reject_moving_hits(self, batch, table, valid):
+        """Every sample lies within COARSE/2 sample steps (relative to the obstacle) of its nearest coarse
+        one: per obstacle, only the samples whose coarse one comes close are tested."""
+        if not self.moving_circles:
+            return
+        moving, r = self.moving, self.radius_plan
+        px, py, pt, ca, sa = batch.px, batch.py, batch.pt, batch.ca, batch.sa
+        mx, my, mtau, mair = table.moving
+        for i, (center, reach) in enumerate(self.moving_circles):
+            near = np.hypot(center[0] - px, center[1] - py) <= table.reach + r + reach
+            si, vi = np.nonzero(valid & near[:, None])
+            if not len(si):
+                continue
+            coarse = table.coarse_columns
+            rows = table.var_row[vi]
+            c, sn = ca[si, None], sa[si, None]
+            kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
+            close = rects_hit(px[si, None] + c * kx - sn * ky, py[si, None] + sn * kx + c * ky,
+                              *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
+                              moving.half[i, 0], moving.half[i, 1], self.coarse_clearance[i])
+            pair, column = np.nonzero(close[:, table.nearest_coarse])
+            if not len(pair):
+                continue
+            s, row = si[pair], rows[pair]
+            x, y = mx[row, column], my[row, column]
+            c, sn = ca[s], sa[s]
+            times = pt[s] + mtau[row, column] / table.var_rate[vi[pair]]
+            hit = rects_hit(px[s] + c * x - sn * y, py[s] + sn * x + c * y, *self._moving_pose(i, times),
+                            moving.half[i, 0], moving.half[i, 1],
+                            self.radius_moving + moving.track_bend(i, self.moving_step, times))
+            if table.any_airborne:
+                hit &= ~(mair[row, column] & table.jump_moving[row, i])
+            valid[s[hit], vi[pair[hit]]] = False
+
+    def _children(self, batch, table, valid):
+        """The valid (state, variant) pairs as child states: their poses, costs, waypoints passed and
+        cost-to-go bounds, less those the horizon rules out; None when none are left."""
         si, vi = np.nonzero(valid)
         if not len(si):
-            return
-        c, sn = ca[si], sa[si]
-        xs = px[si] + c * table.var_end_x[vi] - sn * table.var_end_y[vi]
-        ys = py[si] + sn * table.var_end_x[vi] + c * table.var_end_y[vi]
-        hs = ph[si] + table.var_end_heading[vi]
-        ts = pt[si] + table.var_duration[vi]
-        gs = pg[si] + table.var_cost[parent[si], vi]
-        motions = table.var_motion[vi]
-        passed = st.passed[states[si]]
+            return None
+        c, sn = batch.ca[si], batch.sa[si]
+        child = _Children(
+            si=si, vi=vi,
+            xs=batch.px[si] + c * table.var_end_x[vi] - sn * table.var_end_y[vi],
+            ys=batch.py[si] + sn * table.var_end_x[vi] + c * table.var_end_y[vi],
+            hs=batch.ph[si] + table.var_end_heading[vi],
+            ts=batch.pt[si] + table.var_duration[vi],
+            gs=batch.pg[si] + table.var_cost[batch.parent[si], vi],
+            motions=table.var_motion[vi],
+            passed=self.states.passed[batch.states[si]])
         if self.route.count:
-            passed = self.route.advance(passed, xs, ys)
-        distances = self.heuristic.lower_bounds(xs, ys, passed)
-        late = self._beyond_horizon(ts, distances)
+            child.passed = self.route.advance(child.passed, child.xs, child.ys)
+        child.distances = self.heuristic.lower_bounds(child.xs, child.ys, child.passed)
+        late = self._beyond_horizon(child.ts, child.distances)
         if late.any():
-            live = ~late
-            si, vi, xs, ys, hs, ts, gs, motions, distances, passed = (
-                a[live] for a in (si, vi, xs, ys, hs, ts, gs, motions, distances, passed))
-            if not len(si):
-                return
-        bounds = self._cost_to_go(motions, distances, hs, xs, ys)
+            child = child.where(~late)
+            if not len(child.si):
+                return None
+        child.bounds = self._cost_to_go(child.motions, child.distances, child.hs, child.xs, child.ys)
         if self.others is not None:  # in a crowd, the goal may be taken until others have passed
-            bounds = np.maximum(bounds, self.others.wait_cost(ts))
-        fs = gs + bounds
-        # The cheapest child per lattice cell (the first of equals), if it beats the cell's holder.
-        gx, gy = problem.goal_position
-        to_goal = np.hypot(xs - gx, ys - gy)
-        codes = self._codes(xs, ys, hs, ts, motions, to_goal, passed)
+            child.bounds = np.maximum(child.bounds, self.others.wait_cost(child.ts))
+        return child
+
+    def _queue_best_per_cell(self, batch, table, child):
+        """The cheapest child per lattice cell (the first of equals), where it beats the cell's holder,
+        becomes a state, holds the cell and is queued."""
+        st = self.states
+        fs = child.gs + child.bounds
+        gx, gy = self.problem.goal_position
+        to_goal = np.hypot(child.xs - gx, child.ys - gy)
+        codes = self._codes(child.xs, child.ys, child.hs, child.ts, child.motions, to_goal, child.passed)
         order = np.lexsort((fs, codes))
         first = np.ones(len(order), bool)
         first[1:] = codes[order[1:]] != codes[order[:-1]]
@@ -742,9 +817,10 @@ class Planner:
         pick, slots = pick[better], slots[better]
         if not len(pick):
             return
-        ids = st.extend(x=xs[pick], y=ys[pick], h=hs[pick], t=ts[pick], g=gs[pick], motion=motions[pick],
-                        parent=states[si[pick]], turn=table.var_turn[vi[pick]], speed=table.var_rate[vi[pick]],
-                        slot=slots, estimate=bounds[pick], passed=passed[pick])
+        si, vi = child.si[pick], child.vi[pick]
+        ids = st.extend(x=child.xs[pick], y=child.ys[pick], h=child.hs[pick], t=child.ts[pick], g=child.gs[pick],
+                        motion=child.motions[pick], parent=batch.states[si], turn=table.var_turn[vi],
+                        speed=table.var_rate[vi], slot=slots, estimate=child.bounds[pick], passed=child.passed[pick])
         self.lattice.best_f[slots] = fs[pick]
         self.lattice.best_id[slots] = ids
         self.generated += len(ids)
@@ -752,10 +828,10 @@ class Planner:
         nearest = int(np.argmin(to_goal))
         if to_goal[nearest] < self.closest[0]:
             self.closest = (float(to_goal[nearest]), int(ids[nearest]))
-        g = gs[pick]
+        g = child.gs[pick]
         open_, push = self.open, heapq.heappush
-        for item in zip((g + self.settings.weight * bounds[pick]).tolist(), (-g).tolist(), distances[pick].tolist(),
-                        ids.tolist()):
+        for item in zip((g + self.settings.weight * child.bounds[pick]).tolist(), (-g).tolist(),
+                        child.distances[pick].tolist(), ids.tolist()):
             push(open_, item)
 
     # --- result ----------------------------------------------------------------------------------
