@@ -111,6 +111,20 @@ class MotionPlannerTransition(bpy.types.PropertyGroup):
     cost: FloatProperty(name="Cost", default=0.0, min=0.0, description="Extra cost of taking this transition")
 
 
+class MotionPlannerCrowdStatus(bpy.types.PropertyGroup):
+    """What the panel shows of the last crowd plan and bake (kept apart so that drawing reads no JSON)."""
+
+    plan_status: StringProperty(name="Plan Status", default="")
+    plan_message: StringProperty(name="Plan Message", default="")
+    characters: IntProperty(name="Characters", default=0)
+    found: IntProperty(name="Found", default=0)
+    plan_seconds: FloatProperty(name="Planning Time", default=0.0)
+    baked: IntProperty(name="Baked", default=0)
+    min_separation: FloatProperty(name="Min Separation", default=0.0, unit='LENGTH')
+    worst_deviation: FloatProperty(name="Worst Deviation", default=0.0, unit='LENGTH')
+    failed: StringProperty(name="Not Baked", default="", description="Characters the bake left out, with why")
+
+
 class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     character: PointerProperty(name="Character", type=bpy.types.Object, poll=_is_armature,
                                description="The armature to plan for; its pose at the start frame is the start")
@@ -173,15 +187,36 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     last_plan: StringProperty(name="Last Plan", default="", description="The last plan as JSON")
     last_report: StringProperty(name="Last Report", default="", description="The last bake's quality report as JSON")
 
+    crowd: PointerProperty(name="Crowd", type=bpy.types.Collection,
+                           description="Every armature in this collection (child collections included) is a crowd "
+                                       "member sharing the scene's motion library")
+    last_crowd_plan: StringProperty(name="Last Crowd Plan", default="",
+                                    description="The last crowd plan as JSON (motion-planner-crowd-plan/1)")
+    last_crowd_report: StringProperty(name="Last Crowd Report", default="",
+                                      description="The last crowd bake's reports as JSON")
+    crowd_status: PointerProperty(type=MotionPlannerCrowdStatus)
+    active_crowd_index: IntProperty(name="Active Crowd Member", default=0)
+
 
 class MotionPlannerObjectSettings(bpy.types.PropertyGroup):
     height_override: FloatProperty(name="Height Override", default=0.0, min=0.0, unit='LENGTH',
                                    description="Obstacle height a jump must clear (0: the object's top)")
 
+    # as a crowd member (scene.motion_planner.crowd)
+    goal: PointerProperty(name="Goal", type=bpy.types.Object, poll=_is_empty,
+                          description="The empty this crowd member should go to")
+    start_delay: FloatProperty(name="Start Delay", default=0.0, min=0.0, unit='TIME_ABSOLUTE',
+                               description="Seconds it stands at its start before its first motion")
+    speed_scale: FloatProperty(name="Speed Scale", default=1.0, min=0.1, max=5.0,
+                               description="Every playback rate of its motions is multiplied by this (variety)")
+    radius: FloatProperty(name="Radius", default=0.0, min=0.0, unit='LENGTH',
+                          description="Its collision disk (0: the scene's Radius rule)")
+
 
 _classes = (
     MotionPlannerMotion,
     MotionPlannerTransition,
+    MotionPlannerCrowdStatus,
     MotionPlannerSceneSettings,
     MotionPlannerObjectSettings,
 )

@@ -92,12 +92,13 @@ def _write_root_motion(context, armature, segments, frame0, frame_end, scale, st
     frames = np.arange(frame0, frame_end + 1, dtype=float)
     t = (frames - frame0) / fps
     x, y, heading = np.empty_like(t), np.empty_like(t), np.empty_like(t)
-    for i, s in enumerate(segments):
-        inside = t >= s.start_time - 1e-9
+    for i, s in enumerate(segments):  # the first also before it starts (a crowd member's start delay)
+        inside = t >= s.start_time - 1e-9 if i else np.ones(len(t), bool)
         if i + 1 < len(segments):
             inside &= t < segments[i + 1].start_time - 1e-9
         (px, py, ph), _ = s.pose_at(t[inside])
         x[inside], y[inside], heading[inside] = px, py, ph
+    heading[t < segments[0].start_time - 1e-9] = start_heading  # standing as it started, before any turn
     heading = np.degrees(np.unwrap(np.radians(heading)))  # headings are unwrapped; keep the yaw continuous
     action = bpy.data.actions.new(root_action_name(armature))
     slot = action.slots.new('OBJECT', armature.name)
@@ -118,18 +119,8 @@ def _write_root_motion(context, armature, segments, frame0, frame_end, scale, st
     return action, (frames, x, y, heading)
 
 
-def bake(context):
-    """Bake the last plan onto the character; returns the quality report (dict). Raises SceneError."""
-    scene = context.scene
-    settings = scene.motion_planner
-    armature = settings.character
-    if armature is None:
-        raise SceneError("set the character first")
-    if not settings.last_plan:
-        raise SceneError("there is no plan yet: press Plan Path first")
-    plan = json.loads(settings.last_plan)
-    if plan.get("status") != "found" or not plan.get("segments"):
-        raise SceneError(f"the last plan did not reach the goal ({plan.get('status')}): plan again")
+def check_bakeable(armature):
+    """Refuse a character whose object the bake cannot key (SceneError says what to change)."""
     if armature.rotation_mode not in {'XYZ', 'XZY', 'YXZ', 'YZX', 'ZXY', 'ZYX'}:
         raise SceneError(f"the character \"{armature.name}\" uses {armature.rotation_mode} rotation; set its rotation "
                          "mode to XYZ Euler so the bake can key its heading")
@@ -142,14 +133,52 @@ def bake(context):
                          "parent (keeping the transform) so the bake can key its root motion in world space")
     animation = armature.animation_data
     if animation is not None and animation.action is not None:
-        raise SceneError(f"the character has an active action (\"{animation.action.name}\") that would override the "
-                         "bake: push it down to the NLA or unassign it")
-    _, problem = prepare(context)
+        raise SceneError(f"the character \"{armature.name}\" has an active action (\"{animation.action.name}\") that "
+                         "would override the bake: push it down to the NLA or unassign it")
+
+
+def plan_segments(context, problem, plan):
+    """The plan's segments for the bake; raises SceneError where a motion cannot be played."""
     segments = _segments(context, problem, plan)
     for s in segments:
         if s.item.inplace_action is None:
             raise SceneError(f"motion \"{s.item.name}\" has no in-place action: register it again")
+    return segments
 
+
+def bake(context):
+    """Bake the last plan onto the character; returns the quality report (dict). Raises SceneError."""
+    scene = context.scene
+    settings = scene.motion_planner
+    armature = settings.character
+    if armature is None:
+        raise SceneError("set the character first")
+    if not settings.last_plan:
+        raise SceneError("there is no plan yet: press Plan Path first")
+    plan = json.loads(settings.last_plan)
+    if plan.get("status") != "found" or not plan.get("segments"):
+        raise SceneError(f"the last plan did not reach the goal ({plan.get('status')}): plan again")
+    check_bakeable(armature)
+    _, problem = prepare(context)
+    segments = plan_segments(context, problem, plan)
+    planned, pose, frame_end = bake_keys(context, armature, problem, plan, segments)
+    scene.frame_end = frame_end
+    wm = context.window_manager
+    wm.progress_begin(0, 2)  # the report steps through every frame of the evaluated scene
+    try:
+        wm.progress_update(1)
+        report = quality_report(context, armature, problem, segments, planned, pose)
+    finally:
+        wm.progress_end()
+    settings.last_report = json.dumps(report)
+    return report
+
+
+def bake_keys(context, armature, problem, plan, segments):
+    """Replace the character's bake with the plan's strips, root keys and pose track; returns (planned root
+    (frames, x, y, heading), the BakedPose, last baked frame)."""
+    scene = context.scene
+    settings = scene.motion_planner
     clear_bake(armature)
     armature[PRE_BAKE_KEY] = [v for row in armature.matrix_basis for v in row]
     animation = armature.animation_data_create()
@@ -185,16 +214,27 @@ def bake(context):
     strip.frame_start_ui = frame0
     strip.extrapolation = 'HOLD_FORWARD'  # past the plan's end the character holds its last pose
     animation.nla_tracks[ROOT_TRACK].strips[0].extrapolation = 'HOLD_FORWARD'
-    scene.frame_end = frame_end
-    wm = context.window_manager
-    wm.progress_begin(0, 2)  # the report steps through every frame of the evaluated scene
+    return planned, pose, frame_end
+
+
+def sample_evaluated(scene, armatures, frames):
+    """{armature name: (world (F, 4, 4), armature-space bone matrices (B, F, 4, 4))} of the evaluated
+    scene at ``frames``, in one pass over them for all the armatures (a crowd shares it)."""
+    out = {a.name: (np.empty((len(frames), 4, 4)), np.empty((len(a.pose.bones), len(frames), 4, 4)))
+           for a in armatures}
+    current = scene.frame_current
     try:
-        wm.progress_update(1)
-        report = quality_report(context, problem, segments, planned, pose)
+        for k, frame in enumerate(frames):
+            scene.frame_set(int(frame))
+            for armature in armatures:
+                world, shown = out[armature.name]
+                world[k] = np.array(armature.matrix_world)
+                flat = np.empty(16 * len(armature.pose.bones))
+                armature.pose.bones.foreach_get("matrix", flat)
+                shown[:, k] = flat.reshape(-1, 4, 4).swapaxes(1, 2)  # Blender's matrices are column-major
     finally:
-        wm.progress_end()
-    settings.last_report = json.dumps(report)
-    return report
+        scene.frame_set(current)
+    return out
 
 
 def playing_segments(segments, t):
@@ -265,30 +305,21 @@ def _clip_alone(armature, s, fps, scale):
     return largest, skating, planted
 
 
-def quality_report(context, problem, segments, planned, pose):
+def quality_report(context, armature, problem, segments, planned, pose, sampled=None, clip_cache=None):
     """Figures from the evaluated scene (shared/spec/blender-api.md): plan deviation, clearance, foot
-    skate, pose pops, rotation flips, floating feet and overstretched legs, in total and per strip."""
+    skate, pose pops, rotation flips, floating feet and overstretched legs, in total and per strip.
+    ``sampled``: the armature's (world, bone matrices) from :func:`sample_evaluated` from the start frame
+    on (sampled here where None); ``clip_cache``: the clips' own figures, shared by a crowd."""
     scene = context.scene
-    settings = scene.motion_planner
-    armature = settings.character
     scale = unit_scale(scene)
     fps = scene_fps(scene)
     frames, px, py, _ = planned
     t = (frames - scene.frame_start) / fps
     feet = sorted({foot for s in segments for foot in pose_bake.contacts_of(s.item)})
     bones = list(armature.pose.bones)
-    origin = np.empty((len(frames), 2))
-    world = np.empty((len(frames), 4, 4))
-    shown = np.empty((len(bones), len(frames), 4, 4))
-    current = scene.frame_current
-    try:
-        for k, frame in enumerate(frames):
-            scene.frame_set(int(frame))
-            world[k] = np.array(armature.matrix_world)
-            for b, bone in enumerate(bones):
-                shown[b, k] = np.array(bone.matrix)
-    finally:
-        scene.frame_set(current)
+    if sampled is None:
+        sampled = sample_evaluated(scene, [armature], frames)[armature.name]
+    world, shown = sampled[0][:len(frames)], sampled[1][:, :len(frames)]
     origin = world[:, :2, 3] * scale
     deviation = float(np.max(np.hypot(origin[:, 0] - px, origin[:, 1] - py)))
     names = [b.name for b in bones]
@@ -331,7 +362,14 @@ def quality_report(context, problem, segments, planned, pose):
         chain = foot_lock.leg_chain(armature, foot)
         if chain is not None:
             overstretched |= _overstretched(shown, pose.raw, names, pose.names, chain)
-    clips = [_clip_alone(armature, s, fps, scale) for s in segments]
+    clip_cache = {} if clip_cache is None else clip_cache
+    rig = (armature.data.name, tuple(round(v, 9) for v in armature.matrix_world.to_scale()))
+    clips = []
+    for s in segments:  # a clip alone depends only on the clip, its rate and the rig
+        key = (s.item.name, s.speed, rig)
+        if key not in clip_cache:
+            clip_cache[key] = _clip_alone(armature, s, fps, scale)
+        clips.append(clip_cache[key])
     largest_clip_step = max(c[0] for c in clips)
 
     per_strip = []

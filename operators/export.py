@@ -11,12 +11,13 @@ borrows and every scene setting the exporters read is given back afterwards.
 import os
 
 import bpy
-from bpy.props import EnumProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, StringProperty
 from mathutils import Matrix
 
 from ..properties import EXPORT_TARGETS
 from . import clip_data, export_formats
 from .bake import ROOT_TRACK
+from .crowd_scene import baked_members
 
 ADDED_ROOT = "root"
 
@@ -133,11 +134,12 @@ def _key_object(bag, obj, frames, matrices):
             clip_data.write_curve(bag, path, index, frames, [row[index] for row in rows], "Object Transforms")
 
 
-def _stage_character(context, stage, armature, fmt, where, node_name, name, frames):
-    """The copy that gets exported, keyed with the sampled result; returns (armature copy, meshes)."""
+def _stage_character(context, stage, armature, fmt, where, node_name, name, frames, sampled=None):
+    """The copy that gets exported, keyed with the sampled result (``sampled``: what :func:`_sample` gives,
+    sampled here where None); returns (armature copy, meshes)."""
     scene = context.scene
     settings = scene.motion_planner
-    world, bases = _sample(scene, armature, frames)
+    world, bases = sampled or _sample(scene, armature, frames)
     collection = bpy.data.collections.new("MP Export")
     scene.collection.children.link(collection)
     stage.later(lambda: bpy.data.collections.remove(collection))
@@ -209,11 +211,12 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
     return copy, exported
 
 
-def _write(path, fmt, name):
+def _write(path, fmt, name, crowd_names=None):
+    """Run the exporter; ``crowd_names``: a crowd's animations, one NLA track each (glTF)."""
     if fmt == 'GLTF':
         result = bpy.ops.export_scene.gltf(
             filepath=path, export_format='GLB', use_selection=True, export_yup=True, export_apply=False,
-            export_animations=True, export_animation_mode='ACTIVE_ACTIONS',
+            export_animations=True, export_animation_mode='NLA_TRACKS' if crowd_names else 'ACTIVE_ACTIONS',
             export_nla_strips_merged_animation_name=name, export_force_sampling=True, export_frame_range=False,
             export_anim_slide_to_zero=True, export_optimize_animation_size=True, export_leaf_bone=False,
             export_bake_animation=False)
@@ -227,7 +230,7 @@ def _write(path, fmt, name):
         raise ExportError(f"the {fmt} exporter did not finish ({result})")
     if fmt == 'GLTF':
         try:
-            export_formats.tidy_glb(path, name)
+            export_formats.tidy_glb_animations(path, crowd_names or [name])
         except ValueError as error:
             raise ExportError(f"the glTF exporter wrote something unexpected: {error}") from error
 
@@ -298,6 +301,85 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     return path, name
 
 
+def _sample_many(scene, armatures, frames):
+    """:func:`_sample` for several armatures in one pass over the frames (a crowd's): {name: (world, bases)}."""
+    current, subframe = scene.frame_current, scene.frame_subframe
+    out = {a.name: ([], {pb.name: [] for pb in a.pose.bones}) for a in armatures}
+    try:
+        for frame in frames:
+            scene.frame_set(frame)
+            for armature in armatures:
+                world, bases = out[armature.name]
+                world.append(armature.matrix_world.copy())
+                for pb in armature.pose.bones:
+                    bases[pb.name].append(armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE',
+                                                                 to_space='LOCAL'))
+    finally:
+        scene.frame_set(current, subframe=subframe)
+    return out
+
+
+def export_crowd(context, filepath, file_format="", target='GENERIC', root_motion='TARGET'):
+    """Write every baked crowd member into one file, each with its own animation ``<member>_<scene>``
+    on the shared clock (all start at the scene's start frame); raises ExportError. Returns (path, names)."""
+    scene = context.scene
+    settings = scene.motion_planner
+    if target not in export_formats.TARGETS:
+        raise ExportError(f"unknown target {target!r}; use one of {', '.join(export_formats.TARGETS)}")
+    spec = export_formats.TARGETS[target]
+    fmt = file_format or spec.format
+    where = spec.root_motion if root_motion == 'TARGET' else root_motion
+    members = baked_members(settings)
+    if not members:
+        raise ExportError("no crowd member is baked yet: press Bake Crowd first")
+    if not filepath:
+        raise ExportError("choose a file to export to")
+    if context.mode != 'OBJECT':
+        raise ExportError("switch to Object Mode first")
+    if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
+        raise ExportError(f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
+                          f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it")
+    path = export_formats.file_path(bpy.path.abspath(filepath), fmt)
+    directory = os.path.dirname(path) or "."
+    if not os.path.isdir(directory):
+        raise ExportError(f"the folder {directory} does not exist")
+    frames = {a.name: _baked_frames(a) for a in members}
+    sampled = _sample_many(scene, members, sorted({f for fs in frames.values() for f in fs}))
+    names = [export_formats.animation_name(a.name, scene.name) for a in members]
+
+    view_layer = context.view_layer
+    selected = [obj for obj in view_layer.objects if obj.select_get()]
+    active = view_layer.objects.active
+    stage = _Stage()
+    try:
+        staged = []
+        for armature, name in zip(members, names):
+            count = len(frames[armature.name])  # every bake starts at the scene's start frame
+            world, bases = sampled[armature.name]
+            copy, meshes = _stage_character(context, stage, armature, fmt, where, "", name, frames[armature.name],
+                                            (world[:count], {b: v[:count] for b, v in bases.items()}))
+            if fmt == 'GLTF':  # one NLA track per member: the glTF exporter makes each its own animation
+                animation = copy.animation_data
+                action, animation.action = animation.action, None
+                track = animation.nla_tracks.new()
+                track.name = name
+                clip_data.new_strip(track, name, action, frames[armature.name][0])
+            staged += [copy] + meshes
+        for obj in selected:
+            obj.select_set(False)
+        for obj in staged:
+            obj.select_set(True)
+        view_layer.objects.active = staged[0]
+        _write(path, fmt, names[0], names)
+    finally:
+        view_layer.objects.active = None
+        stage.close()
+        for obj in view_layer.objects:
+            obj.select_set(obj in selected)
+        view_layer.objects.active = active
+    return path, names
+
+
 class MOTION_PLANNER_OT_export(bpy.types.Operator):
     """Export the baked character with the whole result as one animation, as the chosen engine expects it"""
 
@@ -317,10 +399,14 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
         ('BONE', "On the Root Bone", "A root bone above the hips carries it (one is added where the rig has none)")))
     animation_name: StringProperty(name="Animation Name", default="",
                                    description="The animation's name (empty: the scene's setting, or <character>_<scene>)")
+    crowd: BoolProperty(name="Crowd", default=False,
+                        description="Write every baked crowd member into one file, each with its own animation")
 
     @classmethod
     def poll(cls, context):
         armature = context.scene.motion_planner.character
+        if baked_members(context.scene.motion_planner):
+            return True
         if armature is None:
             cls.poll_message_set("Set the character first")
             return False
@@ -336,6 +422,10 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
 
     def execute(self, context):
         try:
+            if self.crowd:
+                path, names = export_crowd(context, self.filepath, self._format(), self.target, self.root_motion)
+                self.report({'INFO'}, f"Exported {path} ({len(names)} characters, one animation each)")
+                return {'FINISHED'}
             path, name = export_character(context, self.filepath, self._format(), self.target, self.root_motion,
                                           self.animation_name)
         except ExportError as error:
@@ -350,8 +440,9 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
     def invoke(self, context, event):
         if not self.filepath:
             extension = ".glb" if self._format() == 'GLTF' else ".fbx"
-            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(
-                context.scene.motion_planner.character.name), extension)
+            name = (context.scene.motion_planner.crowd.name if self.crowd and context.scene.motion_planner.crowd
+                    else context.scene.motion_planner.character.name)
+            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(name), extension)
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}
 

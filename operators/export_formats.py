@@ -136,23 +136,36 @@ def continuous_quaternions(values):
 def tidy_glb(path, name):
     """Give the file's single animation ``name`` and make its rotation keys sign-continuous; returns
     how many keys were flipped. Raises ValueError where the file has not exactly one animation."""
+    return tidy_glb_animations(path, [name])
+
+
+def tidy_glb_animations(path, names):
+    """Check the file has one animation per name in ``names`` (a crowd's: the exporter writes them in any
+    order, each named already) and make every rotation key sign-continuous; returns the keys flipped.
+    A single expected animation is given its name. Raises ValueError where the animations differ."""
     gltf, binary = read_glb(path)
     animations = gltf.get("animations", [])
-    if len(animations) != 1:
-        raise ValueError(f"expected one animation in {path}, found {len(animations)}")
-    animations[0]["name"] = name
+    if len(animations) != len(names):
+        raise ValueError(f"expected {len(names)} animation{'s' if len(names) != 1 else ''} in {path}, found "
+                         f"{len(animations)}")
+    if len(names) == 1:
+        animations[0]["name"] = names[0]
+    elif sorted(a.get("name", "") for a in animations) != sorted(names):
+        raise ValueError(f"expected the animations {sorted(names)} in {path}, found "
+                         f"{sorted(a.get('name', '') for a in animations)}")
     buffer = bytearray(binary)
     flipped, done = 0, set()
-    for channel in animations[0]["channels"]:
-        output = animations[0]["samplers"][channel["sampler"]]["output"]
-        if channel["target"]["path"] != "rotation" or output in done:
-            continue
-        done.add(output)
-        view = _float_view(gltf, buffer, output)
-        if view is None:
-            continue
-        fixed = continuous_quaternions(view)
-        flipped += int(np.sum(np.any(fixed != view, axis=1)))
-        view[:] = fixed  # a view into the bytearray: written in place
+    for animation in animations:
+        for channel in animation["channels"]:
+            output = animation["samplers"][channel["sampler"]]["output"]
+            if channel["target"]["path"] != "rotation" or output in done:
+                continue
+            done.add(output)
+            view = _float_view(gltf, buffer, output)
+            if view is None:
+                continue
+            fixed = continuous_quaternions(view)
+            flipped += int(np.sum(np.any(fixed != view, axis=1)))
+            view[:] = fixed  # a view into the bytearray: written in place
     write_glb(path, gltf, buffer)
     return flipped

@@ -6,10 +6,11 @@ import time
 
 import bpy
 import numpy as np
-from bpy.props import StringProperty
+from bpy.props import BoolProperty, StringProperty
 
 from ..motion_planner import Planner, ProblemError, trajectory
 from .bake import clear_bake
+from .crowd_scene import CROWD_PREVIEW_COLLECTION, build_crowd, clear_crowd
 from .scene_problem import SceneError, build_problem, prepare, reachable_motions, unit_scale
 
 PREVIEW_COLLECTION = "Motion Planner Preview"
@@ -243,7 +244,9 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if not (settings.last_plan or settings.last_report or PREVIEW_COLLECTION in bpy.data.collections):
+        if not (settings.last_plan or settings.last_report or PREVIEW_COLLECTION in bpy.data.collections
+                or settings.last_crowd_plan or settings.last_crowd_report
+                or CROWD_PREVIEW_COLLECTION in bpy.data.collections):
             cls.poll_message_set("There is no plan or bake to clear")
             return False
         return True
@@ -255,6 +258,7 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
             clear_bake(settings.character)
         settings.last_plan = ""
         settings.last_report = ""
+        clear_crowd(settings)
         self.report({'INFO'}, "Removed the plan preview and the bake")
         return {'FINISHED'}
 
@@ -268,11 +272,13 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
 
     filepath: StringProperty(subtype='FILE_PATH', default="")
     filter_glob: StringProperty(default="*.json", options={'HIDDEN'})
+    crowd: BoolProperty(name="Crowd", default=False,
+                        description="Write the crowd's problem (motion-planner-crowd/1) instead of the character's")
 
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if settings.character is None or settings.goal is None:
+        if (settings.character is None or settings.goal is None) and settings.crowd is None:
             cls.poll_message_set("Set the character and the goal first")
             return False
         return True
@@ -282,7 +288,7 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
             self.report({'ERROR'}, "Choose a file to write the problem to")
             return {'CANCELLED'}
         try:
-            data = build_problem(context)
+            data = build_crowd(context) if self.crowd else build_problem(context)
         except SceneError as error:
             self.report({'ERROR'}, f"Cannot export the problem: {error}")
             return {'CANCELLED'}
@@ -298,8 +304,8 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
 
     def invoke(self, context, event):
         if not self.filepath:
-            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(context.scene.name) + "_problem",
-                                                ".json")
+            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(context.scene.name)
+                                                + ("_crowd" if self.crowd else "_problem"), ".json")
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}
 

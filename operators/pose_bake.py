@@ -106,7 +106,8 @@ class BakedPose:
             s = segments[n]
             times = np.arange(k0 - 1, k1 + 2) / fps  # a frame either side: for blending into and out of it
             frames = self.action_frames(n, times)
-            frames[1:-1] = np.minimum(frames[1:-1], s.item.frame_end)  # past the plan's end: the last pose
+            # past the plan's end the last pose; before a delayed start (a crowd member's) the first
+            frames[1:-1] = np.clip(frames[1:-1], s.item.frame_start, s.item.frame_end)
             names, parents, rest, ext = clip_data.bone_bases(armature, s.item.inplace_action, frames)
             if basis is None:
                 self.names, self.parents, self.rest = names, parents, rest

@@ -27,15 +27,16 @@ def heading_of(matrix, axis):
     return math.degrees(math.atan2(direction.y, direction.x))
 
 
-def character_radius(settings, unit=1.0):
+def character_radius(settings, unit=1.0, armature=None):
     """The collision disk in scene units: the setting, or the widest of the motions' posed bodies (their
-    ``body_radius``, metres; ``unit``: metres per scene unit), or the armature's reach at rest without them."""
+    ``body_radius``, metres; ``unit``: metres per scene unit), or the armature's reach at rest without them
+    (``armature``: a crowd member; default the character)."""
     if settings.character_radius > 0:
         return settings.character_radius
     posed = [m.body_radius for m in settings.motions if m.body_radius > 0]
     if posed:
         return max(0.1, max(posed)) / unit
-    armature = settings.character
+    armature = armature or settings.character
     scale = max(abs(v) for v in armature.matrix_world.to_scale()[:2])
     reach = max(math.hypot(p.x, p.y) for b in armature.data.bones for p in (b.head_local, b.tail_local))
     return max(0.1, reach * scale)
@@ -224,11 +225,12 @@ def pre_bake_basis(armature):
     return None if saved is None else Matrix([list(saved[i:i + 4]) for i in range(0, 16, 4)])
 
 
-def character_start(context, settings):
-    """Root position (m) and heading (degrees) of the character at the scene's start frame: where it stood
-    before a bake, if there is one (the bake's first frame has the plan's first turn in it already)."""
+def character_start(context, settings, armature=None):
+    """Root position (m) and heading (degrees) of the character (or of ``armature``, a crowd member) at the
+    scene's start frame: where it stood before a bake, if there is one (the bake's first frame has the
+    plan's first turn in it already)."""
     scene = context.scene
-    armature = settings.character
+    armature = armature or settings.character
     basis = pre_bake_basis(armature)
     if basis is not None:
         parent = armature.parent
@@ -259,20 +261,7 @@ def build_problem(context):
     if not len(settings.motions):
         raise SceneError("the motion library is empty: add motions (or the demo character) first")
     matrix, heading = character_start(context, settings)
-    motions = [motion_entry(item, scale) for item in settings.motions]
-    names = {m["name"] for m in motions}
-    transitions = []
-    for edge in settings.transitions:
-        for label, name in (("from", edge.source), ("to", edge.target)):
-            if name not in names:
-                raise SceneError(f"a transition {edge.source or '?'} -> {edge.target or '?'} names no motion "
-                                 f"\"{name}\" ({label}); fix or remove it in the behaviour graph")
-        transitions.append({"from": edge.source, "to": edge.target, "cost": edge.cost})
-    if settings.start_motion and settings.start_motion not in names:
-        raise SceneError(f"the start motion \"{settings.start_motion}\" is not in the motion library")
-    graph = graph_problem(settings)
-    if graph:
-        raise SceneError(graph)
+    motions, transitions = motion_library(settings, scale)
     goal = settings.goal.matrix_world
     goal_entry = {"position": [goal.translation.x * scale, goal.translation.y * scale],
                   "radius": settings.goal_radius * scale, "heading": None,
@@ -295,14 +284,43 @@ def build_problem(context):
         "motions": motions,
         "transitions": transitions,
         "obstacles": read_obstacles(context, settings, settings.horizon, scale),
-        "settings": {"time_limit": settings.time_limit, "max_expansions": settings.max_expansions,
-                     "weight": settings.weight, "time_weight": settings.time_weight, "horizon": settings.horizon},
+        "settings": planner_settings(settings),
     }
     if settings.bounds is not None:
-        corners = [settings.bounds.matrix_world @ Vector(c) for c in settings.bounds.bound_box]
-        problem["bounds"] = [min(c.x for c in corners) * scale, min(c.y for c in corners) * scale,
-                             max(c.x for c in corners) * scale, max(c.y for c in corners) * scale]
+        problem["bounds"] = bounds_entry(settings, scale)
     return problem
+
+
+def motion_library(settings, scale):
+    """(motions, transitions) of the scene's library and behaviour graph as problem entries, shared by
+    the character and every crowd member; raises SceneError."""
+    motions = [motion_entry(item, scale) for item in settings.motions]
+    names = {m["name"] for m in motions}
+    transitions = []
+    for edge in settings.transitions:
+        for label, name in (("from", edge.source), ("to", edge.target)):
+            if name not in names:
+                raise SceneError(f"a transition {edge.source or '?'} -> {edge.target or '?'} names no motion "
+                                 f"\"{name}\" ({label}); fix or remove it in the behaviour graph")
+        transitions.append({"from": edge.source, "to": edge.target, "cost": edge.cost})
+    if settings.start_motion and settings.start_motion not in names:
+        raise SceneError(f"the start motion \"{settings.start_motion}\" is not in the motion library")
+    graph = graph_problem(settings)
+    if graph:
+        raise SceneError(graph)
+    return motions, transitions
+
+
+def planner_settings(settings):
+    return {"time_limit": settings.time_limit, "max_expansions": settings.max_expansions,
+            "weight": settings.weight, "time_weight": settings.time_weight, "horizon": settings.horizon}
+
+
+def bounds_entry(settings, scale):
+    """[xmin, ymin, xmax, ymax] (m) of the bounds object's footprint."""
+    corners = [settings.bounds.matrix_world @ Vector(c) for c in settings.bounds.bound_box]
+    return [min(c.x for c in corners) * scale, min(c.y for c in corners) * scale,
+            max(c.x for c in corners) * scale, max(c.y for c in corners) * scale]
 
 
 def reachable_motions(settings):

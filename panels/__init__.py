@@ -6,6 +6,8 @@ import json
 import bpy
 
 from ..operators.planning import bound_text
+from . import crowd
+from .text import wrap as _wrap
 from ..operators.scene_problem import character_radius, unit_scale
 
 PANEL_CATEGORY = "Motion Planner"
@@ -249,17 +251,6 @@ def report_worst(report):
     return lines
 
 
-def _wrap(text, width):
-    lines, line = [], ""
-    for word in text.split():
-        if line and len(line) + 1 + len(word) > width:
-            lines.append(line)
-            line = word
-        else:
-            line = f"{line} {word}".strip()
-    return lines + ([line] if line else [])
-
-
 _classes = (
     MOTION_PLANNER_UL_motions,
     MOTION_PLANNER_UL_transitions,
@@ -272,4 +263,14 @@ _classes = (
     MOTION_PLANNER_PT_settings,
     MOTION_PLANNER_PT_status,
 )
-register, unregister = bpy.utils.register_classes_factory(_classes)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(_classes)
+
+
+def register():
+    _register_classes()
+    crowd.register()  # the Crowd section, after the sections it follows
+
+
+def unregister():
+    crowd.unregister()
+    _unregister_classes()
