@@ -18,7 +18,7 @@ from bpy.props import FloatProperty, IntProperty
 from mathutils import Matrix, Vector
 
 from ..motion_planner import trajectory
-from ..motion_planner.problem import ProblemError, parse_problem
+from ..motion_planner.problem import ProblemError
 from . import bake as single_bake
 from .crowd_scene import (CROWD_PREVIEW_COLLECTION, CROWD_PREVIEW_PREFIX, build_crowd, check_members, crowd_members,
                           remove_crowd_preview)
@@ -163,11 +163,13 @@ def draw_crowd_preview(scene, crowd_data, plan):
         return None
     collection = bpy.data.collections.new(CROWD_PREVIEW_COLLECTION)
     scene.collection.children.link(collection)
+    from ..motion_planner import crowd as core_crowd
     scale = unit_scale(scene)
-    motions = {m.name: m for m in library_motions(crowd_data)}
-    order = [c["name"] for c in crowd_data["characters"]]
+    crowd = core_crowd.parse_crowd(crowd_data)
+    order = [c.name for c in crowd.characters]
     for entry in entries:
-        index = order.index(entry["name"]) if entry["name"] in order else len(order)
+        index = order.index(entry["name"])
+        motions = {m.name: m for m in crowd.characters[index].problem.motions}
         curve = bpy.data.curves.new(f"{CROWD_PREVIEW_PREFIX} {entry['name']}", 'CURVE')
         curve.dimensions = '3D'
         curve.bevel_depth = 0.03 / scale
@@ -187,16 +189,6 @@ def draw_crowd_preview(scene, crowd_data, plan):
         obj.hide_select = True
         collection.objects.link(obj)
     return collection
-
-
-def library_motions(crowd_data):
-    """The shared library's parsed motions (for drawing paths)."""
-    first = crowd_data["characters"][0]
-    problem = {"format": "motion-planner-problem/1", "motions": crowd_data["motions"],
-               "transitions": crowd_data["transitions"],
-               "character": {k: first[k] for k in ("position", "heading", "radius", "motion")},
-               "goal": first["goal"]}
-    return parse_problem(problem).motions
 
 
 def store_plan(settings, plan):
@@ -363,11 +355,24 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
 
 # --- Bake Crowd ------------------------------------------------------------------------------------
 
+def shared_clock_crowd(crowd_data):
+    """The parsed crowd with every member's problem on the shared clock (the scene's: time 0 is the start
+    frame), as the bake keys it; the planner's own views are on each member's clock."""
+    from ..motion_planner import crowd as core_crowd
+    zeroed = dict(crowd_data, characters=[dict(c, start_time=0.0) for c in crowd_data["characters"]])
+    try:
+        return core_crowd.parse_crowd(zeroed)
+    except ProblemError as error:
+        raise SceneError(f"the scene gives an invalid crowd at {error.path}: {error.detail}") from None
+
+
 def _member_jobs(context, settings, crowd_data, plan):
     """(armature, parsed problem, plan, segments) for every member the plan found, after every check, so
     that nothing is baked where one of them cannot be; and the others' (name, status, message)."""
     from ..motion_planner import crowd as core_crowd
     members = {a.name: a for a in crowd_members(settings)}
+    crowd = shared_clock_crowd(crowd_data)
+    index = {c.name: c.index for c in crowd.characters}
     jobs, skipped = [], []
     for entry in plan.get("characters", []):
         name = entry.get("name")
@@ -381,11 +386,9 @@ def _member_jobs(context, settings, crowd_data, plan):
             skipped.append({"name": name, "status": "found", "message": "starts at its goal: it stands"})
             continue
         single_bake.check_bakeable(armature)
-        problem_data, single_plan = core_crowd.character_problem(crowd_data, plan, name)
-        try:
-            problem = parse_problem(problem_data)
-        except ProblemError as error:
-            raise SceneError(f"\"{name}\": the scene gives an invalid problem at {error.path}: {error.detail}") from None
+        i = plan["characters"].index(entry)
+        problem = core_crowd.character_problem(crowd, index[name])
+        single_plan = core_crowd.character_plan(plan, i, shared_clock=True)
         segments = single_bake.plan_segments(context, problem, single_plan)
         jobs.append((armature, problem, single_plan, segments))
     return jobs, skipped

@@ -353,17 +353,18 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
     stage = _Stage()
     try:
         staged = []
-        for armature, name in zip(members, names):
-            count = len(frames[armature.name])  # every bake starts at the scene's start frame
+        for armature, name in zip(members, names):  # (the copy borrows the member's name while exporting)
+            own_frames = frames[armature.name]
+            count = len(own_frames)  # every bake starts at the scene's start frame
             world, bases = sampled[armature.name]
-            copy, meshes = _stage_character(context, stage, armature, fmt, where, "", name, frames[armature.name],
+            copy, meshes = _stage_character(context, stage, armature, fmt, where, "", name, own_frames,
                                             (world[:count], {b: v[:count] for b, v in bases.items()}))
             if fmt == 'GLTF':  # one NLA track per member: the glTF exporter makes each its own animation
                 animation = copy.animation_data
                 action, animation.action = animation.action, None
                 track = animation.nla_tracks.new()
                 track.name = name
-                clip_data.new_strip(track, name, action, frames[armature.name][0])
+                clip_data.new_strip(track, name, action, own_frames[0])
             staged += [copy] + meshes
         for obj in selected:
             obj.select_set(False)

@@ -108,8 +108,84 @@ def sliding_gate(bpy):
     _bounds(bpy, -5.0, -12.0, 5.0, 2.0)
 
 
+def _crowd(bpy, count, layout):
+    """A crowd of ``count`` copies of the demo character (Add Crowd), each then put where ``layout``
+    says: [(x, y, heading in degrees, goal x, goal y)]. The character itself waits aside."""
+    scene = bpy.context.scene
+    settings = scene.motion_planner
+    settings.character.location = (0.0, -40.0, 0.0)  # off the plaza: the crowd is what plans here
+    scene.cursor.location = (0.0, 0.0, 0.0)
+    assert bpy.ops.motion_planner.add_crowd(count=count, spread=max(20.0, count), seed=0) == {'FINISHED'}
+    members = sorted((o for o in settings.crowd.all_objects if o.type == 'ARMATURE'), key=lambda o: o.name)
+    for member, (x, y, heading, gx, gy) in zip(members, layout):
+        member.location = (x, y, 0.0)
+        member.rotation_euler = (0.0, 0.0, math.radians(heading + 90.0))  # the demo faces -Y: yaw 90 faces +X
+        member.motion_planner.goal.location = (gx, gy, 0.0)
+    return members
+
+
+def crowd_crossing(bpy):
+    """Two groups of 10 walking through each other head-on, in lanes 0.6 m apart (disks 0.6 m wide)."""
+    west = [(-8.0, -5.4 + 1.2 * i, 0.0, 10.0, -5.4 + 1.2 * i) for i in range(10)]
+    east = [(8.0, -4.8 + 1.2 * i, 180.0, -10.0, -4.8 + 1.2 * i) for i in range(10)]
+    _crowd(bpy, 20, west + east)
+    _bounds(bpy, -13.0, -8.5, 13.0, 8.5)
+
+
+def crowd_doorway(bpy):
+    """12 characters through a 1.5 m door in a wall, 6 each way."""
+    _box(bpy, "Wall North", 0.0, 4.375, 0.3, 7.25, 2.5)
+    _box(bpy, "Wall South", 0.0, -4.375, 0.3, 7.25, 2.5)
+    west = [(-4.0 - 1.2 * (i // 3), -1.2 + 1.2 * (i % 3), 0.0, 4.5 + 1.2 * (i // 3), -1.8 + 1.8 * (i % 3))
+            for i in range(6)]
+    east = [(4.0 + 1.2 * (i // 3), -1.2 + 1.2 * (i % 3), 180.0, -4.5 - 1.2 * (i // 3), -1.8 + 1.8 * (i % 3))
+            for i in range(6)]
+    _crowd(bpy, 12, west + east)
+    _bounds(bpy, -9.0, -8.0, 9.0, 8.0)
+
+
+def _clear_of(point, boxes, margin):
+    x, y = point
+    return all(abs(x - bx) > sx / 2 + margin or abs(y - by) > sy / 2 + margin for bx, by, sx, sy in boxes)
+
+
+def crowd_plaza(bpy):
+    """40 characters from the plaza's edges to random goals among benches, two carts rolling across."""
+    import random
+    rng = random.Random(14)
+    benches = [(-6.0, -6.0, 2.0, 0.5), (6.0, -6.0, 2.0, 0.5), (-6.0, 6.0, 2.0, 0.5), (6.0, 6.0, 2.0, 0.5),
+               (0.0, -9.0, 0.5, 2.0), (0.0, 9.0, 0.5, 2.0), (-10.0, 0.0, 0.5, 2.0), (10.0, 0.0, 0.5, 2.0)]
+    for i, (x, y, sx, sy) in enumerate(benches):
+        _box(bpy, f"Bench {i + 1}", x, y, sx, sy, 0.45)
+    planters = [(-3.0, 0.0, 1.2, 1.2), (3.0, 0.0, 1.2, 1.2)]
+    for i, (x, y, sx, sy) in enumerate(planters):
+        _box(bpy, f"Planter {i + 1}", x, y, sx, sy, 1.0)
+    carts = [_box(bpy, "Cart 1", -4.0, 3.0, 1.5, 1.0, 1.0), _box(bpy, "Cart 2", 4.0, -3.0, 1.5, 1.0, 1.0)]
+    for cart, speed in zip(carts, (1.0, 1.3)):
+        bpy.ops.object.select_all(action='DESELECT')
+        cart.select_set(True)
+        assert bpy.ops.motion_planner.make_pingpong(axis='GLOBAL_X', speed=speed, distance=6.0) == {'FINISHED'}
+    keep_out = benches + planters + [(-1.0, 3.0, 9.0, 1.0), (7.0, -3.0, 9.0, 1.0)]  # and the carts' lanes
+    layout, starts, goals = [], [], []
+    while len(layout) < 40:
+        side = rng.randrange(4)
+        along = rng.uniform(-13.0, 13.0)
+        start = [(along, -14.0), (along, 14.0), (-14.0, along), (14.0, along)][side]
+        goal = (rng.uniform(-11.0, 11.0), rng.uniform(-11.0, 11.0))
+        if not (_clear_of(goal, keep_out, 0.6) and all(math.dist(start, p) > 1.0 for p in starts)
+                and all(math.dist(goal, p) > 1.2 for p in goals)):
+            continue
+        starts.append(start)
+        goals.append(goal)
+        heading = math.degrees(math.atan2(goal[1] - start[1], goal[0] - start[0]))
+        layout.append((*start, heading, *goal))
+    _crowd(bpy, 40, layout)
+    _bounds(bpy, -15.0, -15.0, 15.0, 15.0)
+
+
 SCENES = {"open_field": open_field, "obstacle_in_front": obstacle_in_front, "hurdles": hurdles,
-          "moving_carts": moving_carts, "sliding_gate": sliding_gate}
+          "moving_carts": moving_carts, "sliding_gate": sliding_gate, "crowd_crossing": crowd_crossing,
+          "crowd_doorway": crowd_doorway, "crowd_plaza": crowd_plaza}
 
 
 def build(bpy, name, directory=HERE, resources=None):

@@ -9,7 +9,7 @@ pytestmark = pytest.mark.blender
 
 PANELS = ("MOTION_PLANNER_PT_main", "MOTION_PLANNER_PT_character", "MOTION_PLANNER_PT_goal",
           "MOTION_PLANNER_PT_obstacles", "MOTION_PLANNER_PT_motions", "MOTION_PLANNER_PT_graph",
-          "MOTION_PLANNER_PT_settings", "MOTION_PLANNER_PT_status")
+          "MOTION_PLANNER_PT_settings", "MOTION_PLANNER_PT_status", "MOTION_PLANNER_PT_crowd")
 
 
 class RecordingLayout:
@@ -137,6 +137,9 @@ def test_the_status_shows_how_close_a_weighted_plan_is_to_the_cheapest(blender):
     ("clear", "There is no plan or bake to clear"),
     ("make_pingpong", "Select the obstacles (mesh objects) to move"),
     ("export_problem", "Set the character and the goal first"),
+    ("add_crowd", "Set the character (an armature) first"),
+    ("plan_crowd", "Set the crowd (a collection of armatures) first"),
+    ("bake_crowd", "Set the crowd first"),
 ])
 def test_poll_messages_on_an_empty_scene(blender, operator, message):
     with pytest.raises(RuntimeError) as error:
@@ -177,3 +180,41 @@ def test_settings_are_saved_with_the_blend_and_restored(blender, tmp_path):
     assert (settings.weight, settings.crossfade_frames, settings.goal_radius) == (1.5, 9, 0.75)
     assert settings.motions["walk"].speeds == "1 1.25" and settings.character.name == "MP Demo Character"
     assert [t.source for t in settings.transitions][:2] == ["idle", "idle"]
+
+
+def test_the_crowd_section_lists_the_members_and_the_active_ones_settings(blender):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
+    assert ("operator", "motion_planner.add_crowd") in draw_all(bpy)
+    assert not any(label.endswith("characters") for label in labels)
+    assert bpy.ops.motion_planner.add_crowd(count=5, spread=6.0) == {'FINISHED'}
+    settings = bpy.context.scene.motion_planner
+    members = sorted(o.name for o in settings.crowd.all_objects if o.type == 'ARMATURE')
+    settings.active_crowd_index = list(settings.crowd.all_objects).index(bpy.data.objects[members[2]])
+    record = draw_all(bpy)
+    assert ("label", "5 characters") in record and ("label", members[2]) in record
+    for prop in ("goal", "start_delay", "speed_scale", "radius"):
+        assert ("prop", "MotionPlannerObjectSettings", prop) in record
+    for operator in ("plan_crowd", "bake_crowd", "export", "export_problem"):
+        assert ("operator", f"motion_planner.{operator}") in record
+    uilist = bpy.types.MOTION_PLANNER_UL_crowd
+    shown_flag = 1 << 30  # UIList.bitflag_filter_item, which an instance has
+    flags, order = uilist.filter_items(types.SimpleNamespace(bitflag_filter_item=shown_flag), bpy.context,
+                                       settings.crowd, "all_objects")
+    shown = [o.name for o, flag in zip(settings.crowd.all_objects, flags) if flag]
+    assert sorted(shown) == members  # the bodies and goals are left out of the list
+    assert sorted(order) == list(range(len(settings.crowd.all_objects)))
+
+
+def test_the_crowd_section_shows_the_last_plan_and_bake(blender):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    assert bpy.ops.motion_planner.add_crowd(count=3, spread=8.0, seed=2) == {'FINISHED'}
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
+    report = json.loads(bpy.context.scene.motion_planner.last_crowd_report)
+    labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
+    assert any(label.startswith("Found: 3 of 3 found in") for label in labels)
+    assert "Baked 3 characters" in labels
+    assert f"Closest two: {report['min_separation_m']:.3f} m apart" in labels
