@@ -1,8 +1,9 @@
 """Build the example scenes from the built-in demo character: ``make samples``.
 
 Run with Blender's Python (the project's .venv has bpy): each scene is made from factory settings, set
-up with the extension's own operators (demo character, Add Goal, Add Obstacle, Move Back and Forth),
-and saved next to this script ready for Plan Path.
+up with the extension's own operators (demo character, Add Goal, Add Obstacle, Move Back and Forth,
+Add Crowd), and saved next to this script ready for Plan Path (the crowd_* scenes: Plan Crowd).
+``python sample_blends/build_samples.py NAME ...`` builds only the scenes named.
 """
 
 import math
@@ -199,9 +200,11 @@ def build(bpy, name, directory=HERE, resources=None):
 
 
 def main():
+    """Build every scene, or those named on the command line."""
     import bpy
     resources = tempfile.mkdtemp(prefix="mp_samples_")
-    for name in SCENES:
+    names = [arg for arg in sys.argv[1:] if arg in SCENES] or list(SCENES)
+    for name in names:
         print(build(bpy, name, resources=resources))
 
 

@@ -1,0 +1,357 @@
+"""Crowds in background Blender: Add Crowd, the crowd problem, Plan Crowd, Bake Crowd, the crowd export,
+Clear, and the bad input each of them must refuse without changing anything."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import blender_env
+import fbx_reader
+from motion_planner import crowd as core_crowd
+from motion_planner.validate import check_plan
+
+pytestmark = pytest.mark.blender
+
+
+def operators_module(bpy, name):
+    import sys
+    return sys.modules[f"{blender_env.module_name()}.operators.{name}"]
+
+
+def members_of(bpy):
+    settings = bpy.context.scene.motion_planner
+    return sorted((o for o in settings.crowd.all_objects if o.type == 'ARMATURE'), key=lambda o: o.name)
+
+
+def place(member, x, y, heading_deg, gx, gy):
+    """Stand a member at (x, y) facing ``heading_deg`` (world yaw of its -Y front) with its goal at (gx, gy)."""
+    member.location = (x, y, 0.0)
+    member.rotation_euler = (0.0, 0.0, math.radians(heading_deg + 90.0))  # -Y faces +X at yaw 90
+    member.motion_planner.goal.location = (gx, gy, 0.0)
+
+
+def crowd_problem(bpy, tmp_path):
+    path = tmp_path / "crowd.json"
+    assert bpy.ops.motion_planner.export_problem(filepath=str(path), crowd=True) == {'FINISHED'}
+    return json.loads(path.read_text())
+
+
+@pytest.fixture
+def demo(blender):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    return bpy
+
+
+@pytest.fixture
+def crossing(demo):
+    """Four members: two swapping places head-on 1 m apart sideways, two crossing their way at right angles."""
+    bpy = demo
+    bpy.context.scene.cursor.location = (0.0, 0.0, 0.0)
+    assert bpy.ops.motion_planner.add_crowd(count=4, spread=8.0, seed=3) == {'FINISHED'}
+    a, b, c, d = members_of(bpy)
+    place(a, -5.0, 0.5, 0.0, 5.0, 0.5)
+    place(b, 5.0, -0.5, 180.0, -5.0, -0.5)
+    place(c, 0.0, -5.0, 90.0, 0.0, 5.0)
+    place(d, 2.0, 5.0, -90.0, 2.0, -5.0)
+    bpy.context.view_layer.update()
+    return bpy
+
+
+def test_add_crowd_duplicates_the_character_with_shared_clips_and_a_goal_each(demo):
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    source = settings.character
+    bpy.context.scene.cursor.location = (3.0, -2.0, 0.0)
+    assert bpy.ops.motion_planner.add_crowd(count=12, spread=9.0, seed=5) == {'FINISHED'}
+    first = settings.crowd
+    members = members_of(bpy)
+    assert len(members) == 12 and source not in members
+    assert all(m.data == source.data for m in members)  # linked: the clips' skeleton is shared
+    goals = [m.motion_planner.goal for m in members]
+    assert len(set(goals)) == 12 and all(g.type == 'EMPTY' for g in goals)
+    positions = np.array([tuple(m.location)[:2] for m in members])
+    assert np.all(np.abs(positions - (3.0, -2.0)) <= 4.5 + 1e-6)
+    gaps = np.linalg.norm(positions[:, None] - positions[None], axis=-1) + np.eye(12) * 99
+    assert gaps.min() >= 2 * settings.character_radius  # no two start touching
+    for member in members:
+        (body,) = [c for c in member.children if c.type == 'MESH']
+        assert body.data == source.children[0].data
+        assert [m.object for m in body.modifiers if m.type == 'ARMATURE'] == [member]
+        assert not member.animation_data or not len(member.animation_data.nla_tracks)
+    assert 'UNDO' in bpy.types.MOTION_PLANNER_OT_add_crowd.bl_options
+    # again: a second crowd, the first one left as it was
+    assert bpy.ops.motion_planner.add_crowd(count=3, spread=5.0, seed=1) == {'FINISHED'}
+    assert settings.crowd != first and len(members_of(bpy)) == 3
+    assert len([o for o in first.all_objects if o.type == 'ARMATURE']) == 12
+
+
+def test_add_crowd_refuses_a_count_that_does_not_fit(demo):
+    bpy = demo
+    objects = len(bpy.data.objects)
+    with pytest.raises(RuntimeError, match="do not fit in 1 x 1"):
+        bpy.ops.motion_planner.add_crowd(count=30, spread=1.0)
+    assert len(bpy.data.objects) == objects and bpy.context.scene.motion_planner.crowd is None
+
+
+def test_the_crowd_problem_reads_each_members_start_goal_and_variety(crossing, tmp_path):
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    a, b, c, d = members_of(bpy)
+    b.motion_planner.start_delay = 1.5
+    c.motion_planner.speed_scale = 1.2
+    d.motion_planner.radius = 0.4
+    data = crowd_problem(bpy, tmp_path)
+    assert data["format"] == "motion-planner-crowd/1"
+    assert [c["name"] for c in data["characters"]] == [m.name for m in (a, b, c, d)]
+    entry = {e["name"]: e for e in data["characters"]}
+    assert entry[a.name]["position"] == pytest.approx([-5.0, 0.5], abs=1e-5)
+    assert entry[a.name]["heading"] == pytest.approx(0.0, abs=1e-4)
+    assert entry[b.name]["heading"] % 360 == pytest.approx(180.0, abs=1e-4)
+    assert entry[a.name]["goal"]["position"] == pytest.approx([5.0, 0.5], abs=1e-5)
+    assert entry[b.name]["start_time"] == pytest.approx(1.5)
+    assert entry[c.name]["speed_scale"] == pytest.approx(1.2)
+    assert entry[d.name]["radius"] == pytest.approx(0.4) and entry[a.name]["radius"] == pytest.approx(0.3)
+    assert {m["name"] for m in data["motions"]} == {m.name for m in settings.motions}
+    assert core_crowd.parse_crowd(data) is not None
+
+
+def _break(bpy, breakage):
+    settings = bpy.context.scene.motion_planner
+    a, b, c, d = members_of(bpy)
+    if breakage == "no goal":
+        c.motion_planner.goal = None
+        return c.name
+    if breakage == "touching starts":  # 7.43 m from c: a disk of 7.2 m reaches c's, no one else's
+        a.motion_planner.radius = 7.2
+        return f"\"{a.name}\" and \"{c.name}\" start touching"
+    if breakage == "skeleton":
+        d.data = d.data.copy()
+        bpy.context.view_layer.objects.active = d
+        bpy.ops.object.mode_set(mode='EDIT')
+        for name in ("toe.L", "foot.L"):
+            d.data.edit_bones.remove(d.data.edit_bones[name])
+        bpy.ops.object.mode_set(mode='OBJECT')
+        return f"\"{d.name}\" does not have the motion library's skeleton: it lacks the bones foot.L, toe.L"
+    if breakage == "empty crowd":
+        empty = bpy.data.collections.new("No one")
+        bpy.context.scene.collection.children.link(empty)
+        settings.crowd = empty
+        return "\"No one\" holds no armatures"
+    raise AssertionError(breakage)
+
+
+@pytest.mark.parametrize("breakage", ["no goal", "touching starts", "skeleton", "empty crowd"])
+def test_bad_crowds_are_refused_by_name_and_change_nothing(crossing, breakage):
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
+    plan, report = settings.last_crowd_plan, settings.last_crowd_report
+    tracks = {m.name: [t.name for t in m.animation_data.nla_tracks] for m in members_of(bpy)}
+    preview = sorted(o.name for o in bpy.data.collections["Motion Planner Crowd Preview"].objects)
+    message = _break(bpy, breakage)
+    objects = sorted(o.name for o in bpy.data.objects)
+    for operator in ("plan_crowd", "bake_crowd"):
+        if breakage == "empty crowd" and operator == "bake_crowd":
+            continue  # its poll sees the plan of another crowd: checked below
+        with pytest.raises(RuntimeError, match=message):
+            getattr(bpy.ops.motion_planner, operator)()
+        assert settings.last_crowd_plan == plan and settings.last_crowd_report == report
+        assert sorted(o.name for o in bpy.data.objects) == objects
+        assert sorted(o.name for o in bpy.data.collections["Motion Planner Crowd Preview"].objects) == preview
+    for name, names in tracks.items():
+        assert [t.name for t in bpy.data.objects[name].animation_data.nla_tracks] == names
+
+
+def test_plan_crowd_without_a_crowd_says_what_to_set(demo):
+    with pytest.raises(RuntimeError, match="Set the crowd"):
+        demo.ops.motion_planner.plan_crowd()
+    with pytest.raises(RuntimeError, match="Set the crowd first"):
+        demo.ops.motion_planner.bake_crowd()
+
+
+def test_plan_bake_and_clear_a_crossing_crowd(crossing, tmp_path):
+    bpy = crossing
+    scene = bpy.context.scene
+    settings = scene.motion_planner
+    members = members_of(bpy)
+    starts = {m.name: np.array(m.matrix_world) for m in members}
+    data = crowd_problem(bpy, tmp_path)
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    plan = json.loads(settings.last_crowd_plan)
+    assert plan["format"] == "motion-planner-crowd-plan/1" and plan["status"] == "found"
+    assert core_crowd.validate_crowd(data, plan) == []
+    assert (settings.crowd_status.found, settings.crowd_status.characters) == (4, 4)
+    preview = bpy.data.collections["Motion Planner Crowd Preview"]
+    assert sorted(o.name for o in preview.objects) == sorted(f"MP Crowd Preview {m.name}" for m in members)
+    colours = {tuple(round(c, 3) for c in o.data.materials[0].diffuse_color) for o in preview.objects}
+    assert len(colours) == 4
+
+    assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
+    report = json.loads(settings.last_crowd_report)
+    assert [r["name"] for r in report["characters"]] == [m.name for m in members]
+    assert report["not_baked"] == []
+    assert report["min_separation_m"] >= -0.01
+    for entry, character in zip(plan["characters"], report["characters"]):
+        assert character["plan_deviation_max_m"] < 0.001
+        assert character["strips"] == len(entry["segments"])
+        assert character["foot_skate_ratio"] - character["clip_skate_ratio"] < 0.02
+    fps = scene.render.fps / scene.render.fps_base
+    assert scene.frame_end == max(math.ceil(scene.frame_start + e["duration"] * fps - 1e-6)
+                                  for e in plan["characters"])
+    # the gap the report gives is the one the evaluated scene has
+    radius = {c["name"]: c["radius"] for c in data["characters"]}
+    smallest = math.inf
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        for i, m in enumerate(members):
+            for n in members[i + 1:]:
+                gap = (m.matrix_world.translation.xy - n.matrix_world.translation.xy).length
+                smallest = min(smallest, gap - radius[m.name] - radius[n.name])
+    assert smallest == pytest.approx(report["min_separation_m"], abs=1e-6)
+    for character in report["characters"]:
+        assert {"min_clearance_m", "pose_pop_ratio", "per_strip"} <= set(character)
+
+    assert bpy.ops.motion_planner.clear() == {'FINISHED'}
+    assert "Motion Planner Crowd Preview" not in bpy.data.collections
+    assert settings.last_crowd_plan == "" and settings.last_crowd_report == ""
+    assert not [a.name for a in bpy.data.actions if a.name.startswith("MP Bake")]
+    for m in members:
+        assert not [t.name for t in m.animation_data.nla_tracks]
+        assert np.allclose(np.array(m.matrix_world), starts[m.name], atol=1e-6)
+
+
+def bake_state(bpy, armature):
+    return [(t.name, [(s.name, s.action.name, round(s.frame_start, 4), round(s.frame_end, 4)) for s in t.strips])
+            for t in armature.animation_data.nla_tracks]
+
+
+def test_replanning_and_rebaking_replace_only_the_crowds_own_results(crossing):
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    bpy.context.scene.cursor.location = (0.0, -9.0, 0.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    settings.character.location = (-8.0, -9.0, 0.0)
+    crowd = settings.crowd
+    settings.crowd = None  # the character's own bake first
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    settings.crowd = crowd
+    single = bake_state(bpy, settings.character), settings.last_plan, settings.last_report
+
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
+    first = {m.name: bake_state(bpy, m) for m in members_of(bpy)}
+    objects = sorted(o.name for o in bpy.data.objects)
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
+    assert {m.name: bake_state(bpy, m) for m in members_of(bpy)} == first
+    assert sorted(o.name for o in bpy.data.objects) == objects
+    assert (bake_state(bpy, settings.character), settings.last_plan, settings.last_report) == single
+    assert "Motion Planner Preview" in bpy.data.collections  # the character's preview stays
+
+
+def test_start_delay_and_speed_scale_reach_the_plan_and_the_bake(crossing):
+    bpy = crossing
+    scene = bpy.context.scene
+    settings = scene.motion_planner
+    a, b, c, d = members_of(bpy)
+    a.motion_planner.start_delay = 1.0
+    c.motion_planner.speed_scale = 1.25
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    plan = {e["name"]: e for e in json.loads(settings.last_crowd_plan)["characters"]}
+    assert plan[a.name]["segments"][0]["start_time"] == pytest.approx(1.0)
+    library = {m.name: [float(v) for v in m.speeds.split()] for m in settings.motions}
+    for segment in plan[c.name]["segments"]:
+        assert any(math.isclose(segment["speed"], 1.25 * v, rel_tol=1e-9) for v in library[segment["motion"]])
+    assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
+    fps = scene.render.fps / scene.render.fps_base
+    scene.frame_set(scene.frame_start)
+    start = a.matrix_world.copy()
+    for frame in range(scene.frame_start, scene.frame_start + int(fps) - 1):  # it stands through its delay
+        scene.frame_set(frame)
+        assert np.allclose(np.array(a.matrix_world), np.array(start), atol=1e-6)
+    assert tuple(start.translation.xy) == pytest.approx((-5.0, 0.5), abs=1e-5)
+
+
+def test_a_partial_crowd_bakes_the_ones_found_and_lists_the_others(crossing):
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    a, b, c, d = members_of(bpy)
+    settings.time_limit = 2.0
+    for x, y, sx, sy in ((0, 6.2, 2.6, 0.2), (0, 3.8, 2.6, 0.2), (-1.2, 5, 0.2, 2.6), (1.2, 5, 0.2, 2.6)):
+        bpy.context.scene.cursor.location = (x, y, 0.0)  # walls round c's goal
+        assert bpy.ops.motion_planner.add_obstacle(size_x=sx, size_y=sy, height=2.0) == {'FINISHED'}
+    c.motion_planner.goal.location = (0.0, 5.0, 0.0)
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    plan = json.loads(settings.last_crowd_plan)
+    assert plan["status"] == "partial"
+    statuses = {e["name"]: e["status"] for e in plan["characters"]}
+    assert statuses[c.name] != "found" and all(statuses[m.name] == "found" for m in (a, b, d))
+    assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
+    report = json.loads(settings.last_crowd_report)
+    assert [r["name"] for r in report["characters"]] == [a.name, b.name, d.name]
+    (left_out,) = report["not_baked"]
+    assert left_out["name"] == c.name and left_out["status"] == statuses[c.name] and left_out["message"]
+    assert not c.animation_data or not [t for t in c.animation_data.nla_tracks if t.name.startswith("MP Bake")]
+    assert c.name in settings.crowd_status.failed
+
+
+def test_the_planner_run_off_the_ui_thread_stops_when_cancelled(crossing, tmp_path):
+    """What the modal Plan Crowd runs: the core's planner in a thread, which Esc (cancel) stops."""
+    bpy = crossing
+    run = operators_module(bpy, "crowd")._CrowdRun(crowd_problem(bpy, tmp_path))
+    run.cancelled = True
+    run.thread.start()
+    run.thread.join(60)
+    assert run.error is None and run.result["status"] == "cancelled"
+    run = operators_module(bpy, "crowd")._CrowdRun(crowd_problem(bpy, tmp_path))
+    run.thread.start()
+    run.thread.join(120)
+    assert run.result["status"] == "found" and (run.done, run.total) == (4, 4)
+
+
+def test_the_crowd_export_has_one_animation_per_member(crossing, tmp_path):
+    bpy = crossing
+    scene = bpy.context.scene
+    members = members_of(bpy)
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
+    export_formats = operators_module(bpy, "export_formats")
+    names = {m.name: f"{m.name}_{scene.name}".replace(" ", "_") for m in members}
+    objects = sorted(o.name for o in bpy.data.objects)
+
+    path = tmp_path / "crowd.glb"
+    assert bpy.ops.motion_planner.export(filepath=str(path), format='GLTF', crowd=True) == {'FINISHED'}
+    gltf, _ = export_formats.read_glb(path)
+    animations = {a["name"]: a for a in gltf["animations"]}
+    assert sorted(animations) == sorted(names.values())
+    nodes = gltf["nodes"]
+    for member in members:  # each animation moves its own member's node and bones, nobody else's
+        animated = {nodes[c["target"]["node"]]["name"] for c in animations[names[member.name]]["channels"]}
+        assert member.name in animated
+        assert not animated & ({m.name for m in members} - {member.name})
+    assert sorted(o.name for o in bpy.data.objects) == objects
+
+    path = tmp_path / "crowd.fbx"
+    assert bpy.ops.motion_planner.export(filepath=str(path), format='FBX', crowd=True) == {'FINISHED'}
+    root = fbx_reader.read(path)
+    (objects_node,) = root.find("Objects")
+    stacks = sorted(n.properties[1].split("\x00")[0] for n in objects_node.children if n.name == "AnimationStack")
+    assert stacks == sorted(names.values())
+    assert sorted(o.name for o in bpy.data.objects) == objects
+
+
+def test_each_members_plan_passes_the_single_character_checks(crossing, tmp_path):
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    data = crowd_problem(bpy, tmp_path)
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    plan = json.loads(settings.last_crowd_plan)
+    crowd = core_crowd.parse_crowd(data)
+    assert [c.name for c in crowd.characters] == [m.name for m in members_of(bpy)]
+    for i, member in enumerate(members_of(bpy)):
+        assert check_plan(core_crowd.character_problem(crowd, i), core_crowd.character_plan(plan, i)) == []
