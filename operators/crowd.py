@@ -373,6 +373,10 @@ def _member_jobs(context, settings, crowd_data, plan):
     members = {a.name: a for a in crowd_members(settings)}
     crowd = shared_clock_crowd(crowd_data)
     index = {c.name: c.index for c in crowd.characters}
+    unknown = sorted(set(members) - {e.get("name") for e in plan.get("characters", [])})
+    if unknown:
+        raise SceneError(f"the crowd has members the last crowd plan does not know ({', '.join(unknown[:5])}"
+                         f"{' ...' if len(unknown) > 5 else ''}): press Plan Crowd again")
     jobs, skipped = [], []
     for entry in plan.get("characters", []):
         name = entry.get("name")

@@ -235,6 +235,17 @@ def _write(path, fmt, name, crowd_names=None):
             raise ExportError(f"the glTF exporter wrote something unexpected: {error}") from error
 
 
+def _check_top_node(armature, label):
+    """An engine takes the top node's transform as the root motion: scale 1 and a heading only."""
+    rotation = armature.matrix_basis.to_euler('XYZ')  # the bake keeps the character unparented
+    if max(abs(s - 1.0) for s in armature.matrix_basis.to_scale()) > 1e-6:
+        raise ExportError(f"\"{armature.name}\" is scaled; {label} expects scale 1 on the top node: "
+                          "apply its scale (Ctrl+A > Scale) and bake again")
+    if abs(rotation.x) > 1e-6 or abs(rotation.y) > 1e-6:
+        raise ExportError(f"\"{armature.name}\" is rotated about X or Y; {label} expects no rotation on "
+                          "the top node but its heading: apply that rotation (Ctrl+A) and bake again")
+
+
 def export_character(context, filepath, file_format="", target='GENERIC', root_motion='TARGET', animation_name=""):
     """Write the baked result for ``target``; raises ExportError with what to change.
 
@@ -260,13 +271,7 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     if context.mode != 'OBJECT':
         raise ExportError("switch to Object Mode first")
     if target != 'GENERIC' and where == 'OBJECT':
-        rotation = armature.matrix_basis.to_euler('XYZ')  # the bake keeps the character unparented
-        if max(abs(s - 1.0) for s in armature.matrix_basis.to_scale()) > 1e-6:
-            raise ExportError(f"\"{armature.name}\" is scaled; {label} expects scale 1 on the top node: "
-                              "apply its scale (Ctrl+A > Scale) and bake again")
-        if abs(rotation.x) > 1e-6 or abs(rotation.y) > 1e-6:
-            raise ExportError(f"\"{armature.name}\" is rotated about X or Y; {label} expects no rotation on "
-                              "the top node but its heading: apply that rotation (Ctrl+A) and bake again")
+        _check_top_node(armature, label)
     if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
         raise ExportError(f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
                           f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it")
@@ -332,6 +337,10 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
     members = baked_members(settings)
     if not members:
         raise ExportError("no crowd member is baked yet: press Bake Crowd first")
+    if target != 'GENERIC' and where == 'OBJECT':
+        label = next(text for key, text, _ in EXPORT_TARGETS if key == target)
+        for armature in members:
+            _check_top_node(armature, label)
     if not filepath:
         raise ExportError("choose a file to export to")
     if context.mode != 'OBJECT':

@@ -9,6 +9,7 @@ import pytest
 
 import blender_env
 import fbx_reader
+import outside_tools
 from motion_planner import crowd as core_crowd
 from motion_planner.validate import check_plan
 
@@ -164,6 +165,24 @@ def test_bad_crowds_are_refused_by_name_and_change_nothing(crossing, breakage):
         assert sorted(o.name for o in bpy.data.collections["Motion Planner Crowd Preview"].objects) == preview
     for name, names in tracks.items():
         assert [t.name for t in bpy.data.objects[name].animation_data.nla_tracks] == names
+
+
+def test_the_crowd_operators_are_undoable(blender):
+    for name in ("add_crowd", "plan_crowd", "bake_crowd"):
+        assert 'UNDO' in getattr(blender.types, f"MOTION_PLANNER_OT_{name}").bl_options, name
+
+
+def test_a_member_added_since_the_plan_is_not_baked_blind(crossing):
+    bpy = crossing
+    assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    settings = bpy.context.scene.motion_planner
+    newcomer = operators_module(bpy, "crowd").duplicate_character(bpy.context, settings.character, settings.crowd,
+                                                                  "Newcomer")
+    newcomer.location = (0.0, -12.0, 0.0)
+    newcomer.motion_planner.goal = operators_module(bpy, "crowd").add_goal_empty(settings.crowd, "Its goal", 3, -12)
+    with pytest.raises(RuntimeError, match=r"members the last crowd plan does not know \(Newcomer\)"):
+        bpy.ops.motion_planner.bake_crowd()
+    assert settings.last_crowd_report == ""
 
 
 def test_plan_crowd_without_a_crowd_says_what_to_set(demo):
@@ -335,6 +354,9 @@ def test_the_crowd_export_has_one_animation_per_member(crossing, tmp_path):
         assert member.name in animated
         assert not animated & ({m.name for m in members} - {member.name})
     assert sorted(o.name for o in bpy.data.objects) == objects
+    report = outside_tools.gltf_validate(path)
+    assert (report["issues"]["numErrors"], report["issues"]["numWarnings"]) == (0, 0), report["issues"]["messages"]
+    assert report["info"]["animationCount"] == len(members)
 
     path = tmp_path / "crowd.fbx"
     assert bpy.ops.motion_planner.export(filepath=str(path), format='FBX', crowd=True) == {'FINISHED'}
