@@ -17,12 +17,12 @@ import numpy as np
 from bpy.props import FloatProperty, IntProperty
 from mathutils import Matrix, Vector
 
+from ..motion_planner import crowd as core_crowd
 from ..motion_planner import trajectory
 from ..motion_planner.problem import ProblemError
 from . import bake as single_bake
 from .crowd_scene import (CROWD_PREVIEW_COLLECTION, CROWD_PREVIEW_PREFIX, build_crowd, check_members, crowd_members,
                           remove_crowd_preview)
-from .motions import scene_fps
 from .planning import colour_material
 from .scene_problem import PRE_BAKE_KEY, SceneError, character_radius, pre_bake_basis, unit_scale
 
@@ -163,7 +163,6 @@ def draw_crowd_preview(scene, crowd_data, plan):
         return None
     collection = bpy.data.collections.new(CROWD_PREVIEW_COLLECTION)
     scene.collection.children.link(collection)
-    from ..motion_planner import crowd as core_crowd
     scale = unit_scale(scene)
     crowd = core_crowd.parse_crowd(crowd_data)
     order = [c.name for c in crowd.characters]
@@ -217,7 +216,6 @@ class _CrowdRun:
     Blender data; progress and the cancel flag pass through this object."""
 
     def __init__(self, data):
-        from ..motion_planner import crowd as core_crowd
         self.plan_crowd = core_crowd.plan_crowd
         self.data = data
         self.done, self.total, self.name = 0, len(data["characters"]), ""
@@ -258,7 +256,6 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
         return True
 
     def _read(self, context):
-        from ..motion_planner import crowd as core_crowd
         try:
             data = build_crowd(context)
             core_crowd.parse_crowd(data)
@@ -288,7 +285,6 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
         return {'CANCELLED'}
 
     def execute(self, context):
-        from ..motion_planner import crowd as core_crowd
         data = self._read(context)
         if data is None:
             return {'CANCELLED'}
@@ -358,7 +354,6 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
 def shared_clock_crowd(crowd_data):
     """The parsed crowd with every member's problem on the shared clock (the scene's: time 0 is the start
     frame), as the bake keys it; the planner's own views are on each member's clock."""
-    from ..motion_planner import crowd as core_crowd
     zeroed = dict(crowd_data, characters=[dict(c, start_time=0.0) for c in crowd_data["characters"]])
     try:
         return core_crowd.parse_crowd(zeroed)
@@ -369,7 +364,6 @@ def shared_clock_crowd(crowd_data):
 def _member_jobs(context, settings, crowd_data, plan):
     """(armature, parsed problem, plan, segments) for every member the plan found, after every check, so
     that nothing is baked where one of them cannot be; and the others' (name, status, message)."""
-    from ..motion_planner import crowd as core_crowd
     members = {a.name: a for a in crowd_members(settings)}
     crowd = shared_clock_crowd(crowd_data)
     index = {c.name: c.index for c in crowd.characters}

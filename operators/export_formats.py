@@ -146,8 +146,8 @@ def tidy_glb_animations(path, names):
     gltf, binary = read_glb(path)
     animations = gltf.get("animations", [])
     if len(animations) != len(names):
-        raise ValueError(f"expected {len(names)} animation{'s' if len(names) != 1 else ''} in {path}, found "
-                         f"{len(animations)}")
+        expected = "one animation" if len(names) == 1 else f"{len(names)} animations"
+        raise ValueError(f"expected {expected} in {path}, found {len(animations)}")
     if len(names) == 1:
         animations[0]["name"] = names[0]
     elif sorted(a.get("name", "") for a in animations) != sorted(names):

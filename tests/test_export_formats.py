@@ -71,3 +71,24 @@ def test_tidy_glb_refuses_files_without_exactly_one_animation(tmp_path):
 def test_animation_names():
     assert export_formats.animation_name("MP Demo Character", "Scene") == "MP_Demo_Character_Scene"
     assert export_formats.animation_name("Hero", "Scene", "  Run  to the gate ") == "Run_to_the_gate"
+
+
+def test_a_crowds_glb_keeps_one_named_animation_per_member_each_made_continuous(tmp_path):
+    half = np.sqrt(0.5)
+    path = tmp_path / "crowd.glb"
+    _glb(path, [(0, 0, 0, 1), (0, 0, -half, -half), (0, 0, -1, 0)], [(0, 0, 0)] * 3)
+    gltf, binary = export_formats.read_glb(path)
+    gltf["animations"][0]["name"] = "A_Scene"
+    second = json.loads(json.dumps(gltf["animations"][0]))
+    second["name"] = "B_Scene"
+    gltf["animations"].append(second)
+    export_formats.write_glb(path, gltf, binary)
+    with pytest.raises(ValueError, match="expected the animations"):
+        export_formats.tidy_glb_animations(path, ["A_Scene", "C_Scene"])
+    with pytest.raises(ValueError, match="expected 3 animations"):
+        export_formats.tidy_glb_animations(path, ["A_Scene", "B_Scene", "C_Scene"])
+    assert export_formats.tidy_glb_animations(path, ["B_Scene", "A_Scene"]) == 2  # a shared sampler, once
+    gltf, binary = export_formats.read_glb(path)
+    assert [a["name"] for a in gltf["animations"]] == ["A_Scene", "B_Scene"]
+    q = export_formats.accessor(gltf, binary, 1)
+    assert np.all(np.sum(q[1:] * q[:-1], axis=1) >= 0)
