@@ -120,8 +120,9 @@ class MotionPlannerCrowdStatus(bpy.types.PropertyGroup):
     found: IntProperty(name="Found", default=0)
     plan_seconds: FloatProperty(name="Planning Time", default=0.0)
     baked: IntProperty(name="Baked", default=0)
-    min_separation: FloatProperty(name="Min Separation", default=0.0, unit='LENGTH')
-    worst_deviation: FloatProperty(name="Worst Deviation", default=0.0, unit='LENGTH')
+    min_separation: FloatProperty(name="Min Separation", default=0.0, description="min_separation_m of the bake (m)")
+    worst_deviation: FloatProperty(name="Worst Deviation", default=0.0,
+                                   description="The largest plan_deviation_max_m of a member (m)")
     failed: StringProperty(name="Not Baked", default="", description="Characters the bake left out, with why")
 
 

@@ -468,8 +468,8 @@ def bake_crowd(context):
     settings.last_crowd_report = json.dumps(report)
     status = settings.crowd_status
     status.baked = len(reports)
-    status.min_separation = (gap if gap is not None else 0.0) / scale
-    status.worst_deviation = report["plan_deviation_max_m"] / scale
+    status.min_separation = gap if gap is not None else 0.0
+    status.worst_deviation = report["plan_deviation_max_m"]
     status.failed = "; ".join(f"{s['name']} ({s['status']}: {s['message']})" for s in skipped)
     return report
 

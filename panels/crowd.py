@@ -79,7 +79,8 @@ class MOTION_PLANNER_PT_crowd(bpy.types.Panel):
                 box.label(text=line)
             if status.baked:
                 box.label(text=f"Baked {status.baked} characters", icon='NLA')
-                box.label(text=f"Closest two: {status.min_separation:.3f} m apart")
+                if status.characters > 1:
+                    box.label(text=f"Closest two: {status.min_separation:.3f} m apart")
                 box.label(text=f"Deviation at most {status.worst_deviation * 1000:.2f} mm")
             for line in _wrap(f"Not baked: {status.failed}" if status.failed else "", 40):
                 box.label(text=line)

@@ -3,6 +3,10 @@ Clear, and the bad input each of them must refuse without changing anything."""
 
 import json
 import math
+import sys
+import threading
+import time
+import types
 
 import numpy as np
 import pytest
@@ -17,7 +21,6 @@ pytestmark = pytest.mark.blender
 
 
 def operators_module(bpy, name):
-    import sys
     return sys.modules[f"{blender_env.module_name()}.operators.{name}"]
 
 
@@ -377,3 +380,101 @@ def test_each_members_plan_passes_the_single_character_checks(crossing, tmp_path
     assert [c.name for c in crowd.characters] == [m.name for m in members_of(bpy)]
     for i, member in enumerate(members_of(bpy)):
         assert check_plan(core_crowd.character_problem(crowd, i), core_crowd.character_plan(plan, i)) == []
+
+
+class FakeWindowManager:
+    """What the modal asks of the window manager, recorded (background Blender has no windows)."""
+
+    def __init__(self):
+        self.calls = []
+
+    def progress_update(self, value):
+        self.calls.append(("progress", value))
+
+    def progress_end(self):
+        self.calls.append(("progress_end",))
+
+    def event_timer_remove(self, timer):
+        self.calls.append(("timer_removed", timer))
+
+
+class FakeWorkspace:
+    def __init__(self):
+        self.status = []
+
+    def status_text_set(self, text):
+        self.status.append(text)
+
+
+def modal_plan_crowd(bpy, run):
+    """Plan Crowd's modal methods on a stand-in operator that is already running ``run``."""
+    cls = bpy.types.MOTION_PLANNER_OT_plan_crowd
+    op = types.SimpleNamespace(_run=run, _timer="timer", reports=[])
+    op.report = lambda level, text: op.reports.append((set(level), text))
+    for name in ("_cleanup", "_end", "modal", "cancel"):
+        setattr(op, name, types.MethodType(getattr(cls, name), op))
+    context = types.SimpleNamespace(window_manager=FakeWindowManager(), workspace=FakeWorkspace(),
+                                    scene=bpy.context.scene)
+    return op, context
+
+
+def held_run(bpy, data):
+    """A planner run whose progress waits after the first member until released or cancelled."""
+    run = operators_module(bpy, "crowd")._CrowdRun(data)
+    release = threading.Event()
+    original = run._progress
+
+    def progress(done, total, name):
+        original(done, total, name)
+        while not (release.is_set() or run.cancelled):
+            time.sleep(0.005)
+    run._progress = progress
+    return run, release
+
+
+def test_the_modal_plan_crowd_shows_progress_then_keeps_the_plan(crossing, tmp_path):
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    run, release = held_run(bpy, crowd_problem(bpy, tmp_path))
+    op, context = modal_plan_crowd(bpy, run)
+    timer, other = event("TIMER"), event("MOUSEMOVE")
+    run.thread.start()
+    while run.done == 0:
+        time.sleep(0.005)
+    assert op.modal(context, other) == {'PASS_THROUGH'}
+    assert op.modal(context, timer) == {'RUNNING_MODAL'}
+    assert context.workspace.status[-1].startswith("Planning the crowd: 1 of 4 characters, last ")
+    assert ("progress", 1) in context.window_manager.calls and settings.last_crowd_plan == ""
+    release.set()
+    run.thread.join(60)
+    assert op.modal(context, timer) == {'FINISHED'}
+    assert json.loads(settings.last_crowd_plan)["status"] == "found"
+    assert "Motion Planner Crowd Preview" in bpy.data.collections
+    assert ("timer_removed", "timer") in context.window_manager.calls
+    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
+
+
+@pytest.mark.parametrize("how", ["escape", "blender ends it"])
+def test_escape_or_cancel_stops_the_planner_and_leaves_the_scene_as_it_was(crossing, tmp_path, how):
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    objects = sorted(o.name for o in bpy.data.objects)
+    run, _ = held_run(bpy, crowd_problem(bpy, tmp_path))
+    op, context = modal_plan_crowd(bpy, run)
+    run.thread.start()
+    while run.done == 0:
+        time.sleep(0.005)
+    if how == "escape":
+        assert op.modal(context, event("ESC")) == {'CANCELLED'}
+        assert op.reports == [({'WARNING'}, "Crowd planning cancelled; the scene is as it was")]
+    else:
+        op.cancel(context)
+    assert not run.thread.is_alive() and run.result["status"] == "cancelled"
+    assert settings.last_crowd_plan == "" and "Motion Planner Crowd Preview" not in bpy.data.collections
+    assert sorted(o.name for o in bpy.data.objects) == objects
+    assert ("timer_removed", "timer") in context.window_manager.calls
+    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
+
+
+def event(kind):
+    return types.SimpleNamespace(type=kind)
