@@ -124,6 +124,8 @@ class MotionPlannerCrowdStatus(bpy.types.PropertyGroup):
     worst_deviation: FloatProperty(name="Worst Deviation", default=0.0,
                                    description="The largest plan_deviation_max_m of a member (m)")
     failed: StringProperty(name="Not Baked", default="", description="Characters the bake left out, with why")
+    check: StringProperty(name="Checker", default="",
+                          description="What the crowd checker finds wrong with the last crowd plan (empty: nothing)")
 
 
 class MotionPlannerSceneSettings(bpy.types.PropertyGroup):

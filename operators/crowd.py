@@ -200,6 +200,7 @@ def store_plan(settings, plan):
     status.characters = len(entries)
     status.found = sum(e.get("status") == "found" for e in entries)
     status.plan_seconds = plan.get("stats", {}).get("seconds", 0.0)
+    status.check = ""
 
 
 def plan_summary(plan):
@@ -273,6 +274,12 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
         store_plan(settings, plan)
         if plan.get("status") in ("found", "partial"):
             draw_crowd_preview(context.scene, data, plan)
+            # the independent checker, on the plan as kept: a contact is shown, not baked unnoticed
+            problems = core_crowd.validate_crowd(data, plan)
+            settings.crowd_status.check = "; ".join(problems[:3]) + (" ..." if len(problems) > 3 else "")
+            if problems:
+                self.report({'WARNING'}, f"{plan_summary(plan)}; the crowd checker finds: {settings.crowd_status.check}")
+                return {'FINISHED'}
         else:
             remove_crowd_preview()
         if plan.get("status") == "found":

@@ -180,7 +180,7 @@ def clear_crowd(settings):
     settings.last_crowd_plan = ""
     settings.last_crowd_report = ""
     status = settings.crowd_status
-    status.plan_status, status.plan_message, status.failed = "", "", ""
+    status.plan_status, status.plan_message, status.failed, status.check = "", "", "", ""
     status.characters = status.found = status.baked = 0
     status.plan_seconds = status.min_separation = status.worst_deviation = 0.0
 

@@ -77,6 +77,8 @@ class MOTION_PLANNER_PT_crowd(bpy.types.Panel):
                       icon='CHECKMARK' if status.plan_status == "found" else 'ERROR')
             for line in _wrap(status.plan_message, 40):
                 box.label(text=line)
+            for line in _wrap(f"! Checker: {status.check}" if status.check else "", 40):
+                box.label(text=line)
             if status.baked:
                 box.label(text=f"Baked {status.baked} characters", icon='NLA')
                 if status.characters > 1:

@@ -478,3 +478,21 @@ def test_escape_or_cancel_stops_the_planner_and_leaves_the_scene_as_it_was(cross
 
 def event(kind):
     return types.SimpleNamespace(type=kind)
+
+
+def test_a_plan_the_crowd_checker_refuses_is_kept_with_a_warning_that_says_why(crossing, tmp_path):
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    data = crowd_problem(bpy, tmp_path)
+    plan = core_crowd.plan_crowd(data)
+    a, b = plan["characters"][:2]
+    b["segments"] = [dict(s) for s in a["segments"]]  # b walks a's way at a's time: they overlap
+    b.update({k: a[k] for k in ("cost", "duration", "end")})
+    op, context = modal_plan_crowd(bpy, None)
+    assert op._end(context, data, plan) == {'FINISHED'}
+    ((level, text),) = op.reports
+    assert level == {'WARNING'} and "the crowd checker finds" in text and f"\"{b['name']}\"" in text
+    assert settings.crowd_status.check.startswith("characters[1]")
+    plan = core_crowd.plan_crowd(data)
+    op, context = modal_plan_crowd(bpy, None)
+    assert op._end(context, data, plan) == {'FINISHED'} and settings.crowd_status.check == ""
