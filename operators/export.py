@@ -414,14 +414,16 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        armature = context.scene.motion_planner.character
-        if baked_members(context.scene.motion_planner):
+        settings = context.scene.motion_planner
+        armature = settings.character
+        if baked_members(settings):
             return True
+        crowd = " (or, for the crowd, Bake Crowd)" if settings.crowd is not None else ""
         if armature is None:
-            cls.poll_message_set("Set the character first")
+            cls.poll_message_set("Set the character first" + crowd)
             return False
         if not _baked(armature):
-            cls.poll_message_set("Bake to the timeline first")
+            cls.poll_message_set("Bake to the timeline first" + crowd)
             return False
         return True
 

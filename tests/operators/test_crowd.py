@@ -188,6 +188,12 @@ def test_a_member_added_since_the_plan_is_not_baked_blind(crossing):
     assert settings.last_crowd_report == ""
 
 
+def test_a_crowd_export_before_the_bake_says_what_to_press(crossing, tmp_path):
+    with pytest.raises(RuntimeError, match=r"Bake to the timeline first \(or, for the crowd, Bake Crowd\)"):
+        crossing.ops.motion_planner.export(filepath=str(tmp_path / "c.glb"), crowd=True)
+    assert not list(tmp_path.iterdir())
+
+
 def test_plan_crowd_without_a_crowd_says_what_to_set(demo):
     with pytest.raises(RuntimeError, match="Set the crowd"):
         demo.ops.motion_planner.plan_crowd()
