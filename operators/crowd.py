@@ -51,7 +51,7 @@ def _scatter(rng, count, centre, half, spacing, tries=4000):
     return points if len(points) == count else None
 
 
-def duplicate_character(context, source, collection, name):
+def duplicate_character(source, collection, name):
     """A copy of the character object sharing its armature data and clips (linked), with copies of its
     meshes bound to it; without the source's bake (tracks, actions, pre-bake transform)."""
     copy = source.copy()
@@ -105,9 +105,10 @@ def add_crowd(context, count, spread, seed):
     scene.collection.children.link(collection)
     goal_collection = bpy.data.collections.new(f"{collection.name} Goals")
     collection.children.link(goal_collection)
-    basis = pre_bake_basis(source) or source.matrix_basis.copy()
+    basis = pre_bake_basis(source)  # where the character stood before a bake of its own
+    basis = source.matrix_basis.copy() if basis is None else basis
     for i, ((x, y), (gx, gy)) in enumerate(zip(starts, goals)):
-        member = duplicate_character(context, source, collection, f"{source.name} {i + 1:02d}")
+        member = duplicate_character(source, collection, f"{source.name} {i + 1:02d}")
         yaw = Matrix.Rotation(rng.uniform(-math.pi, math.pi), 4, 'Z')
         member.matrix_basis = Matrix.Translation(Vector((x, y, basis.translation.z))) @ yaw @ Matrix.LocRotScale(
             None, basis.to_quaternion(), basis.to_scale())

@@ -179,8 +179,7 @@ def test_a_member_added_since_the_plan_is_not_baked_blind(crossing):
     bpy = crossing
     assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
     settings = bpy.context.scene.motion_planner
-    newcomer = operators_module(bpy, "crowd").duplicate_character(bpy.context, settings.character, settings.crowd,
-                                                                  "Newcomer")
+    newcomer = operators_module(bpy, "crowd").duplicate_character(settings.character, settings.crowd, "Newcomer")
     newcomer.location = (0.0, -12.0, 0.0)
     newcomer.motion_planner.goal = operators_module(bpy, "crowd").add_goal_empty(settings.crowd, "Its goal", 3, -12)
     with pytest.raises(RuntimeError, match=r"members the last crowd plan does not know \(Newcomer\)"):
@@ -326,6 +325,9 @@ def test_a_partial_crowd_bakes_the_ones_found_and_lists_the_others(crossing):
     assert left_out["name"] == c.name and left_out["status"] == statuses[c.name] and left_out["message"]
     assert not c.animation_data or not [t for t in c.animation_data.nla_tracks if t.name.startswith("MP Bake")]
     assert c.name in settings.crowd_status.failed
+    # walled off, c never moves in the plan either, and the others keep clear of where it stands
+    assert not next(e for e in plan["characters"] if e["name"] == c.name)["segments"]
+    assert report["min_separation_m"] >= -0.01
 
 
 def test_the_planner_run_off_the_ui_thread_stops_when_cancelled(crossing, tmp_path):
