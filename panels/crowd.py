@@ -46,7 +46,7 @@ class MOTION_PLANNER_PT_crowd(bpy.types.Panel):
         settings = context.scene.motion_planner
         layout = self.layout
         layout.prop(settings, "crowd")
-        op = layout.operator("motion_planner.add_crowd", icon='COMMUNITY')
+        layout.operator("motion_planner.add_crowd", icon='COMMUNITY')
         if settings.crowd is not None:
             members = crowd_members(settings)
             layout.label(text=f"{len(members)} characters", icon='ARMATURE_DATA')
