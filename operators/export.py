@@ -212,7 +212,8 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
 
 
 def _write(path, fmt, name, crowd_names=None):
-    """Run the exporter; ``crowd_names``: a crowd's animations, one NLA track each (glTF)."""
+    """Run the exporter; ``crowd_names``: a crowd's animations, one NLA track each (glTF), or (FBX) the
+    members' active actions in the one take of the scene, named ``name``."""
     if fmt == 'GLTF':
         result = bpy.ops.export_scene.gltf(
             filepath=path, export_format='GLB', use_selection=True, export_yup=True, export_apply=False,
@@ -223,7 +224,7 @@ def _write(path, fmt, name, crowd_names=None):
     else:
         result = bpy.ops.export_scene.fbx(
             filepath=path, use_selection=True, object_types={'ARMATURE', 'MESH'}, bake_anim=True,
-            bake_anim_use_all_bones=True, bake_anim_use_nla_strips=True, bake_anim_use_all_actions=False,
+            bake_anim_use_all_bones=True, bake_anim_use_nla_strips=not crowd_names, bake_anim_use_all_actions=False,
             bake_anim_force_startend_keying=True, bake_anim_simplify_factor=export_formats.FBX_SIMPLIFY,
             **export_formats.FBX_OPTIONS)
     if result != {'FINISHED'}:
@@ -325,8 +326,10 @@ def _sample_many(scene, armatures, frames):
 
 
 def export_crowd(context, filepath, file_format="", target='GENERIC', root_motion='TARGET'):
-    """Write every baked crowd member into one file, each with its own animation ``<member>_<scene>``
-    on the shared clock (all start at the scene's start frame); raises ExportError. Returns (path, names)."""
+    """Write every baked crowd member into one file on the shared clock (all start at the scene's start
+    frame): glTF with an animation ``<member>_<scene>`` per member; FBX with one take ``<crowd>_<scene>`` in
+    which each member's nodes carry its own curves (FBX takes are whole-scene: a take per member would
+    repeat every member in each, N x N curves). Raises ExportError. Returns (path, animation names, members)."""
     scene = context.scene
     settings = scene.motion_planner
     if target not in export_formats.TARGETS:
@@ -353,8 +356,10 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
     if not os.path.isdir(directory):
         raise ExportError(f"the folder {directory} does not exist")
     frames = {a.name: _baked_frames(a) for a in members}
-    sampled = _sample_many(scene, members, sorted({f for fs in frames.values() for f in fs}))
+    everything = sorted({f for fs in frames.values() for f in fs})
+    sampled = _sample_many(scene, members, everything)
     names = [export_formats.animation_name(a.name, scene.name) for a in members]
+    take = export_formats.animation_name(settings.crowd.name, scene.name)
 
     view_layer = context.view_layer
     selected = [obj for obj in view_layer.objects if obj.select_get()]
@@ -368,18 +373,31 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
             world, bases = sampled[armature.name]
             copy, meshes = _stage_character(context, stage, armature, fmt, where, "", name, own_frames,
                                             (world[:count], {b: v[:count] for b, v in bases.items()}))
+            animation = copy.animation_data
             if fmt == 'GLTF':  # one NLA track per member: the glTF exporter makes each its own animation
-                animation = copy.animation_data
                 action, animation.action = animation.action, None
                 track = animation.nla_tracks.new()
                 track.name = name
                 clip_data.new_strip(track, name, action, own_frames[0])
+            else:  # one take for all: a take per member would hold every member (the exporter bakes them all)
+                action = animation.nla_tracks[0].strips[0].action
+                animation.nla_tracks.remove(animation.nla_tracks[0])
+                animation.action = action
+                if hasattr(animation, "action_slot"):
+                    animation.action_slot = clip_data.object_slot(action)
             staged += [copy] + meshes
         for obj in selected:
             obj.select_set(False)
         for obj in staged:
             obj.select_set(True)
         view_layer.objects.active = staged[0]
+        if fmt == 'FBX':  # the scene's take spans the scene's range and bears its name
+            kept = scene.name, scene.frame_start, scene.frame_end
+            stage.later(lambda: (setattr(scene, "name", kept[0]), setattr(scene, "frame_start", kept[1]),
+                                 setattr(scene, "frame_end", kept[2])))
+            scene.frame_start, scene.frame_end = everything[0], everything[-1]
+            scene.name = take
+            names = [take]
         _write(path, fmt, names[0], names)
     finally:
         view_layer.objects.active = None
@@ -387,7 +405,7 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
         for obj in view_layer.objects:
             obj.select_set(obj in selected)
         view_layer.objects.active = active
-    return path, names
+    return path, names, len(members)
 
 
 class MOTION_PLANNER_OT_export(bpy.types.Operator):
@@ -435,8 +453,10 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
     def execute(self, context):
         try:
             if self.crowd:
-                path, names = export_crowd(context, self.filepath, self._format(), self.target, self.root_motion)
-                self.report({'INFO'}, f"Exported {path} ({len(names)} characters, one animation each)")
+                path, names, count = export_crowd(context, self.filepath, self._format(), self.target,
+                                                  self.root_motion)
+                self.report({'INFO'}, f"Exported {path} ({count} characters, " + (
+                    "one animation each)" if len(names) == count else f"in the take \"{names[0]}\")"))
                 return {'FINISHED'}
             path, name = export_character(context, self.filepath, self._format(), self.target, self.root_motion,
                                           self.animation_name)

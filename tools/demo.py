@@ -4,7 +4,8 @@ Opens sample_blends/<scene>.blend with the built-in demo character, plans, bakes
 per engine target (<scene>_<target>.glb or .fbx, in the target's format), writes the problem, the
 plan and its SVG, renders a top view with the path and a strip of frames of the character moving
 (Cycles on the CPU: no GPU or OpenGL driver needed), and prints a summary. Everything goes to
-demo_output/.
+demo_output/. A crowd scene (crowd_crossing, crowd_doorway, crowd_plaza) is planned and baked as a
+crowd, exported as one .glb and one .fbx with an animation per member, and shown from the top.
 
 Usage: python tools/demo.py [--scene NAME] [--output DIR] [--no-render]
 """
@@ -117,6 +118,45 @@ def render_pictures(bpy, problem, plan, out):
     return files + [out / "frames_strip.png"]
 
 
+def crowd_demo(bpy, scene_name, out, render):
+    """The crowd scenes' demo: plan and bake the crowd, one .glb and one .fbx with an animation per member;
+    returns the files written."""
+    settings = bpy.context.scene.motion_planner
+    written = [out / "crowd_problem.json"]
+    bpy.ops.motion_planner.export_problem(filepath=str(written[0]), crowd=True)
+    if bpy.ops.motion_planner.plan_crowd() != {'FINISHED'}:
+        sys.exit(f"error: crowd planning failed: {json.loads(settings.last_crowd_plan)['message']}")
+    plan = json.loads(settings.last_crowd_plan)
+    (out / "crowd_plan.json").write_text(json.dumps(plan, indent=1))
+    bpy.ops.motion_planner.bake_crowd()
+    report = json.loads(settings.last_crowd_report)
+    written.append(out / "crowd_plan.json")
+    for fmt, ext in (('GLTF', "glb"), ('FBX', "fbx")):
+        path = out / f"{scene_name}.{ext}"
+        if bpy.ops.motion_planner.export(filepath=str(path), format=fmt, crowd=True) != {'FINISHED'}:
+            sys.exit(f"error: the crowd's {fmt} export failed")
+        written.append(path)
+    baked_blend = out / f"{scene_name}_baked.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(baked_blend), compress=True, copy=True)
+    written.append(baked_blend)
+    if render:
+        scene = bpy.context.scene
+        scene.render.engine = 'CYCLES'
+        scene.cycles.device, scene.cycles.samples, scene.cycles.use_denoising = 'CPU', 12, False
+        x0, y0, x1, y1 = json.loads(written[0].read_text()).get("bounds", (-15, -15, 15, 15))
+        top = _camera(bpy, "Demo Top", ((x0 + x1) / 2, (y0 + y1) / 2, 40.0), ((x0 + x1) / 2, (y0 + y1) / 2, 0.0),
+                      ortho_scale=max(x1 - x0, (y1 - y0) * 4 / 3) + 2.0)
+        middle = (scene.frame_start + scene.frame_end) // 2
+        written.append(_render(bpy, top, middle, out / "crowd_top_view.png", (800, 600)))
+    print("\n== Motion Planner crowd demo:", scene_name, "==")
+    print(f"plan: {plan['status']} - {plan['message']} ({plan['stats']['seconds']:.1f} s)")
+    gap = report["min_separation_m"]
+    print(f"bake: {len(report['characters'])} members, {report['frames']} frames; deviation from the plans at most "
+          f"{report['plan_deviation_max_m'] * 1000:.3f} mm; closest two "
+          f"{'n/a' if gap is None else f'{gap:.3f} m'} apart")
+    return written
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scene", default="hurdles", help="an example scene in sample_blends/ (default hurdles)")
@@ -138,6 +178,11 @@ def main():
     blender_env.enable_extension(bpy, tempfile.mkdtemp(prefix="mp_demo_"))
     bpy.ops.wm.open_mainfile(filepath=str(blend))
     settings = bpy.context.scene.motion_planner
+    if settings.crowd is not None and settings.goal is None:
+        for path in crowd_demo(bpy, args.scene, out, not args.no_render):
+            print(f"  {path}")
+        print(f"done in {time.perf_counter() - clock:.1f} s")
+        return
     written = []
     problem_path = out / "problem.json"
     bpy.ops.motion_planner.export_problem(filepath=str(problem_path))

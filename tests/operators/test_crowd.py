@@ -347,6 +347,7 @@ def test_the_planner_run_off_the_ui_thread_stops_when_cancelled(crossing, tmp_pa
 def test_the_crowd_export_has_one_animation_per_member(crossing, tmp_path):
     bpy = crossing
     scene = bpy.context.scene
+    settings = scene.motion_planner
     members = members_of(bpy)
     assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
     assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
@@ -369,13 +370,29 @@ def test_the_crowd_export_has_one_animation_per_member(crossing, tmp_path):
     assert (report["issues"]["numErrors"], report["issues"]["numWarnings"]) == (0, 0), report["issues"]["messages"]
     assert report["info"]["animationCount"] == len(members)
 
+    # FBX: one take of the whole crowd (a take is whole-scene), in which every member moves as baked
     path = tmp_path / "crowd.fbx"
+    kept = scene.name, scene.frame_start, scene.frame_end
     assert bpy.ops.motion_planner.export(filepath=str(path), format='FBX', crowd=True) == {'FINISHED'}
+    assert (scene.name, scene.frame_start, scene.frame_end) == kept
+    assert sorted(o.name for o in bpy.data.objects) == objects
     root = fbx_reader.read(path)
     (objects_node,) = root.find("Objects")
-    stacks = sorted(n.properties[1].split("\x00")[0] for n in objects_node.children if n.name == "AnimationStack")
-    assert stacks == sorted(names.values())
-    assert sorted(o.name for o in bpy.data.objects) == objects
+    stacks = [n.properties[1].split("\x00")[0] for n in objects_node.children if n.name == "AnimationStack"]
+    assert stacks == [f"{settings.crowd.name}_{scene.name}"]
+    frames = (scene.frame_start, (scene.frame_start + scene.frame_end) // 2, scene.frame_end)
+    baked = {}
+    for frame in frames:
+        scene.frame_set(frame)
+        baked[frame] = {m.name: tuple(m.matrix_world.translation) for m in members}
+    before = set(bpy.data.objects)
+    assert bpy.ops.import_scene.fbx(filepath=str(path), anim_offset=0.0) == {'FINISHED'}
+    imported = {o.name.rsplit(".", 1)[0]: o for o in set(bpy.data.objects) - before if o.type == 'ARMATURE'}
+    assert sorted(imported) == sorted(m.name for m in members)
+    for frame in frames:
+        scene.frame_set(frame)
+        for name, obj in imported.items():
+            assert tuple(obj.matrix_world.translation) == pytest.approx(baked[frame][name], abs=0.001), (name, frame)
 
 
 def test_each_members_plan_passes_the_single_character_checks(crossing, tmp_path):
