@@ -37,3 +37,18 @@ def test_demo_writes_one_checked_file_per_target(blender, tmp_path, monkeypatch)
             carrier="root" if spec.root_motion == 'BONE' else node,
             duration=(scene.frame_end - scene.frame_start) / fps)
         print(path.name, figures)
+
+
+def test_demo_runs_a_crowd_scene_as_a_crowd(blender, tmp_path, monkeypatch):
+    bpy = blender
+    sys.path.insert(0, str(REPO_ROOT / "tools"))
+    import demo
+
+    monkeypatch.setattr(sys, "argv", ["demo.py", "--scene", "crowd_doorway", "--no-render", "--output", str(tmp_path)])
+    demo.main()
+    settings = bpy.context.scene.motion_planner
+    plan = json.loads((tmp_path / "crowd_plan.json").read_text())
+    assert plan["status"] == "found" and len(plan["characters"]) == 12
+    assert json.loads(settings.last_crowd_report)["min_separation_m"] >= -0.01
+    for name in ("crowd_doorway.glb", "crowd_doorway.fbx", "crowd_doorway_baked.blend", "crowd_problem.json"):
+        assert (tmp_path / name).stat().st_size > 0, name
