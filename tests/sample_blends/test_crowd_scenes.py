@@ -1,5 +1,6 @@
 """The crowd example scenes open ready for Plan Crowd, plan every member validly and bake without two
-members' disks overlapping (crowd_plaza, 40 members, takes most of a minute)."""
+members' disks overlapping (crowd_plaza, 40 members, takes most of a minute; crowd_doorway is run by the
+demo's test, tests/sample_blends/test_demo_exports.py)."""
 
 import json
 
@@ -11,7 +12,7 @@ from paths import REPO_ROOT
 pytestmark = pytest.mark.blender
 
 
-@pytest.mark.parametrize("name, count", [("crowd_crossing", 20), ("crowd_doorway", 12), ("crowd_plaza", 40)])
+@pytest.mark.parametrize("name, count", [("crowd_crossing", 20), ("crowd_plaza", 40)])
 def test_crowd_scene_plans_and_bakes_apart(blender, tmp_path, name, count):
     bpy = blender
     assert bpy.ops.wm.open_mainfile(filepath=str(REPO_ROOT / "sample_blends" / f"{name}.blend")) == {'FINISHED'}
@@ -32,6 +33,3 @@ def test_crowd_scene_plans_and_bakes_apart(blender, tmp_path, name, count):
     assert report["plan_deviation_max_m"] < 0.001
     if name == "crowd_plaza":  # the two carts move, the benches and planters stand
         assert sorted(o["name"] for o in data["obstacles"] if "track" in o) == ["Cart 1", "Cart 2"]
-    if name == "crowd_doorway":  # everyone goes through the door: from one side of the wall to the other
-        for c in data["characters"]:
-            assert c["position"][0] * c["goal"]["position"][0] < 0

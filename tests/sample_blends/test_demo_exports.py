@@ -7,7 +7,7 @@ import pytest
 
 import blender_env
 import outside_tools
-from motion_planner import parse_problem
+from motion_planner import crowd, parse_problem
 from paths import REPO_ROOT
 
 pytestmark = pytest.mark.blender
@@ -47,8 +47,13 @@ def test_demo_runs_a_crowd_scene_as_a_crowd(blender, tmp_path, monkeypatch):
     monkeypatch.setattr(sys, "argv", ["demo.py", "--scene", "crowd_doorway", "--no-render", "--output", str(tmp_path)])
     demo.main()
     settings = bpy.context.scene.motion_planner
+    data = json.loads((tmp_path / "crowd_problem.json").read_text())
     plan = json.loads((tmp_path / "crowd_plan.json").read_text())
     assert plan["status"] == "found" and len(plan["characters"]) == 12
-    assert json.loads(settings.last_crowd_report)["min_separation_m"] >= -0.01
+    assert crowd.validate_crowd(data, plan) == []
+    for c in data["characters"]:  # 6 each way through the door: from one side of the wall to the other
+        assert c["position"][0] * c["goal"]["position"][0] < 0
+    report = json.loads(settings.last_crowd_report)
+    assert report["min_separation_m"] >= -0.01 and report["plan_deviation_max_m"] < 0.001
     for name in ("crowd_doorway.glb", "crowd_doorway.fbx", "crowd_doorway_baked.blend", "crowd_problem.json"):
         assert (tmp_path / name).stat().st_size > 0, name
