@@ -386,7 +386,10 @@ def _member_jobs(context, settings, crowd_data, plan):
         if armature is None:
             raise SceneError(f"the crowd plan's \"{name}\" is no longer in the crowd: press Plan Crowd again")
         if entry.get("status") != "found":
-            skipped.append({"name": name, "status": entry.get("status"), "message": entry.get("message", "")})
+            message = entry.get("message", "")
+            if entry.get("segments"):  # the others were planned round its partial way, not round its start
+                message += "; it stands at its start, though its partial plan moves it: see min_separation_m"
+            skipped.append({"name": name, "status": entry.get("status"), "message": message})
             continue
         if not entry.get("segments"):
             skipped.append({"name": name, "status": "found", "message": "starts at its goal: it stands"})
