@@ -10,7 +10,6 @@ import heapq
 import math
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,10 +20,6 @@ from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 from .reachability import ClearanceGrid, JumpCount, walled_off
 from .route import Route, RouteHeuristic, check_route, corridor_margin
-
-if TYPE_CHECKING:  # the crowd's hook imports the planner's margins; only the type is needed here
-    from .crowd_index import Others
-
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
 SAMPLE_STEP_S = 1.0 / 30.0  # ... and, where obstacles move, at most this far apart in real time
@@ -212,7 +207,7 @@ class Planner:
     batch_size = BATCH
 
     def __init__(self, problem: Problem, *, progress: Callable[[dict], object] | None = None,
-                 cancel: Callable[[], bool] | None = None, others: "Others | None" = None):
+                 cancel: Callable[[], bool] | None = None, others=None):
         """``others``: other characters as moving disks (crowd_index.Others), or None."""
         self._clock = time.perf_counter()
         self.others = others

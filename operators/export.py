@@ -11,12 +11,13 @@ borrows and every scene setting the exporters read is given back afterwards.
 import os
 
 import bpy
-from bpy.props import EnumProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, StringProperty
 from mathutils import Matrix
 
 from ..properties import EXPORT_TARGETS
 from . import clip_data, export_formats
 from .bake import ROOT_TRACK
+from .crowd_scene import baked_members
 
 ADDED_ROOT = "root"
 
@@ -133,11 +134,12 @@ def _key_object(bag, obj, frames, matrices):
             clip_data.write_curve(bag, path, index, frames, [row[index] for row in rows], "Object Transforms")
 
 
-def _stage_character(context, stage, armature, fmt, where, node_name, name, frames):
-    """The copy that gets exported, keyed with the sampled result; returns (armature copy, meshes)."""
+def _stage_character(context, stage, armature, fmt, where, node_name, name, frames, sampled=None):
+    """The copy that gets exported, keyed with the sampled result (``sampled``: what :func:`_sample` gives,
+    sampled here where None); returns (armature copy, meshes)."""
     scene = context.scene
     settings = scene.motion_planner
-    world, bases = _sample(scene, armature, frames)
+    world, bases = sampled or _sample(scene, armature, frames)
     collection = bpy.data.collections.new("MP Export")
     scene.collection.children.link(collection)
     stage.later(lambda: bpy.data.collections.remove(collection))
@@ -209,27 +211,40 @@ def _stage_character(context, stage, armature, fmt, where, node_name, name, fram
     return copy, exported
 
 
-def _write(path, fmt, name):
+def _write(path, fmt, name, crowd_names=None):
+    """Run the exporter; ``crowd_names``: a crowd's animations, one NLA track each (glTF), or (FBX) the
+    members' active actions in the one take of the scene, named ``name``."""
     if fmt == 'GLTF':
         result = bpy.ops.export_scene.gltf(
             filepath=path, export_format='GLB', use_selection=True, export_yup=True, export_apply=False,
-            export_animations=True, export_animation_mode='ACTIVE_ACTIONS',
+            export_animations=True, export_animation_mode='NLA_TRACKS' if crowd_names else 'ACTIVE_ACTIONS',
             export_nla_strips_merged_animation_name=name, export_force_sampling=True, export_frame_range=False,
             export_anim_slide_to_zero=True, export_optimize_animation_size=True, export_leaf_bone=False,
             export_bake_animation=False)
     else:
         result = bpy.ops.export_scene.fbx(
             filepath=path, use_selection=True, object_types={'ARMATURE', 'MESH'}, bake_anim=True,
-            bake_anim_use_all_bones=True, bake_anim_use_nla_strips=True, bake_anim_use_all_actions=False,
+            bake_anim_use_all_bones=True, bake_anim_use_nla_strips=not crowd_names, bake_anim_use_all_actions=False,
             bake_anim_force_startend_keying=True, bake_anim_simplify_factor=export_formats.FBX_SIMPLIFY,
             **export_formats.FBX_OPTIONS)
     if result != {'FINISHED'}:
         raise ExportError(f"the {fmt} exporter did not finish ({result})")
     if fmt == 'GLTF':
         try:
-            export_formats.tidy_glb(path, name)
+            export_formats.tidy_glb_animations(path, crowd_names or [name])
         except ValueError as error:
             raise ExportError(f"the glTF exporter wrote something unexpected: {error}") from error
+
+
+def _check_top_node(armature, label):
+    """An engine takes the top node's transform as the root motion: scale 1 and a heading only."""
+    rotation = armature.matrix_basis.to_euler('XYZ')  # the bake keeps the character unparented
+    if max(abs(s - 1.0) for s in armature.matrix_basis.to_scale()) > 1e-6:
+        raise ExportError(f"\"{armature.name}\" is scaled; {label} expects scale 1 on the top node: "
+                          "apply its scale (Ctrl+A > Scale) and bake again")
+    if abs(rotation.x) > 1e-6 or abs(rotation.y) > 1e-6:
+        raise ExportError(f"\"{armature.name}\" is rotated about X or Y; {label} expects no rotation on "
+                          "the top node but its heading: apply that rotation (Ctrl+A) and bake again")
 
 
 def export_character(context, filepath, file_format="", target='GENERIC', root_motion='TARGET', animation_name=""):
@@ -257,13 +272,7 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     if context.mode != 'OBJECT':
         raise ExportError("switch to Object Mode first")
     if target != 'GENERIC' and where == 'OBJECT':
-        rotation = armature.matrix_basis.to_euler('XYZ')  # the bake keeps the character unparented
-        if max(abs(s - 1.0) for s in armature.matrix_basis.to_scale()) > 1e-6:
-            raise ExportError(f"\"{armature.name}\" is scaled; {label} expects scale 1 on the top node: "
-                              "apply its scale (Ctrl+A > Scale) and bake again")
-        if abs(rotation.x) > 1e-6 or abs(rotation.y) > 1e-6:
-            raise ExportError(f"\"{armature.name}\" is rotated about X or Y; {label} expects no rotation on "
-                              "the top node but its heading: apply that rotation (Ctrl+A) and bake again")
+        _check_top_node(armature, label)
     if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
         raise ExportError(f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
                           f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it")
@@ -298,6 +307,107 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     return path, name
 
 
+def _sample_many(scene, armatures, frames):
+    """:func:`_sample` for several armatures in one pass over the frames (a crowd's): {name: (world, bases)}."""
+    current, subframe = scene.frame_current, scene.frame_subframe
+    out = {a.name: ([], {pb.name: [] for pb in a.pose.bones}) for a in armatures}
+    try:
+        for frame in frames:
+            scene.frame_set(frame)
+            for armature in armatures:
+                world, bases = out[armature.name]
+                world.append(armature.matrix_world.copy())
+                for pb in armature.pose.bones:
+                    bases[pb.name].append(armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE',
+                                                                 to_space='LOCAL'))
+    finally:
+        scene.frame_set(current, subframe=subframe)
+    return out
+
+
+def export_crowd(context, filepath, file_format="", target='GENERIC', root_motion='TARGET'):
+    """Write every baked crowd member into one file on the shared clock (all start at the scene's start
+    frame): glTF with an animation ``<member>_<scene>`` per member; FBX with one take ``<crowd>_<scene>`` in
+    which each member's nodes carry its own curves (FBX takes are whole-scene: a take per member would
+    repeat every member in each, N x N curves). Raises ExportError. Returns (path, animation names, members)."""
+    scene = context.scene
+    settings = scene.motion_planner
+    if target not in export_formats.TARGETS:
+        raise ExportError(f"unknown target {target!r}; use one of {', '.join(export_formats.TARGETS)}")
+    spec = export_formats.TARGETS[target]
+    fmt = file_format or spec.format
+    where = spec.root_motion if root_motion == 'TARGET' else root_motion
+    members = baked_members(settings)
+    if not members:
+        raise ExportError("no crowd member is baked yet: press Bake Crowd first")
+    if target != 'GENERIC' and where == 'OBJECT':
+        label = next(text for key, text, _ in EXPORT_TARGETS if key == target)
+        for armature in members:
+            _check_top_node(armature, label)
+    if not filepath:
+        raise ExportError("choose a file to export to")
+    if context.mode != 'OBJECT':
+        raise ExportError("switch to Object Mode first")
+    if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
+        raise ExportError(f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
+                          f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it")
+    path = export_formats.file_path(bpy.path.abspath(filepath), fmt)
+    directory = os.path.dirname(path) or "."
+    if not os.path.isdir(directory):
+        raise ExportError(f"the folder {directory} does not exist")
+    frames = {a.name: _baked_frames(a) for a in members}
+    everything = sorted({f for fs in frames.values() for f in fs})
+    sampled = _sample_many(scene, members, everything)
+    names = [export_formats.animation_name(a.name, scene.name) for a in members]
+    take = export_formats.animation_name(settings.crowd.name, scene.name)
+
+    view_layer = context.view_layer
+    selected = [obj for obj in view_layer.objects if obj.select_get()]
+    active = view_layer.objects.active
+    stage = _Stage()
+    try:
+        staged = []
+        for armature, name in zip(members, names):  # (the copy borrows the member's name while exporting)
+            own_frames = frames[armature.name]
+            count = len(own_frames)  # every bake starts at the scene's start frame
+            world, bases = sampled[armature.name]
+            copy, meshes = _stage_character(context, stage, armature, fmt, where, "", name, own_frames,
+                                            (world[:count], {b: v[:count] for b, v in bases.items()}))
+            animation = copy.animation_data
+            if fmt == 'GLTF':  # one NLA track per member: the glTF exporter makes each its own animation
+                action, animation.action = animation.action, None
+                track = animation.nla_tracks.new()
+                track.name = name
+                clip_data.new_strip(track, name, action, own_frames[0])
+            else:  # one take for all: a take per member would hold every member (the exporter bakes them all)
+                action = animation.nla_tracks[0].strips[0].action
+                animation.nla_tracks.remove(animation.nla_tracks[0])
+                animation.action = action
+                if hasattr(animation, "action_slot"):
+                    animation.action_slot = clip_data.object_slot(action)
+            staged += [copy] + meshes
+        for obj in selected:
+            obj.select_set(False)
+        for obj in staged:
+            obj.select_set(True)
+        view_layer.objects.active = staged[0]
+        if fmt == 'FBX':  # the scene's take spans the scene's range and bears its name
+            kept = scene.name, scene.frame_start, scene.frame_end
+            stage.later(lambda: (setattr(scene, "name", kept[0]), setattr(scene, "frame_start", kept[1]),
+                                 setattr(scene, "frame_end", kept[2])))
+            scene.frame_start, scene.frame_end = everything[0], everything[-1]
+            scene.name = take
+            names = [take]
+        _write(path, fmt, names[0], names)
+    finally:
+        view_layer.objects.active = None
+        stage.close()
+        for obj in view_layer.objects:
+            obj.select_set(obj in selected)
+        view_layer.objects.active = active
+    return path, names, len(members)
+
+
 class MOTION_PLANNER_OT_export(bpy.types.Operator):
     """Export the baked character with the whole result as one animation, as the chosen engine expects it"""
 
@@ -317,15 +427,21 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
         ('BONE', "On the Root Bone", "A root bone above the hips carries it (one is added where the rig has none)")))
     animation_name: StringProperty(name="Animation Name", default="",
                                    description="The animation's name (empty: the scene's setting, or <character>_<scene>)")
+    crowd: BoolProperty(name="Crowd", default=False,
+                        description="Write every baked crowd member into one file, each with its own animation")
 
     @classmethod
     def poll(cls, context):
-        armature = context.scene.motion_planner.character
+        settings = context.scene.motion_planner
+        armature = settings.character
+        if baked_members(settings):
+            return True
+        crowd = " (or, for the crowd, Bake Crowd)" if settings.crowd is not None else ""
         if armature is None:
-            cls.poll_message_set("Set the character first")
+            cls.poll_message_set("Set the character first" + crowd)
             return False
         if not _baked(armature):
-            cls.poll_message_set("Bake to the timeline first")
+            cls.poll_message_set("Bake to the timeline first" + crowd)
             return False
         return True
 
@@ -336,6 +452,12 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
 
     def execute(self, context):
         try:
+            if self.crowd:
+                path, names, count = export_crowd(context, self.filepath, self._format(), self.target,
+                                                  self.root_motion)
+                self.report({'INFO'}, f"Exported {path} ({count} characters, " + (
+                    "one animation each)" if len(names) == count else f"in the take \"{names[0]}\")"))
+                return {'FINISHED'}
             path, name = export_character(context, self.filepath, self._format(), self.target, self.root_motion,
                                           self.animation_name)
         except ExportError as error:
@@ -350,8 +472,9 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
     def invoke(self, context, event):
         if not self.filepath:
             extension = ".glb" if self._format() == 'GLTF' else ".fbx"
-            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(
-                context.scene.motion_planner.character.name), extension)
+            name = (context.scene.motion_planner.crowd.name if self.crowd and context.scene.motion_planner.crowd
+                    else context.scene.motion_planner.character.name)
+            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(name), extension)
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}
 

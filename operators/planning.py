@@ -6,12 +6,13 @@ import time
 
 import bpy
 import numpy as np
-from bpy.props import StringProperty
+from bpy.props import BoolProperty, StringProperty
 
 from .. import summaries
 from ..motion_planner import Planner, ProblemError, trajectory
 from .bake import clear_bake
 from .route_scene import draw_corridor, has_route
+from .crowd_scene import CROWD_PREVIEW_COLLECTION, build_crowd, clear_crowd
 from .scene_problem import SceneError, build_problem, prepare, reachable_motions, unit_scale
 
 PREVIEW_COLLECTION = "Motion Planner Preview"
@@ -227,7 +228,9 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if not (settings.last_plan or settings.last_report or PREVIEW_COLLECTION in bpy.data.collections):
+        if not (settings.last_plan or settings.last_report or PREVIEW_COLLECTION in bpy.data.collections
+                or settings.last_crowd_plan or settings.last_crowd_report
+                or CROWD_PREVIEW_COLLECTION in bpy.data.collections):
             cls.poll_message_set("There is no plan or bake to clear")
             return False
         return True
@@ -239,6 +242,7 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
             clear_bake(settings.character)
         settings.last_plan = ""
         settings.last_report = ""
+        clear_crowd(settings)
         self.report({'INFO'}, "Removed the plan preview and the bake")
         return {'FINISHED'}
 
@@ -252,11 +256,13 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
 
     filepath: StringProperty(subtype='FILE_PATH', default="")
     filter_glob: StringProperty(default="*.json", options={'HIDDEN'})
+    crowd: BoolProperty(name="Crowd", default=False,
+                        description="Write the crowd's problem (motion-planner-crowd/1) instead of the character's")
 
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if settings.character is None or (settings.goal is None and not has_route(settings)):
+        if (settings.character is None or (settings.goal is None and not has_route(settings))) and settings.crowd is None:
             cls.poll_message_set("Set the character and the goal (or a route) first")
             return False
         return True
@@ -266,7 +272,7 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
             self.report({'ERROR'}, "Choose a file to write the problem to")
             return {'CANCELLED'}
         try:
-            data = build_problem(context)
+            data = build_crowd(context) if self.crowd else build_problem(context)
         except SceneError as error:
             self.report({'ERROR'}, f"Cannot export the problem: {error}")
             return {'CANCELLED'}
@@ -282,8 +288,8 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
 
     def invoke(self, context, event):
         if not self.filepath:
-            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(context.scene.name) + "_problem",
-                                                ".json")
+            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(context.scene.name)
+                                                + ("_crowd" if self.crowd else "_problem"), ".json")
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}
 

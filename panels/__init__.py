@@ -4,6 +4,7 @@
 import bpy
 
 from .. import summaries
+from . import crowd
 from ..operators.scene_problem import character_radius, unit_scale
 
 PANEL_CATEGORY = "Motion Planner"
@@ -246,4 +247,14 @@ _classes = (
     MOTION_PLANNER_PT_settings,
     MOTION_PLANNER_PT_status,
 )
-register, unregister = bpy.utils.register_classes_factory(_classes)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(_classes)
+
+
+def register():
+    _register_classes()
+    crowd.register()  # the Crowd section, after the sections it follows
+
+
+def unregister():
+    crowd.unregister()
+    _unregister_classes()

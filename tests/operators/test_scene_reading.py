@@ -397,7 +397,7 @@ def _bad_speeds(s):
 
 
 @pytest.mark.parametrize("breakage, message", [
-    (_no_goal, r"^set the goal \(an empty\) in the Motion Planner panel$"),
+    (_no_goal, r"^set the goal \(an empty\), or a route, in the Motion Planner panel$"),
     (_no_character, r"^set the character \(an armature\) in the Motion Planner panel$"),
     (_empty_library, r"motion library is empty: add motions"),
     (_tilted, r"obstacle \"Ramp\" is tilted: obstacles may only be rotated about Z"),
