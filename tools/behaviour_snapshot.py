@@ -49,6 +49,8 @@ def scene_records():
     for name in SAMPLE_SCENES:
         bpy.ops.wm.open_mainfile(filepath=str(REPO_ROOT / "sample_blends" / f"{name}.blend"))
         settings = bpy.context.scene.motion_planner
+        if not bpy.ops.motion_planner.plan_path.poll():
+            continue  # a crowd scene: its single character has nothing to do (Plan Crowd takes a minute)
         planned = bpy.ops.motion_planner.plan_path() == {'FINISHED'}
         record = {"plan": _plan_record(json.loads(settings.last_plan)) if planned else None}
         if planned:
