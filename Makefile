@@ -59,7 +59,7 @@ bench: venv
 samples: venv
 	$(PY) sample_blends/build_samples.py
 
-ci: tools test build test45
+ci: tools lint test build test45
 
 clean:
 	rm -rf dist demo_output .pytest_cache

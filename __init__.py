@@ -13,11 +13,11 @@ if "bpy" in locals():
 
     for _name in [name for name in sys.modules if name.startswith(__name__ + ".")]:
         del sys.modules[_name]
-    del properties, operators, panels
-
-from . import properties, operators, panels  # noqa: E402
+    del properties, operators, panels  # noqa: F821 (bound below, on the first load)
 
 import bpy  # noqa: E402,F401  (its presence in locals() marks a reload)
+
+from . import operators, panels, properties  # noqa: E402
 
 _modules = (properties, operators, panels)
 

@@ -51,8 +51,10 @@ def bound_text(summary):
 
 def plan_text(summary):
     """The plan in one line, for the operator's message."""
-    text = (f"{summary.status}: {summary.message} - cost {summary.cost:.2f}, {summary.duration:.2f} s of motion, "
-            f"{summary.expansions} expansions in {summary.seconds * 1000:.0f} ms")
+    text = (
+        f"{summary.status}: {summary.message} - cost {summary.cost:.2f}, {summary.duration:.2f} s of motion, "
+        f"{summary.expansions} expansions in {summary.seconds * 1000:.0f} ms"
+    )
     bound = bound_text(summary)
     return f"{text} ({bound})" if bound else text
 
@@ -95,19 +97,23 @@ def fill_report(summary, text):
 def report_text(summary):
     """The bake in one line, for the operator's message."""
     clearance = f"{summary.clearance_m:.3f} m" if summary.has_clearance else "(no obstacles)"
-    return (f"Baked {summary.strips} strips over {summary.frames} frames: deviation "
-            f"{summary.deviation_m * 1000:.2f} mm, clearance {clearance}, "
-            f"foot skate {summary.foot_skate:.3f} (clips alone {summary.clip_skate:.3f})")
+    return (
+        f"Baked {summary.strips} strips over {summary.frames} frames: deviation "
+        f"{summary.deviation_m * 1000:.2f} mm, clearance {clearance}, "
+        f"foot skate {summary.foot_skate:.3f} (clips alone {summary.clip_skate:.3f})"
+    )
 
 
 def report_lines(summary):
     """The bake report as the panel shows it, one row each."""
     clearance = f"{summary.clearance_m:.3f} m" if summary.has_clearance else "(no obstacles)"
-    return [f"Baked {summary.strips} strips, {summary.frames} frames",
-            f"Deviation {summary.deviation_m * 1000:.2f} mm",
-            f"Clearance {clearance}",
-            f"Foot skate {summary.foot_skate:.3f} (clips alone {summary.clip_skate:.3f})",
-            *(line for line in summary.worst.split("\n") if line)]
+    return [
+        f"Baked {summary.strips} strips, {summary.frames} frames",
+        f"Deviation {summary.deviation_m * 1000:.2f} mm",
+        f"Clearance {clearance}",
+        f"Foot skate {summary.foot_skate:.3f} (clips alone {summary.clip_skate:.3f})",
+        *(line for line in summary.worst.split("\n") if line),
+    ]
 
 
 def report_worst(report):

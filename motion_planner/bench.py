@@ -57,10 +57,16 @@ def _row(result, problem):
     errors = check_plan(problem, result) if result["status"] == "found" else ["not found"]
     seconds = result["stats"]["seconds"]
     duration = result["duration"] or 0.0
-    return {"status": result["status"], "valid": not errors, "cost": result["cost"], "duration": duration,
-            "expansions": result["stats"]["expansions"], "seconds": seconds,
-            "ms_per_s": 1000.0 * seconds / duration if duration > 0 else float("nan"),
-            "errors": errors[:1]}
+    return {
+        "status": result["status"],
+        "valid": not errors,
+        "cost": result["cost"],
+        "duration": duration,
+        "expansions": result["stats"]["expansions"],
+        "seconds": seconds,
+        "ms_per_s": 1000.0 * seconds / duration if duration > 0 else float("nan"),
+        "errors": errors[:1],
+    }
 
 
 def main(argv=None):
@@ -83,8 +89,10 @@ def main(argv=None):
         return crowd_bench.main(args)
 
     rows = []
-    header = (f"{'problem':<22} {'status':<8} {'ok':<3} {'cost':>7} {'dur s':>6} {'exp':>7} {'ms':>8} {'ms/s':>7}"
-              f" | {'seed':<8} {'ok':<3} {'cost':>7} {'ms':>8} {'speed-up':>8}")
+    header = (
+        f"{'problem':<22} {'status':<8} {'ok':<3} {'cost':>7} {'dur s':>6} {'exp':>7} {'ms':>8} {'ms/s':>7}"
+        f" | {'seed':<8} {'ok':<3} {'cost':>7} {'ms':>8} {'speed-up':>8}"
+    )
     print(header)
     print("-" * len(header))
     for path in suite_files():
@@ -95,21 +103,27 @@ def main(argv=None):
         ours = _row(_fastest(plan, problem, max(1, args.repeat)), problem)
         seed = None if args.no_seed else _row(_fastest(seed_plan, problem, max(1, args.repeat)), problem)
         rows.append({"problem": name, "planner": ours, "seed": seed})
-        line = (f"{name:<22} {ours['status']:<8} {'yes' if ours['valid'] else 'NO':<3} {ours['cost']:>7.2f} "
-                f"{ours['duration']:>6.1f} {ours['expansions']:>7} {ours['seconds'] * 1000:>8.1f} "
-                f"{ours['ms_per_s']:>7.2f}")
+        line = (
+            f"{name:<22} {ours['status']:<8} {'yes' if ours['valid'] else 'NO':<3} {ours['cost']:>7.2f} "
+            f"{ours['duration']:>6.1f} {ours['expansions']:>7} {ours['seconds'] * 1000:>8.1f} "
+            f"{ours['ms_per_s']:>7.2f}"
+        )
         if seed is not None:
             speedup = seed["seconds"] / ours["seconds"] if ours["seconds"] > 0 else float("inf")
-            line += (f" | {seed['status']:<8} {'yes' if seed['valid'] else 'no':<3} {seed['cost']:>7.2f} "
-                     f"{seed['seconds'] * 1000:>8.1f} {speedup:>7.1f}x")
+            line += (
+                f" | {seed['status']:<8} {'yes' if seed['valid'] else 'no':<3} {seed['cost']:>7.2f} "
+                f"{seed['seconds'] * 1000:>8.1f} {speedup:>7.1f}x"
+            )
         print(line, flush=True)
 
     ours = [r["planner"] for r in rows]
     if ours:
         print()
         print(f"solved and valid: {sum(r['valid'] for r in ours)}/{len(ours)}")
-        print(f"median ms of planning per s of planned motion: "
-              f"{statistics.median(r['ms_per_s'] for r in ours if r['duration'] > 0):.2f}")
+        print(
+            f"median ms of planning per s of planned motion: "
+            f"{statistics.median(r['ms_per_s'] for r in ours if r['duration'] > 0):.2f}"
+        )
         print(f"slowest problem: {max(r['seconds'] for r in ours) * 1000:.1f} ms")
         seeds = [r["seed"] for r in rows if r["seed"] is not None]
         if seeds:
@@ -118,10 +132,15 @@ def main(argv=None):
             print(f"whole suite: {total_ours:.3f} s vs seed mode {total_seed:.3f} s ({total_seed / total_ours:.1f}x)")
             capped = [r for r in rows if r["seed"]["seconds"] >= SEED_TIME_CAP * 0.99]
             for r in capped:
-                print(f"  seed mode hit its {SEED_TIME_CAP:g} s cap on {r['problem']}: "
-                      f"{r['seed']['seconds'] / r['planner']['seconds']:.0f}x")
-            worse = [r["problem"] for r in rows if r["seed"]["valid"] and r["planner"]["valid"]
-                     and r["planner"]["cost"] > r["seed"]["cost"] + 1e-9]
+                print(
+                    f"  seed mode hit its {SEED_TIME_CAP:g} s cap on {r['problem']}: "
+                    f"{r['seed']['seconds'] / r['planner']['seconds']:.0f}x"
+                )
+            worse = [
+                r["problem"]
+                for r in rows
+                if r["seed"]["valid"] and r["planner"]["valid"] and r["planner"]["cost"] > r["seed"]["cost"] + 1e-9
+            ]
             print(f"problems where a valid seed plan is cheaper: {worse or 'none'}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
@@ -138,18 +157,32 @@ def family_options(parser):
     group = parser.add_argument_group("--families")
     group.add_argument("--seed", type=int, default=1, help="the families' seed (default 1); use a new one per report")
     group.add_argument("--count", type=int, default=None, help=f"valid problems per family (default {DEFAULT_COUNT})")
-    group.add_argument("--invalid", type=int, default=families.INVALID_PER_FAMILY,
-                       help=f"invalid-by-construction problems per family (default {families.INVALID_PER_FAMILY})")
+    group.add_argument(
+        "--invalid",
+        type=int,
+        default=families.INVALID_PER_FAMILY,
+        help=f"invalid-by-construction problems per family (default {families.INVALID_PER_FAMILY})",
+    )
     group.add_argument("--family", action="append", choices=families.FAMILIES, help="only this family (repeatable)")
     group.add_argument("--case", action="append", help="only this case, by name (e.g. clutter-s7-003; repeatable)")
-    group.add_argument("--time-limit", type=float, default=None,
-                       help=f"settings.time_limit of every problem (default {families.TIME_LIMIT:g} s)")
-    group.add_argument("--reference", type=int, default=0, metavar="K",
-                       help="re-plan the first K of each family on a finer lattice and compare costs")
+    group.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help=f"settings.time_limit of every problem (default {families.TIME_LIMIT:g} s)",
+    )
+    group.add_argument(
+        "--reference",
+        type=int,
+        default=0,
+        metavar="K",
+        help="re-plan the first K of each family on a finer lattice and compare costs",
+    )
     group.add_argument("--quick", action="store_true", help="2 per family, 1 invalid, a 2 s time limit")
     group.add_argument("--write", metavar="DIR", help="write every generated problem to DIR/NAME.json")
-    group.add_argument("--found", metavar="DIR", help="write problem and plan of every invalid plan, wrong answer "
-                       "or crash to DIR")
+    group.add_argument(
+        "--found", metavar="DIR", help="write problem and plan of every invalid plan, wrong answer or crash to DIR"
+    )
     group.add_argument("--in-process", action="store_true", help="plan in this process (no hard time-out)")
 
 
@@ -164,18 +197,29 @@ def run_case(data):
     errors = check_plan(problem, result) if result["status"] == "found" else []
     duration = result["duration"] or 0.0
     seconds = result["stats"]["seconds"]
-    return {"status": result["status"], "message": result["message"], "path": result.get("path"),
-            "cost": result["cost"], "duration": duration, "seconds": seconds,
-            "expansions": result["stats"]["expansions"],
-            "ms_per_s": 1000.0 * seconds / duration if result["status"] == "found" and duration > 0 else None,
-            "errors": errors[:3], "plan": result if errors else None}
+    return {
+        "status": result["status"],
+        "message": result["message"],
+        "path": result.get("path"),
+        "cost": result["cost"],
+        "duration": duration,
+        "seconds": seconds,
+        "expansions": result["stats"]["expansions"],
+        "ms_per_s": 1000.0 * seconds / duration if result["status"] == "found" and duration > 0 else None,
+        "errors": errors[:3],
+        "plan": result if errors else None,
+    }
 
 
 def _run_or_crash(data):
     try:
         return run_case(data)
     except Exception as error:  # a crash is a result to report, not the end of the run
-        return {"status": "crash", "message": f"{type(error).__name__}: {error}", "trace": traceback.format_exc(limit=-4)}
+        return {
+            "status": "crash",
+            "message": f"{type(error).__name__}: {error}",
+            "trace": traceback.format_exc(limit=-4),
+        }
 
 
 def _serve(connection):
@@ -238,30 +282,39 @@ def _summary(rows):
         statuses[r["status"]] = statuses.get(r["status"], 0) + 1
     ratios = [r["reference_ratio"] for r in valid if r.get("reference_ratio") is not None]
     return {
-        "count": len(valid), "found": sum(r["status"] == "found" for r in valid),
+        "count": len(valid),
+        "found": sum(r["status"] == "found" for r in valid),
         "expected_unsolvable": len(valid) - len(hopeful),
         "found_unsolvable": sum(r["status"] == "found" for r in valid if r["expect"] == "unsolvable"),
-        "hopeful": len(hopeful), "found_hopeful": sum(r["status"] == "found" for r in hopeful),
-        "statuses": statuses, "invalid_plans": sum(bool(r.get("errors")) for r in valid),
+        "hopeful": len(hopeful),
+        "found_hopeful": sum(r["status"] == "found" for r in hopeful),
+        "statuses": statuses,
+        "invalid_plans": sum(bool(r.get("errors")) for r in valid),
         "crashes": sum(r["status"] in ("crash", "timeout") for r in rows),
-        "invalid_inputs": len(bad), "invalid_right": sum(r["right"] for r in bad),
+        "invalid_inputs": len(bad),
+        "invalid_right": sum(r["right"] for r in bad),
         "seconds": _percentiles([r.get("seconds") for r in valid]),
         "ms_per_s": _percentiles([r.get("ms_per_s") for r in valid]),
-        "reference": _percentiles(ratios), "reference_pairs": len(ratios),
+        "reference": _percentiles(ratios),
+        "reference_pairs": len(ratios),
     }
 
 
 def _table(summaries):
-    header = (f"{'family':<8} {'n':>3} {'found':>7} {'unsolv.':>7} {'statuses':<28} {'bad plan':>8} "
-              f"{'seconds p50/p95/max':>20} {'ms/s p50/p95/max':>20} {'bad input':>9} {'ref cost-1 p50/p95/max':>24}")
+    header = (
+        f"{'family':<8} {'n':>3} {'found':>7} {'unsolv.':>7} {'statuses':<28} {'bad plan':>8} "
+        f"{'seconds p50/p95/max':>20} {'ms/s p50/p95/max':>20} {'bad input':>9} {'ref cost-1 p50/p95/max':>24}"
+    )
     lines = [header, "-" * len(header)]
     for name, s in summaries.items():
         statuses = ", ".join(f"{k} {v}" for k, v in sorted(s["statuses"].items()))
         reference = "-" if s["reference"] is None else f"{_fmt(s['reference'], 100, 1)}% ({s['reference_pairs']})"
-        lines.append(f"{name:<8} {s['count']:>3} {s['found_hopeful']:>3}/{s['hopeful']:<3} "
-                     f"{s['found_unsolvable']:>3}/{s['expected_unsolvable']:<3} {statuses:<28} {s['invalid_plans']:>8} "
-                     f"{_fmt(s['seconds']):>20} {_fmt(s['ms_per_s'], 1, 1):>20} "
-                     f"{s['invalid_right']:>4}/{s['invalid_inputs']:<4} {reference:>24}")
+        lines.append(
+            f"{name:<8} {s['count']:>3} {s['found_hopeful']:>3}/{s['hopeful']:<3} "
+            f"{s['found_unsolvable']:>3}/{s['expected_unsolvable']:<3} {statuses:<28} {s['invalid_plans']:>8} "
+            f"{_fmt(s['seconds']):>20} {_fmt(s['ms_per_s'], 1, 1):>20} "
+            f"{s['invalid_right']:>4}/{s['invalid_inputs']:<4} {reference:>24}"
+        )
     return lines
 
 
@@ -334,16 +387,26 @@ def families_main(args):
     summaries = {f: _summary([r for r in rows if r["family"] == f]) for f in dict.fromkeys(r["family"] for r in rows)}
     summaries["all"] = _summary(rows)
     print()
-    print(f"seed {seeds}, {time.strftime('%Y-%m-%d', time.gmtime())}, {time.perf_counter() - clock:.0f} s in all. "
-          "found: of the problems not expected unsolvable; unsolv.: found / expected unsolvable; bad plan: found plans "
-          "that fail check_plan; seconds over all valid problems, ms/s over found ones; bad input: answered "
-          "invalid_problem with the right path; ref: cost / finer-lattice cost - 1 (pairs)")
+    print(
+        f"seed {seeds}, {time.strftime('%Y-%m-%d', time.gmtime())}, {time.perf_counter() - clock:.0f} s in all. "
+        "found: of the problems not expected unsolvable; unsolv.: found / expected unsolvable; bad plan: found plans "
+        "that fail check_plan; seconds over all valid problems, ms/s over found ones; bad input: answered "
+        "invalid_problem with the right path; ref: cost / finer-lattice cost - 1 (pairs)"
+    )
     for line in _table(summaries):
         print(line)
-    failures = [r for r in rows if r.get("errors") or r.get("reference_errors") or r["status"] in ("crash", "timeout")
-                or r.get("reference_status") in ("crash", "timeout") or (r["expect"] == "invalid" and not r["right"])]
+    failures = [
+        r
+        for r in rows
+        if r.get("errors")
+        or r.get("reference_errors")
+        or r["status"] in ("crash", "timeout")
+        or r.get("reference_status") in ("crash", "timeout")
+        or (r["expect"] == "invalid" and not r["right"])
+    ]
     for r in failures:
-        print(f"FAIL {r['name']}: {r['status']}: {(r.get('errors') or r.get('reference_errors') or [r.get('message')])[0]}")
+        why = (r.get("errors") or r.get("reference_errors") or [r.get("message")])[0]
+        print(f"FAIL {r['name']}: {r['status']}: {why}")
     if args.json:
         for r in rows:
             r.pop("plan", None)
@@ -357,8 +420,11 @@ def routes_main(args):
     the tight corners' answers checked for no_path naming the corridor. Exit 1 on any wrong answer."""
     count = args.count if args.count is not None else 10
     failures, lines = [], []
-    print(f"route targets, seed {args.seed}, {count} each, fastest of {max(1, args.repeat)} runs"
-          + (f", weight {args.weight:g}" if args.weight is not None else ""), flush=True)
+    print(
+        f"route targets, seed {args.seed}, {count} each, fastest of {max(1, args.repeat)} runs"
+        + (f", weight {args.weight:g}" if args.weight is not None else ""),
+        flush=True,
+    )
     for target in families.ROUTE_TARGETS:
         seconds, expansions, costs = [], [], []
         for index in range(count):
@@ -375,15 +441,25 @@ def routes_main(args):
                 if problem.waypoints and not errors and len(result["waypoints_passed"]) != len(problem.waypoints):
                     errors = ["not every waypoint passed"]
             else:
-                errors = [] if result["status"] == "no_path" and "corridor" in result["message"] and (
-                    "obstacle" not in result["message"]) else [f"{result['status']}: {result['message']}"]
+                errors = (
+                    []
+                    if result["status"] == "no_path"
+                    and "corridor" in result["message"]
+                    and ("obstacle" not in result["message"])
+                    else [f"{result['status']}: {result['message']}"]
+                )
             if errors:
                 failures.append(f"{target} {index}: {errors[0]}")
-            print(f"  {target:<13} {index:>3} {result['status']:<8} {result['stats']['seconds']:7.3f} s "
-                  f"{result['stats']['expansions']:>7} expansions", flush=True)
+            print(
+                f"  {target:<13} {index:>3} {result['status']:<8} {result['stats']['seconds']:7.3f} s "
+                f"{result['stats']['expansions']:>7} expansions",
+                flush=True,
+            )
         p = _percentiles(seconds)
-        lines.append(f"{target:<13} n={count:<3} wrong {sum(f.startswith(target) for f in failures):<3} seconds "
-                     f"p50/p95/max {_fmt(p, 1, 3)}  expansions p50 {int(np.median(expansions))}  cost sum {sum(costs):.1f}")
+        lines.append(
+            f"{target:<13} n={count:<3} wrong {sum(f.startswith(target) for f in failures):<3} seconds "
+            f"p50/p95/max {_fmt(p, 1, 3)}  expansions p50 {int(np.median(expansions))}  cost sum {sum(costs):.1f}"
+        )
     print()
     for line in lines:
         print(line)
@@ -401,8 +477,9 @@ def _report(case, row, args):
     if row.get("ms_per_s") is not None:
         line += f" {row['ms_per_s']:8.1f} ms/s  cost {row['cost']:.2f}"
     if "reference_status" in row:
-        line += f"  ref {row['reference_status']}" + (f" {row['reference_ratio'] * 100:+.1f}%"
-                                                        if "reference_ratio" in row else "")
+        line += f"  ref {row['reference_status']}" + (
+            f" {row['reference_ratio'] * 100:+.1f}%" if "reference_ratio" in row else ""
+        )
     problem = None
     if row.get("errors"):
         line += f"  INVALID PLAN: {row['errors'][0]}"

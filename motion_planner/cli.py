@@ -74,8 +74,12 @@ def _plan(args: argparse.Namespace) -> int:
         if args.svg and problem is not None:
             explored = None
             if args.explored and result["status"] != "invalid_problem":
-                explored = list(zip(planner.states.x[:planner.states.count].tolist(),
-                                    planner.states.y[:planner.states.count].tolist()))
+                explored = list(
+                    zip(
+                        planner.states.x[: planner.states.count].tolist(),
+                        planner.states.y[: planner.states.count].tolist(),
+                    )
+                )
             with open(args.svg, "w", encoding="utf-8") as handle:
                 handle.write(render_svg(problem, result, explored))
     except OSError as error:
@@ -84,8 +88,11 @@ def _plan(args: argparse.Namespace) -> int:
     status = result["status"]
     if status == "found":
         stats = result["stats"]
-        print(f"found: {result['message']}, cost {result['cost']:.3f}, {result['duration']:.2f} s of motion, "
-              f"{stats['expansions']} expansions in {stats['seconds'] * 1000:.1f} ms", file=sys.stderr)
+        print(
+            f"found: {result['message']}, cost {result['cost']:.3f}, {result['duration']:.2f} s of motion, "
+            f"{stats['expansions']} expansions in {stats['seconds'] * 1000:.1f} ms",
+            file=sys.stderr,
+        )
         return EXIT_FOUND
     print(f"{status}: {result['message']}", file=sys.stderr)
     return EXIT_INVALID if status == "invalid_problem" else EXIT_NOT_FOUND

@@ -44,7 +44,9 @@ class PreparedClip:
     contacts: dict  # foot name -> (F,) bool
     airborne: tuple[float, float] | None = None  # (t0, t1) clip seconds, or None
     clearance: float = 0.0
-    flight: tuple[float, float] | None = None  # (t0, t1) clip seconds while both feet are off the ground (lift-off to touch-down)
+    flight: tuple[float, float] | None = (
+        None  # (t0, t1) clip seconds while both feet are off the ground (lift-off to touch-down)
+    )
     notes: list = field(default_factory=list)
 
     def root_samples(self, fps):
@@ -54,8 +56,12 @@ class PreparedClip:
         dx, dy = self.x[s] - self.x[self.start], self.y[s] - self.y[self.start]
         c, sn = math.cos(h0), math.sin(h0)
         times = np.arange(self.end - self.start + 1) / fps
-        return {"times": times.tolist(), "forward": (c * dx + sn * dy).tolist(),
-                "left": (-sn * dx + c * dy).tolist(), "turn": (self.heading[s] - self.heading[self.start]).tolist()}
+        return {
+            "times": times.tolist(),
+            "forward": (c * dx + sn * dy).tolist(),
+            "left": (-sn * dx + c * dy).tolist(),
+            "turn": (self.heading[s] - self.heading[self.start]).tolist(),
+        }
 
 
 def _runs(mask):
@@ -81,7 +87,7 @@ def _cycle_average(yaw, first, last):
     so a periodic sway averages out exactly and frames outside the cycle do not leak in.
     """
     n = last - first
-    cycle = yaw[first:last + 1]
+    cycle = yaw[first : last + 1]
     turn = cycle[-1] - cycle[0]
     index = np.arange(-n, len(yaw) + n) - first
     periods = np.floor_divide(index, n)
@@ -89,7 +95,7 @@ def _cycle_average(yaw, first, last):
     weights = np.ones(n + 1)
     weights[0] = weights[-1] = 0.5
     averaged = np.convolve(extended, weights / n, mode="same")
-    return averaged[n:n + len(yaw)]
+    return averaged[n : n + len(yaw)]
 
 
 def facing_yaw(samples):
@@ -114,10 +120,10 @@ def root_track(samples, kind, first=0, last=None):
     else:
         window = max(1, int(round(samples.fps * (1.0 if locomotion else 0.5))))
         heading = _moving_average(yaw, window)
-        inside = _moving_average(yaw[first:last + 1], min(window, last - first + 1))
+        inside = _moving_average(yaw[first : last + 1], min(window, last - first + 1))
         heading[:first] += inside[0] - heading[first]
-        heading[last + 1:] += inside[-1] - heading[last]
-        heading[first:last + 1] = inside
+        heading[last + 1 :] += inside[-1] - heading[last]
+        heading[first : last + 1] = inside
     if locomotion:
         s = slice(first, last + 1)
         vx, vy = np.gradient(x[s]) * samples.fps, np.gradient(y[s]) * samples.fps
@@ -157,8 +163,9 @@ def _inplace_joints(samples, x, y, heading):
     c, s = np.cos(h), np.sin(h)
     dx = samples.joints[:, :, 0] - x[:, None]
     dy = samples.joints[:, :, 1] - y[:, None]
-    return np.stack([c[:, None] * dx + s[:, None] * dy, -s[:, None] * dx + c[:, None] * dy,
-                     samples.joints[:, :, 2]], axis=-1)
+    return np.stack(
+        [c[:, None] * dx + s[:, None] * dy, -s[:, None] * dx + c[:, None] * dy, samples.joints[:, :, 2]], axis=-1
+    )
 
 
 def find_cycle(samples, x, y, heading, contacts, first, last):
@@ -175,8 +182,11 @@ def find_cycle(samples, x, y, heading, contacts, first, last):
             if not 0.4 <= duration <= 2.5:
                 continue
             window = [e for e in range(b - search, b + search + 1) if first <= e <= last and e > a]
-            scores = [np.sqrt(np.mean(np.sum((poses[e] - poses[a]) ** 2, axis=-1)))
-                      + 0.05 * np.sqrt(np.mean(np.sum((velocity[e] - velocity[a]) ** 2, axis=-1))) for e in window]
+            scores = [
+                np.sqrt(np.mean(np.sum((poses[e] - poses[a]) ** 2, axis=-1)))
+                + 0.05 * np.sqrt(np.mean(np.sum((velocity[e] - velocity[a]) ** 2, axis=-1)))
+                for e in window
+            ]
             if not scores:
                 continue
             k = int(np.argmin(scores))
@@ -184,8 +194,10 @@ def find_cycle(samples, x, y, heading, contacts, first, last):
             if best is None or candidate[0] < best[0] - 1e-9:
                 best = candidate
     if best is None:
-        raise ClipError("no gait cycle found: the take needs two contacts of the same foot 0.4-2.5 s apart; "
-                        "give the cycle's frame range, or register it with another kind")
+        raise ClipError(
+            "no gait cycle found: the take needs two contacts of the same foot 0.4-2.5 s apart; "
+            "give the cycle's frame range, or register it with another kind"
+        )
     return best[1], best[2]
 
 
@@ -198,7 +210,7 @@ def detect_flight(samples, start, end, clearance=None):
     """
     heights = []
     for position in samples.feet.values():
-        z = position[start:end + 1, 2]
+        z = position[start : end + 1, 2]
         heights.append(z - np.percentile(position[:, 2], 5))
     if len(heights) < 2:
         return None, 0.0, None
@@ -206,7 +218,7 @@ def detect_flight(samples, start, end, clearance=None):
     runs = [(a, b) for a, b in _runs(lower > LIFT_OFF_M)]
     if not runs:
         return None, 0.0, None
-    a, b = max(runs, key=lambda r: lower[r[0]:r[1]].max())
+    a, b = max(runs, key=lambda r: lower[r[0] : r[1]].max())
     peak = float(lower[a:b].max())
     if clearance is None or clearance <= 0:
         clearance = peak / 2.0
@@ -230,8 +242,10 @@ def prepare(samples, kind, start=None, end=None, clearance=None):
     if kind in CYCLIC_KINDS:
         speed = math.hypot(x[last] - x[first], y[last] - y[first]) / max((last - first) / samples.fps, 1e-9)
         if speed < MIN_TRAVEL_SPEED:
-            raise ClipError(f"the take hardly travels ({speed:.2f} m/s), so it has no root motion to plan with "
-                            f"as {kind}; register it as IDLE or TURN, or pick another action or frame range")
+            raise ClipError(
+                f"the take hardly travels ({speed:.2f} m/s), so it has no root motion to plan with "
+                f"as {kind}; register it as IDLE or TURN, or pick another action or frame range"
+            )
         if start is None or end is None:
             first, last = find_cycle(samples, x, y, heading, contacts, first, last)
             notes.append(f"cycle found at frames {samples.frames[first]:g}-{samples.frames[last]:g}")

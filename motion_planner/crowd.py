@@ -66,6 +66,7 @@ class Crowd:
 
 # --- reading -----------------------------------------------------------------------------------
 
+
 def is_crowd(data):
     return isinstance(data, dict) and data.get("format") == CROWD_FORMAT
 
@@ -74,7 +75,7 @@ def _character_path(path, i, own):
     """Where an error in character i's problem lies in the crowd file."""
     head = path.split(".", 1)[0].split("[", 1)[0]
     if head == "character":
-        return f"characters[{i}]" + path[len("character"):]
+        return f"characters[{i}]" + path[len("character") :]
     if head in ("goal", "waypoints", "corridor") or (head in own and head in ("motions", "transitions")):
         return f"characters[{i}].{path}"
     return path
@@ -125,16 +126,20 @@ def parse_crowd(data):
             problem = parse_problem(problem_data)
         except ProblemError as error:
             where = _character_path(error.path, i, own)
-            detail = error.detail if where == error.path and not where.startswith("characters") else (
-                f"character \"{name}\": {error.detail}")
+            detail = (
+                error.detail
+                if where == error.path and not where.startswith("characters")
+                else (f"character \"{name}\": {error.detail}")
+            )
             raise ProblemError(where, detail) from None
         # Characters with the same motions share one list (and the planner its samples of them).
         motions_key = ("motions", i if "motions" in raw else None, speed_scale)
         if motions_key not in shared:
             shared[motions_key] = _scaled(problem.motions, speed_scale)
         problem.motions = shared[motions_key]
-        problem.transitions = shared.setdefault(("transitions", i if "transitions" in raw else None),
-                                                problem.transitions)
+        problem.transitions = shared.setdefault(
+            ("transitions", i if "transitions" in raw else None), problem.transitions
+        )
         characters.append(CrowdCharacter(name, i, _on_own_clock(problem, start_time), start_time, speed_scale))
     _check_starts_and_goals(characters)
     return Crowd(characters, data)
@@ -150,9 +155,14 @@ def _scaled(motions, speed_scale):
 def _on_own_clock(problem, start_time):
     """The problem with moving tracks shifted so that its time 0 is ``start_time`` on the shared clock."""
     if start_time:
-        problem.obstacles = [o if o.track is None else dataclasses.replace(
-            o, track=Track(o.track.times - start_time, o.track.centers, o.track.angles, o.track.cycle))
-            for o in problem.obstacles]
+        problem.obstacles = [
+            o
+            if o.track is None
+            else dataclasses.replace(
+                o, track=Track(o.track.times - start_time, o.track.centers, o.track.angles, o.track.cycle)
+            )
+            for o in problem.obstacles
+        ]
     return problem
 
 
@@ -171,20 +181,25 @@ def _check_starts_and_goals(characters):
     if len(touching):
         i, j = (int(v) for v in touching[0])
         a, b = characters[i], characters[j]
-        raise ProblemError(f"characters[{i}].position, characters[{j}].position",
-                           f"the starts of \"{a.name}\" (characters[{i}]) and \"{b.name}\" (characters[{j}]) touch: "
-                           f"{gap[i, j]:.3f} m apart, less than their radii's {together[i, j]:g} m; move one of them")
+        raise ProblemError(
+            f"characters[{i}].position, characters[{j}].position",
+            f"the starts of \"{a.name}\" (characters[{i}]) and \"{b.name}\" (characters[{j}]) touch: "
+            f"{gap[i, j]:.3f} m apart, less than their radii's {together[i, j]:g} m; move one of them",
+        )
     gap = np.hypot(*(goal[:, None, :] - goal[None, :, :]).transpose(2, 0, 1))
     crowded = np.argwhere((gap + goal_radius[:, None] + goal_radius[None, :] < together) & upper)
     if len(crowded):
         i, j = (int(v) for v in crowded[0])
         a, b = characters[i], characters[j]
-        raise ProblemError(f"characters[{i}].goal, characters[{j}].goal",
-                           f"the goals of \"{a.name}\" (characters[{i}]) and \"{b.name}\" (characters[{j}]) lie so "
-                           "close that the two cannot stand in them at once; move a goal or widen its radius")
+        raise ProblemError(
+            f"characters[{i}].goal, characters[{j}].goal",
+            f"the goals of \"{a.name}\" (characters[{i}]) and \"{b.name}\" (characters[{j}]) lie so "
+            "close that the two cannot stand in them at once; move a goal or widen its radius",
+        )
 
 
 # --- single-character views --------------------------------------------------------------------
+
 
 def character_problem(crowd, index):
     """Character ``index``'s single-character Problem, on its own clock (0 = its start_time)."""
@@ -218,8 +233,11 @@ def _entry(character, result):
     del entry["format"]
     entry["start_time"] = character.start_time
     if entry.get("end") is None:
-        entry["end"] = {"time": character.start_time, "position": list(character.problem.start_position),
-                        "heading": character.problem.start_heading}
+        entry["end"] = {
+            "time": character.start_time,
+            "position": list(character.problem.start_position),
+            "heading": character.problem.start_heading,
+        }
         entry["duration"] = character.start_time
     return entry
 
@@ -231,6 +249,7 @@ def knots(character, entry):
 
 
 # --- planning ----------------------------------------------------------------------------------
+
 
 def _speed_bound(crowd):
     """The fastest any character's root can move (m/s), and the fastest obstacle."""
@@ -247,8 +266,9 @@ def _box(crowd):
     bounds = crowd.characters[0].problem.bounds
     if bounds is not None:
         return bounds
-    points = np.array([c.problem.start_position for c in crowd.characters]
-                      + [c.problem.goal_position for c in crowd.characters])
+    points = np.array(
+        [c.problem.start_position for c in crowd.characters] + [c.problem.goal_position for c in crowd.characters]
+    )
     lo, hi = points.min(axis=0) - 5.0, points.max(axis=0) + 5.0
     return (lo[0], lo[1], hi[0], hi[1])
 
@@ -303,8 +323,12 @@ def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clo
     # to get away (a character planned later could not leave a start that others pass right after it),
     # held GHOST_MARGIN wider than they are: planned later, they keep the planner's margins and the
     # others' bends from those who passed them, and must not find themselves boxed in at the start.
-    ghosts = {c.index: index.add_hold(c.index, *c.problem.start_position, c.radius + GHOST_MARGIN, 0.0,
-                                      c.start_time + START_GRACE) for c in crowd.characters}
+    ghosts = {
+        c.index: index.add_hold(
+            c.index, *c.problem.start_position, c.radius + GHOST_MARGIN, 0.0, c.start_time + START_GRACE
+        )
+        for c in crowd.characters
+    }
     entries, seconds, cancelled = {}, {}, False
     for done, i in enumerate(order, start=1):
         character = crowd.characters[i]
@@ -319,11 +343,21 @@ def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clo
             free = index.free_from(*p.goal_position, p.goal_radius, p.radius + 1e-3, ignore=i)
             if math.isinf(free):
                 taken = _goal_taker(crowd, index, character)
-                result = _not_planned(character, "no_path", f"its goal is taken for good by {taken} standing there "
-                                      "(planned earlier); it waits at its start")
+                result = _not_planned(
+                    character,
+                    "no_path",
+                    f"its goal is taken for good by {taken} standing there (planned earlier); it waits at its start",
+                )
             else:
-                others = Others(index, character.start_time, speed, owner=i, cache=cache, goal_free=free,
-                                cost_per_second=_cost_per_second(p))
+                others = Others(
+                    index,
+                    character.start_time,
+                    speed,
+                    owner=i,
+                    cache=cache,
+                    goal_free=free,
+                    cost_per_second=_cost_per_second(p),
+                )
                 result = Planner(_free_goal(index, character), cancel=cancel, others=others).run()
             entry = _entry(character, result)
             cancelled = result["status"] == "cancelled"
@@ -343,10 +377,13 @@ def _free_goal(index, character, least=0.05):
     to the widest disk inside it that none of them touches (a plan ending there ends in the goal)."""
     p = character.problem
     gx, gy = p.goal_position
-    held = [(x, y, r) for owner, x, y, r, until in zip(index.hold_owner, index.hold_x, index.hold_y,
-                                                        index.hold_radius, index.hold_until)
-            if owner != character.index and math.isinf(until)
-            and math.hypot(x - gx, y - gy) < p.goal_radius + r + p.radius]
+    held = [
+        (x, y, r)
+        for owner, x, y, r, until in zip(
+            index.hold_owner, index.hold_x, index.hold_y, index.hold_radius, index.hold_until
+        )
+        if owner != character.index and math.isinf(until) and math.hypot(x - gx, y - gy) < p.goal_radius + r + p.radius
+    ]
     if not held:
         return p
     k = np.linspace(-p.goal_radius, p.goal_radius, 21)
@@ -369,19 +406,28 @@ def _cost_per_second(problem):
 def _goal_taker(crowd, index, character):
     """The name of a character standing for ever where this one's goal is."""
     p = character.problem
-    for owner, x, y, r, until in zip(index.hold_owner, index.hold_x, index.hold_y, index.hold_radius,
-                                     index.hold_until):
-        if owner != character.index and math.isinf(until) and math.hypot(
-                x - p.goal_position[0], y - p.goal_position[1]) < p.goal_radius + r + p.radius:
+    for owner, x, y, r, until in zip(index.hold_owner, index.hold_x, index.hold_y, index.hold_radius, index.hold_until):
+        if (
+            owner != character.index
+            and math.isinf(until)
+            and math.hypot(x - p.goal_position[0], y - p.goal_position[1]) < p.goal_radius + r + p.radius
+        ):
             return f"\"{crowd.characters[owner].name}\""
     return "others"
 
 
 def _not_planned(character, status, message):
     p = character.problem
-    return {"format": PLAN_FORMAT, "status": status, "message": message, "cost": 0.0, "duration": 0.0,
-            "segments": [], "end": {"time": 0.0, "position": list(p.start_position), "heading": p.start_heading},
-            "stats": {"expansions": 0, "generated": 0, "seconds": 0.0}}
+    return {
+        "format": PLAN_FORMAT,
+        "status": status,
+        "message": message,
+        "cost": 0.0,
+        "duration": 0.0,
+        "segments": [],
+        "end": {"time": 0.0, "position": list(p.start_position), "heading": p.start_heading},
+        "stats": {"expansions": 0, "generated": 0, "seconds": 0.0},
+    }
 
 
 def _touching(crowd, entries):
@@ -402,8 +448,14 @@ def plan_crowd(data, *, progress=None, cancel=None):
     try:
         crowd = parse_crowd(data)
     except ProblemError as error:
-        return {"format": CROWD_PLAN_FORMAT, "status": "invalid_problem", "message": str(error), "path": error.path,
-                "characters": [], "stats": {"seconds": time.perf_counter() - clock, "order": []}}
+        return {
+            "format": CROWD_PLAN_FORMAT,
+            "status": "invalid_problem",
+            "message": str(error),
+            "path": error.path,
+            "characters": [],
+            "stats": {"seconds": time.perf_counter() - clock, "order": []},
+        }
     return plan_parsed(crowd, progress=progress, cancel=cancel, clock=clock)
 
 
@@ -446,13 +498,22 @@ def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROU
     else:
         status = next(s for s in statuses if s != "found")
         message = f"no character reaches its goal; the first: {characters[0]['message']}"
-    return {"format": CROWD_PLAN_FORMAT, "status": status, "message": message, "characters": characters,
-            "stats": {"seconds": time.perf_counter() - clock, "order": [crowd.characters[i].name for i in best_order],
-                      "rounds": len(tried),
-                      "character_seconds": {e["name"]: e["stats"]["seconds"] for e in characters}}}
+    return {
+        "format": CROWD_PLAN_FORMAT,
+        "status": status,
+        "message": message,
+        "characters": characters,
+        "stats": {
+            "seconds": time.perf_counter() - clock,
+            "order": [crowd.characters[i].name for i in best_order],
+            "rounds": len(tried),
+            "character_seconds": {e["name"]: e["stats"]["seconds"] for e in characters},
+        },
+    }
 
 
 # --- checking ----------------------------------------------------------------------------------
+
 
 def _positions(crowd, plan, times):
     """(characters, times) x and y of every character's root at these shared-clock times."""
@@ -524,7 +585,7 @@ def min_separation(crowd, plan):
     radius = np.array([c.radius for c in crowd.characters])
     best = math.inf
     for i in range(len(crowd) - 1):
-        gap = np.hypot(xs[i + 1:] - xs[i], ys[i + 1:] - ys[i]) - radius[i + 1:, None] - radius[i]
+        gap = np.hypot(xs[i + 1 :] - xs[i], ys[i + 1 :] - ys[i]) - radius[i + 1 :, None] - radius[i]
         best = min(best, float(gap.min()))
     return best
 
@@ -553,18 +614,23 @@ def validate_crowd(crowd_data, plan):
         own = character_plan(plan, i)
         segments = own.get("segments") or []
         if segments and abs(segments[0]["start_time"]) > 1e-3:
-            errors.append(f"{where}: its first motion starts at {segments[0]['start_time'] + character.start_time:g} "
-                          f"s, not at its start_time {character.start_time:g}")
+            errors.append(
+                f"{where}: its first motion starts at {segments[0]['start_time'] + character.start_time:g} "
+                f"s, not at its start_time {character.start_time:g}"
+            )
         if status == "found":
             problems = check_plan(character.problem, own)
         else:  # a partial plan: every motion legal and clear, only the goal not reached
-            problems = [e for e in check_plan(character.problem, dict(own, status="found"))
-                        if not e.startswith(("end:", "cost:", "duration:"))]
+            problems = [
+                e
+                for e in check_plan(character.problem, dict(own, status="found"))
+                if not e.startswith(("end:", "cost:", "duration:"))
+            ]
         errors += [f"{where}: {e}" for e in problems]
     if errors:
         return errors
     found = statuses.count("found")
-    expected = ("found" if found == len(statuses) else "partial" if found else None)
+    expected = "found" if found == len(statuses) else "partial" if found else None
     if expected and plan.get("status") != expected and plan.get("status") != "cancelled":
         errors.append(f"status: {plan.get('status')!r} but {found} of {len(statuses)} characters are found")
     for gap, a, b, t in closest_pairs(crowd, plan, within=-CONTACT_TOLERANCE):
@@ -574,14 +640,17 @@ def validate_crowd(crowd_data, plan):
 
 # --- command line (cli.py dispatches here on the file's format) -------------------------------
 
+
 def cli_plan(data, output, write_json):
     """``plan CROWD.json -o OUT.json``: (exit status name, one line for stderr)."""
     result = plan_crowd(data)
     write_json(output, result)
     status = result["status"]
     if status == "found":
-        return "found", (f"found: {result['message']}, {result['stats']['seconds']:.2f} s, "
-                         f"order {', '.join(result['stats']['order'][:5])}{'...' if len(result['characters']) > 5 else ''}")
+        return "found", (
+            f"found: {result['message']}, {result['stats']['seconds']:.2f} s, "
+            f"order {', '.join(result['stats']['order'][:5])}{'...' if len(result['characters']) > 5 else ''}"
+        )
     return status, f"{status}: {result['message']}"
 
 

@@ -51,17 +51,29 @@ def run_scenario(name, seed):
     errors = validate_crowd(data, result)
     contacts = [e for e in errors if "touch" in e]
     each = result["stats"].get("character_seconds", {})
-    return {"scenario": name, "seed": seed, "status": result["status"], "characters": len(crowd),
-            "found": sum(e["status"] == "found" for e in result["characters"]), "seconds": seconds,
-            "contacts": len(contacts), "errors": errors[:5], "min_separation_m": min_separation(crowd, result),
-            "rounds": result["stats"].get("rounds"), "order": result["stats"]["order"], "character_seconds": each}
+    return {
+        "scenario": name,
+        "seed": seed,
+        "status": result["status"],
+        "characters": len(crowd),
+        "found": sum(e["status"] == "found" for e in result["characters"]),
+        "seconds": seconds,
+        "contacts": len(contacts),
+        "errors": errors[:5],
+        "min_separation_m": min_separation(crowd, result),
+        "rounds": result["stats"].get("rounds"),
+        "order": result["stats"]["order"],
+        "character_seconds": each,
+    }
 
 
 def main(args):
     names = args.scenario or list(SCENARIOS)
     rows = []
-    header = f"{'scenario':<11} {'seed':>5} {'status':<8} {'found':>8} {'contacts':>8} {'errors':>6} {'min sep m':>9} " \
-             f"{'rounds':>6} {'s total':>8} {'s/char p50/p95/max':>20}"
+    header = (
+        f"{'scenario':<11} {'seed':>5} {'status':<8} {'found':>8} {'contacts':>8} {'errors':>6} {'min sep m':>9} "
+        f"{'rounds':>6} {'s total':>8} {'s/char p50/p95/max':>20}"
+    )
     print(header)
     print("-" * len(header))
     for name in names:
@@ -69,9 +81,12 @@ def main(args):
             row = run_scenario(name, seed)
             rows.append(row)
             each = list(row["character_seconds"].values())
-            print(f"{name:<11} {seed:>5} {row['status']:<8} {row['found']:>4}/{row['characters']:<3} "
-                  f"{row['contacts']:>8} {len(row['errors']):>6} {row['min_separation_m']:>9.4f} {row['rounds']:>6} "
-                  f"{row['seconds']:>8.2f} {_percentiles(each):>20}", flush=True)
+            print(
+                f"{name:<11} {seed:>5} {row['status']:<8} {row['found']:>4}/{row['characters']:<3} "
+                f"{row['contacts']:>8} {len(row['errors']):>6} {row['min_separation_m']:>9.4f} {row['rounds']:>6} "
+                f"{row['seconds']:>8.2f} {_percentiles(each):>20}",
+                flush=True,
+            )
             print(f"  order: {' '.join(row['order'])}")
             print("  seconds: " + " ".join(f"{n}={s:.3f}" for n, s in row["character_seconds"].items()))
             for error in row["errors"]:

@@ -40,8 +40,9 @@ def root_knots(problem, segments, clock_offset=0.0):
     for segment in segments:
         motion = motions[segment["motion"]]
         tau = motion.root.times
-        x, y, _ = trajectory.world_path(motion, float(segment["turn"]), segment["position"], float(segment["heading"]),
-                                        tau)
+        x, y, _ = trajectory.world_path(
+            motion, float(segment["turn"]), segment["position"], float(segment["heading"]), tau
+        )
         times.append(clock_offset + float(segment["start_time"]) + tau / float(segment["speed"]))
         xs.append(x)
         ys.append(y)
@@ -160,8 +161,9 @@ class CrowdIndex:
         self.knots = []
         self.path_radius, self.path_bend, self.path_error, self.path_end, self.path_owner = [], [], [], [], []
         self.path_speed = []
-        self.hold_x, self.hold_y, self.hold_radius, self.hold_from, self.hold_until, self.hold_owner = ([] for _ in
-                                                                                                          range(6))
+        self.hold_x, self.hold_y, self.hold_radius, self.hold_from, self.hold_until, self.hold_owner = (
+            [] for _ in range(6)
+        )
         self._arrays = None
         self._ticks_total = 0
         self._pieces, self._piece_buckets, self._piece_total = [], _Buckets(), 0
@@ -215,12 +217,19 @@ class CrowdIndex:
     def add_hold(self, owner, x, y, radius, start, until):
         """A pose held from ``start`` to ``until`` (a character not planned yet stands at its start)."""
         index = len(self.hold_radius)
-        for values, value in ((self.hold_x, x), (self.hold_y, y), (self.hold_radius, radius), (self.hold_from, start),
-                              (self.hold_until, until), (self.hold_owner, owner)):
+        for values, value in (
+            (self.hold_x, x),
+            (self.hold_y, y),
+            (self.hold_radius, radius),
+            (self.hold_from, start),
+            (self.hold_until, until),
+            (self.hold_owner, owner),
+        ):
             values.append(value)
         grow = radius + self.reach
-        _, cells = self.grid.boxes(np.array([x - grow]), np.array([y - grow]), np.array([x + grow]),
-                                   np.array([y + grow]))
+        _, cells = self.grid.boxes(
+            np.array([x - grow]), np.array([y - grow]), np.array([x + grow]), np.array([y + grow])
+        )
         self.holding.add(cells, np.full(len(cells), index))
         self._arrays = None
         return index
@@ -232,18 +241,29 @@ class CrowdIndex:
 
     def _ready(self):
         if self._arrays is None:
+
             def cat(parts):
                 return np.concatenate(parts) if parts else np.zeros(0)
+
             self.moving.build((self.bins + 1) * self.grid.count)
             self.holding.build(self.grid.count)
             self._arrays = dict(
-                tx=cat(self.ticks_x), ty=cat(self.ticks_y), first=np.array(self.tick_first, np.int64),
-                last=np.array(self.tick_count, np.int64) - 2, radius=np.array(self.path_radius),
-                bend=np.array(self.path_bend), error=np.array(self.path_error), speed=np.array(self.path_speed),
+                tx=cat(self.ticks_x),
+                ty=cat(self.ticks_y),
+                first=np.array(self.tick_first, np.int64),
+                last=np.array(self.tick_count, np.int64) - 2,
+                radius=np.array(self.path_radius),
+                bend=np.array(self.path_bend),
+                error=np.array(self.path_error),
+                speed=np.array(self.path_speed),
                 path_owner=np.array(self.path_owner, np.int64),
-                hx=np.array(self.hold_x, float), hy=np.array(self.hold_y, float), hr=np.array(self.hold_radius, float),
-                hfrom=np.array(self.hold_from, float), huntil=np.array(self.hold_until, float),
-                hold_owner=np.array(self.hold_owner, np.int64))
+                hx=np.array(self.hold_x, float),
+                hy=np.array(self.hold_y, float),
+                hr=np.array(self.hold_radius, float),
+                hfrom=np.array(self.hold_from, float),
+                huntil=np.array(self.hold_until, float),
+                hold_owner=np.array(self.hold_owner, np.int64),
+            )
         return self._arrays
 
     def positions(self, paths, t):
@@ -346,7 +366,7 @@ class CrowdIndex:
             q, holds = self.holding.pairs(self.grid.cells(x, y))
             live = (a["huntil"][holds] >= t[q]) & (a["hold_owner"][holds] != ignore)
             reach = clearance + a["hr"][holds]
-            close = (a["hx"][holds] - x[q]) ** 2 + (a["hy"][holds] - y[q]) ** 2 < reach ** 2
+            close = (a["hx"][holds] - x[q]) ** 2 + (a["hy"][holds] - y[q]) ** 2 < reach**2
             ok[q[live & close]] = False
         if len(self.path_radius) and ok.any():
             s = self._segments()
@@ -379,8 +399,9 @@ class CrowdIndex:
         if len(self.hold_radius):
             q, holds = self.holding.pairs(cells)
             reach = clearance + a["hr"][holds]
-            close = ((a["hx"][holds] - px[q]) ** 2 + (a["hy"][holds] - py[q]) ** 2 < reach ** 2) & (
-                a["hold_owner"][holds] != ignore)
+            close = ((a["hx"][holds] - px[q]) ** 2 + (a["hy"][holds] - py[q]) ** 2 < reach**2) & (
+                a["hold_owner"][holds] != ignore
+            )
             np.maximum.at(latest, q[close], a["huntil"][holds[close]])
         if len(self.path_radius):
             s = self._segments()
@@ -412,13 +433,24 @@ class CrowdIndex:
         span = dx * dx + dy * dy
         n = len(ax)
         grow = self.path_radius[index] + self.reach
-        piece, cells = self.grid.boxes(np.minimum(ax, bx) - grow, np.minimum(ay, by) - grow,
-                                       np.maximum(ax, bx) + grow, np.maximum(ay, by) + grow)
+        piece, cells = self.grid.boxes(
+            np.minimum(ax, bx) - grow, np.minimum(ay, by) - grow, np.maximum(ax, bx) + grow, np.maximum(ay, by) + grow
+        )
         self._piece_buckets.add(cells, piece + self._piece_total)
         self._piece_total += n
-        self._pieces.append(dict(ax=ax, ay=ay, dx=dx, dy=dy, span=np.where(span > 0, span, 1.0), t0=times[:-1],
-                                 t1=times[1:], radius=np.full(n, self.path_radius[index]),
-                                 owner=np.full(n, self.path_owner[index])))
+        self._pieces.append(
+            dict(
+                ax=ax,
+                ay=ay,
+                dx=dx,
+                dy=dy,
+                span=np.where(span > 0, span, 1.0),
+                t0=times[:-1],
+                t1=times[1:],
+                radius=np.full(n, self.path_radius[index]),
+                owner=np.full(n, self.path_owner[index]),
+            )
+        )
 
 
 class GridHeuristic(DistanceHeuristic):
@@ -554,8 +586,11 @@ class Others:
             holds = item[held]
             reach = base + a["hr"][holds]
             t = ft[held]
-            hit[held] = ((a["hx"][holds] - fx[held]) ** 2 + (a["hy"][holds] - fy[held]) ** 2 < reach * reach) & (
-                t >= a["hfrom"][holds]) & (t <= a["huntil"][holds])
+            hit[held] = (
+                ((a["hx"][holds] - fx[held]) ** 2 + (a["hy"][holds] - fy[held]) ** 2 < reach * reach)
+                & (t >= a["hfrom"][holds])
+                & (t <= a["huntil"][holds])
+            )
         valid[s[hit], vi[pair[hit]]] = False
 
     def _spacing(self, table):
@@ -581,8 +616,9 @@ class Others:
 
     def can_stay(self, planner, x, y, t):
         """Whether the character may end there at t (on its own clock) and stand for ever."""
-        return self.index.clear_from(x, y, self.offset + np.asarray(t, float), planner.problem.radius + 1e-3,
-                                     ignore=self.owner)
+        return self.index.clear_from(
+            x, y, self.offset + np.asarray(t, float), planner.problem.radius + 1e-3, ignore=self.owner
+        )
 
     def last_standable(self, planner, state):
         """``state``, or its latest ancestor where the character can stop and stand for ever (a partial

@@ -16,19 +16,31 @@ def _examples():
     return examples
 
 
-def character(name, position, goal, *, heading=0.0, radius=0.3, goal_radius=0.5, start_time=0.0, motion="idle",
-              speed_scale=1.0):
-    return {"name": name, "position": [float(position[0]), float(position[1])], "heading": float(heading),
-            "radius": radius, "motion": motion, "goal": {"position": [float(goal[0]), float(goal[1])],
-                                                         "radius": goal_radius},
-            "start_time": float(start_time), "speed_scale": float(speed_scale)}
+def character(
+    name, position, goal, *, heading=0.0, radius=0.3, goal_radius=0.5, start_time=0.0, motion="idle", speed_scale=1.0
+):
+    return {
+        "name": name,
+        "position": [float(position[0]), float(position[1])],
+        "heading": float(heading),
+        "radius": radius,
+        "motion": motion,
+        "goal": {"position": [float(goal[0]), float(goal[1])], "radius": goal_radius},
+        "start_time": float(start_time),
+        "speed_scale": float(speed_scale),
+    }
 
 
 def crowd(characters, obstacles=(), *, bounds=None, settings=None, motions=None, transitions=None):
     ex = _examples()
-    data = {"format": CROWD_FORMAT, "motions": motions if motions is not None else ex.demo_motions(),
-            "transitions": transitions if transitions is not None else ex.demo_transitions(),
-            "obstacles": list(obstacles), "settings": settings or {"time_limit": 10.0}, "characters": list(characters)}
+    data = {
+        "format": CROWD_FORMAT,
+        "motions": motions if motions is not None else ex.demo_motions(),
+        "transitions": transitions if transitions is not None else ex.demo_transitions(),
+        "obstacles": list(obstacles),
+        "settings": settings or {"time_limit": 10.0},
+        "characters": list(characters),
+    }
     if bounds is not None:
         data["bounds"] = list(bounds)
     return data
@@ -58,8 +70,16 @@ def plaza(seed, count=100, size=40.0, boxes=30, settings=None):
         x, y = rng.uniform(-half + 6, half - 6, 2)
         if any(math.hypot(x - o["center"][0], y - o["center"][1]) < 3.0 for o in obstacles):
             continue
-        obstacles.append(ex.box(f"box{len(obstacles)}", float(x), float(y), float(rng.uniform(0.6, 2.5)),
-                                float(rng.uniform(0.6, 2.5)), angle=float(rng.uniform(0, 180))))
+        obstacles.append(
+            ex.box(
+                f"box{len(obstacles)}",
+                float(x),
+                float(y),
+                float(rng.uniform(0.6, 2.5)),
+                float(rng.uniform(0.6, 2.5)),
+                angle=float(rng.uniform(0, 180)),
+            )
+        )
     sides = [((1, 0), 0.0), ((-1, 0), 180.0), ((0, 1), 90.0), ((0, -1), -90.0)]
     per_side = [count // 4 + (1 if k < count % 4 else 0) for k in range(4)]
     characters = []
@@ -80,10 +100,12 @@ def plaza(seed, count=100, size=40.0, boxes=30, settings=None):
                 if clear and all(math.dist(goal, g) >= 1.4 for g in goals_taken):
                     break
             goals_taken.append(goal)
-            characters.append(character(f"P{len(characters):03d}", start, goal, heading=heading,
-                                        start_time=float(rng.uniform(0.0, 3.0))))
-    return crowd(characters, obstacles, bounds=[-half, -half, half, half],
-                 settings=settings or {"time_limit": 10.0})
+            characters.append(
+                character(
+                    f"P{len(characters):03d}", start, goal, heading=heading, start_time=float(rng.uniform(0.0, 3.0))
+                )
+            )
+    return crowd(characters, obstacles, bounds=[-half, -half, half, half], settings=settings or {"time_limit": 10.0})
 
 
 def doorway(seed, per_side=10, door=1.5, settings=None):
@@ -94,17 +116,27 @@ def doorway(seed, per_side=10, door=1.5, settings=None):
     half_h = 8.0
     wall = 0.3
     top = half_h - door / 2
-    obstacles = [ex.box("wall_n", 0.0, door / 2 + top / 2, wall, top, height=2.5),
-                 ex.box("wall_s", 0.0, -door / 2 - top / 2, wall, top, height=2.5)]
+    obstacles = [
+        ex.box("wall_n", 0.0, door / 2 + top / 2, wall, top, height=2.5),
+        ex.box("wall_s", 0.0, -door / 2 - top / 2, wall, top, height=2.5),
+    ]
     characters = []
     for side in (-1, 1):
         starts = _spread(rng, per_side, (2.0, -6.0), (8.5, 6.0), 1.0) * [side, 1]
         goals = _spread(rng, per_side, (2.0, -6.0), (8.5, 6.0), 1.4) * [-side, 1]
         for start, goal in zip(starts, goals):
-            characters.append(character(f"{'W' if side < 0 else 'E'}{len(characters):02d}", start, goal,
-                                        heading=0.0 if side < 0 else 180.0, start_time=float(rng.uniform(0.0, 2.0))))
-    return crowd(characters, obstacles, bounds=[-10.0, -half_h, 10.0, half_h],
-                 settings=settings or {"time_limit": 10.0})
+            characters.append(
+                character(
+                    f"{'W' if side < 0 else 'E'}{len(characters):02d}",
+                    start,
+                    goal,
+                    heading=0.0 if side < 0 else 180.0,
+                    start_time=float(rng.uniform(0.0, 2.0)),
+                )
+            )
+    return crowd(
+        characters, obstacles, bounds=[-10.0, -half_h, 10.0, half_h], settings=settings or {"time_limit": 10.0}
+    )
 
 
 def crossing(seed, per_side=10, settings=None):
@@ -115,6 +147,13 @@ def crossing(seed, per_side=10, settings=None):
         starts = _spread(rng, per_side, (2.0, -5.0), (6.0, 5.0), 1.0) * [side, 1]
         goals = _spread(rng, per_side, (2.0, -5.0), (6.0, 5.0), 1.4) * [-side, 1]
         for start, goal in zip(starts, goals):
-            characters.append(character(f"{'W' if side > 0 else 'E'}{len(characters):02d}", start, goal,
-                                        heading=180.0 if side > 0 else 0.0, start_time=float(rng.uniform(0, 1))))
+            characters.append(
+                character(
+                    f"{'W' if side > 0 else 'E'}{len(characters):02d}",
+                    start,
+                    goal,
+                    heading=180.0 if side > 0 else 0.0,
+                    start_time=float(rng.uniform(0, 1)),
+                )
+            )
     return crowd(characters, bounds=[-8.0, -7.0, 8.0, 7.0], settings=settings or {"time_limit": 10.0})

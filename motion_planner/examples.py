@@ -15,8 +15,12 @@ def _root(duration, forward, left=None, turn=None, samples=11):
     f = forward(times)
     l = left(times) if left else np.zeros_like(times)
     t = turn(times) if turn else np.zeros_like(times)
-    return {"times": times.tolist(), "forward": np.asarray(f, float).tolist(),
-            "left": np.asarray(l, float).tolist(), "turn": np.asarray(t, float).tolist()}
+    return {
+        "times": times.tolist(),
+        "forward": np.asarray(f, float).tolist(),
+        "left": np.asarray(l, float).tolist(),
+        "turn": np.asarray(t, float).tolist(),
+    }
 
 
 def demo_motions():
@@ -31,25 +35,70 @@ def demo_motions():
         return u_radius * (1 - np.cos(math.pi * t / u_duration))
 
     return [
-        {"name": "idle", "duration": 1.0, "cost": 0.6, "root": _root(1.0, lambda t: 0 * t, samples=2),
-         "speeds": [1.0], "turns": [-90.0, 90.0, 45.0], "turn_mode": "start"},
-        {"name": "walk", "duration": 1.0, "cost": 1.0, "root": _root(1.0, lambda t: 1.3 * t, sway),
-         "speeds": [0.5, 1.0, 1.5], "turns": [-45.0, 45.0, 15.0], "turn_mode": "spread"},
-        {"name": "jog", "duration": 0.8, "cost": 1.4, "root": _root(0.8, lambda t: 2.5 * t, samples=9),
-         "speeds": [1.0], "turns": [-30.0, 30.0, 15.0], "turn_mode": "spread"},
-        {"name": "jump", "duration": 1.2, "cost": 2.5, "root": _root(1.2, lambda t: 2.5 * t, samples=13),
-         "speeds": [1.0], "turns": [0.0, 0.0, 0.0], "airborne": [0.35, 0.85], "clearance": 0.5},
-        {"name": "uturn", "duration": u_duration, "cost": 2.2,
-         "root": _root(u_duration, u_forward, u_left, lambda t: 180.0 * t / u_duration, samples=25),
-         "speeds": [1.0], "turns": [0.0, 0.0, 0.0]},
+        {
+            "name": "idle",
+            "duration": 1.0,
+            "cost": 0.6,
+            "root": _root(1.0, lambda t: 0 * t, samples=2),
+            "speeds": [1.0],
+            "turns": [-90.0, 90.0, 45.0],
+            "turn_mode": "start",
+        },
+        {
+            "name": "walk",
+            "duration": 1.0,
+            "cost": 1.0,
+            "root": _root(1.0, lambda t: 1.3 * t, sway),
+            "speeds": [0.5, 1.0, 1.5],
+            "turns": [-45.0, 45.0, 15.0],
+            "turn_mode": "spread",
+        },
+        {
+            "name": "jog",
+            "duration": 0.8,
+            "cost": 1.4,
+            "root": _root(0.8, lambda t: 2.5 * t, samples=9),
+            "speeds": [1.0],
+            "turns": [-30.0, 30.0, 15.0],
+            "turn_mode": "spread",
+        },
+        {
+            "name": "jump",
+            "duration": 1.2,
+            "cost": 2.5,
+            "root": _root(1.2, lambda t: 2.5 * t, samples=13),
+            "speeds": [1.0],
+            "turns": [0.0, 0.0, 0.0],
+            "airborne": [0.35, 0.85],
+            "clearance": 0.5,
+        },
+        {
+            "name": "uturn",
+            "duration": u_duration,
+            "cost": 2.2,
+            "root": _root(u_duration, u_forward, u_left, lambda t: 180.0 * t / u_duration, samples=25),
+            "speeds": [1.0],
+            "turns": [0.0, 0.0, 0.0],
+        },
     ]
 
 
 def demo_transitions():
-    pairs = [("idle", "idle", 0.0), ("idle", "walk", 0.1), ("walk", "walk", 0.0), ("walk", "idle", 0.1),
-             ("walk", "jog", 0.1), ("jog", "jog", 0.0), ("jog", "walk", 0.1), ("jog", "jump", 0.2),
-             ("jump", "jog", 0.1), ("jump", "walk", 0.2), ("walk", "uturn", 0.1), ("uturn", "walk", 0.0),
-             ("idle", "uturn", 0.2)]
+    pairs = [
+        ("idle", "idle", 0.0),
+        ("idle", "walk", 0.1),
+        ("walk", "walk", 0.0),
+        ("walk", "idle", 0.1),
+        ("walk", "jog", 0.1),
+        ("jog", "jog", 0.0),
+        ("jog", "walk", 0.1),
+        ("jog", "jump", 0.2),
+        ("jump", "jog", 0.1),
+        ("jump", "walk", 0.2),
+        ("walk", "uturn", 0.1),
+        ("uturn", "walk", 0.0),
+        ("idle", "uturn", 0.2),
+    ]
     return [{"from": a, "to": b, "cost": c} for a, b, c in pairs]
 
 
@@ -64,17 +113,40 @@ def pingpong_track(x, y, dx, dy, period, angle=0.0, phase=0.0, samples=9):
     """A cyclic back-and-forth track (the original's moving obstacles)."""
     times = np.linspace(0.0, period, samples)
     s = 0.5 - 0.5 * np.cos(2 * math.pi * (times / period + phase))
-    return {"times": times.tolist(), "centers": [[x + dx * v, y + dy * v] for v in s],
-            "angles": [angle] * samples, "cycle": True}
+    return {
+        "times": times.tolist(),
+        "centers": [[x + dx * v, y + dy * v] for v in s],
+        "angles": [angle] * samples,
+        "cycle": True,
+    }
 
 
-def problem(start, goal, obstacles=(), *, heading=0.0, motion="idle", goal_radius=0.5, bounds=None,
-            motions=None, transitions=None, radius=0.3, settings=None, goal_heading=None, goal_motions=None):
+def problem(
+    start,
+    goal,
+    obstacles=(),
+    *,
+    heading=0.0,
+    motion="idle",
+    goal_radius=0.5,
+    bounds=None,
+    motions=None,
+    transitions=None,
+    radius=0.3,
+    settings=None,
+    goal_heading=None,
+    goal_motions=None,
+):
     data = {
         "format": PROBLEM_FORMAT,
         "character": {"position": list(start), "heading": heading, "radius": radius, "motion": motion},
-        "goal": {"position": list(goal), "radius": goal_radius, "heading": goal_heading, "heading_tolerance": 30.0,
-                 "motions": goal_motions},
+        "goal": {
+            "position": list(goal),
+            "radius": goal_radius,
+            "heading": goal_heading,
+            "heading_tolerance": 30.0,
+            "motions": goal_motions,
+        },
         "motions": motions if motions is not None else demo_motions(),
         "transitions": transitions if transitions is not None else demo_transitions(),
         "obstacles": list(obstacles),

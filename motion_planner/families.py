@@ -75,6 +75,7 @@ def _u(rng, lo, hi, digits=3):
 
 # --- motion libraries -----------------------------------------------------------------------------
 
+
 @dataclass
 class Library:
     motions: list
@@ -100,10 +101,15 @@ def _clip(rng, name, speed, duration, cost, step, max_steps, bend, rates):
 
     k = int(rng.integers(0 if max_steps == 0 else 1, max_steps + 1))
     samples = max(5, int(round(duration * int(rng.integers(8, 16))))) + 1
-    return {"name": name, "duration": duration, "cost": cost,
-            "root": _root(duration, forward, left, lambda t: bend * t / duration, samples=samples),
-            "speeds": rates, "turns": [-k * step, k * step, step if k else 0],
-            "turn_mode": "spread" if rng.random() < 0.5 else "start"}
+    return {
+        "name": name,
+        "duration": duration,
+        "cost": cost,
+        "root": _root(duration, forward, left, lambda t: bend * t / duration, samples=samples),
+        "speeds": rates,
+        "turns": [-k * step, k * step, step if k else 0],
+        "turn_mode": "spread" if rng.random() < 0.5 else "start",
+    }
 
 
 def motion_library(rng, jump_share=0.75):
@@ -114,37 +120,77 @@ def motion_library(rng, jump_share=0.75):
     if rng.random() < 0.7:
         duration = _u(rng, 0.8, 1.5, 2)
         span = 180 if rng.random() < 0.6 else 90
-        motions.append({"name": "idle", "duration": duration, "cost": _u(rng, 0.4, 0.8, 2),
-                        "root": _root(duration, lambda t: 0.0 * t, samples=2),
-                        "speeds": [1.0] if rng.random() < 0.7 else [1.0, 2.0],
-                        "turns": [-span, span, step], "turn_mode": "start"})
+        motions.append(
+            {
+                "name": "idle",
+                "duration": duration,
+                "cost": _u(rng, 0.4, 0.8, 2),
+                "root": _root(duration, lambda t: 0.0 * t, samples=2),
+                "speeds": [1.0] if rng.random() < 0.7 else [1.0, 2.0],
+                "turns": [-span, span, step],
+                "turn_mode": "start",
+            }
+        )
     walk_rates = ([1.0], [0.75, 1.0, 1.25], [0.5, 1.0, 1.5], [0.8, 1.0, 1.2])
     walks = []
     for k in range(int(rng.integers(1, 4))):
         duration = _u(rng, 0.8, 1.4, 2)
         bend = _u(rng, -20, 20, 1) if rng.random() < 0.3 else 0.0
-        walks.append(_clip(rng, f"walk{k + 1}", _u(rng, 0.8, 1.8), duration, round(duration * _u(rng, 0.8, 1.2), 3),
-                           step, 3, bend, list(walk_rates[int(rng.integers(len(walk_rates)))])))
+        walks.append(
+            _clip(
+                rng,
+                f"walk{k + 1}",
+                _u(rng, 0.8, 1.8),
+                duration,
+                round(duration * _u(rng, 0.8, 1.2), 3),
+                step,
+                3,
+                bend,
+                list(walk_rates[int(rng.integers(len(walk_rates)))]),
+            )
+        )
     jogs = []
     for k in range(int(rng.integers(0, 3))):
         duration = _u(rng, 0.5, 0.9, 2)
         bend = _u(rng, -10, 10, 1) if rng.random() < 0.2 else 0.0
-        jogs.append(_clip(rng, f"run{k + 1}", _u(rng, 2.0, 4.0), duration, round(duration * _u(rng, 1.2, 1.8), 3),
-                          step, 2, bend, [1.0] if rng.random() < 0.6 else [0.9, 1.0, 1.1]))
+        jogs.append(
+            _clip(
+                rng,
+                f"run{k + 1}",
+                _u(rng, 2.0, 4.0),
+                duration,
+                round(duration * _u(rng, 1.2, 1.8), 3),
+                step,
+                2,
+                bend,
+                [1.0] if rng.random() < 0.6 else [0.9, 1.0, 1.1],
+            )
+        )
     jump = None
     jumps = []
     if rng.random() < jump_share:
         length, duration = _u(rng, 1.5, 3.0), _u(rng, 0.7, 1.4, 2)
         t0, t1 = round(duration * _u(rng, 0.12, 0.3), 3), round(duration * _u(rng, 0.65, 0.88), 3)
-        clip = _clip(rng, "jump", length / duration, duration, _u(rng, 1.5, 3.0), step, 1 if rng.random() < 0.4 else 0,
-                     0.0, [1.0])
+        clip = _clip(
+            rng,
+            "jump",
+            length / duration,
+            duration,
+            _u(rng, 1.5, 3.0),
+            step,
+            1 if rng.random() < 0.4 else 0,
+            0.0,
+            [1.0],
+        )
         clip["airborne"] = [t0, t1]
         clip["clearance"] = _u(rng, 0.3, 0.8)
         jumps.append(clip)
         root = clip["root"]
         tau = np.union1d([t0, t1], [t for t in root["times"] if t0 < t < t1])
-        path = np.hypot(np.diff(np.interp(tau, root["times"], root["forward"])),
-                        np.diff(np.interp(tau, root["times"], root["left"])))
+        path = np.hypot(
+            np.diff(np.interp(tau, root["times"], root["forward"])),
+            np.diff(np.interp(tau, root["times"], root["left"])),
+        )
         jump = {"clearance": clip["clearance"], "length": length, "airborne_m": float(path.sum())}
     motions += walks + jogs + jumps
     names = [m["name"] for m in motions]
@@ -191,6 +237,7 @@ def _jump_verdict(lib, radius, thickness, height):
 
 # --- grid checks ----------------------------------------------------------------------------------
 
+
 def _bfs(free, start, diagonal=False):
     """Steps from cell ``start`` (row, col) to every cell over ``free`` cells (-1: not reached)."""
     rows, cols = free.shape
@@ -230,7 +277,9 @@ def static_route(obstacles, bounds, radius, start, goal, passable=-1.0, cell=0.2
     cols, rows = int(math.ceil((xmax - xmin) / cell)), int(math.ceil((ymax - ymin) / cell))
     xs = xmin + (np.arange(cols) + 0.5) * cell
     ys = ymin + (np.arange(rows) + 0.5) * cell
-    edge = np.minimum(np.minimum(xs[None, :] - xmin, xmax - xs[None, :]), np.minimum(ys[:, None] - ymin, ymax - ys[:, None]))
+    edge = np.minimum(
+        np.minimum(xs[None, :] - xmin, xmax - xs[None, :]), np.minimum(ys[:, None] - ymin, ymax - ys[:, None])
+    )
     near_all, near_blocking = edge.copy(), edge.copy()
     for o in obstacles:
         if "track" in o:
@@ -249,7 +298,10 @@ def static_route(obstacles, bounds, radius, start, goal, passable=-1.0, cell=0.2
     slack = cell / math.sqrt(2.0)
 
     def index(point):
-        return (min(rows - 1, max(0, int((point[1] - ymin) / cell))), min(cols - 1, max(0, int((point[0] - xmin) / cell))))
+        return (
+            min(rows - 1, max(0, int((point[1] - ymin) / cell))),
+            min(cols - 1, max(0, int((point[0] - xmin) / cell))),
+        )
 
     g = index(goal)
     if _bfs(near_all >= radius + slack, index(start))[g] >= 0:
@@ -260,6 +312,7 @@ def static_route(obstacles, bounds, radius, start, goal, passable=-1.0, cell=0.2
 
 
 # --- families -------------------------------------------------------------------------------------
+
 
 def _scatter(rng, count, area, keep_clear, clear_distance, lib, tall_share, prefix="box"):
     """Boxes of 0.4-2 m, at random angles, uniform over ``area``, none within ``clear_distance`` of the
@@ -306,8 +359,9 @@ def _clutter(rng, lib, radius):
     goal = (round(-float(sx) * corner + _u(rng, -0.5, 0.5), 3), round(-float(sy) * corner + _u(rng, -0.5, 0.5), 3))
     bounds = (-half, -half, half, half)
     boxes = _scatter(rng, int(round(density * size * size)), bounds, [start, goal], 3.0, lib, _u(rng, 0.4, 0.8))
-    label, why = _labelled(boxes, bounds, radius, start, goal, lib,
-                           f"{size:g} m field, {len(boxes)} boxes ({density:g} per m^2)")
+    label, why = _labelled(
+        boxes, bounds, radius, start, goal, lib, f"{size:g} m field, {len(boxes)} boxes ({density:g} per m^2)"
+    )
     return start, goal, boxes, bounds, label, why, None
 
 
@@ -327,16 +381,26 @@ def _hurdles(rng, lib, radius):
         y_gap = _u(rng, -width / 2 + gap / 2, width / 2 - gap / 2) if gap else width / 2
         for lo, hi in ((-width / 2, y_gap - gap / 2), (y_gap + gap / 2, width / 2)):
             if hi - lo > 0.05:
-                rows.append(box(f"hurdle{len(rows)}", round(x, 3), round((lo + hi) / 2, 3), thickness,
-                                round(hi - lo, 3), height=height))
+                rows.append(
+                    box(
+                        f"hurdle{len(rows)}",
+                        round(x, 3),
+                        round((lo + hi) / 2, 3),
+                        thickness,
+                        round(hi - lo, 3),
+                        height=height,
+                    )
+                )
     goal = (round(x + _u(rng, 2.5, 5.0), 3), _u(rng, -width / 2 + 0.8, width / 2 - 0.8))
     start = (0.0, _u(rng, -width / 2 + 0.8, width / 2 - 0.8))
     bounds = (-2.0, -width / 2, goal[0] + 2.0, width / 2)
     verdicts = [_jump_verdict(lib, radius, t, h) for t, h in needed]
     label = next((v for v in ("unsolvable", "unknown") if v in verdicts), "route")
-    why = (f"{len(rows)} hurdle boxes in {width:g} m; {len(needed)} rows across the width"
-           + (f", {verdicts.count('unsolvable')} the library's jump cannot clear" if "unsolvable" in verdicts else "")
-           + (f", {verdicts.count('unknown')} it may just clear" if "unknown" in verdicts else ""))
+    why = (
+        f"{len(rows)} hurdle boxes in {width:g} m; {len(needed)} rows across the width"
+        + (f", {verdicts.count('unsolvable')} the library's jump cannot clear" if "unsolvable" in verdicts else "")
+        + (f", {verdicts.count('unknown')} it may just clear" if "unknown" in verdicts else "")
+    )
     return start, goal, rows, bounds, label, why, None
 
 
@@ -358,8 +422,11 @@ def _wall_boxes(lines, thickness, height, prefix="wall"):
         for a, b in _merge(spans):
             mid, length = round((a + b) / 2, 4), round(b - a, 4)
             name = f"{prefix}{len(boxes)}"
-            boxes.append(box(name, c, mid, thickness, length, height) if axis == "x" else
-                         box(name, mid, c, length, thickness, height))
+            boxes.append(
+                box(name, c, mid, thickness, length, height)
+                if axis == "x"
+                else box(name, mid, c, length, thickness, height)
+            )
     return boxes
 
 
@@ -369,8 +436,11 @@ def _maze_links(rng, cols, rows, loops):
     stack, links = [(0, 0)], set()
     while stack:
         c, r = stack[-1]
-        options = [(c + dc, r + dr) for dc, dr in ((1, 0), (-1, 0), (0, 1), (0, -1))
-                   if 0 <= c + dc < cols and 0 <= r + dr < rows and (c + dc, r + dr) not in seen]
+        options = [
+            (c + dc, r + dr)
+            for dc, dr in ((1, 0), (-1, 0), (0, 1), (0, -1))
+            if 0 <= c + dc < cols and 0 <= r + dr < rows and (c + dc, r + dr) not in seen
+        ]
         if not options:
             stack.pop()
             continue
@@ -389,6 +459,7 @@ def _maze_links(rng, cols, rows, loops):
 def _far_cells(links, cells, rng):
     """Two cells far apart along the links (a random one's farthest, and that one's farthest) and how many
     links apart they are."""
+
     def farthest(origin):
         dist, queue = {origin: 0}, deque([origin])
         while queue:
@@ -401,6 +472,7 @@ def _far_cells(links, cells, rng):
                         queue.append(b)
         far = max(dist, key=lambda k: (dist[k], k))
         return far, dist[far]
+
     a, _ = farthest(cells[int(rng.integers(len(cells)))])
     return (a, *farthest(a))
 
@@ -419,8 +491,15 @@ def _maze(rng, lib, radius):
     walls = _wall_boxes(lines, thickness, _u(rng, 1.5, 3.0, 2))
     a, b, steps = _far_cells(links, [(c, r) for c in range(cols) for r in range(rows)], rng)
     centre = lambda cell: (round((cell[0] + 0.5) * size, 3), round((cell[1] + 0.5) * size, 3))  # noqa: E731
-    return (centre(a), centre(b), walls, (0.0, 0.0, cols * size, rows * size), "route",
-            f"{cols} x {rows} maze of {size:g} m cells, {len(walls)} walls", (steps + 1) * size)
+    return (
+        centre(a),
+        centre(b),
+        walls,
+        (0.0, 0.0, cols * size, rows * size),
+        "route",
+        f"{cols} x {rows} maze of {size:g} m cells, {len(walls)} walls",
+        (steps + 1) * size,
+    )
 
 
 def _rooms(rng, lib, radius):
@@ -453,26 +532,48 @@ def _rooms(rng, lib, radius):
         for r in range(len(heights)):
             room_w, room_h = widths[c] - 3.6, heights[r] - 3.6
             if room_w > 0.3 and room_h > 0.3 and rng.random() < 0.4:
-                furniture.append(box(f"furniture{len(furniture)}", round(float(xs[c] + xs[c + 1]) / 2, 3),
-                                     round(float(ys[r] + ys[r + 1]) / 2, 3), _u(rng, 0.3, min(2.0, room_w)),
-                                     _u(rng, 0.3, min(2.0, room_h)), height=_u(rng, 0.3, 1.2),
-                                     angle=_u(rng, -10, 10, 1)))
+                furniture.append(
+                    box(
+                        f"furniture{len(furniture)}",
+                        round(float(xs[c] + xs[c + 1]) / 2, 3),
+                        round(float(ys[r] + ys[r + 1]) / 2, 3),
+                        _u(rng, 0.3, min(2.0, room_w)),
+                        _u(rng, 0.3, min(2.0, room_h)),
+                        height=_u(rng, 0.3, 1.2),
+                        angle=_u(rng, -10, 10, 1),
+                    )
+                )
     a, b, steps = _far_cells(links, [(c, r) for c in range(len(widths)) for r in range(len(heights))], rng)
 
     def spot(cell):
         """Anywhere in the room clear of its walls and furniture (the strip along its left wall always is)."""
         c, r = cell
         margin = 0.8 + thickness / 2
-        x0, x1, y0, y1 = float(xs[c]) + margin, float(xs[c + 1]) - margin, float(ys[r]) + margin, float(ys[r + 1]) - margin
+        x0, x1, y0, y1 = (
+            float(xs[c]) + margin,
+            float(xs[c + 1]) - margin,
+            float(ys[r]) + margin,
+            float(ys[r + 1]) - margin,
+        )
         for _ in range(50):
             x, y = _u(rng, x0, x1), _u(rng, y0, y1)
-            if all(rect_distance(x, y, f["center"][0], f["center"][1], f["angle"], f["size"][0] / 2, f["size"][1] / 2)
-                   > MAX_RADIUS + 0.2 for f in furniture):
+            if all(
+                rect_distance(x, y, f["center"][0], f["center"][1], f["angle"], f["size"][0] / 2, f["size"][1] / 2)
+                > MAX_RADIUS + 0.2
+                for f in furniture
+            ):
                 return x, y
         return round(x0 + _u(rng, 0.0, 0.2), 3), _u(rng, y0, y1)
-    return (spot(a), spot(b), walls + furniture, (0.0, 0.0, float(xs[-1]), float(ys[-1])), "route",
-            f"{len(widths)} x {len(heights)} rooms, {len(links)} doors, {len(furniture)} pieces of furniture",
-            (steps + 1) * 2 * max(widths + heights))
+
+    return (
+        spot(a),
+        spot(b),
+        walls + furniture,
+        (0.0, 0.0, float(xs[-1]), float(ys[-1])),
+        "route",
+        f"{len(widths)} x {len(heights)} rooms, {len(links)} doors, {len(furniture)} pieces of furniture",
+        (steps + 1) * 2 * max(widths + heights),
+    )
 
 
 def merge_cells(blocked):
@@ -499,23 +600,24 @@ def _grid_rooms(rng, n):
     for _ in range(200):
         w, h = int(rng.integers(4, max(6, n // 5))), int(rng.integers(4, max(6, n // 5)))
         c, r = int(rng.integers(1, n - w - 1)), int(rng.integers(1, n - h - 1))
-        if free[max(0, r - 1):r + h + 1, max(0, c - 1):c + w + 1].any():
+        if free[max(0, r - 1) : r + h + 1, max(0, c - 1) : c + w + 1].any():
             continue
-        free[r:r + h, c:c + w] = True
+        free[r : r + h, c : c + w] = True
         rooms.append((c + w // 2, r + h // 2))
         if len(rooms) >= max(3, (n * n) // 120):
             break
     width = int(rng.integers(1, 3))
     order = [rooms[i] for i in rng.permutation(len(rooms))]
-    pairs = list(zip(order, order[1:])) + [(order[int(rng.integers(len(order)))], order[int(rng.integers(len(order)))])
-                                           for _ in range(len(order) // 4)]
+    pairs = list(zip(order, order[1:])) + [
+        (order[int(rng.integers(len(order)))], order[int(rng.integers(len(order)))]) for _ in range(len(order) // 4)
+    ]
     for (c0, r0), (c1, r1) in pairs:  # L-shaped corridors, one way round or the other
         if rng.random() < 0.5:
-            free[r0:r0 + width, min(c0, c1):max(c0, c1) + width] = True
-            free[min(r0, r1):max(r0, r1) + width, c1:c1 + width] = True
+            free[r0 : r0 + width, min(c0, c1) : max(c0, c1) + width] = True
+            free[min(r0, r1) : max(r0, r1) + width, c1 : c1 + width] = True
         else:
-            free[min(r0, r1):max(r0, r1) + width, c0:c0 + width] = True
-            free[r1:r1 + width, min(c0, c1):max(c0, c1) + width] = True
+            free[min(r0, r1) : max(r0, r1) + width, c0 : c0 + width] = True
+            free[r1 : r1 + width, min(c0, c1) : max(c0, c1) + width] = True
     return free, f"{len(rooms)} rooms, corridors {width} wide"
 
 
@@ -527,10 +629,10 @@ def _grid_maze(rng, n):
     at = lambda k: 1 + k * (width + 1)  # noqa: E731
     for c in range(cells):
         for r in range(cells):
-            free[at(r):at(r) + width, at(c):at(c) + width] = True
+            free[at(r) : at(r) + width, at(c) : at(c) + width] = True
     for link in links:
         (c0, r0), (c1, r1) = sorted(link)
-        free[at(r0):at(r1) + width, at(c0):at(c1) + width] = True
+        free[at(r0) : at(r1) + width, at(c0) : at(c1) + width] = True
     return free, f"maze, corridors {width} wide"
 
 
@@ -545,6 +647,7 @@ def _grid_streets(rng, n):
             out.append((k, min(n - street, k + length)))
             k += length + street
         return out
+
     blocks = 0
     for c0, c1 in cuts():
         for r0, r1 in cuts():
@@ -571,14 +674,24 @@ def _grid(rng, lib, radius):
         far_cells = np.argwhere(dist >= 0.8 * dist.max())
         cell = tuple(int(v) for v in far_cells[int(rng.integers(len(far_cells)))])
         return cell, int(dist[cell])
+
     a, _ = far(origin)
     b, steps = far(a)
     height = _u(rng, 2.0, 3.0, 2)
-    boxes = [box(f"cells{i}", (c0 + c1) / 2, (r0 + r1) / 2, c1 - c0, r1 - r0, height=height)
-             for i, (c0, r0, c1, r1) in enumerate(merge_cells(~free))]
+    boxes = [
+        box(f"cells{i}", (c0 + c1) / 2, (r0 + r1) / 2, c1 - c0, r1 - r0, height=height)
+        for i, (c0, r0, c1, r1) in enumerate(merge_cells(~free))
+    ]
     centre = lambda cell: (cell[1] + 0.5, cell[0] + 0.5)  # noqa: E731  (row = y, col = x)
-    return (centre(a), centre(b), boxes, (0.0, 0.0, float(n), float(n)), "route",
-            f"{n} x {n} grid level: {what}; {int((~free).sum())} blocked cells in {len(boxes)} boxes", float(steps))
+    return (
+        centre(a),
+        centre(b),
+        boxes,
+        (0.0, 0.0, float(n), float(n)),
+        "route",
+        f"{n} x {n} grid level: {what}; {int((~free).sum())} blocked cells in {len(boxes)} boxes",
+        float(steps),
+    )
 
 
 def _track_clear(points, reach, keep_clear, distance):
@@ -607,21 +720,27 @@ def _movers(rng, count, half, keep_clear, radius):
         if rng.random() < 0.6:
             length, a = _u(rng, 3.0, 8.0), _u(rng, 0.0, 360.0, 1)
             dx, dy = round(length * math.cos(math.radians(a)), 3), round(length * math.sin(math.radians(a)), 3)
-            track = pingpong_track(x, y, dx, dy, round(math.pi * length / speed, 3), angle=a,
-                                   phase=_u(rng, 0.0, 1.0), samples=13)
+            track = pingpong_track(
+                x, y, dx, dy, round(math.pi * length / speed, 3), angle=a, phase=_u(rng, 0.0, 1.0), samples=13
+            )
         else:
             rho, direction = _u(rng, 1.5, 5.0), int(rng.choice([-1, 1]))
             period, phase, a = round(2 * math.pi * rho / speed, 3), _u(rng, 0.0, 2 * math.pi), _u(rng, 0.0, 180.0, 1)
             around = phase + direction * np.linspace(0.0, 2 * math.pi, 17)
             centres = np.column_stack((x + rho * np.cos(around), y + rho * np.sin(around)))
             centres[-1] = centres[0]
-            track = {"times": np.linspace(0.0, period, 17).tolist(), "centers": centres.tolist(),
-                     "angles": [a] * 17, "cycle": True}
+            track = {
+                "times": np.linspace(0.0, period, 17).tolist(),
+                "centers": centres.tolist(),
+                "angles": [a] * 17,
+                "cycle": True,
+            }
         if not _track_clear(track["centers"], math.hypot(sx, sy) / 2, keep_clear, radius + 1.0):
             continue
         x0, y0 = track["centers"][0]
-        movers.append(box(f"cart{len(movers)}", x0, y0, sx, sy, height=_u(rng, 1.0, 2.0), angle=track["angles"][0],
-                          track=track))
+        movers.append(
+            box(f"cart{len(movers)}", x0, y0, sx, sy, height=_u(rng, 1.0, 2.0), angle=track["angles"][0], track=track)
+        )
     return movers
 
 
@@ -633,8 +752,15 @@ def _moving(rng, lib, radius):
     density = _u(rng, 0.0, 0.03)
     statics = _scatter(rng, int(round(density * 4 * half * half)), bounds, [start, goal], 2.5, lib, 0.7)
     movers = _movers(rng, int(rng.integers(0, 51)), half, [start, goal], radius)
-    label, why = _labelled(statics, bounds, radius, start, goal, lib,
-                           f"{len(movers)} moving carts and {len(statics)} static boxes in a 30 m field")
+    label, why = _labelled(
+        statics,
+        bounds,
+        radius,
+        start,
+        goal,
+        lib,
+        f"{len(movers)} moving carts and {len(statics)} static boxes in a 30 m field",
+    )
     return start, goal, statics + movers, bounds, label, why, None
 
 
@@ -650,18 +776,35 @@ def _gate(rng, lib, radius):
         thickness, gap, height = _u(rng, 0.2, 0.4), _u(rng, 1.2, 2.5), _u(rng, 2.0, 2.5)
         y = _u(rng, -width / 2 + gap / 2 + 0.3, width / 2 - gap / 2 - 0.3)
         for lo, hi in ((-width / 2, y - gap / 2), (y + gap / 2, width / 2)):
-            obstacles.append(box(f"wall{len(obstacles)}", x, round((lo + hi) / 2, 3), thickness, round(hi - lo, 3),
-                                 height=height))
+            obstacles.append(
+                box(f"wall{len(obstacles)}", x, round((lo + hi) / 2, 3), thickness, round(hi - lo, 3), height=height)
+            )
         shift = gap + 0.1 if y < 0 else -(gap + 0.1)  # slides over the longer wall
         shut = round(x / lib.top_speed + _u(rng, 1.5, 5.0), 3)  # still shut when the fastest could be there
         move, open_for, shut_again = _u(rng, 0.5, 1.5), _u(rng, 1.5, 4.0), _u(rng, 1.0, 4.0)
         times = np.cumsum([0.0, shut, move, open_for, move, shut_again]).round(3).tolist()
         centres = [[x, y], [x, y], [x, round(y + shift, 3)], [x, round(y + shift, 3)], [x, y], [x, y]]
-        obstacles.append(box(f"gate{k}", x, y, thickness, round(gap + 0.2, 3), height=height,
-                             track={"times": times, "centers": centres, "angles": [0.0] * 6, "cycle": True}))
+        obstacles.append(
+            box(
+                f"gate{k}",
+                x,
+                y,
+                thickness,
+                round(gap + 0.2, 3),
+                height=height,
+                track={"times": times, "centers": centres, "angles": [0.0] * 6, "cycle": True},
+            )
+        )
     bounds = (-2.0, -width / 2, length + 2.0, width / 2)
-    return (start, goal, obstacles, bounds, "route", f"{walls} wall(s) with a sliding gate, {length:g} x {width:g} m",
-            None)
+    return (
+        start,
+        goal,
+        obstacles,
+        bounds,
+        "route",
+        f"{walls} wall(s) with a sliding gate, {length:g} x {width:g} m",
+        None,
+    )
 
 
 def winding_route(pieces, step=0.1):
@@ -719,8 +862,11 @@ def _follows(lib, radius, half_width):
             continue
         if m.get("turn_mode") == "spread" and length / widest <= 0.8 * radius:
             return True
-        if m.get("turn_mode", "start") == "start" and length * length / (8 * radius) < half_width / 2 and (
-                widest >= length / radius):
+        if (
+            m.get("turn_mode", "start") == "start"
+            and length * length / (8 * radius) < half_width / 2
+            and (widest >= length / radius)
+        ):
             return True
     return False
 
@@ -745,20 +891,37 @@ def _routes(rng, lib, radius):
             i = int(np.searchsorted(arc, at))
             d = points[min(i + 1, len(points) - 1)] - points[max(i - 1, 0)]
             heading = math.degrees(math.atan2(d[1], d[0]))
-            u, n = d / np.hypot(*d), np.array([-d[1], d[0]]) / np.hypot(*d)
+            n = np.array([-d[1], d[0]]) / np.hypot(*d)
             if lib.jump is not None and rng.random() < 0.5:  # a low step across the corridor, to jump
                 depth = _u(rng, 0.1, 0.3)
                 centre = points[i]
-                obstacles.append(box(f"step{k}", round(float(centre[0]), 3), round(float(centre[1]), 3), depth,
-                                     round(2 * half_width + 2.0, 3), height=round(_u(rng, 0.3, 0.9) * lib.jump["clearance"], 3),
-                                     angle=round(heading, 2)))
+                obstacles.append(
+                    box(
+                        f"step{k}",
+                        round(float(centre[0]), 3),
+                        round(float(centre[1]), 3),
+                        depth,
+                        round(2 * half_width + 2.0, 3),
+                        height=round(_u(rng, 0.3, 0.9) * lib.jump["clearance"], 3),
+                        angle=round(heading, 2),
+                    )
+                )
             else:  # a tall box from one side, its inner edge at e across the corridor
                 side = float(rng.choice([-1.0, 1.0]))
                 edge = _u(rng, radius + 0.5 - half_width, half_width + 0.3)
                 depth, span = _u(rng, 0.4, 1.5), _u(rng, 0.5, 2.0)
                 centre = points[i] + side * n * (edge + span / 2)
-                obstacles.append(box(f"box{k}", round(float(centre[0]), 3), round(float(centre[1]), 3), depth,
-                                     span, height=_u(rng, 1.0, 2.0), angle=round(heading, 2)))
+                obstacles.append(
+                    box(
+                        f"box{k}",
+                        round(float(centre[0]), 3),
+                        round(float(centre[1]), 3),
+                        depth,
+                        span,
+                        height=_u(rng, 1.0, 2.0),
+                        angle=round(heading, 2),
+                    )
+                )
     if rng.random() < 0.5:
         at = 0.0
         while True:
@@ -771,19 +934,32 @@ def _routes(rng, lib, radius):
     near = [o for o in obstacles if min(np.hypot(*(np.array(o["center"]) - np.array(p))) for p in (start, goal)) < 3.0]
     obstacles = [o for o in obstacles if o not in near]
     label = "route" if not obstacles and _follows(lib, min_radius, half_width) else "unknown"
-    why = (f"{arc[-1]:.0f} m route, hairpins from {min_radius:g} m radius, half width {half_width:g} m, "
-           f"{len(obstacles)} obstacles on it, {len(waypoints)} waypoints")
+    why = (
+        f"{arc[-1]:.0f} m route, hairpins from {min_radius:g} m radius, half width {half_width:g} m, "
+        f"{len(obstacles)} obstacles on it, {len(waypoints)} waypoints"
+    )
     # facing along the route, give or take 20 degrees: a corridor leaves no room to turn round in
-    extra = {"corridor": {"points": points.tolist(), "half_width": half_width},
-             "character": {"heading": round(a + _u(rng, -20.0, 20.0, 1), 1)},
-             "goal": {"heading": None}}  # the route decides how the character arrives
+    extra = {
+        "corridor": {"points": points.tolist(), "half_width": half_width},
+        "character": {"heading": round(a + _u(rng, -20.0, 20.0, 1), 1)},
+        "goal": {"heading": None},
+    }  # the route decides how the character arrives
     if waypoints:
         extra["waypoints"] = waypoints
     return start, goal, obstacles, None, label, why, float(arc[-1]), extra
 
 
-BUILDERS = {"open": _open, "clutter": _clutter, "hurdles": _hurdles, "maze": _maze, "rooms": _rooms, "grid": _grid,
-            "moving": _moving, "gate": _gate, "routes": _routes}
+BUILDERS = {
+    "open": _open,
+    "clutter": _clutter,
+    "hurdles": _hurdles,
+    "maze": _maze,
+    "rooms": _rooms,
+    "grid": _grid,
+    "moving": _moving,
+    "gate": _gate,
+    "routes": _routes,
+}
 
 
 def _build(rng, family):
@@ -796,10 +972,21 @@ def _build(rng, family):
     horizon = max(120.0, float(math.ceil(3.0 * route / lib.top_speed + 30.0)))
     goal_heading = _u(rng, -180, 180, 1) if rng.random() < 0.15 else None
     goal_motions = ["idle"] if lib.motions[0]["name"] == "idle" and rng.random() < 0.15 else None
-    data = problem(start, goal, obstacles, heading=_u(rng, -180, 180, 1), motion=lib.start,
-                   goal_radius=_u(rng, 0.4, 1.0, 2), bounds=bounds, motions=lib.motions,
-                   transitions=lib.transitions, radius=radius, settings={"time_limit": TIME_LIMIT, "horizon": horizon},
-                   goal_heading=goal_heading, goal_motions=goal_motions)
+    data = problem(
+        start,
+        goal,
+        obstacles,
+        heading=_u(rng, -180, 180, 1),
+        motion=lib.start,
+        goal_radius=_u(rng, 0.4, 1.0, 2),
+        bounds=bounds,
+        motions=lib.motions,
+        transitions=lib.transitions,
+        radius=radius,
+        settings={"time_limit": TIME_LIMIT, "horizon": horizon},
+        goal_heading=goal_heading,
+        goal_motions=goal_motions,
+    )
     for fields in extra:  # a family's own fields (routes: corridor, waypoints, the start heading)
         for key, value in fields.items():
             if isinstance(data.get(key), dict):
@@ -817,6 +1004,7 @@ def make(family, seed, index):
 
 # --- invalid by construction ----------------------------------------------------------------------
 
+
 def _corruptions(data):
     """(what, the JSON path it breaks, how to break the data in place) for each way this problem can be
     broken on its own, so that the path is the first and only thing wrong."""
@@ -825,57 +1013,136 @@ def _corruptions(data):
     r = data["character"]["radius"]
     gx, gy = data["goal"]["position"]
     g = data["goal"]["radius"]
-    out = [("the start inside an obstacle", "character.position",
-            lambda d: d["obstacles"].append(box("on_start", x, y, 2 * r + 0.4, 2 * r + 0.4, height=1.0))),
-           ("a start motion that is not in the library", "character.motion",
-            lambda d: d["character"].update(motion=UNKNOWN_MOTION)),
-           ("a goal motion that is not in the library", "goal.motions[0]",
-            lambda d: d["goal"].update(motions=[UNKNOWN_MOTION])),
-           ("a negative radius", "character.radius", lambda d: d["character"].update(radius=-r))]
+    out = [
+        (
+            "the start inside an obstacle",
+            "character.position",
+            lambda d: d["obstacles"].append(box("on_start", x, y, 2 * r + 0.4, 2 * r + 0.4, height=1.0)),
+        ),
+        (
+            "a start motion that is not in the library",
+            "character.motion",
+            lambda d: d["character"].update(motion=UNKNOWN_MOTION),
+        ),
+        (
+            "a goal motion that is not in the library",
+            "goal.motions[0]",
+            lambda d: d["goal"].update(motions=[UNKNOWN_MOTION]),
+        ),
+        ("a negative radius", "character.radius", lambda d: d["character"].update(radius=-r)),
+    ]
     if math.hypot(gx - x, gy - y) > (g + 0.5) * math.sqrt(2.0) + r + 0.1:  # the box must leave the start clear
-        out.append(("the goal inside an obstacle", "goal.position",
-                    lambda d: d["obstacles"].append(box("on_goal", gx, gy, 2 * g + 1.0, 2 * g + 1.0, height=1.0))))
+        out.append(
+            (
+                "the goal inside an obstacle",
+                "goal.position",
+                lambda d: d["obstacles"].append(box("on_goal", gx, gy, 2 * g + 1.0, 2 * g + 1.0, height=1.0)),
+            )
+        )
     for i, motion in enumerate(motions):
         step = motion["turns"][2] or 10.0
-        out += [("a turn range whose max is below its min", f"motions[{i}].turns",
-                 lambda d, i=i, step=step: d["motions"][i].update(turns=[step, -step, step])),
-                ("a negative turn step", f"motions[{i}].turns[2]",
-                 lambda d, i=i, step=step: d["motions"][i].update(turns=[-step, step, -step])),
-                ("root times that do not start at 0", f"motions[{i}].root.times",
-                 lambda d, i=i: d["motions"][i]["root"]["times"].__setitem__(0, d["motions"][i]["root"]["times"][1] / 2)),
-                ("root times that do not end at the duration", f"motions[{i}].root.times",
-                 lambda d, i=i: d["motions"][i].update(duration=round(d["motions"][i]["duration"] * 1.1, 3)))]
+        out += [
+            (
+                "a turn range whose max is below its min",
+                f"motions[{i}].turns",
+                lambda d, i=i, step=step: d["motions"][i].update(turns=[step, -step, step]),
+            ),
+            (
+                "a negative turn step",
+                f"motions[{i}].turns[2]",
+                lambda d, i=i, step=step: d["motions"][i].update(turns=[-step, step, -step]),
+            ),
+            (
+                "root times that do not start at 0",
+                f"motions[{i}].root.times",
+                lambda d, i=i: d["motions"][i]["root"]["times"].__setitem__(0, d["motions"][i]["root"]["times"][1] / 2),
+            ),
+            (
+                "root times that do not end at the duration",
+                f"motions[{i}].root.times",
+                lambda d, i=i: d["motions"][i].update(duration=round(d["motions"][i]["duration"] * 1.1, 3)),
+            ),
+        ]
         if i > 0:
-            out.append(("a motion name used twice", f"motions[{i}].name",
-                        lambda d, i=i: d["motions"][i].update(name=d["motions"][i - 1]["name"])))
+            out.append(
+                (
+                    "a motion name used twice",
+                    f"motions[{i}].name",
+                    lambda d, i=i: d["motions"][i].update(name=d["motions"][i - 1]["name"]),
+                )
+            )
         if motion.get("airborne"):
-            out.append(("an airborne window past the clip's end", f"motions[{i}].airborne",
-                        lambda d, i=i: d["motions"][i].update(airborne=[0.1, round(d["motions"][i]["duration"] * 1.2, 3)])))
+            out.append(
+                (
+                    "an airborne window past the clip's end",
+                    f"motions[{i}].airborne",
+                    lambda d, i=i: d["motions"][i].update(airborne=[0.1, round(d["motions"][i]["duration"] * 1.2, 3)]),
+                )
+            )
     for k in range(len(data["transitions"])):
-        out.append(("a transition to a motion that is not in the library", f"transitions[{k}].to",
-                    lambda d, k=k: d["transitions"][k].update(to=UNKNOWN_MOTION)))
+        out.append(
+            (
+                "a transition to a motion that is not in the library",
+                f"transitions[{k}].to",
+                lambda d, k=k: d["transitions"][k].update(to=UNKNOWN_MOTION),
+            )
+        )
     if data.get("corridor"):
-        out += [("a corridor of negative half width", "corridor.half_width",
-                 lambda d: d["corridor"].update(half_width=-d["corridor"]["half_width"])),
-                ("a corridor of one point", "corridor.points",
-                 lambda d: d["corridor"].update(points=d["corridor"]["points"][:1]))]
+        out += [
+            (
+                "a corridor of negative half width",
+                "corridor.half_width",
+                lambda d: d["corridor"].update(half_width=-d["corridor"]["half_width"]),
+            ),
+            (
+                "a corridor of one point",
+                "corridor.points",
+                lambda d: d["corridor"].update(points=d["corridor"]["points"][:1]),
+            ),
+        ]
     for k in range(len(data.get("waypoints") or [])):
-        out.append(("a waypoint inside an obstacle", f"waypoints[{k}].position",
-                    lambda d, k=k: d["obstacles"].append(box("on_waypoint", *d["waypoints"][k]["position"],
-                                                             2 * d["waypoints"][k]["radius"] + 1.0,
-                                                             2 * d["waypoints"][k]["radius"] + 1.0, height=1.0))))
+        out.append(
+            (
+                "a waypoint inside an obstacle",
+                f"waypoints[{k}].position",
+                lambda d, k=k: d["obstacles"].append(
+                    box(
+                        "on_waypoint",
+                        *d["waypoints"][k]["position"],
+                        2 * d["waypoints"][k]["radius"] + 1.0,
+                        2 * d["waypoints"][k]["radius"] + 1.0,
+                        height=1.0,
+                    )
+                ),
+            )
+        )
     if obstacles:
         k = len(obstacles) - 1
-        out.append(("an obstacle of size 0", f"obstacles[{k}].size[1]",
-                    lambda d, k=k: d["obstacles"][k].update(size=[d["obstacles"][k]["size"][0], 0.0])))
+        out.append(
+            (
+                "an obstacle of size 0",
+                f"obstacles[{k}].size[1]",
+                lambda d, k=k: d["obstacles"][k].update(size=[d["obstacles"][k]["size"][0], 0.0]),
+            )
+        )
     for k in [i for i, o in enumerate(obstacles) if "track" in o][:3]:
-        out.append(("a track whose times go backwards", f"obstacles[{k}].track.times",
-                    lambda d, k=k: d["obstacles"][k]["track"]["times"].reverse()))
+        out.append(
+            (
+                "a track whose times go backwards",
+                f"obstacles[{k}].track.times",
+                lambda d, k=k: d["obstacles"][k]["track"]["times"].reverse(),
+            )
+        )
     if data.get("bounds"):
         xmin, ymin, xmax, ymax = data["bounds"]
-        out += [("bounds with min and max swapped", "bounds", lambda d: d.update(bounds=[xmax, ymin, xmin, ymax])),
-                ("a start outside the bounds", "character.position",
-                 lambda d: d["character"].update(position=[xmin - 5.0, ymin - 5.0]))]
+        out += [
+            ("bounds with min and max swapped", "bounds", lambda d: d.update(bounds=[xmax, ymin, xmin, ymax])),
+            (
+                "a start outside the bounds",
+                "character.position",
+                lambda d: d["character"].update(position=[xmin - 5.0, ymin - 5.0]),
+            ),
+        ]
     return out
 
 
@@ -889,8 +1156,16 @@ def make_invalid(family, seed, index):
     options = kinds[sorted(kinds)[int(rng.integers(len(kinds)))]]
     what, path, change = options[int(rng.integers(len(options)))]
     change(data)
-    return Case(case_name(family, seed, index, invalid=True), family, seed, index, data, "invalid",
-                f"invalid by construction: {what}", path)
+    return Case(
+        case_name(family, seed, index, invalid=True),
+        family,
+        seed,
+        index,
+        data,
+        "invalid",
+        f"invalid by construction: {what}",
+        path,
+    )
 
 
 # --- the route targets of issue #15 ----------------------------------------------------------------
@@ -900,6 +1175,7 @@ ROUTE_TARGETS = ("winding_50m", "waypoints_10", "tight_corner")
 
 def _demo_library(in_place_turns=True):
     from .examples import demo_motions, demo_transitions
+
     motions, transitions = demo_motions(), demo_transitions()
     if not in_place_turns:  # nothing turns on the spot: a corner tighter than the arcs cannot be taken
         motions = [m for m in motions if m["name"] != "idle"]
@@ -938,8 +1214,9 @@ def route_target(target, seed, index):
         c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
         points = np.array([(0.0, 0.0), (first, 0.0), (first, side * second)]) @ np.array([[c, s], [-s, c]])
         motions, transitions = _demo_library(in_place_turns=False)
-        data = problem(tuple(points[0]), tuple(points[-1]), heading=a, motion="walk", motions=motions,
-                       transitions=transitions)
+        data = problem(
+            tuple(points[0]), tuple(points[-1]), heading=a, motion="walk", motions=motions, transitions=transitions
+        )
         data["corridor"] = {"points": points.round(4).tolist(), "half_width": 0.2}
         return data, "unsolvable"
     raise ValueError(f"no route target {target!r}; known: {', '.join(ROUTE_TARGETS)}")

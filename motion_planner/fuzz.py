@@ -45,33 +45,72 @@ def random_motions(rng):
     """A random library: maybe an idle, 1-2 walks, maybe a jog, maybe a jump; and a behaviour graph."""
     motions = []
     if rng.random() < 0.7:
-        motions.append({"name": "idle", "duration": float(rng.uniform(0.6, 1.5)), "cost": float(rng.uniform(0.3, 1.0)),
-                        "root": {"times": [0.0, 1.0], "forward": [0.0, 0.0], "left": [0.0, 0.0], "turn": [0.0, 0.0]},
-                        "speeds": [1.0], "turns": _turns(rng, 180.0), "turn_mode": "start"})
+        motions.append(
+            {
+                "name": "idle",
+                "duration": float(rng.uniform(0.6, 1.5)),
+                "cost": float(rng.uniform(0.3, 1.0)),
+                "root": {"times": [0.0, 1.0], "forward": [0.0, 0.0], "left": [0.0, 0.0], "turn": [0.0, 0.0]},
+                "speeds": [1.0],
+                "turns": _turns(rng, 180.0),
+                "turn_mode": "start",
+            }
+        )
         motions[0]["root"]["times"][-1] = motions[0]["duration"]
     for i in range(int(rng.integers(1, 3))):
         duration = float(rng.uniform(0.8, 1.4))
-        motions.append({"name": f"walk{i}", "duration": duration, "cost": float(rng.uniform(0.8, 1.2)),
-                        "root": _root(rng, duration, duration * rng.uniform(0.8, 1.8), int(rng.integers(2, 30)),
-                                      curve=float(rng.choice([0.0, 0.0, rng.uniform(-20, 20)]))),
-                        "speeds": sorted({1.0, *(float(v) for v in rng.choice([0.5, 0.75, 1.25, 1.5], int(rng.integers(0, 3)),
-                                                                               replace=False))}),
-                        "turns": _turns(rng, float(rng.choice([30.0, 60.0, 180.0]))),
-                        "turn_mode": str(rng.choice(["start", "spread"]))})
+        motions.append(
+            {
+                "name": f"walk{i}",
+                "duration": duration,
+                "cost": float(rng.uniform(0.8, 1.2)),
+                "root": _root(
+                    rng,
+                    duration,
+                    duration * rng.uniform(0.8, 1.8),
+                    int(rng.integers(2, 30)),
+                    curve=float(rng.choice([0.0, 0.0, rng.uniform(-20, 20)])),
+                ),
+                "speeds": sorted(
+                    {
+                        1.0,
+                        *(float(v) for v in rng.choice([0.5, 0.75, 1.25, 1.5], int(rng.integers(0, 3)), replace=False)),
+                    }
+                ),
+                "turns": _turns(rng, float(rng.choice([30.0, 60.0, 180.0]))),
+                "turn_mode": str(rng.choice(["start", "spread"])),
+            }
+        )
     if rng.random() < 0.6:
         duration = float(rng.uniform(0.5, 1.0))
-        motions.append({"name": "jog", "duration": duration, "cost": float(rng.uniform(1.0, 1.8)),
-                        "root": _root(rng, duration, duration * rng.uniform(2.0, 4.0), int(rng.integers(2, 20))),
-                        "speeds": [1.0], "turns": _turns(rng, 45.0), "turn_mode": str(rng.choice(["start", "spread"]))})
+        motions.append(
+            {
+                "name": "jog",
+                "duration": duration,
+                "cost": float(rng.uniform(1.0, 1.8)),
+                "root": _root(rng, duration, duration * rng.uniform(2.0, 4.0), int(rng.integers(2, 20))),
+                "speeds": [1.0],
+                "turns": _turns(rng, 45.0),
+                "turn_mode": str(rng.choice(["start", "spread"])),
+            }
+        )
     if rng.random() < 0.6:
         duration = float(rng.uniform(0.7, 1.3))
         t0 = float(rng.uniform(0.1, 0.4)) * duration
         t1 = t0 + float(rng.uniform(0.2, 0.5)) * duration
-        motions.append({"name": "jump", "duration": duration, "cost": float(rng.uniform(1.5, 3.0)),
-                        "root": _root(rng, duration, float(rng.uniform(1.5, 3.0)), int(rng.integers(2, 40))),
-                        "speeds": [1.0], "turns": _turns(rng, 30.0) if rng.random() < 0.5 else [0.0, 0.0, 0.0],
-                        "turn_mode": "start", "airborne": [t0, min(t1, duration)],
-                        "clearance": float(rng.uniform(0.3, 0.7))})
+        motions.append(
+            {
+                "name": "jump",
+                "duration": duration,
+                "cost": float(rng.uniform(1.5, 3.0)),
+                "root": _root(rng, duration, float(rng.uniform(1.5, 3.0)), int(rng.integers(2, 40))),
+                "speeds": [1.0],
+                "turns": _turns(rng, 30.0) if rng.random() < 0.5 else [0.0, 0.0, 0.0],
+                "turn_mode": "start",
+                "airborne": [t0, min(t1, duration)],
+                "clearance": float(rng.uniform(0.3, 0.7)),
+            }
+        )
     names = [m["name"] for m in motions]
     moving = [n for n in names if n != "idle"]
     edges = set()
@@ -87,8 +126,13 @@ def random_motions(rng):
 
 
 def _box(rng, name, x, y, tall):
-    return {"name": name, "center": [x, y], "size": [float(rng.uniform(0.2, 2.5)), float(rng.uniform(0.2, 2.5))],
-            "angle": float(rng.uniform(0, 180)), "height": float(rng.uniform(1.0, 2.0) if tall else rng.uniform(0.1, 0.6))}
+    return {
+        "name": name,
+        "center": [x, y],
+        "size": [float(rng.uniform(0.2, 2.5)), float(rng.uniform(0.2, 2.5))],
+        "angle": float(rng.uniform(0, 180)),
+        "height": float(rng.uniform(1.0, 2.0) if tall else rng.uniform(0.1, 0.6)),
+    }
 
 
 def random_problem(seed, index, max_expansions=20000):
@@ -111,9 +155,15 @@ def random_problem(seed, index, max_expansions=20000):
     if rng.random() < 0.4:  # hurdles across the way: jumped where the library can, else walked round
         for i in range(int(rng.integers(1, 4))):
             x = float(rng.uniform(2.0, size - 2.0))
-            obstacles.append({"name": f"hurdle{i}", "center": [x, goal[1] * x / size],
-                              "size": [float(rng.uniform(0.1, 0.5)), float(rng.uniform(3.0, 9.0))],
-                              "angle": float(rng.uniform(-20, 20)), "height": float(rng.uniform(0.2, 0.6))})
+            obstacles.append(
+                {
+                    "name": f"hurdle{i}",
+                    "center": [x, goal[1] * x / size],
+                    "size": [float(rng.uniform(0.1, 0.5)), float(rng.uniform(3.0, 9.0))],
+                    "angle": float(rng.uniform(-20, 20)),
+                    "height": float(rng.uniform(0.2, 0.6)),
+                }
+            )
     for i in range(int(rng.choice([0, 0, 1, 2, 3]))):
         x = float(rng.uniform(2.0, size - 2.0))
         span, period = float(rng.uniform(2.0, 6.0)), float(rng.uniform(2.0, 6.0))
@@ -122,20 +172,37 @@ def random_problem(seed, index, max_expansions=20000):
         ys = ys + goal[1] * x / size
         ys[-1] = ys[0]
         cart = _box(rng, f"cart{i}", x, float(ys[0]), tall=rng.random() < 0.7)
-        cart["track"] = {"times": times.tolist(), "centers": [[x, float(v)] for v in ys],
-                         "angles": [cart["angle"]] * 5, "cycle": True}
+        cart["track"] = {
+            "times": times.tolist(),
+            "centers": [[x, float(v)] for v in ys],
+            "angles": [cart["angle"]] * 5,
+            "cycle": True,
+        }
         obstacles.append(cart)
     data = {
         "format": PROBLEM_FORMAT,
-        "character": {"position": start, "heading": float(rng.uniform(-180, 180)), "radius": radius,
-                      "motion": motions[0]["name"] if rng.random() < 0.8 else None},
-        "goal": {"position": goal, "radius": float(rng.uniform(0.3, 0.8)),
-                 "heading": float(rng.uniform(-180, 180)) if rng.random() < 0.2 else None,
-                 "heading_tolerance": float(rng.uniform(20, 60)),
-                 "motions": ["idle"] if motions[0]["name"] == "idle" and rng.random() < 0.2 else None},
-        "motions": motions, "transitions": transitions, "obstacles": obstacles,
-        "settings": {"time_limit": 5.0, "max_expansions": max_expansions,
-                     "weight": float(rng.choice([1.0, 1.0, 1.5])), "horizon": 40.0},
+        "character": {
+            "position": start,
+            "heading": float(rng.uniform(-180, 180)),
+            "radius": radius,
+            "motion": motions[0]["name"] if rng.random() < 0.8 else None,
+        },
+        "goal": {
+            "position": goal,
+            "radius": float(rng.uniform(0.3, 0.8)),
+            "heading": float(rng.uniform(-180, 180)) if rng.random() < 0.2 else None,
+            "heading_tolerance": float(rng.uniform(20, 60)),
+            "motions": ["idle"] if motions[0]["name"] == "idle" and rng.random() < 0.2 else None,
+        },
+        "motions": motions,
+        "transitions": transitions,
+        "obstacles": obstacles,
+        "settings": {
+            "time_limit": 5.0,
+            "max_expansions": max_expansions,
+            "weight": float(rng.choice([1.0, 1.0, 1.5])),
+            "horizon": 40.0,
+        },
     }
     if rng.random() < 0.5:
         data["bounds"] = [-2.0, min(-4.0, goal[1] - 4.0), size + 2.0, max(4.0, goal[1] + 4.0)]
@@ -155,12 +222,21 @@ def random_route_problem(seed, index, max_expansions=20000):
     points = np.array([start, *inner, goal])
     data["corridor"] = {"points": points.round(4).tolist(), "half_width": float(rng.uniform(0.4, 2.0))}
     # static boxes across the route's centre line that no jump clears would close most corridors: they go
-    dense = np.concatenate([np.linspace(a, b, max(2, int(np.hypot(*(b - a)) / 0.1))) for a, b in zip(points, points[1:])])
+    dense = np.concatenate(
+        [np.linspace(a, b, max(2, int(np.hypot(*(b - a)) / 0.1))) for a, b in zip(points, points[1:])]
+    )
     radius = data["character"]["radius"]
     jumps = [m.get("clearance", 0.0) for m in data["motions"] if m.get("airborne")]
-    data["obstacles"] = [o for o in data["obstacles"] if "track" in o or o["height"] <= max(jumps, default=-1) or rect_distance(
-        dense[:, 0], dense[:, 1], o["center"][0], o["center"][1], o["angle"], o["size"][0] / 2,
-        o["size"][1] / 2).min() > radius + 0.3]
+    data["obstacles"] = [
+        o
+        for o in data["obstacles"]
+        if "track" in o
+        or o["height"] <= max(jumps, default=-1)
+        or rect_distance(
+            dense[:, 0], dense[:, 1], o["center"][0], o["center"][1], o["angle"], o["size"][0] / 2, o["size"][1] / 2
+        ).min()
+        > radius + 0.3
+    ]
     first = points[1] - points[0]  # facing roughly along the route: not every library turns on the spot
     data["character"]["heading"] = math.degrees(math.atan2(first[1], first[0])) + float(rng.uniform(-30, 30))
     if rng.random() < 0.7:
@@ -227,25 +303,52 @@ def random_crowd(seed, index, max_expansions=20000):
         x = float(cart_x[0])
         times = np.linspace(0.0, 4.0, 5)
         ys = size / 2 + 3.0 * np.cos(2 * math.pi * times / 4.0)
-        obstacles.append({"name": "cart", "center": [x, float(ys[0])], "size": [0.6, 0.6], "angle": 0.0, "height": 1.2,
-                          "track": {"times": times.tolist(), "centers": [[x, float(v)] for v in ys],
-                                    "angles": [0.0] * 5, "cycle": True}})
+        obstacles.append(
+            {
+                "name": "cart",
+                "center": [x, float(ys[0])],
+                "size": [0.6, 0.6],
+                "angle": 0.0,
+                "height": 1.2,
+                "track": {
+                    "times": times.tolist(),
+                    "centers": [[x, float(v)] for v in ys],
+                    "angles": [0.0] * 5,
+                    "cycle": True,
+                },
+            }
+        )
     characters = []
     for i in range(count):
         start, goal = spots[2 * i], spots[2 * i + 1]
-        character = {"name": f"c{i}", "position": [float(v) for v in start], "heading": float(rng.uniform(-180, 180)),
-                     "radius": float(radii[i]), "motion": motions[0]["name"] if rng.random() < 0.8 else None,
-                     "goal": {"position": [float(v) for v in goal], "radius": float(rng.uniform(0.3, 0.7))},
-                     "start_time": float(rng.choice([0.0, rng.uniform(0.0, 3.0)])),
-                     "speed_scale": float(rng.choice([1.0, rng.uniform(0.8, 1.25)]))}
+        character = {
+            "name": f"c{i}",
+            "position": [float(v) for v in start],
+            "heading": float(rng.uniform(-180, 180)),
+            "radius": float(radii[i]),
+            "motion": motions[0]["name"] if rng.random() < 0.8 else None,
+            "goal": {"position": [float(v) for v in goal], "radius": float(rng.uniform(0.3, 0.7))},
+            "start_time": float(rng.choice([0.0, rng.uniform(0.0, 3.0)])),
+            "speed_scale": float(rng.choice([1.0, rng.uniform(0.8, 1.25)])),
+        }
         if i == 0 and rng.random() < 0.3:
             character["motions"], character["transitions"] = random_motions(rng)
             character["motion"] = character["motions"][0]["name"]
         characters.append(character)
-    return {"format": CROWD_FORMAT, "bounds": [-0.5, -0.5, size + 0.5, size + 0.5], "obstacles": obstacles,
-            "motions": motions, "transitions": transitions, "characters": characters,
-            "settings": {"time_limit": 3.0, "max_expansions": max_expansions,
-                         "weight": float(rng.choice([1.0, 1.5, 2.0])), "horizon": 40.0}}
+    return {
+        "format": CROWD_FORMAT,
+        "bounds": [-0.5, -0.5, size + 0.5, size + 0.5],
+        "obstacles": obstacles,
+        "motions": motions,
+        "transitions": transitions,
+        "characters": characters,
+        "settings": {
+            "time_limit": 3.0,
+            "max_expansions": max_expansions,
+            "weight": float(rng.choice([1.0, 1.5, 2.0])),
+            "horizon": 40.0,
+        },
+    }
 
 
 def run_crowds(seed, count, write=None):
@@ -281,8 +384,10 @@ def main(argv=None):
         statuses, bad = run_crowds(args.seed, args.count, args.write)
     else:
         statuses, bad = run(args.seed, args.count, args.write, routes=args.routes)
-    print(f"seed {args.seed}: {args.count} problems in {time.perf_counter() - clock:.1f} s: "
-          + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
+    print(
+        f"seed {args.seed}: {args.count} problems in {time.perf_counter() - clock:.1f} s: "
+        + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
+    )
     print(f"found plans that fail the checker: {len(bad)}")
     for name, error in bad[:20]:
         print(f"  {name}: {error}")

@@ -63,8 +63,9 @@ class ObstacleSet:
             before_v, before_w = np.zeros(2), 0.0
             times = np.append(times, track.times[-1])
             velocity, spin = np.vstack([velocity, [0.0, 0.0]]), np.append(spin, 0.0)
-        steps = (np.hypot(*(velocity - np.vstack([before_v, velocity[:-1]])).T)
-                 + self.bounding_radius[index] * np.abs(spin - np.append(before_w, spin[:-1])))
+        steps = np.hypot(*(velocity - np.vstack([before_v, velocity[:-1]])).T) + self.bounding_radius[index] * np.abs(
+            spin - np.append(before_w, spin[:-1])
+        )
         return times, steps
 
     def track_bend(self, index, dt, times=None):

@@ -67,8 +67,9 @@ class DistanceHeuristic:
             if c0 >= c1 or r0 >= r1:
                 continue
             gx, gy = np.meshgrid(cx[c0:c1], cy[r0:r1])
-            sd = rect_signed_distance(gx, gy, center[0], center[1], blocking.angle[i],
-                                      blocking.half[i, 0], blocking.half[i, 1])
+            sd = rect_signed_distance(
+                gx, gy, center[0], center[1], blocking.angle[i], blocking.half[i, 0], blocking.half[i, 1]
+            )
             inner[r0:r1, c0:c1] |= sd < inflate
         if problem.bounds is not None:
             bx, by = np.meshgrid(cx, cy)
@@ -85,9 +86,16 @@ class DistanceHeuristic:
         self.closed = np.zeros(size, bool)
         w = self.width
         # (offset, length, the two cells a knight move passes between: one of them must be open)
-        self.neighbours = [(1, cell, 0, 0), (-1, cell, 0, 0), (w, cell, 0, 0), (-w, cell, 0, 0),
-                           (w + 1, cell * SQRT2, 0, 0), (w - 1, cell * SQRT2, 0, 0),
-                           (-w + 1, cell * SQRT2, 0, 0), (-w - 1, cell * SQRT2, 0, 0)]
+        self.neighbours = [
+            (1, cell, 0, 0),
+            (-1, cell, 0, 0),
+            (w, cell, 0, 0),
+            (-w, cell, 0, 0),
+            (w + 1, cell * SQRT2, 0, 0),
+            (w - 1, cell * SQRT2, 0, 0),
+            (-w + 1, cell * SQRT2, 0, 0),
+            (-w - 1, cell * SQRT2, 0, 0),
+        ]
         knight = cell * math.sqrt(5.0)
         for dr, dc in ((1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)):
             # the move from (0, 0) to (dr, dc) crosses the cells at half-way, rounded both ways
@@ -180,12 +188,19 @@ class VisibilityHeuristic:
         hx, hy = blocking.half[:, 0] + grow, blocking.half[:, 1] + grow
         # Rectangles reaching into the goal disk are left out: then the straight way from any point of the
         # disk to its centre is open, and distance-to-centre minus the goal radius stays a lower bound.
-        near_goal = rect_signed_distance(self.goal[0], self.goal[1], centers[:, 0], centers[:, 1], blocking.angle,
-                                         hx, hy) < self.goal_radius
+        near_goal = (
+            rect_signed_distance(self.goal[0], self.goal[1], centers[:, 0], centers[:, 1], blocking.angle, hx, hy)
+            < self.goal_radius
+        )
         signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], float)  # counter-clockwise
         lx, ly = signs[None, :, 0] * hx[:, None], signs[None, :, 1] * hy[:, None]
-        corners = np.stack([centers[:, None, 0] + cos[:, None] * lx - sin[:, None] * ly,
-                            centers[:, None, 1] + sin[:, None] * lx + cos[:, None] * ly], axis=-1)
+        corners = np.stack(
+            [
+                centers[:, None, 0] + cos[:, None] * lx - sin[:, None] * ly,
+                centers[:, None, 1] + sin[:, None] * lx + cos[:, None] * ly,
+            ],
+            axis=-1,
+        )
         keep = ~near_goal
         if problem.bounds is not None:
             # Every point the search asks about, and every corner it may go round (the others are no way
@@ -194,8 +209,12 @@ class VisibilityHeuristic:
             xmin, ymin, xmax, ymax = problem.bounds
             r = problem.radius
             x, y = corners[..., 0], corners[..., 1]
-            keep &= ~((x <= xmin + r).all(axis=1) | (x >= xmax - r).all(axis=1) | (y <= ymin + r).all(axis=1)
-                      | (y >= ymax - r).all(axis=1))
+            keep &= ~(
+                (x <= xmin + r).all(axis=1)
+                | (x >= xmax - r).all(axis=1)
+                | (y <= ymin + r).all(axis=1)
+                | (y >= ymax - r).all(axis=1)
+            )
         self.center, self.cos, self.sin, self.hx, self.hy = centers[keep], cos[keep], sin[keep], hx[keep], hy[keep]
         self.corners = corners[keep]
         vertices = self.corners.reshape(-1, 2)
@@ -234,8 +253,9 @@ class VisibilityHeuristic:
         """Points strictly inside any grown rectangle (their own rectangle's corners are on its edge)."""
         if not len(self.hx) or not len(p):
             return np.zeros(len(p), bool)
-        qx, qy = rect_excess(p[:, None, 0], p[:, None, 1], self.center[:, 0], self.center[:, 1], self.cos, self.sin,
-                         self.hx, self.hy)
+        qx, qy = rect_excess(
+            p[:, None, 0], p[:, None, 1], self.center[:, 0], self.center[:, 1], self.cos, self.sin, self.hx, self.hy
+        )
         return ((qx < -1e-7) & (qy < -1e-7)).any(axis=1)
 
     def _shadows(self, points):
@@ -294,11 +314,11 @@ class VisibilityHeuristic:
         result = np.empty(len(q))
         step = max(1, 100_000 // (len(self.points) * max(1, len(self.hx))))
         for start in range(0, len(q), step):
-            chunk = q[start:start + step]
+            chunk = q[start : start + step]
             via = np.hypot(chunk[:, None, 0] - self.points[:, 0], chunk[:, None, 1] - self.points[:, 1])
             via += self.point_distance
             via[self._blocked(chunk, self.shadow_matrix)] = math.inf
-            result[start:start + len(chunk)] = via.min(axis=1)
+            result[start : start + len(chunk)] = via.min(axis=1)
         return np.maximum(result - self.goal_radius, 0.0)
 
 
@@ -352,7 +372,7 @@ class CoverageCost:
         if upto <= self.filled:
             return
         grown = np.full((self.count, upto), math.inf)
-        grown[:, :self.filled] = self.table
+        grown[:, : self.filled] = self.table
         table = self.table = grown
         start = self.filled
         while start < upto:

@@ -7,9 +7,20 @@ operations instead of a Python loop over every child.
 
 import numpy as np
 
-FIELDS = (("x", np.float64), ("y", np.float64), ("h", np.float64), ("t", np.float64), ("g", np.float64),
-          ("motion", np.int64), ("parent", np.int64), ("turn", np.float64), ("speed", np.float64),
-          ("slot", np.int64), ("estimate", np.float64), ("passed", np.int64))
+FIELDS = (
+    ("x", np.float64),
+    ("y", np.float64),
+    ("h", np.float64),
+    ("t", np.float64),
+    ("g", np.float64),
+    ("motion", np.int64),
+    ("parent", np.int64),
+    ("turn", np.float64),
+    ("speed", np.float64),
+    ("slot", np.int64),
+    ("estimate", np.float64),
+    ("passed", np.int64),
+)
 
 
 class States:
@@ -42,7 +53,7 @@ class States:
         for name, _ in FIELDS:
             old = getattr(self, name)
             new = np.empty(capacity, old.dtype)
-            new[:self.count] = old[:self.count]
+            new[: self.count] = old[: self.count]
             setattr(self, name, new)
 
     def add(self, **values):
@@ -60,7 +71,7 @@ class States:
         self._reserve(n)
         start = self.count
         for name, _ in FIELDS:
-            getattr(self, name)[start:start + n] = arrays.get(name, -1)
+            getattr(self, name)[start : start + n] = arrays.get(name, -1)
         self.count += n
         return np.arange(start, start + n)
 
@@ -104,7 +115,7 @@ class Lattice:
         for name in ("best_f", "best_id"):
             old = getattr(self, name)
             new = np.empty(capacity, old.dtype)
-            new[:self.used] = old[:self.used]
+            new[: self.used] = old[: self.used]
             setattr(self, name, new)
 
     def slots(self, codes):

@@ -20,6 +20,7 @@ from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 from .reachability import ClearanceGrid, JumpCount, walled_off
 from .route import Route, RouteHeuristic, check_route, corridor_margin
+
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
 SAMPLE_STEP_S = 1.0 / 30.0  # ... and, where obstacles move, at most this far apart in real time
@@ -143,8 +144,11 @@ class ChildTable:
         self.jump_static = static.height[None, :] <= clearance[:, None]
         self.jump_moving = moving.height[None, :] <= clearance[:, None]
 
-        variants = [(r, rate) for r, (b, _) in enumerate(rows) for rate in _useful_rates(motions[b].speeds, dynamic,
-                                                                                           time_weight)]
+        variants = [
+            (r, rate)
+            for r, (b, _) in enumerate(rows)
+            for rate in _useful_rates(motions[b].speeds, dynamic, time_weight)
+        ]
         self.var_row = np.array([r for r, _ in variants])
         self.var_rate = np.array([rate for _, rate in variants])
         self.var_duration = np.array([motions[rows[r][0]].duration / rate for r, rate in variants])
@@ -169,9 +173,12 @@ class ChildTable:
             return np.concatenate([values, np.repeat(values[:, -1:], width - values.shape[1], axis=1)], axis=1)
 
         turns = [len(s.x) for s in samples]
-        return (np.vstack([pad(s.x) for s in samples]), np.vstack([pad(s.y) for s in samples]),
-                np.vstack([np.repeat(pad(s.tau[None, :]), n, axis=0) for s, n in zip(samples, turns)]),
-                np.vstack([np.repeat(pad(s.airborne[None, :]), n, axis=0) for s, n in zip(samples, turns)]))
+        return (
+            np.vstack([pad(s.x) for s in samples]),
+            np.vstack([pad(s.y) for s in samples]),
+            np.vstack([np.repeat(pad(s.tau[None, :]), n, axis=0) for s, n in zip(samples, turns)]),
+            np.vstack([np.repeat(pad(s.airborne[None, :]), n, axis=0) for s, n in zip(samples, turns)]),
+        )
 
 
 class _Batch:
@@ -180,7 +187,13 @@ class _Batch:
 
     def __init__(self, st, states, table):
         self.states = states
-        self.px, self.py, self.ph, self.pt, self.pg = st.x[states], st.y[states], st.h[states], st.t[states], st.g[states]
+        self.px, self.py, self.ph, self.pt, self.pg = (
+            st.x[states],
+            st.y[states],
+            st.h[states],
+            st.t[states],
+            st.g[states],
+        )
         self.parent = st.motion[states] + 1  # the row of the behaviour graph's tables (0: before any motion)
         radians = np.radians(self.ph)
         self.ca, self.sa = np.cos(radians), np.sin(radians)
@@ -206,8 +219,14 @@ class Planner:
 
     batch_size = BATCH
 
-    def __init__(self, problem: Problem, *, progress: Callable[[dict], object] | None = None,
-                 cancel: Callable[[], bool] | None = None, others=None):
+    def __init__(
+        self,
+        problem: Problem,
+        *,
+        progress: Callable[[dict], object] | None = None,
+        cancel: Callable[[], bool] | None = None,
+        others=None,
+    ):
         """``others``: other characters as moving disks (crowd_index.Others), or None."""
         self._clock = time.perf_counter()
         self.others = others
@@ -218,8 +237,10 @@ class Planner:
         self._set_up_obstacles()
         # A crowd's characters share their motions' samples and tables (others.shared: key -> made once).
         shared = others.shared if others is not None else (lambda key, make: make())
-        prims = shared(("primitives", id(problem.motions), self.obstacle_speed),
-                       lambda: [Primitives(m, self.dynamic, self.obstacle_speed) for m in problem.motions])
+        prims = shared(
+            ("primitives", id(problem.motions), self.obstacle_speed),
+            lambda: [Primitives(m, self.dynamic, self.obstacle_speed) for m in problem.motions],
+        )
         self._set_up_behaviour_graph()
         self._set_up_child_tables(prims, shared)
         self._check_start_and_goal()
@@ -254,9 +275,13 @@ class Planner:
         self.names = [m.name for m in p.motions]
         self.successors = {}
         for a in range(len(p.motions)):
-            self.successors[a] = [(self.names.index(dst), cost) for (src, dst), cost in sorted(
-                p.transitions.items(), key=lambda item: (self.names.index(item[0][0]), self.names.index(item[0][1])))
-                if src == self.names[a]]
+            self.successors[a] = [
+                (self.names.index(dst), cost)
+                for (src, dst), cost in sorted(
+                    p.transitions.items(), key=lambda item: (self.names.index(item[0][0]), self.names.index(item[0][1]))
+                )
+                if src == self.names[a]
+            ]
         if p.start_motion is None:
             self.successors[-1] = [(b, 0.0) for b in range(len(p.motions))]
         else:
@@ -270,21 +295,31 @@ class Planner:
         def table(successors):
             return ChildTable(successors, prims, p.motions, self.static, self.moving, s.time_weight, self.dynamic)
 
-        key = ("tables", id(p.motions), id(p.transitions), p.start_motion, self.obstacle_speed, s.time_weight,
-               tuple(self.static.height), tuple(self.moving.height))
+        key = (
+            "tables",
+            id(p.motions),
+            id(p.transitions),
+            p.start_motion,
+            self.obstacle_speed,
+            s.time_weight,
+            tuple(self.static.height),
+            tuple(self.moving.height),
+        )
         self.children = shared(key + ("all",), lambda: table(self.successors))
         # Where obstacles move, samples are dense in time and rows are padded to the longest clip in their
         # table: there one table per motion, each as wide as its own children, is faster than one for all.
-        self.tables = shared(key, lambda: {a: table({a: children}) for a, children in self.successors.items()}
-                             ) if self.dynamic else None
+        self.tables = (
+            shared(key, lambda: {a: table({a: children}) for a, children in self.successors.items()})
+            if self.dynamic
+            else None
+        )
 
     def _set_up_heuristic(self, prims):
         """The distance bound (obstacles a jump cannot clear block it) and the cost tables over it."""
         p, s = self.problem, self.settings
         max_clearance = max((m.clearance for m in p.motions if m.airborne), default=-1.0)
         self.blocking = ObstacleSet([o for o in self.static.obstacles if o.height > max_clearance])
-        base = (distance_heuristic(p, self.blocking) if self.others is None
-                else self.others.heuristic(p, self.blocking))
+        base = distance_heuristic(p, self.blocking) if self.others is None else self.others.heuristic(p, self.blocking)
         self.heuristic = RouteHeuristic(p, base, self.blocking, self.route.grid)
         self.low = ObstacleSet([o for o in self.static.obstacles if o.height <= max_clearance])
         self._grid = None
@@ -293,16 +328,23 @@ class Planner:
         self._set_up_jump_count(uses)
         self.cost_per_metre = min((step / length for _, step, length in uses if length > 0), default=0.0)
         count = len(p.motions)
-        graph = dict(step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
-                     successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
-                     goal_motions=self.goal_motions)
-        self.coverage = CoverageCost(lengths=[trajectory.path_length(m) for m in p.motions],
-                                     max_distance=self.heuristic.max_distance, **graph)
+        graph = dict(
+            step_costs=[m.cost + s.time_weight * m.duration / max(m.speeds) for m in p.motions],
+            successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
+            goal_motions=self.goal_motions,
+        )
+        self.coverage = CoverageCost(
+            lengths=[trajectory.path_length(m) for m in p.motions], max_distance=self.heuristic.max_distance, **graph
+        )
         # With a goal heading, the same table over degrees: the cheapest way to turn far enough to face it.
         self.turning = None
         if p.goal_heading is not None:
-            self.turning = CoverageCost(lengths=[min(180.0, float(np.max(np.abs(prim.end_heading)))) for prim in prims],
-                                        max_distance=180.0, resolution=1.0, **graph)
+            self.turning = CoverageCost(
+                lengths=[min(180.0, float(np.max(np.abs(prim.end_heading)))) for prim in prims],
+                max_distance=180.0,
+                resolution=1.0,
+                **graph,
+            )
         self.start_row = count if self.start_motion == -1 else self.start_motion
         # For the horizon: no motion covers more path per second than the fastest, or more than the longest.
         self.fastest_speed = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
@@ -325,8 +367,18 @@ class Planner:
     def _start(self):
         """The start state: queued, or the search's answer already where the set-up proves one."""
         p = self.problem
-        start = self.states.add(x=p.start_position[0], y=p.start_position[1], h=p.start_heading, t=0.0,
-                                motion=self.start_motion, g=0.0, parent=-1, turn=0.0, speed=0.0, passed=0)
+        start = self.states.add(
+            x=p.start_position[0],
+            y=p.start_position[1],
+            h=p.start_heading,
+            t=0.0,
+            motion=self.start_motion,
+            g=0.0,
+            parent=-1,
+            turn=0.0,
+            speed=0.0,
+            passed=0,
+        )
         h0, self.h_start = self._start_estimate()
         if self.others is not None:
             self.h_start = max(self.h_start, float(self.others.wait_cost(np.zeros(1))[0]))
@@ -334,16 +386,24 @@ class Planner:
         if self._is_goal(start):
             self.result = self._finish("found", start, "the character already stands in the goal")
         elif self._jumps_fall_short(start, h0):
-            self.result = self._finish("no_path", start, "the goal cannot be reached: low obstacles lie across "
-                                       "every way and no jump's airborne stretch carries the disk over them "
-                                       f"(it must clear the obstacle and {2 * p.radius:g} m of disk); add a longer "
-                                       "jump, or move the goal or the obstacles")
+            self.result = self._finish(
+                "no_path",
+                start,
+                "the goal cannot be reached: low obstacles lie across "
+                "every way and no jump's airborne stretch carries the disk over them "
+                f"(it must clear the obstacle and {2 * p.radius:g} m of disk); add a longer "
+                "jump, or move the goal or the obstacles",
+            )
         elif not math.isfinite(self.h_start):
             self.result = self._finish("no_path", start, self._walled_off_message(start))
         elif self._beyond_horizon(0.0, h0):
-            self.result = self._finish("no_path", start, f"the goal is at least {h0:.1f} m away and the fastest "
-                                       f"motion covers {self.fastest_speed:.2f} m/s, so no plan reaches it within the "
-                                       f"horizon of {self.settings.horizon:g} s (settings.horizon); raise the horizon")
+            self.result = self._finish(
+                "no_path",
+                start,
+                f"the goal is at least {h0:.1f} m away and the fastest "
+                f"motion covers {self.fastest_speed:.2f} m/s, so no plan reaches it within the "
+                f"horizon of {self.settings.horizon:g} s (settings.horizon); raise the horizon",
+            )
         else:
             self._claim(start, self.h_start)
             self._push(start, self.h_start, h0)
@@ -354,40 +414,62 @@ class Planner:
         p = self.problem
         x, y = p.start_position
         for i, obstacle in enumerate(p.obstacles):
-            group, index = (self.moving, self.moving.obstacles.index(obstacle)) if obstacle.track else (
-                self.static, self.static.obstacles.index(obstacle))
+            group, index = (
+                (self.moving, self.moving.obstacles.index(obstacle))
+                if obstacle.track
+                else (self.static, self.static.obstacles.index(obstacle))
+            )
             cx, cy, angle = group.poses_at(index, [0.0])
             d = float(np.min(rect_distance(x, y, cx, cy, angle, group.half[index, 0], group.half[index, 1])))
             if d < p.radius:
-                raise ProblemError("character.position", f"the character's disk overlaps obstacle \"{obstacle.name}\" "
-                                   f"(obstacles[{i}]) at the start; move the character or the obstacle")
+                raise ProblemError(
+                    "character.position",
+                    f"the character's disk overlaps obstacle \"{obstacle.name}\" "
+                    f"(obstacles[{i}]) at the start; move the character or the obstacle",
+                )
         if p.bounds is not None and disk_outside_bounds(x, y, p.radius, p.bounds) > 0:
             raise ProblemError("character.position", "the character's disk is not inside the bounds at the start")
         gx, gy = p.goal_position
         for i, obstacle in enumerate(p.obstacles):
             if obstacle.track is not None:
                 continue
-            sd = rect_signed_distance(gx, gy, obstacle.center[0], obstacle.center[1], obstacle.angle,
-                                      obstacle.size[0] / 2, obstacle.size[1] / 2)
+            sd = rect_signed_distance(
+                gx,
+                gy,
+                obstacle.center[0],
+                obstacle.center[1],
+                obstacle.angle,
+                obstacle.size[0] / 2,
+                obstacle.size[1] / 2,
+            )
             if sd + p.goal_radius < p.radius:
-                raise ProblemError("goal.position", f"the goal lies inside obstacle \"{obstacle.name}\" "
-                                   f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal")
+                raise ProblemError(
+                    "goal.position",
+                    f"the goal lies inside obstacle \"{obstacle.name}\" "
+                    f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal",
+                )
 
     def _walled_off_message(self, start=None):
         p = self.problem
         if start is not None and self.heuristic.corridor_closed(*p.start_position):
-            return (f"the corridor (half width {p.corridor.half_width:g} m) does not lead from the start to the goal: "
-                    "static obstacles close it, or leave no gap in it as wide as the character's disk "
-                    f"({2 * p.radius:g} m); move the obstacles off the route or widen the corridor")
-        return ("the goal cannot be reached: static obstacles (or the bounds) wall it off from the start, or leave "
-                f"no gap as wide as the character's disk ({2 * self.problem.radius:g} m); move the goal or open a way")
+            return (
+                f"the corridor (half width {p.corridor.half_width:g} m) does not lead from the start to the goal: "
+                "static obstacles close it, or leave no gap in it as wide as the character's disk "
+                f"({2 * p.radius:g} m); move the obstacles off the route or widen the corridor"
+            )
+        return (
+            "the goal cannot be reached: static obstacles (or the bounds) wall it off from the start, or leave "
+            f"no gap as wide as the character's disk ({2 * self.problem.radius:g} m); move the goal or open a way"
+        )
 
     def _exhausted_message(self):
         p = self.problem
         if p.corridor is not None or p.waypoints:
             return self.route.exhausted_message(self.settings.horizon, self.states)
-        return (f"no path within the horizon of {self.settings.horizon:g} s: every reachable state was explored; "
-                "move the goal, remove an obstacle, or allow more motions or turns")
+        return (
+            f"no path within the horizon of {self.settings.horizon:g} s: every reachable state was explored; "
+            "move the goal, remove an obstacle, or allow more motions or turns"
+        )
 
     def _clearance_grid(self):
         """The grid of what the disk's centre cannot reach, made when first needed (easy problems never are)."""
@@ -407,11 +489,18 @@ class Planner:
         for every motion the behaviour graph leads into."""
         p = self.problem
         incoming = {b: math.inf for b in range(len(p.motions))}
-        for a, children in self.successors.items():
+        for children in self.successors.values():
             for b, cost in children:
                 incoming[b] = min(incoming[b], cost)
-        return [(motion, incoming[b] + motion.cost + self.settings.time_weight * motion.duration / max(motion.speeds),
-                 trajectory.path_length(motion)) for b, motion in enumerate(p.motions) if math.isfinite(incoming[b])]
+        return [
+            (
+                motion,
+                incoming[b] + motion.cost + self.settings.time_weight * motion.duration / max(motion.speeds),
+                trajectory.path_length(motion),
+            )
+            for b, motion in enumerate(p.motions)
+            if math.isfinite(incoming[b])
+        ]
 
     def _set_up_jump_count(self, uses):
         """Where low obstacles part the scene into regions only a jump leaves: the fewest jumps still
@@ -439,8 +528,15 @@ class Planner:
         """(distance lower bound, cost-to-go lower bound) at the start; inf when walled off."""
         x, y = self.problem.start_position
         distance = float(self.heuristic.lower_bounds([x], [y], [0])[0])
-        return distance, float(self._cost_to_go(self.start_row, np.array([distance]),
-                                                np.array([self.problem.start_heading]), np.array([x]), np.array([y]))[0])
+        return distance, float(
+            self._cost_to_go(
+                self.start_row,
+                np.array([distance]),
+                np.array([self.problem.start_heading]),
+                np.array([x]),
+                np.array([y]),
+            )[0]
+        )
 
     def _beyond_horizon(self, times, distances):
         """Which states cannot reach the goal without expanding a state later than the horizon: the last
@@ -508,10 +604,15 @@ class Planner:
         expansions, same plans).
         """
         p, s = self.problem, self.settings
-        self.motion_res_h = np.array([self.res_h] + [
-            self.res_h * max(1, round(m.turn_range[2] / self.res_h))
-            if trajectory.path_length(m) < 0.5 * self.res_p else self.res_h
-            for m in p.motions])  # indexed by motion + 1 (the start's "no motion" first)
+        self.motion_res_h = np.array(
+            [self.res_h]
+            + [
+                self.res_h * max(1, round(m.turn_range[2] / self.res_h))
+                if trajectory.path_length(m) < 0.5 * self.res_p
+                else self.res_h
+                for m in p.motions
+            ]
+        )  # indexed by motion + 1 (the start's "no motion" first)
         longest = max(m.duration / min(m.speeds) for m in p.motions)
         fastest = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
         if p.bounds is not None:
@@ -521,19 +622,24 @@ class Planner:
             (x, y) = p.start_position
             xmin, ymin, xmax, ymax = x - reach, y - reach, x + reach, y + reach
         self.cell_origin = (math.floor(xmin / self.res_p) - 2, math.floor(ymin / self.res_p) - 2)
-        self.cell_counts = (math.floor(xmax / self.res_p) + 3 - self.cell_origin[0],
-                            math.floor(ymax / self.res_p) + 3 - self.cell_origin[1])
+        self.cell_counts = (
+            math.floor(xmax / self.res_p) + 3 - self.cell_origin[0],
+            math.floor(ymax / self.res_p) + 3 - self.cell_origin[1],
+        )
         motion_reach = self.children.reach if self.children.count else 0.0
         self.fine_zone = (1 if p.goal_heading is not None or self.dynamic else 2) * motion_reach + p.goal_radius
         self.fine_res = self.res_p / 4.0
         self.fine_count = 2 * math.ceil(self.fine_zone / self.fine_res) + 2
-        positions = self.cell_counts[0] * self.cell_counts[1] + self.fine_count ** 2
+        positions = self.cell_counts[0] * self.cell_counts[1] + self.fine_count**2
         headings = math.floor(360.0 / self.res_h) + 1
         times = math.floor((s.horizon + longest) / self.res_t) + 2 if self.dynamic else 1
         self.radices = (headings, len(p.motions) + 1, times)
-        if 2 * positions * headings * (len(p.motions) + 1) * times * (len(p.waypoints) + 1) >= 2 ** 62:
-            raise ProblemError("settings.position_resolution", "the duplicate-detection lattice is too fine for "
-                               "the size of this problem; use a coarser position, heading or time resolution")
+        if 2 * positions * headings * (len(p.motions) + 1) * times * (len(p.waypoints) + 1) >= 2**62:
+            raise ProblemError(
+                "settings.position_resolution",
+                "the duplicate-detection lattice is too fine for "
+                "the size of this problem; use a coarser position, heading or time resolution",
+            )
 
     def _codes(self, x, y, h, t, m, to_goal=None, passed=None):
         """Lattice cell codes of states given as arrays (``to_goal``: their distances to the goal centre).
@@ -566,8 +672,14 @@ class Planner:
     def _claim(self, state, f):
         """Let ``state`` hold its lattice cell with estimate ``f``."""
         st = self.states
-        code = self._codes(st.x[state:state + 1], st.y[state:state + 1], st.h[state:state + 1],
-                           st.t[state:state + 1], st.motion[state:state + 1], passed=st.passed[state:state + 1])
+        code = self._codes(
+            st.x[state : state + 1],
+            st.y[state : state + 1],
+            st.h[state : state + 1],
+            st.t[state : state + 1],
+            st.motion[state : state + 1],
+            passed=st.passed[state : state + 1],
+        )
         slot = self.lattice.slots(code)
         self.lattice.best_f[slot] = f
         self.lattice.best_id[slot] = state
@@ -651,12 +763,20 @@ class Planner:
             self.expansions += len(ids)
             done += len(ids)
             if self.expansions >= s.max_expansions:
-                self.result = self._finish("budget", self.closest[1], f"stopped after {s.max_expansions} expansions "
-                                           "(settings.max_expansions); raise it, or raise the weight")
+                self.result = self._finish(
+                    "budget",
+                    self.closest[1],
+                    f"stopped after {s.max_expansions} expansions "
+                    "(settings.max_expansions); raise it, or raise the weight",
+                )
                 return self.result
             if time.perf_counter() > deadline:
-                self.result = self._finish("budget", self.closest[1], f"stopped after the time limit of "
-                                           f"{s.time_limit:g} s (settings.time_limit); raise it, or raise the weight")
+                self.result = self._finish(
+                    "budget",
+                    self.closest[1],
+                    f"stopped after the time limit of "
+                    f"{s.time_limit:g} s (settings.time_limit); raise it, or raise the weight",
+                )
                 return self.result
             if self.cancel is not None and self.cancel():
                 self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
@@ -667,8 +787,13 @@ class Planner:
 
     def status(self) -> dict:
         """Progress of a running search, for a status bar."""
-        return {"expansions": self.expansions, "generated": self.generated, "open": len(self.open),
-                "seconds": time.perf_counter() - self._clock, "closest_m": self.closest[0]}
+        return {
+            "expansions": self.expansions,
+            "generated": self.generated,
+            "open": len(self.open),
+            "seconds": time.perf_counter() - self._clock,
+            "closest_m": self.closest[0],
+        }
 
     def run(self) -> dict:
         while (result := self.step(4096)) is None:
@@ -697,8 +822,10 @@ class Planner:
     def _samples(self, batch, s, row, table):
         """World positions of the root samples of rows ``row`` from states ``s`` of the batch."""
         c, sn = batch.ca[s, None], batch.sa[s, None]
-        return (batch.px[s, None] + c * table.x[row] - sn * table.y[row],
-                batch.py[s, None] + sn * table.x[row] + c * table.y[row])
+        return (
+            batch.px[s, None] + c * table.x[row] - sn * table.y[row],
+            batch.py[s, None] + sn * table.x[row] + c * table.y[row],
+        )
 
     def _reject_outside_bounds(self, batch, table, ok):
         bounds, r = self.problem.bounds, self.radius_plan
@@ -717,16 +844,46 @@ class Planner:
         if not len(static):
             return
         centre, half, cos, sin = static.center, static.half, static.cos, static.sin
-        s, j = np.nonzero(rects_hit(batch.px[:, None], batch.py[:, None], centre[:, 0], centre[:, 1], cos, sin,
-                                    half[:, 0], half[:, 1], table.reach + r))
+        s, j = np.nonzero(
+            rects_hit(
+                batch.px[:, None],
+                batch.py[:, None],
+                centre[:, 0],
+                centre[:, 1],
+                cos,
+                sin,
+                half[:, 0],
+                half[:, 1],
+                table.reach + r,
+            )
+        )
         if not len(s):
             return
-        pair, row = np.nonzero(rects_hit(batch.cx[s], batch.cy[s], centre[j, 0, None], centre[j, 1, None],
-                                         cos[j, None], sin[j, None], half[j, 0, None], half[j, 1, None],
-                                         table.circle_r + r) & ok[s])
+        pair, row = np.nonzero(
+            rects_hit(
+                batch.cx[s],
+                batch.cy[s],
+                centre[j, 0, None],
+                centre[j, 1, None],
+                cos[j, None],
+                sin[j, None],
+                half[j, 0, None],
+                half[j, 1, None],
+                table.circle_r + r,
+            )
+            & ok[s]
+        )
         s, j = s[pair], j[pair]
-        hit = rects_hit(*self._samples(batch, s, row, table), centre[j, 0, None], centre[j, 1, None], cos[j, None],
-                        sin[j, None], half[j, 0, None], half[j, 1, None], r)
+        hit = rects_hit(
+            *self._samples(batch, s, row, table),
+            centre[j, 0, None],
+            centre[j, 1, None],
+            cos[j, None],
+            sin[j, None],
+            half[j, 0, None],
+            half[j, 1, None],
+            r,
+        )
         if table.any_airborne:
             hit &= ~(table.airborne[row] & table.jump_static[row, j][:, None])
         hit = hit.any(axis=1)
@@ -749,9 +906,14 @@ class Planner:
             rows = table.var_row[vi]
             c, sn = ca[si, None], sa[si, None]
             kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
-            close = rects_hit(px[si, None] + c * kx - sn * ky, py[si, None] + sn * kx + c * ky,
-                              *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
-                              moving.half[i, 0], moving.half[i, 1], self.coarse_clearance[i])
+            close = rects_hit(
+                px[si, None] + c * kx - sn * ky,
+                py[si, None] + sn * kx + c * ky,
+                *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
+                moving.half[i, 0],
+                moving.half[i, 1],
+                self.coarse_clearance[i],
+            )
             pair, column = np.nonzero(close[:, table.nearest_coarse])
             if not len(pair):
                 continue
@@ -759,9 +921,14 @@ class Planner:
             x, y = mx[row, column], my[row, column]
             c, sn = ca[s], sa[s]
             times = pt[s] + mtau[row, column] / table.var_rate[vi[pair]]
-            hit = rects_hit(px[s] + c * x - sn * y, py[s] + sn * x + c * y, *self._moving_pose(i, times),
-                            moving.half[i, 0], moving.half[i, 1],
-                            self.radius_moving + moving.track_bend(i, self.moving_step, times))
+            hit = rects_hit(
+                px[s] + c * x - sn * y,
+                py[s] + sn * x + c * y,
+                *self._moving_pose(i, times),
+                moving.half[i, 0],
+                moving.half[i, 1],
+                self.radius_moving + moving.track_bend(i, self.moving_step, times),
+            )
             if table.any_airborne:
                 hit &= ~(mair[row, column] & table.jump_moving[row, i])
             valid[s[hit], vi[pair[hit]]] = False
@@ -774,14 +941,16 @@ class Planner:
             return None
         c, sn = batch.ca[si], batch.sa[si]
         child = _Children(
-            si=si, vi=vi,
+            si=si,
+            vi=vi,
             xs=batch.px[si] + c * table.var_end_x[vi] - sn * table.var_end_y[vi],
             ys=batch.py[si] + sn * table.var_end_x[vi] + c * table.var_end_y[vi],
             hs=batch.ph[si] + table.var_end_heading[vi],
             ts=batch.pt[si] + table.var_duration[vi],
             gs=batch.pg[si] + table.var_cost[batch.parent[si], vi],
             motions=table.var_motion[vi],
-            passed=self.states.passed[batch.states[si]])
+            passed=self.states.passed[batch.states[si]],
+        )
         if self.route.count:
             child.passed = self.route.advance(child.passed, child.xs, child.ys)
         child.distances = self.heuristic.lower_bounds(child.xs, child.ys, child.passed)
@@ -813,9 +982,20 @@ class Planner:
         if not len(pick):
             return
         si, vi = child.si[pick], child.vi[pick]
-        ids = st.extend(x=child.xs[pick], y=child.ys[pick], h=child.hs[pick], t=child.ts[pick], g=child.gs[pick],
-                        motion=child.motions[pick], parent=batch.states[si], turn=table.var_turn[vi],
-                        speed=table.var_rate[vi], slot=slots, estimate=child.bounds[pick], passed=child.passed[pick])
+        ids = st.extend(
+            x=child.xs[pick],
+            y=child.ys[pick],
+            h=child.hs[pick],
+            t=child.ts[pick],
+            g=child.gs[pick],
+            motion=child.motions[pick],
+            parent=batch.states[si],
+            turn=table.var_turn[vi],
+            speed=table.var_rate[vi],
+            slot=slots,
+            estimate=child.bounds[pick],
+            passed=child.passed[pick],
+        )
         self.lattice.best_f[slots] = fs[pick]
         self.lattice.best_id[slots] = ids
         self.generated += len(ids)
@@ -825,8 +1005,12 @@ class Planner:
             self.closest = (float(to_goal[nearest]), int(ids[nearest]))
         g = child.gs[pick]
         open_, push = self.open, heapq.heappush
-        for item in zip((g + self.settings.weight * child.bounds[pick]).tolist(), (-g).tolist(),
-                        child.distances[pick].tolist(), ids.tolist()):
+        for item in zip(
+            (g + self.settings.weight * child.bounds[pick]).tolist(),
+            (-g).tolist(),
+            child.distances[pick].tolist(),
+            ids.tolist(),
+        ):
             push(open_, item)
 
     # --- result ----------------------------------------------------------------------------------
@@ -842,14 +1026,16 @@ class Planner:
             parent = int(st.parent[child])
             motion = self.problem.motions[int(st.motion[child])]
             turn = float(st.turn[child])
-            segments.append({
-                "motion": motion.name,
-                "speed": float(st.speed[child]),
-                "start_time": float(st.t[parent]),
-                "position": [float(st.x[parent]), float(st.y[parent])],
-                "heading": trajectory.segment_heading(float(st.h[parent]), motion, turn),
-                "turn": turn,
-            })
+            segments.append(
+                {
+                    "motion": motion.name,
+                    "speed": float(st.speed[child]),
+                    "start_time": float(st.t[parent]),
+                    "position": [float(st.x[parent]), float(st.y[parent])],
+                    "heading": trajectory.segment_heading(float(st.h[parent]), motion, turn),
+                    "turn": turn,
+                }
+            )
         return segments
 
     def _finish(self, status, state, message):
@@ -866,8 +1052,12 @@ class Planner:
             while st.parent[chain[-1]] >= 0:
                 chain.append(int(st.parent[chain[-1]]))
             passed = self.route.passed_list(st.passed[chain[::-1]])
-        stats = {"expansions": self.expansions, "generated": self.generated, "seconds": seconds,
-                 "heuristic_start": self.h_start if hasattr(self, "h_start") else None}
+        stats = {
+            "expansions": self.expansions,
+            "generated": self.generated,
+            "seconds": seconds,
+            "heuristic_start": self.h_start if hasattr(self, "h_start") else None,
+        }
         if status == "found":
             stats["bound"] = self._bound(float(st.g[state]))
         if status == "found" and message is None:
@@ -897,9 +1087,17 @@ class Planner:
 
 def invalid_plan(error: ProblemError, seconds: float = 0.0) -> dict:
     """The plan file written for a problem that cannot be planned."""
-    return {"format": PLAN_FORMAT, "status": "invalid_problem", "message": str(error),
-            "path": getattr(error, "path", ""), "cost": 0.0, "duration": 0.0, "segments": [],
-            "end": None, "stats": {"expansions": 0, "generated": 0, "seconds": seconds}}
+    return {
+        "format": PLAN_FORMAT,
+        "status": "invalid_problem",
+        "message": str(error),
+        "path": getattr(error, "path", ""),
+        "cost": 0.0,
+        "duration": 0.0,
+        "segments": [],
+        "end": None,
+        "stats": {"expansions": 0, "generated": 0, "seconds": seconds},
+    }
 
 
 def plan(problem: Problem, **kwargs) -> dict:

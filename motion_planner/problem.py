@@ -111,7 +111,9 @@ class Problem:
     waypoints: list[Waypoint] = field(default_factory=list)  # Waypoint, to be passed in order before the goal
     corridor: Corridor | None = None
 
+
 # --- small typed readers -------------------------------------------------------------------------
+
 
 def _get(obj, key, path, default=..., kind=dict):
     if not isinstance(obj, kind):
@@ -160,6 +162,7 @@ def _string(value, path):
 
 
 # --- sections ------------------------------------------------------------------------------------
+
 
 def turn_values(tmin, tmax, step, mode):
     """The turns a [min, max, step] range allows; for 'start' turns equal modulo 360 count once."""
@@ -222,10 +225,18 @@ def _motion(raw, path):
             raise ProblemError(f"{path}.airborne", f"must satisfy 0 <= t0 < t1 <= duration (got [{t0:g}, {t1:g}])")
         airborne = (t0, min(t1, duration))
     clearance = _number(_get(raw, "clearance", path, 0.0), f"{path}.clearance", minimum=0.0)
-    return Motion(name=name, duration=duration, cost=cost,
-                  root=RootPath(times, columns["forward"], columns["left"], columns["turn"]),
-                  speeds=speeds, turns=turn_values(tmin, tmax, step, turn_mode), turn_range=(tmin, tmax, step),
-                  turn_mode=turn_mode, airborne=airborne, clearance=clearance)
+    return Motion(
+        name=name,
+        duration=duration,
+        cost=cost,
+        root=RootPath(times, columns["forward"], columns["left"], columns["turn"]),
+        speeds=speeds,
+        turns=turn_values(tmin, tmax, step, turn_mode),
+        turn_range=(tmin, tmax, step),
+        turn_mode=turn_mode,
+        airborne=airborne,
+        clearance=clearance,
+    )
 
 
 def _track(raw, path):
@@ -379,12 +390,24 @@ def parse_problem(data: Any) -> Problem:
         raise ProblemError("obstacles", "expected a list")
     obstacles = [_obstacle(o, f"obstacles[{i}]", i) for i, o in enumerate(obstacles_raw)]
 
-    return Problem(start_position=start_position, start_heading=start_heading, radius=radius,
-                   start_motion=start_motion, goal_position=goal_position, goal_radius=goal_radius,
-                   goal_heading=goal_heading, goal_heading_tolerance=tolerance, goal_motions=goal_motions,
-                   bounds=bounds, motions=motions, transitions=transitions, obstacles=obstacles,
-                   settings=_settings(data.get("settings")),
-                   waypoints=_waypoints(data.get("waypoints")), corridor=_corridor(data.get("corridor")))
+    return Problem(
+        start_position=start_position,
+        start_heading=start_heading,
+        radius=radius,
+        start_motion=start_motion,
+        goal_position=goal_position,
+        goal_radius=goal_radius,
+        goal_heading=goal_heading,
+        goal_heading_tolerance=tolerance,
+        goal_motions=goal_motions,
+        bounds=bounds,
+        motions=motions,
+        transitions=transitions,
+        obstacles=obstacles,
+        settings=_settings(data.get("settings")),
+        waypoints=_waypoints(data.get("waypoints")),
+        corridor=_corridor(data.get("corridor")),
+    )
 
 
 def load_problem(path: str | Path) -> Problem:

@@ -83,7 +83,9 @@ class ClearanceGrid:
         if len(labels):
             lengths = ends - starts
             first = rows * self.nx + starts
-            cells = np.repeat(first, lengths) + np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+            cells = (
+                np.repeat(first, lengths) + np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+            )
             image[cells] = np.repeat(labels, lengths)
         return image
 
@@ -96,7 +98,8 @@ def walled_off(problem, grid):
     image = grid.components(grid.closed[0])
     near = grid.half_diagonal + 1e-9
     return not grid.labels_near(image, problem.start_position, near) & grid.labels_near(
-        image, problem.goal_position, problem.goal_radius + near)
+        image, problem.goal_position, problem.goal_radius + near
+    )
 
 
 def _straight_way_clear(problem, group):
@@ -110,8 +113,15 @@ def _straight_way_clear(problem, group):
     count = max(2, int(math.ceil(np.hypot(*(goal - start)) / spacing)) + 1)
     u = np.linspace(0.0, 1.0, count)[:, None]
     points = start + u * (goal - start)
-    d = rect_signed_distance(points[:, 0, None], points[:, 1, None], group.center[:, 0], group.center[:, 1],
-                             group.angle, group.half[:, 0], group.half[:, 1])
+    d = rect_signed_distance(
+        points[:, 0, None],
+        points[:, 1, None],
+        group.center[:, 0],
+        group.center[:, 1],
+        group.angle,
+        group.half[:, 0],
+        group.half[:, 1],
+    )
     return bool((d > problem.radius + spacing / 2.0).all())
 
 
@@ -136,8 +146,9 @@ class JumpCount:
         # Each region's cells on its edge (an open cell beside a closed one) are where a hop leaves or lands.
         shaped = image.reshape(grid.ny, grid.nx)
         padded = np.pad(shaped, 1, constant_values=-1)
-        edge = (shaped >= 0) & ((padded[:-2, 1:-1] < 0) | (padded[2:, 1:-1] < 0) | (padded[1:-1, :-2] < 0)
-                                | (padded[1:-1, 2:] < 0))
+        edge = (shaped >= 0) & (
+            (padded[:-2, 1:-1] < 0) | (padded[2:, 1:-1] < 0) | (padded[1:-1, :-2] < 0) | (padded[1:-1, 2:] < 0)
+        )
         rows, cols = np.nonzero(edge)
         owner = shaped[rows, cols]
         points = np.stack([grid.xs[cols], grid.ys[rows]], axis=1)
@@ -147,19 +158,21 @@ class JumpCount:
         owner, points = owner[order], points[order]
         bounds = np.searchsorted(owner, np.arange(count + 1))
         for a in range(count):
-            mine = points[bounds[a]:bounds[a + 1]]
-            others = points[bounds[a + 1]:]
+            mine = points[bounds[a] : bounds[a + 1]]
+            others = points[bounds[a + 1] :]
             if not len(mine) or not len(others):
                 continue
             lo, hi = mine.min(axis=0) - reach, mine.max(axis=0) + reach
             inside = np.all((others >= lo) & (others <= hi), axis=1)
             if not inside.any():
                 continue
-            candidates, whose = others[inside], owner[bounds[a + 1]:][inside]
+            candidates, whose = others[inside], owner[bounds[a + 1] :][inside]
             for start in range(0, len(mine), 512):
-                block = mine[start:start + 512]
-                close = np.hypot(block[:, None, 0] - candidates[None, :, 0],
-                                 block[:, None, 1] - candidates[None, :, 1]) <= reach
+                block = mine[start : start + 512]
+                close = (
+                    np.hypot(block[:, None, 0] - candidates[None, :, 0], block[:, None, 1] - candidates[None, :, 1])
+                    <= reach
+                )
                 hit = np.unique(whose[close.any(axis=0)])
                 linked[a, hit] = linked[hit, a] = True
         jumps = np.full(count, np.inf)  # a region no chain of hops reaches: the goal is out of reach from it

@@ -33,19 +33,19 @@ def polyline_distance(points, x, y, arc=False):
     where = np.empty(len(px))
     chunk = max(1, 2_000_000 // len(a))
     for s in range(0, len(px), chunk):
-        qx, qy = px[s:s + chunk, None], py[s:s + chunk, None]
+        qx, qy = px[s : s + chunk, None], py[s : s + chunk, None]
         dx, dy = qx - a[:, 0], qy - a[:, 1]
         t = np.clip((dx * ab[:, 0] + dy * ab[:, 1]) / length2, 0.0, 1.0)
         dx -= t * ab[:, 0]
         dy -= t * ab[:, 1]
         d2 = dx * dx + dy * dy
         if not arc:
-            best[s:s + chunk] = np.sqrt(d2.min(axis=1))
+            best[s : s + chunk] = np.sqrt(d2.min(axis=1))
             continue
         k = np.argmin(d2, axis=1)
         rows = np.arange(len(k))
-        best[s:s + chunk] = np.sqrt(d2[rows, k])
-        where[s:s + chunk] = starts[k] + t[rows, k] * np.sqrt(length2[k])
+        best[s : s + chunk] = np.sqrt(d2[rows, k])
+        where[s : s + chunk] = starts[k] + t[rows, k] * np.sqrt(length2[k])
     if arc:
         return best.reshape(shape), where.reshape(shape)
     return best.reshape(shape)
@@ -70,14 +70,14 @@ class CorridorGrid:
         band = reach + 2 * cell + FIELD_CELL  # every node this near the polyline gets its distance (the field's
         # cells are closed by the lower bound at their centres: it must be finite up to half a diagonal out)
         self.origin = lo - band
-        self.nx, self.ny = (np.ceil((hi - lo + 2 * band) / cell).astype(int) + 1)
+        self.nx, self.ny = np.ceil((hi - lo + 2 * band) / cell).astype(int) + 1
         self.distance = np.full((self.ny, self.nx), np.inf)
         xs, ys = self.origin[0] + np.arange(self.nx) * cell, self.origin[1] + np.arange(self.ny) * cell
         # Pieces of the polyline about as long as the band is wide, each over the nodes of its own box.
         arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(self.points, axis=0).T))))
         cuts = np.unique(np.append(np.searchsorted(arc, np.arange(0.0, arc[-1], max(band, 0.5))), len(arc) - 1))
         for i, j in zip(cuts[:-1], cuts[1:]):
-            piece = self.points[i:j + 1]
+            piece = self.points[i : j + 1]
             (x0, y0), (x1, y1) = piece.min(axis=0) - band, piece.max(axis=0) + band
             c0, c1 = np.searchsorted(xs, [x0, x1])
             r0, r1 = np.searchsorted(ys, [y0, y1])
@@ -133,38 +133,58 @@ def check_route(problem):
     """Route input no plan can satisfy, as a :class:`ProblemError` naming the field: a waypoint inside an
     obstacle, a corridor that does not hold the start, a waypoint or the goal out of the corridor's reach."""
     from .geometry import rect_signed_distance
+
     corridor = problem.corridor
     for i, waypoint in enumerate(problem.waypoints):
         label = f"waypoint \"{waypoint.name}\"" if waypoint.name else "the waypoint"
         for j, obstacle in enumerate(problem.obstacles):
             if obstacle.track is not None:
                 continue
-            sd = rect_signed_distance(waypoint.position[0], waypoint.position[1], obstacle.center[0],
-                                      obstacle.center[1], obstacle.angle, obstacle.size[0] / 2, obstacle.size[1] / 2)
+            sd = rect_signed_distance(
+                waypoint.position[0],
+                waypoint.position[1],
+                obstacle.center[0],
+                obstacle.center[1],
+                obstacle.angle,
+                obstacle.size[0] / 2,
+                obstacle.size[1] / 2,
+            )
             if sd + waypoint.radius < problem.radius:
-                raise ProblemError(f"waypoints[{i}].position", f"{label} lies inside obstacle \"{obstacle.name}\" "
-                                   f"(obstacles[{j}]): no pose within its radius is clear of it; move the waypoint "
-                                   "or the obstacle")
+                raise ProblemError(
+                    f"waypoints[{i}].position",
+                    f"{label} lies inside obstacle \"{obstacle.name}\" "
+                    f"(obstacles[{j}]): no pose within its radius is clear of it; move the waypoint "
+                    "or the obstacle",
+                )
     if corridor is None:
         return
     hw = corridor.half_width
     d = float(polyline_distance(corridor.points, *problem.start_position))
     if d > hw:
-        raise ProblemError("corridor", f"the corridor does not contain the start: the character stands {d:.2f} m "
-                           f"from the route, more than its half width {hw:g} m; move the character onto the route, "
-                           "start the route where the character stands, or widen it")
+        raise ProblemError(
+            "corridor",
+            f"the corridor does not contain the start: the character stands {d:.2f} m "
+            f"from the route, more than its half width {hw:g} m; move the character onto the route, "
+            "start the route where the character stands, or widen it",
+        )
     for i, waypoint in enumerate(problem.waypoints):
         d = float(polyline_distance(corridor.points, *waypoint.position))
         if d - waypoint.radius > hw:
             label = f"waypoint \"{waypoint.name}\"" if waypoint.name else "the waypoint"
-            raise ProblemError(f"waypoints[{i}].position", f"{label} lies outside the corridor ({d:.2f} m from the "
-                               f"route, more than its half width {hw:g} m plus the waypoint's radius); move it "
-                               "onto the route")
+            raise ProblemError(
+                f"waypoints[{i}].position",
+                f"{label} lies outside the corridor ({d:.2f} m from the "
+                f"route, more than its half width {hw:g} m plus the waypoint's radius); move it "
+                "onto the route",
+            )
     d = float(polyline_distance(corridor.points, *problem.goal_position))
     if d - problem.goal_radius > hw:
-        raise ProblemError("goal.position", f"the goal lies outside the corridor ({d:.2f} m from the route, more "
-                           f"than its half width {hw:g} m plus the goal radius); move the goal onto the route or "
-                           "end the route at the goal")
+        raise ProblemError(
+            "goal.position",
+            f"the goal lies outside the corridor ({d:.2f} m from the route, more "
+            f"than its half width {hw:g} m plus the goal radius); move the goal onto the route or "
+            "end the route at the goal",
+        )
 
 
 class RouteHeuristic:
@@ -204,7 +224,9 @@ class RouteHeuristic:
         self.max_distance = base.max_distance + 2.0 * longest + 4.0
 
     def _to_goal(self, xs, ys):
-        d = np.maximum(self.base.lower_bounds(xs, ys), np.hypot(xs - self.goal[0], ys - self.goal[1]) - self.goal_radius)
+        d = np.maximum(
+            self.base.lower_bounds(xs, ys), np.hypot(xs - self.goal[0], ys - self.goal[1]) - self.goal_radius
+        )
         if self.field is not None:
             d = np.maximum(d, self.field.lower_bounds(xs, ys))
         return np.maximum(d, 0.0)
@@ -219,7 +241,9 @@ class RouteHeuristic:
             tour = np.maximum(via.min(axis=1) - 2.0 * self.delta[k], 0.0)
             inside = np.hypot(px - self.centre[k, 0], py - self.centre[k, 1]) <= self.radius[k]
             if inside.any():  # the disk may be visited where the point stands
-                tour[inside] = np.minimum(tour[inside], self._tour(px[inside], py[inside], np.full(inside.sum(), k + 1)))
+                tour[inside] = np.minimum(
+                    tour[inside], self._tour(px[inside], py[inside], np.full(inside.sum(), k + 1))
+                )
             out[at] = np.maximum(out[at], tour)
         return out
 
@@ -304,27 +328,33 @@ class Route:
         state farthest along, of at most 4000 spread over all) and where."""
         corridor = self.problem.corridor
         if corridor is None:
-            return (f"no path passes the {self.count} waypoint(s) in order within the horizon of {horizon:g} s; "
-                    "move the waypoints, or allow more motions or turns")
+            return (
+                f"no path passes the {self.count} waypoint(s) in order within the horizon of {horizon:g} s; "
+                "move the waypoints, or allow more motions or turns"
+            )
         ids = np.arange(0, states.count, max(1, states.count // 4000))
         _, along = polyline_distance(corridor.points, states.x[ids], states.y[ids], arc=True)
         k = int(np.argmax(along))
         x, y = float(states.x[ids[k]]), float(states.y[ids[k]])
         length = polyline_length(corridor.points)
         if along[k] >= length - corridor.half_width - self.problem.goal_radius:
-            most = int(states.passed[:states.count].max()) if self.count else 0
+            most = int(states.passed[: states.count].max()) if self.count else 0
             what = [f"passes the waypoints in order (the best passed {most} of {self.count})"] if self.count else []
             if self.problem.goal_heading is not None:
                 what.append("arrives facing the goal heading")
             if self.problem.goal_motions is not None:
                 what.append(f"ends in one of {self.problem.goal_motions}")
-            return (f"the search reached the end of the corridor (half width {corridor.half_width:g} m), but no "
-                    f"sequence of motions inside it {' and '.join(what) or 'ends in the goal'}; give the waypoints or "
-                    "the goal more room (a larger radius or a wider corridor), or add motions that turn more sharply")
-        return (f"no sequence of motions stays inside the corridor (half width {corridor.half_width:g} m) all the "
-                f"way: the best got {float(along[k]):.1f} m of the route's {length:.1f} m, "
-                f"to ({x:.2f}, {y:.2f}), where the route turns tighter than the clips can follow; widen the "
-                "corridor, smooth the route there, or add motions that turn more sharply")
+            return (
+                f"the search reached the end of the corridor (half width {corridor.half_width:g} m), but no "
+                f"sequence of motions inside it {' and '.join(what) or 'ends in the goal'}; give the waypoints or "
+                "the goal more room (a larger radius or a wider corridor), or add motions that turn more sharply"
+            )
+        return (
+            f"no sequence of motions stays inside the corridor (half width {corridor.half_width:g} m) all the "
+            f"way: the best got {float(along[k]):.1f} m of the route's {length:.1f} m, "
+            f"to ({x:.2f}, {y:.2f}), where the route turns tighter than the clips can follow; widen the "
+            "corridor, smooth the route there, or add motions that turn more sharply"
+        )
 
 
 class RouteCheck:
@@ -346,8 +376,10 @@ class RouteCheck:
             d = polyline_distance(corridor.points, wx, wy)
             if d.max() > corridor.half_width + self.CORRIDOR_TOLERANCE:
                 k = int(np.argmax(d > corridor.half_width + self.CORRIDOR_TOLERANCE))
-                errors.append(f"segments[{index}]: the root leaves the corridor at t={times[k]:.3f} s: "
-                              f"{d[k]:.3f} m from the route, more than its half width {corridor.half_width:g} m")
+                errors.append(
+                    f"segments[{index}]: the root leaves the corridor at t={times[k]:.3f} s: "
+                    f"{d[k]:.3f} m from the route, more than its half width {corridor.half_width:g} m"
+                )
         waypoints = self.problem.waypoints
         x, y, t = float(wx[-1]), float(wy[-1]), float(times[-1])
         while len(self.passed) < len(waypoints):
@@ -369,14 +401,17 @@ class RouteCheck:
             later = sorted(j for j in self.early if j > k)
             if later:
                 index, t = self.early[later[0]]
-                errors.append(f"waypoints[{k}]: skipped: segments[{index}] ends in waypoints[{later[0]}] at "
-                              f"t={t:.3f} s, but no segment end passes waypoints[{k}] before the plan ends")
+                errors.append(
+                    f"waypoints[{k}]: skipped: segments[{index}] ends in waypoints[{later[0]}] at "
+                    f"t={t:.3f} s, but no segment end passes waypoints[{k}] before the plan ends"
+                )
             else:
-                errors.append(f"waypoints[{k}]: never passed: no segment after "
-                              + (f"segments[{self.passed[-1]}]" if self.passed else "the start")
-                              + f" ends within its radius {waypoints[k].radius:g} m")
+                errors.append(
+                    f"waypoints[{k}]: never passed: no segment after "
+                    + (f"segments[{self.passed[-1]}]" if self.passed else "the start")
+                    + f" ends within its radius {waypoints[k].radius:g} m"
+                )
         claimed = plan.get("waypoints_passed")
         if claimed is not None and list(claimed) != self.passed:
             errors.append(f"waypoints_passed: {claimed} but replaying the segments passes them at {self.passed}")
         return errors
-

@@ -74,11 +74,25 @@ class SeedPlanner(Planner):
         if problem.bounds is not None:
             ok &= disk_outside_bounds(ex, ey, r, problem.bounds) <= 0
         if len(static):
-            d_end = rect_distance(ex[:, None], ey[:, None], static.center[:, 0], static.center[:, 1], static.angle,
-                                  static.half[:, 0], static.half[:, 1])
+            d_end = rect_distance(
+                ex[:, None],
+                ey[:, None],
+                static.center[:, 0],
+                static.center[:, 1],
+                static.angle,
+                static.half[:, 0],
+                static.half[:, 1],
+            )
             ok &= ~(d_end < r).any(axis=1)
-            d_seg = rect_distance(sx[:, :, None], sy[:, :, None], static.center[:, 0], static.center[:, 1],
-                                  static.angle, static.half[:, 0], static.half[:, 1])
+            d_seg = rect_distance(
+                sx[:, :, None],
+                sy[:, :, None],
+                static.center[:, 0],
+                static.center[:, 1],
+                static.angle,
+                static.half[:, 0],
+                static.half[:, 1],
+            )
             hit = (d_seg < r).any(axis=1) & ~table.jump_static[rows]
             ok &= ~hit.any(axis=1)
         for i in range(len(moving)):
@@ -103,8 +117,17 @@ class SeedPlanner(Planner):
             old = self.best.get(key)
             if old is not None and old[0] <= g:
                 continue
-            child = st.add(x=x, y=y, h=h, t=float(ts[k]), motion=int(table.motion[row]), g=g, parent=state,
-                           turn=float(table.turn[row]), speed=float(table.var_rate[v[k]]))
+            child = st.add(
+                x=x,
+                y=y,
+                h=h,
+                t=float(ts[k]),
+                motion=int(table.motion[row]),
+                g=g,
+                parent=state,
+                turn=float(table.turn[row]),
+                speed=float(table.var_rate[v[k]]),
+            )
             self.best[key] = (g, child)
             self.generated += 1
             distance = math.hypot(x - gx, y - gy)

@@ -68,8 +68,10 @@ def check_plan(problem: Problem, plan: dict, sample_step: float = SAMPLE_STEP) -
         if math.hypot(px - x, py - y) > POSITION_TOLERANCE:
             errors.append(f"{where}.position: starts {math.hypot(px - x, py - y):.4f} m from where the previous ended")
         if abs(_angle_difference(segment["heading"], expected_heading)) > HEADING_TOLERANCE:
-            errors.append(f"{where}.heading: {segment['heading']:g} but the previous end heading and turn give "
-                          f"{expected_heading:g}")
+            errors.append(
+                f"{where}.heading: {segment['heading']:g} but the previous end heading and turn give "
+                f"{expected_heading:g}"
+            )
         if abs(segment["start_time"] - clock) > TIME_TOLERANCE:
             errors.append(f"{where}.start_time: {segment['start_time']:g} but the previous segment ended at {clock:g}")
         duration = motion.duration / speed
@@ -88,7 +90,8 @@ def check_plan(problem: Problem, plan: dict, sample_step: float = SAMPLE_STEP) -
     if math.hypot(x - goal[0], y - goal[1]) > problem.goal_radius + POSITION_TOLERANCE:
         errors.append(f"end: {math.hypot(x - goal[0], y - goal[1]):.3f} m from the goal, more than its radius")
     if problem.goal_heading is not None and abs(_angle_difference(heading, problem.goal_heading)) > (
-            problem.goal_heading_tolerance + HEADING_TOLERANCE):
+        problem.goal_heading_tolerance + HEADING_TOLERANCE
+    ):
         errors.append(f"end: heading {heading:g} is not within {problem.goal_heading_tolerance:g} of the goal's")
     errors += route.final(plan)
     if problem.goal_motions is not None:
@@ -121,6 +124,7 @@ def _collisions(problem, obstacles, motion, wx, wy, times, clip_times, where):
             inside &= ~airborne
         if inside.any():
             k = int(np.argmax(inside))
-            errors.append(f"{where}: the disk penetrates obstacle \"{obstacle.name}\" by {r - d[k]:.4f} m "
-                          f"at t={times[k]:.3f} s")
+            errors.append(
+                f"{where}: the disk penetrates obstacle \"{obstacle.name}\" by {r - d[k]:.4f} m at t={times[k]:.3f} s"
+            )
     return errors

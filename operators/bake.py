@@ -64,8 +64,9 @@ class Segment:
 
     def pose_at(self, t):
         tau = np.clip((np.asarray(t, float) - self.start_time) * self.speed, 0.0, self.motion.duration)
-        return trajectory.world_path(self.motion, self.data["turn"], self.data["position"], self.data["heading"],
-                                     tau), tau
+        return trajectory.world_path(
+            self.motion, self.data["turn"], self.data["position"], self.data["heading"], tau
+        ), tau
 
     def action_frame(self, t):
         return self.item.frame_start + (np.asarray(t, float) - self.start_time) * self.speed * self.item.source_fps
@@ -80,8 +81,9 @@ def _segments(context, problem, plan):
     for data in plan["segments"]:
         item = items.get(data["motion"])
         if item is None:
-            raise SceneError(f"the plan uses motion \"{data['motion']}\", which is no longer in the library: "
-                             "plan again")
+            raise SceneError(
+                f"the plan uses motion \"{data['motion']}\", which is no longer in the library: plan again"
+            )
         out.append(Segment(data, item, motions[data["motion"]], fps, context.scene.frame_start))
     return out
 
@@ -110,8 +112,9 @@ def _write_root_motion(context, armature, segments, frame0, frame_end, scale, st
     clip_data.write_curve(bag, "location", 2, frames, np.full(len(frames), armature.location.z), "Object Transforms")
     clip_data.write_curve(bag, "rotation_euler", 0, frames, np.full(len(frames), base.x), "Object Transforms")
     clip_data.write_curve(bag, "rotation_euler", 1, frames, np.full(len(frames), base.y), "Object Transforms")
-    clip_data.write_curve(bag, "rotation_euler", 2, frames, base.z + np.radians(heading - start_heading),
-                          "Object Transforms")
+    clip_data.write_curve(
+        bag, "rotation_euler", 2, frames, base.z + np.radians(heading - start_heading), "Object Transforms"
+    )
     track = armature.animation_data.nla_tracks.new()
     track.name = ROOT_TRACK
     strip = clip_data.new_strip(track, f"{BAKE_PREFIX} root", action, frame0)
@@ -123,19 +126,27 @@ def _write_root_motion(context, armature, segments, frame0, frame_end, scale, st
 def check_bakeable(armature):
     """Refuse a character whose object the bake cannot key (SceneError says what to change)."""
     if armature.rotation_mode not in {'XYZ', 'XZY', 'YXZ', 'YZX', 'ZXY', 'ZYX'}:
-        raise SceneError(f"the character \"{armature.name}\" uses {armature.rotation_mode} rotation; set its rotation "
-                         "mode to XYZ Euler so the bake can key its heading")
+        raise SceneError(
+            f"the character \"{armature.name}\" uses {armature.rotation_mode} rotation; set its rotation "
+            "mode to XYZ Euler so the bake can key its heading"
+        )
     tilted = abs(armature.rotation_euler.x) > 1e-6 or abs(armature.rotation_euler.y) > 1e-6
     if tilted and armature.rotation_mode != 'XYZ':
-        raise SceneError(f"the character \"{armature.name}\" is rotated about X or Y in {armature.rotation_mode} "
-                         "order; use XYZ Euler so that its heading is a turn about the world's Z axis")
+        raise SceneError(
+            f"the character \"{armature.name}\" is rotated about X or Y in {armature.rotation_mode} "
+            "order; use XYZ Euler so that its heading is a turn about the world's Z axis"
+        )
     if armature.parent is not None:
-        raise SceneError(f"the character \"{armature.name}\" is parented to \"{armature.parent.name}\": clear the "
-                         "parent (keeping the transform) so the bake can key its root motion in world space")
+        raise SceneError(
+            f"the character \"{armature.name}\" is parented to \"{armature.parent.name}\": clear the "
+            "parent (keeping the transform) so the bake can key its root motion in world space"
+        )
     animation = armature.animation_data
     if animation is not None and animation.action is not None:
-        raise SceneError(f"the character \"{armature.name}\" has an active action (\"{animation.action.name}\") that "
-                         "would override the bake: push it down to the NLA or unassign it")
+        raise SceneError(
+            f"the character \"{armature.name}\" has an active action (\"{animation.action.name}\") that "
+            "would override the bake: push it down to the NLA or unassign it"
+        )
 
 
 def plan_segments(context, problem, plan):
@@ -193,7 +204,9 @@ def bake_keys(context, armature, problem, plan, segments):
         track.name = name
         tracks.append(track)
     for i, s in enumerate(segments):  # the plan's cuts, for reading it in the NLA editor; the pose track shows
-        strip = clip_data.new_strip(tracks[i % 2], f"{BAKE_PREFIX} {i:03d} {s.item.name}", s.item.inplace_action, s.start)
+        strip = clip_data.new_strip(
+            tracks[i % 2], f"{BAKE_PREFIX} {i:03d} {s.item.name}", s.item.inplace_action, s.start
+        )
         strip.scale = 1.0
         strip.repeat = 1.0
         strip.action_frame_start, strip.action_frame_end = s.item.frame_start, s.item.frame_end
@@ -221,8 +234,7 @@ def bake_keys(context, armature, problem, plan, segments):
 def sample_evaluated(scene, armatures, frames):
     """{armature name: (world (F, 4, 4), armature-space bone matrices (B, F, 4, 4))} of the evaluated
     scene at ``frames``, in one pass over them for all the armatures (a crowd shares it)."""
-    out = {a.name: (np.empty((len(frames), 4, 4)), np.empty((len(a.pose.bones), len(frames), 4, 4)))
-           for a in armatures}
+    out = {a.name: (np.empty((len(frames), 4, 4)), np.empty((len(a.pose.bones), len(frames), 4, 4))) for a in armatures}
     current = scene.frame_current
     try:
         for k, frame in enumerate(frames):
@@ -281,7 +293,9 @@ def _overstretched(shown, clip, names, clip_names, chain):
     def reach(matrices, order):
         hip, knee, ankle = (matrices[order.index(name)][:, :3, 3] for name in (thigh, shin, foot))
         return np.linalg.norm(ankle - hip, axis=-1), np.linalg.norm(knee - hip, axis=-1) + np.linalg.norm(
-            ankle - knee, axis=-1)
+            ankle - knee, axis=-1
+        )
+
     baked, length = reach(shown, names)
     own, _ = reach(clip, clip_names)
     return (baked >= STRAIGHT * length) & (own < STRAIGHT * length)
@@ -320,13 +334,17 @@ def quality_report(context, armature, problem, segments, planned, pose, sampled=
     bones = list(armature.pose.bones)
     if sampled is None:
         sampled = sample_evaluated(scene, [armature], frames)[armature.name]
-    world, shown = sampled[0][:len(frames)], sampled[1][:, :len(frames)]
+    world, shown = sampled[0][: len(frames)], sampled[1][:, : len(frames)]
     origin = world[:, :2, 3] * scale
     deviation = float(np.max(np.hypot(origin[:, 0] - px, origin[:, 1] - py)))
     names = [b.name for b in bones]
     to_metres = scale * max(abs(v) for v in armature.matrix_world.to_scale())
-    heads_world = np.einsum("fij,bfj->bfi", world, np.concatenate(
-        [shown[:, :, :3, 3], np.ones(shown.shape[:2] + (1,))], axis=-1))[..., :3] * scale
+    heads_world = (
+        np.einsum(
+            "fij,bfj->bfi", world, np.concatenate([shown[:, :, :3, 3], np.ones(shown.shape[:2] + (1,))], axis=-1)
+        )[..., :3]
+        * scale
+    )
 
     index = playing_segments(segments, t)
     obstacles = ObstacleSet(problem.obstacles)
@@ -345,19 +363,28 @@ def quality_report(context, armature, problem, segments, planned, pose, sampled=
 
     steps = _joint_steps(shown[:, :, :3, 3]) * to_metres  # pair k: frames k and k + 1
     raw_order = [pose.names.index(n) for n in names]
-    flips = ((_turn_degrees(_unit_rotations(shown)) > FLIP_DEGREES)
-             & ~(_turn_degrees(_unit_rotations(pose.raw[raw_order])) > FLIP_DEGREES)).sum(axis=0)
-    clip_raw_z = {foot: np.einsum("fij,fj->fi", world, np.c_[pose.raw[pose.names.index(foot)][:, :3, 3],
-                                                            np.ones(len(frames))])[:, 2] * scale for foot in feet}
+    flips = (
+        (_turn_degrees(_unit_rotations(shown)) > FLIP_DEGREES)
+        & ~(_turn_degrees(_unit_rotations(pose.raw[raw_order])) > FLIP_DEGREES)
+    ).sum(axis=0)
+    clip_raw_z = {
+        foot: np.einsum("fij,fj->fi", world, np.c_[pose.raw[pose.names.index(foot)][:, :3, 3], np.ones(len(frames))])[
+            :, 2
+        ]
+        * scale
+        for foot in feet
+    }
     playing = pose.playing_masks(feet)
     floats = np.zeros(len(frames))
     for foot in feet:
         height = heads_world[names.index(foot)][:, 2] - clip_raw_z[foot]
         floats = np.maximum(floats, np.where(contact_inside(playing[foot]), height, 0.0))
     skate_pairs = {foot: contact_interior(mask) for foot, mask in playing.items()}
-    skating_pairs = {foot: skate_pairs[foot] & (np.hypot(*np.diff(heads_world[names.index(foot)][:, :2],
-                                                                  axis=0).T) * fps > SKATE_SPEED)
-                     for foot in feet}
+    skating_pairs = {
+        foot: skate_pairs[foot]
+        & (np.hypot(*np.diff(heads_world[names.index(foot)][:, :2], axis=0).T) * fps > SKATE_SPEED)
+        for foot in feet
+    }
     overstretched = np.zeros(len(frames), bool)
     for foot in feet:
         chain = foot_lock.leg_chain(armature, foot)
@@ -380,15 +407,19 @@ def quality_report(context, armature, problem, segments, planned, pose, sampled=
         skating = sum(int(skating_pairs[f][pairs].sum()) for f in feet) if len(pairs) else 0
         planted = sum(int(skate_pairs[f][pairs].sum()) for f in feet) if len(pairs) else 0
         reference = max(clips[n][0], clips[n - 1][0] if n else 0.0)
-        per_strip.append({
-            "motion": s.item.name, "start_frame": s.start, "frames": len(rows),
-            "foot_skate_ratio": skating / planted if planted else 0.0,
-            "clip_skate_ratio": clips[n][1] / clips[n][2] if clips[n][2] else 0.0,
-            "pose_pop_ratio": float(steps[pairs].max() / reference) if len(pairs) and reference > 0 else 0.0,
-            "rotation_flips": int(flips[pairs].sum()) if len(pairs) else 0,
-            "foot_float_max_m": float(floats[rows].max()) if len(rows) else 0.0,
-            "leg_overstretch_frames": int(overstretched[rows].sum()),
-        })
+        per_strip.append(
+            {
+                "motion": s.item.name,
+                "start_frame": s.start,
+                "frames": len(rows),
+                "foot_skate_ratio": skating / planted if planted else 0.0,
+                "clip_skate_ratio": clips[n][1] / clips[n][2] if clips[n][2] else 0.0,
+                "pose_pop_ratio": float(steps[pairs].max() / reference) if len(pairs) and reference > 0 else 0.0,
+                "rotation_flips": int(flips[pairs].sum()) if len(pairs) else 0,
+                "foot_float_max_m": float(floats[rows].max()) if len(rows) else 0.0,
+                "leg_overstretch_frames": int(overstretched[rows].sum()),
+            }
+        )
     total_planted = sum(int(p.sum()) for p in skate_pairs.values())
     total_skating = sum(int(p.sum()) for p in skating_pairs.values())
     clip_planted = sum(c[2] for c in clips)
@@ -439,8 +470,11 @@ class MOTION_PLANNER_OT_bake(bpy.types.Operator):
             if settings.character is not None:
                 clear_bake(settings.character)
             settings.last_report = ""
-            self.report({'ERROR'}, f"Bake failed and was removed: {error}; if a bone was renamed since Add "
-                                   "Motion, register the motion again")
+            self.report(
+                {'ERROR'},
+                f"Bake failed and was removed: {error}; if a bone was renamed since Add "
+                "Motion, register the motion again",
+            )
             return {'CANCELLED'}
         text = summaries.report_text(context.scene.motion_planner.report_summary)
         if bpy.app.background:

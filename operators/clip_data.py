@@ -15,8 +15,10 @@ from mathutils import Matrix
 
 from ..motion_planner import skeleton
 
-_BONE_PATH = re.compile(r'^pose\.bones\["((?:[^"\\]|\\.)*)"\]\.(location|rotation_quaternion|rotation_euler|'
-                        r'rotation_axis_angle|scale)$')
+_BONE_PATH = re.compile(
+    r'^pose\.bones\["((?:[^"\\]|\\.)*)"\]\.(location|rotation_quaternion|rotation_euler|'
+    r'rotation_axis_angle|scale)$'
+)
 
 
 def object_slot(action):
@@ -122,15 +124,15 @@ def bone_bases(armature, action, frames):
         mode = pose_bone.rotation_mode
         if mode == 'QUATERNION':
             rotation = skeleton.quaternion_to_matrix(
-                _evaluate(channels, "rotation_quaternion", 4, (1.0, 0.0, 0.0, 0.0), frames))
+                _evaluate(channels, "rotation_quaternion", 4, (1.0, 0.0, 0.0, 0.0), frames)
+            )
         elif mode == 'AXIS_ANGLE':
             aa = _evaluate(channels, "rotation_axis_angle", 4, (0.0, 0.0, 1.0, 0.0), frames)
             half = aa[:, 0] / 2.0
             axis = aa[:, 1:] / np.maximum(np.linalg.norm(aa[:, 1:], axis=1, keepdims=True), 1e-12)
             rotation = skeleton.quaternion_to_matrix(np.c_[np.cos(half), axis * np.sin(half)[:, None]])
         else:
-            rotation = skeleton.euler_to_matrix(
-                _evaluate(channels, "rotation_euler", 3, (0.0, 0.0, 0.0), frames), mode)
+            rotation = skeleton.euler_to_matrix(_evaluate(channels, "rotation_euler", 3, (0.0, 0.0, 0.0), frames), mode)
         basis[i] = skeleton.compose(location, rotation, scale)
     return names, parents, rest, basis
 
@@ -149,8 +151,10 @@ def write_curve(bag, data_path, index, frames, values, group=None):
     co[0::2] = frames
     co[1::2] = values
     points.foreach_set("co", co)
-    points.foreach_set("interpolation", [bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value]
-                       * len(frames))
+    points.foreach_set(
+        "interpolation",
+        [bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value] * len(frames),
+    )
     fcurve.update()
     return fcurve
 

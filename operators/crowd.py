@@ -21,8 +21,14 @@ from ..motion_planner import crowd as core_crowd
 from ..motion_planner import trajectory
 from ..motion_planner.problem import ProblemError
 from . import bake as single_bake
-from .crowd_scene import (CROWD_PREVIEW_COLLECTION, CROWD_PREVIEW_PREFIX, build_crowd, check_members, crowd_members,
-                          remove_crowd_preview)
+from .crowd_scene import (
+    CROWD_PREVIEW_COLLECTION,
+    CROWD_PREVIEW_PREFIX,
+    build_crowd,
+    check_members,
+    crowd_members,
+    remove_crowd_preview,
+)
 from .planning import colour_material
 from .scene_problem import PRE_BAKE_KEY, SceneError, character_radius, pre_bake_basis, unit_scale
 
@@ -37,6 +43,7 @@ def member_colour(index):
 
 
 # --- Add Crowd -------------------------------------------------------------------------------------
+
 
 def _scatter(rng, count, centre, half, spacing, tries=4000):
     """``count`` points in the square of half-size ``half`` round ``centre``, each ``spacing`` from the
@@ -99,8 +106,10 @@ def add_crowd(context, count, spread, seed):
     starts = _scatter(rng, count, centre, spread / 2.0, spacing)
     goals = _scatter(rng, count, centre, spread / 2.0, spacing)
     if starts is None or goals is None:
-        raise SceneError(f"{count} characters of radius {radius * scale:.2f} m do not fit in {spread:g} x {spread:g}: "
-                         "make the spread larger or the count smaller")
+        raise SceneError(
+            f"{count} characters of radius {radius * scale:.2f} m do not fit in {spread:g} x {spread:g}: "
+            "make the spread larger or the count smaller"
+        )
     collection = bpy.data.collections.new(CROWD_COLLECTION)
     scene.collection.children.link(collection)
     goal_collection = bpy.data.collections.new(f"{collection.name} Goals")
@@ -110,8 +119,11 @@ def add_crowd(context, count, spread, seed):
     for i, ((x, y), (gx, gy)) in enumerate(zip(starts, goals)):
         member = duplicate_character(source, collection, f"{source.name} {i + 1:02d}")
         yaw = Matrix.Rotation(rng.uniform(-math.pi, math.pi), 4, 'Z')
-        member.matrix_basis = Matrix.Translation(Vector((x, y, basis.translation.z))) @ yaw @ Matrix.LocRotScale(
-            None, basis.to_quaternion(), basis.to_scale())
+        member.matrix_basis = (
+            Matrix.Translation(Vector((x, y, basis.translation.z)))
+            @ yaw
+            @ Matrix.LocRotScale(None, basis.to_quaternion(), basis.to_scale())
+        )
         member.motion_planner.goal = add_goal_empty(goal_collection, f"{member.name} Goal", gx, gy)
     settings.crowd = collection
     return collection
@@ -125,8 +137,13 @@ class MOTION_PLANNER_OT_add_crowd(bpy.types.Operator):
     bl_options = {'REGISTER', 'UNDO'}
 
     count: IntProperty(name="Count", default=20, min=1, max=500, description="How many characters")
-    spread: FloatProperty(name="Spread", default=10.0, min=0.5, unit='LENGTH',
-                          description="Side of the square round the 3D cursor the starts and goals are scattered in")
+    spread: FloatProperty(
+        name="Spread",
+        default=10.0,
+        min=0.5,
+        unit='LENGTH',
+        description="Side of the square round the 3D cursor the starts and goals are scattered in",
+    )
     seed: IntProperty(name="Seed", default=0, min=0, description="Random seed of the placement")
 
     @classmethod
@@ -154,6 +171,7 @@ class MOTION_PLANNER_OT_add_crowd(bpy.types.Operator):
 
 
 # --- Plan Crowd ------------------------------------------------------------------------------------
+
 
 def draw_crowd_preview(scene, crowd_data, plan):
     """One curve per member with segments (its planned root path), in the member's colour; replaces the
@@ -207,8 +225,10 @@ def store_plan(settings, plan):
 def plan_summary(plan):
     entries = plan.get("characters", [])
     found = sum(e.get("status") == "found" for e in entries)
-    text = (f"{plan.get('status')}: {plan.get('message', '')} - {found} of {len(entries)} characters found in "
-            f"{plan.get('stats', {}).get('seconds', 0.0):.1f} s")
+    text = (
+        f"{plan.get('status')}: {plan.get('message', '')} - {found} of {len(entries)} characters found in "
+        f"{plan.get('stats', {}).get('seconds', 0.0):.1f} s"
+    )
     failed = [f"{e['name']} ({e.get('status')}: {e.get('message', '')})" for e in entries if e.get("status") != "found"]
     return text + ("; not found: " + "; ".join(failed[:5]) + (" ..." if len(failed) > 5 else "") if failed else "")
 
@@ -265,8 +285,9 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
             self.report({'ERROR'}, f"Cannot plan the crowd: {error}")
             return None
         except ProblemError as error:
-            self.report({'ERROR'}, f"Cannot plan the crowd: the scene gives an invalid crowd at {error.path}: "
-                                   f"{error.detail}")
+            self.report(
+                {'ERROR'}, f"Cannot plan the crowd: the scene gives an invalid crowd at {error.path}: {error.detail}"
+            )
             return None
         return data
 
@@ -279,7 +300,9 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
             problems = core_crowd.validate_crowd(data, plan)
             settings.crowd_status.check = "; ".join(problems[:3]) + (" ..." if len(problems) > 3 else "")
             if problems:
-                self.report({'WARNING'}, f"{plan_summary(plan)}; the crowd checker finds: {settings.crowd_status.check}")
+                self.report(
+                    {'WARNING'}, f"{plan_summary(plan)}; the crowd checker finds: {settings.crowd_status.check}"
+                )
                 return {'FINISHED'}
         else:
             remove_crowd_preview()
@@ -348,7 +371,9 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
             if context.workspace is not None:
                 context.workspace.status_text_set(
                     f"Planning the crowd: {run.done} of {run.total} characters"
-                    + (f", last {run.name}" if run.name else "") + " (Esc to cancel)")
+                    + (f", last {run.name}" if run.name else "")
+                    + " (Esc to cancel)"
+                )
             return {'RUNNING_MODAL'}
         self._cleanup(context)
         if run.error is not None:
@@ -358,6 +383,7 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
 
 
 # --- Bake Crowd ------------------------------------------------------------------------------------
+
 
 def shared_clock_crowd(crowd_data):
     """The parsed crowd with every member's problem on the shared clock (the scene's: time 0 is the start
@@ -377,8 +403,10 @@ def _member_jobs(context, settings, crowd_data, plan):
     index = {c.name: c.index for c in crowd.characters}
     unknown = sorted(set(members) - {e.get("name") for e in plan.get("characters", [])})
     if unknown:
-        raise SceneError(f"the crowd has members the last crowd plan does not know ({', '.join(unknown[:5])}"
-                         f"{' ...' if len(unknown) > 5 else ''}): press Plan Crowd again")
+        raise SceneError(
+            f"the crowd has members the last crowd plan does not know ({', '.join(unknown[:5])}"
+            f"{' ...' if len(unknown) > 5 else ''}): press Plan Crowd again"
+        )
     jobs, skipped = [], []
     for entry in plan.get("characters", []):
         name = entry.get("name")
@@ -410,7 +438,7 @@ def min_separation(origins, radii):
         return None, None, None
     best, pair, frame = math.inf, None, None
     for i in range(len(origins) - 1):  # one member against all later ones: (N - i - 1, F)
-        gaps = np.linalg.norm(origins[i + 1:] - origins[i], axis=-1) - (radii[i] + radii[i + 1:])[:, None]
+        gaps = np.linalg.norm(origins[i + 1 :] - origins[i], axis=-1) - (radii[i] + radii[i + 1 :])[:, None]
         j, k = np.unravel_index(np.argmin(gaps), gaps.shape)
         if gaps[j, k] < best:
             best, pair, frame = float(gaps[j, k]), (i, i + 1 + j), int(k)
@@ -453,8 +481,9 @@ def bake_crowd(context):
             cache = {}
             reports = []
             for armature, problem, segments, planned, pose, _ in baked:
-                report = single_bake.quality_report(context, armature, problem, segments, planned, pose,
-                                                    sampled[armature.name], cache)
+                report = single_bake.quality_report(
+                    context, armature, problem, segments, planned, pose, sampled[armature.name], cache
+                )
                 reports.append({"name": armature.name, **report})
         except Exception:  # nothing half-baked stays behind
             for armature in members:
@@ -487,13 +516,20 @@ def bake_crowd(context):
 
 def bake_summary(report):
     gap = report["min_separation_m"]
-    text = (f"Baked {len(report['characters'])} characters over {report['frames']} frames: deviation at most "
-            f"{report['plan_deviation_max_m'] * 1000:.2f} mm, ")
-    text += (f"closest two {gap:.3f} m apart ({' and '.join(report['min_separation_pair'])} at frame "
-             f"{report['min_separation_frame']})" if gap is not None else "a crowd of one")
+    text = (
+        f"Baked {len(report['characters'])} characters over {report['frames']} frames: deviation at most "
+        f"{report['plan_deviation_max_m'] * 1000:.2f} mm, "
+    )
+    text += (
+        f"closest two {gap:.3f} m apart ({' and '.join(report['min_separation_pair'])} at frame "
+        f"{report['min_separation_frame']})"
+        if gap is not None
+        else "a crowd of one"
+    )
     if report["not_baked"]:
-        text += "; not baked: " + "; ".join(f"{s['name']} ({s['status']}: {s['message']})"
-                                            for s in report["not_baked"][:5])
+        text += "; not baked: " + "; ".join(
+            f"{s['name']} ({s['status']}: {s['message']})" for s in report["not_baked"][:5]
+        )
     return text
 
 
@@ -530,11 +566,18 @@ class MOTION_PLANNER_OT_bake_crowd(bpy.types.Operator):
                 single_bake.clear_bake(armature)
             settings.last_crowd_report = ""
             settings.crowd_status.baked = 0
-            self.report({'ERROR'}, f"Crowd bake failed and was removed: {error}; if a bone was renamed since Add "
-                                   "Motion, register the motion again")
+            self.report(
+                {'ERROR'},
+                f"Crowd bake failed and was removed: {error}; if a bone was renamed since Add "
+                "Motion, register the motion again",
+            )
             return {'CANCELLED'}
-        level = {'WARNING'} if report["not_baked"] or (
-            report["min_separation_m"] is not None and report["min_separation_m"] < -TOUCH_SLACK_M) else {'INFO'}
+        level = (
+            {'WARNING'}
+            if report["not_baked"]
+            or (report["min_separation_m"] is not None and report["min_separation_m"] < -TOUCH_SLACK_M)
+            else {'INFO'}
+        )
         self.report(level, bake_summary(report))
         return {'FINISHED'}
 

@@ -14,8 +14,17 @@ import bpy
 
 from . import clip_data, pose_bake
 from .bake import ROOT_TRACK, clear_bake
-from .scene_problem import (SceneError, bounds_entry, character_radius, character_start, heading_of, motion_library,
-                            planner_settings, read_obstacles, unit_scale)
+from .scene_problem import (
+    SceneError,
+    bounds_entry,
+    character_radius,
+    character_start,
+    heading_of,
+    motion_library,
+    planner_settings,
+    read_obstacles,
+    unit_scale,
+)
 
 CROWD_FORMAT = "motion-planner-crowd/1"
 
@@ -51,8 +60,10 @@ def check_skeletons(members, settings):
         missing = missing_bones(armature, needed)
         if missing:
             shown = ", ".join(missing[:8]) + (f" and {len(missing) - 8} more" if len(missing) > 8 else "")
-            raise SceneError(f"crowd member \"{armature.name}\" does not have the motion library's skeleton: it "
-                             f"lacks the bones {shown}; use a copy of the rig the motions were made on")
+            raise SceneError(
+                f"crowd member \"{armature.name}\" does not have the motion library's skeleton: it "
+                f"lacks the bones {shown}; use a copy of the rig the motions were made on"
+            )
 
 
 def check_members(settings):
@@ -61,14 +72,17 @@ def check_members(settings):
         raise SceneError("set the crowd (a collection of armatures) in the Crowd panel, or press Add Crowd")
     members = crowd_members(settings)
     if not members:
-        raise SceneError(f"the crowd collection \"{settings.crowd.name}\" holds no armatures: add characters "
-                         "to it, or press Add Crowd")
+        raise SceneError(
+            f"the crowd collection \"{settings.crowd.name}\" holds no armatures: add characters "
+            "to it, or press Add Crowd"
+        )
     if not len(settings.motions):
         raise SceneError("the motion library is empty: add motions (or the demo character) first")
     for armature in members:
         if armature.motion_planner.goal is None:
-            raise SceneError(f"crowd member \"{armature.name}\" has no goal: set its goal (an empty) in the "
-                             "Crowd panel")
+            raise SceneError(
+                f"crowd member \"{armature.name}\" has no goal: set its goal (an empty) in the Crowd panel"
+            )
     check_skeletons(members, settings)
     return members
 
@@ -80,14 +94,20 @@ def member_radius(settings, armature, scale):
 
 
 def goal_entry(settings, empty, scale, name):
-    entry = {"position": [empty.matrix_world.translation.x * scale, empty.matrix_world.translation.y * scale],
-             "radius": settings.goal_radius * scale, "heading": None,
-             "heading_tolerance": settings.goal_heading_tolerance, "motions": None}
+    entry = {
+        "position": [empty.matrix_world.translation.x * scale, empty.matrix_world.translation.y * scale],
+        "radius": settings.goal_radius * scale,
+        "heading": None,
+        "heading_tolerance": settings.goal_heading_tolerance,
+        "motions": None,
+    }
     if settings.goal_use_heading:
         entry["heading"] = heading_of(empty.matrix_world, settings.forward_axis)
         if entry["heading"] is None:
-            raise SceneError(f"the goal \"{empty.name}\" of \"{name}\" points its forward axis straight up or down; "
-                             "rotate it about Z only")
+            raise SceneError(
+                f"the goal \"{empty.name}\" of \"{name}\" points its forward axis straight up or down; "
+                "rotate it about Z only"
+            )
     if settings.goal_end_at_rest:
         idle = [item.name for item in settings.motions if item.kind == 'IDLE']
         if not idle:
@@ -99,11 +119,13 @@ def goal_entry(settings, empty, scale, name):
 def check_starts(characters):
     """Starts that touch cannot be planned: name both members and how far apart they stand."""
     for i, a in enumerate(characters):
-        for b in characters[i + 1:]:
+        for b in characters[i + 1 :]:
             gap = math.dist(a["position"], b["position"]) - a["radius"] - b["radius"]
             if gap < 0:
-                raise SceneError(f"crowd members \"{a['name']}\" and \"{b['name']}\" start touching ({-gap:.2f} m "
-                                 "too close for their radii): move them apart or make their radii smaller")
+                raise SceneError(
+                    f"crowd members \"{a['name']}\" and \"{b['name']}\" start touching ({-gap:.2f} m "
+                    "too close for their radii): move them apart or make their radii smaller"
+                )
 
 
 def build_crowd(context):
@@ -117,13 +139,18 @@ def build_crowd(context):
     for armature in members:
         matrix, heading = character_start(context, settings, armature)
         own = armature.motion_planner
-        characters.append({
-            "name": armature.name,
-            "position": [matrix.translation.x * scale, matrix.translation.y * scale], "heading": heading,
-            "radius": member_radius(settings, armature, scale), "motion": settings.start_motion or None,
-            "goal": goal_entry(settings, own.goal, scale, armature.name),
-            "start_time": own.start_delay, "speed_scale": own.speed_scale,
-        })
+        characters.append(
+            {
+                "name": armature.name,
+                "position": [matrix.translation.x * scale, matrix.translation.y * scale],
+                "heading": heading,
+                "radius": member_radius(settings, armature, scale),
+                "motion": settings.start_motion or None,
+                "goal": goal_entry(settings, own.goal, scale, armature.name),
+                "start_time": own.start_delay,
+                "speed_scale": own.speed_scale,
+            }
+        )
     check_starts(characters)
     crowd = {
         "format": CROWD_FORMAT,
@@ -187,5 +214,8 @@ def clear_crowd(settings):
 
 def baked_members(settings):
     """The crowd's members that carry a bake (its root-motion track)."""
-    return [a for a in crowd_members(settings) if a.animation_data is not None
-            and any(t.name == ROOT_TRACK for t in a.animation_data.nla_tracks)]
+    return [
+        a
+        for a in crowd_members(settings)
+        if a.animation_data is not None and any(t.name == ROOT_TRACK for t in a.animation_data.nla_tracks)
+    ]

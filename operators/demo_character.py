@@ -12,8 +12,8 @@ from mathutils import Vector
 from ..motion_planner import clips
 from . import clip_data, demo_rig
 from .library import default_graph
-from .planning import colour_material
 from .motions import prepare_motion
+from .planning import colour_material
 
 DEMO_NAME = "MP Demo Character"
 DEMO_ACTION_PREFIX = "MP_demo_"
@@ -57,11 +57,17 @@ def _build_skin(context, armature):
         length = bone.length
         base = len(verts)
         for y in (0.0, length):
-            for x, z in ((-width / 2, -depth / 2), (width / 2, -depth / 2), (width / 2, depth / 2),
-                         (-width / 2, depth / 2)):
+            for x, z in (
+                (-width / 2, -depth / 2),
+                (width / 2, -depth / 2),
+                (width / 2, depth / 2),
+                (-width / 2, depth / 2),
+            ):
                 verts.append(tuple(bone.matrix_local @ Vector((x, y, z))))
-        faces += [(base + a, base + b, base + c, base + d) for a, b, c, d in
-                  ((0, 1, 2, 3), (7, 6, 5, 4), (0, 4, 5, 1), (1, 5, 6, 2), (2, 6, 7, 3), (3, 7, 4, 0))]
+        faces += [
+            (base + a, base + b, base + c, base + d)
+            for a, b, c, d in ((0, 1, 2, 3), (7, 6, 5, 4), (0, 4, 5, 1), (1, 5, 6, 2), (2, 6, 7, 3), (3, 7, 4, 0))
+        ]
         groups.append((bone.name, range(base, base + 8)))
     mesh = bpy.data.meshes.new(f"{armature.name} Body")
     mesh.from_pydata(verts, [], faces)
@@ -122,9 +128,16 @@ def setup_demo_character(context):
         action, first = _write_action(armature, f"{DEMO_ACTION_PREFIX}{name}", times, frames)
         join = {"walk": demo_rig.WALK_JOIN, "jog": demo_rig.JOG_JOIN}.get(name, 0.0)
         start = first + round(join * demo_rig.FPS)  # where the clips meet in like poses
-        item, _ = prepare_motion(context, action, kind, frame_start=start,
-                                 frame_end=start + round(length * demo_rig.FPS), source_fps=demo_rig.FPS,
-                                 root_bone="hips", name=name)
+        item, _ = prepare_motion(
+            context,
+            action,
+            kind,
+            frame_start=start,
+            frame_end=start + round(length * demo_rig.FPS),
+            source_fps=demo_rig.FPS,
+            root_bone="hips",
+            name=name,
+        )
         item.cost = cost
     settings.transitions.clear()
     for source, target, cost in default_graph(settings.motions):
@@ -151,16 +164,18 @@ class MOTION_PLANNER_OT_setup_demo_character(bpy.types.Operator):
     def execute(self, context):
         settings = context.scene.motion_planner
         if len(settings.motions):
-            self.report({'ERROR'}, "The scene already has a motion library; remove its motions first "
-                        "(or use a new scene) so that nothing of yours is replaced")
+            self.report(
+                {'ERROR'},
+                "The scene already has a motion library; remove its motions first "
+                "(or use a new scene) so that nothing of yours is replaced",
+            )
             return {'CANCELLED'}
         try:
             armature = setup_demo_character(context)
         except (clips.ClipError, ValueError) as error:  # a bug in the generator, not in the user's scene
             self.report({'ERROR'}, f"Could not prepare the demo clips: {error}")
             return {'CANCELLED'}
-        self.report({'INFO'}, f"Added \"{armature.name}\" with motions "
-                    f"{', '.join(m.name for m in settings.motions)}")
+        self.report({'INFO'}, f"Added \"{armature.name}\" with motions {', '.join(m.name for m in settings.motions)}")
         return {'FINISHED'}
 
 

@@ -33,22 +33,43 @@ BONES = {
 for _side, _sign in (("L", 1.0), ("R", -1.0)):
     _x = _sign * HIP_WIDTH
     _sx = _sign * SHOULDER[0]
-    BONES.update({
-        f"upper_arm.{_side}": ((_sx, 0, SHOULDER[1]), (_sx, 0, SHOULDER[1] - UPPER_ARM), "chest", FORWARD),
-        f"forearm.{_side}": ((_sx, 0, SHOULDER[1] - UPPER_ARM), (_sx, 0, SHOULDER[1] - UPPER_ARM - FOREARM),
-                             f"upper_arm.{_side}", FORWARD),
-        f"hand.{_side}": ((_sx, 0, SHOULDER[1] - UPPER_ARM - FOREARM),
-                          (_sx, 0, SHOULDER[1] - UPPER_ARM - FOREARM - 0.1), f"forearm.{_side}", FORWARD),
-        f"thigh.{_side}": ((_x, 0, HIP_REST), (_x, 0, HIP_REST - THIGH), "hips", FORWARD),
-        f"shin.{_side}": ((_x, 0, HIP_REST - THIGH), (_x, 0, ANKLE_HEIGHT), f"thigh.{_side}", FORWARD),
-        f"foot.{_side}": ((_x, 0, ANKLE_HEIGHT), (_x, -0.14, 0.03), f"shin.{_side}", UP),
-        f"toe.{_side}": ((_x, -0.14, 0.03), (_x, -0.21, 0.03), f"foot.{_side}", UP),
-    })
+    BONES.update(
+        {
+            f"upper_arm.{_side}": ((_sx, 0, SHOULDER[1]), (_sx, 0, SHOULDER[1] - UPPER_ARM), "chest", FORWARD),
+            f"forearm.{_side}": (
+                (_sx, 0, SHOULDER[1] - UPPER_ARM),
+                (_sx, 0, SHOULDER[1] - UPPER_ARM - FOREARM),
+                f"upper_arm.{_side}",
+                FORWARD,
+            ),
+            f"hand.{_side}": (
+                (_sx, 0, SHOULDER[1] - UPPER_ARM - FOREARM),
+                (_sx, 0, SHOULDER[1] - UPPER_ARM - FOREARM - 0.1),
+                f"forearm.{_side}",
+                FORWARD,
+            ),
+            f"thigh.{_side}": ((_x, 0, HIP_REST), (_x, 0, HIP_REST - THIGH), "hips", FORWARD),
+            f"shin.{_side}": ((_x, 0, HIP_REST - THIGH), (_x, 0, ANKLE_HEIGHT), f"thigh.{_side}", FORWARD),
+            f"foot.{_side}": ((_x, 0, ANKLE_HEIGHT), (_x, -0.14, 0.03), f"shin.{_side}", UP),
+            f"toe.{_side}": ((_x, -0.14, 0.03), (_x, -0.21, 0.03), f"foot.{_side}", UP),
+        }
+    )
 
 # Box sizes (width, depth) of the skin part around each bone; the length is the bone's.
-SKIN = {"hips": (0.32, 0.2), "spine": (0.3, 0.18), "chest": (0.38, 0.22), "neck": (0.1, 0.1),
-        "head": (0.2, 0.23), "upper_arm": (0.09, 0.09), "forearm": (0.08, 0.08), "hand": (0.06, 0.09),
-        "thigh": (0.14, 0.15), "shin": (0.11, 0.11), "foot": (0.1, 0.05), "toe": (0.1, 0.04)}
+SKIN = {
+    "hips": (0.32, 0.2),
+    "spine": (0.3, 0.18),
+    "chest": (0.38, 0.22),
+    "neck": (0.1, 0.1),
+    "head": (0.2, 0.23),
+    "upper_arm": (0.09, 0.09),
+    "forearm": (0.08, 0.08),
+    "hand": (0.06, 0.09),
+    "thigh": (0.14, 0.15),
+    "shin": (0.11, 0.11),
+    "foot": (0.1, 0.05),
+    "toe": (0.1, 0.04),
+}
 
 
 def frame_of(y_axis, z_hint):
@@ -82,8 +103,8 @@ def two_bone_ik(hip, ankle, bend_toward, upper=THIGH, lower=SHIN):
         raise ValueError(f"ankle target {np.linalg.norm(d):.3f} m from the hip is out of the leg's reach")
     dist = np.linalg.norm(d)
     along = d / np.linalg.norm(d)
-    a = (upper ** 2 - lower ** 2 + dist ** 2) / (2 * dist)
-    b = math.sqrt(max(upper ** 2 - a ** 2, 0.0))
+    a = (upper**2 - lower**2 + dist**2) / (2 * dist)
+    b = math.sqrt(max(upper**2 - a**2, 0.0))
     perp = bend_toward - np.dot(bend_toward, along) * along
     perp /= np.linalg.norm(perp)
     return hip + along * a + perp * b, hip + along * dist
@@ -129,7 +150,7 @@ def make_pose(rest, hips_pos, yaw, lean, ankles, foot_pitch, arm_swing, elbow, s
     pose.rigid("neck", rot_z(-2 * spine_twist))
     pose.rigid("head", np.eye(3))
     del spine, chest
-    for side, sign in (("L", 1.0), ("R", -1.0)):
+    for side in ("L", "R"):
         shoulder = pose.m["chest"] @ np.linalg.inv(rest["chest"]) @ np.r_[rest[f"upper_arm.{side}"][:3, 3], 1.0]
         # The arm swings about the body's left axis: turning the torso-carried rest frame about it keeps
         # the roll continuous wherever the arm points (a frame aimed at "forward" flips past horizontal).
@@ -194,15 +215,27 @@ def gait(rest, *, speed, period, duty, lift, reach, lean, arm_swing, elbow, time
             ankles[side], pitch[side], _ = gait_foot(side, t, stride, period, duty, lift)
         feet.append((ankles, pitch))
         hip_f = speed * t
-        planted.append(min(a[2] + math.sqrt(max(leg ** 2 - (hip_f - np.dot(a, FORWARD)) ** 2, 0.0))
-                           for a in ankles.values()))
+        planted.append(
+            min(a[2] + math.sqrt(max(leg**2 - (hip_f - np.dot(a, FORWARD)) ** 2, 0.0)) for a in ankles.values())
+        )
     hz = np.array(planted)
     frames = []
     for t, (ankles, pitch), z in zip(times, feet, hz):
         swing = math.sin(2 * math.pi * t / period)
         hips = speed * t * FORWARD + 0.015 * swing * LEFT + z * UP
-        frames.append(make_pose(rest, hips, 3.0 * swing, lean, ankles, pitch,
-                                {"L": -arm_swing * swing, "R": arm_swing * swing}, elbow, spine_twist=-4.0 * swing))
+        frames.append(
+            make_pose(
+                rest,
+                hips,
+                3.0 * swing,
+                lean,
+                ankles,
+                pitch,
+                {"L": -arm_swing * swing, "R": arm_swing * swing},
+                elbow,
+                spine_twist=-4.0 * swing,
+            )
+        )
     return frames
 
 
@@ -213,8 +246,18 @@ def idle_clip(rest, duration=2.0):
         breath = math.sin(2 * math.pi * t / duration)
         ankles = {"L": HIP_WIDTH * LEFT + ANKLE_HEIGHT * UP, "R": -HIP_WIDTH * LEFT + ANKLE_HEIGHT * UP}
         hips = (HIP_REST - 0.03 + 0.006 * breath) * UP + 0.01 * breath * LEFT
-        frames.append(make_pose(rest, hips, 0.0, 2.0 + breath, ankles, {"L": 0.0, "R": 0.0},
-                                {"L": 3.0 * breath, "R": -3.0 * breath}, 10.0))
+        frames.append(
+            make_pose(
+                rest,
+                hips,
+                0.0,
+                2.0 + breath,
+                ankles,
+                {"L": 0.0, "R": 0.0},
+                {"L": 3.0 * breath, "R": -3.0 * breath},
+                10.0,
+            )
+        )
     return times, frames
 
 
@@ -227,8 +270,22 @@ JOG_JOIN = 5 / FPS
 def walk_clip(rest, extra=0.5):
     period = 1.0
     times = np.arange(round(-extra * FPS), round((period + extra) * FPS) + 1) / FPS
-    return times, gait(rest, speed=1.3, period=period, duty=0.58, lift=0.08, reach=0.97, lean=4.0,
-                       arm_swing=22.0, elbow=15.0, times=times), period
+    return (
+        times,
+        gait(
+            rest,
+            speed=1.3,
+            period=period,
+            duty=0.58,
+            lift=0.08,
+            reach=0.97,
+            lean=4.0,
+            arm_swing=22.0,
+            elbow=15.0,
+            times=times,
+        ),
+        period,
+    )
 
 
 JOG = dict(speed=2.5, period=0.8, duty=0.38, lift=0.18, reach=0.93, lean=10.0, arm_swing=35.0, elbow=70.0)
@@ -260,7 +317,7 @@ def jump_clip(rest):
     speed = JUMP_SPEED
     times = np.arange(0, round(JUMP_END * FPS) + 1) / FPS
     flight = JUMP_LANDING - JUMP_TAKE_OFF
-    g = 8.0 * JUMP_RISE / flight ** 2
+    g = 8.0 * JUMP_RISE / flight**2
     jog_start = gait(rest, times=[JOG_JOIN], **JOG)[0]
     base_height = jog_start["hips"][2, 3]
     take_off_l = _jog_foot("L", 0.0)[0]
@@ -280,8 +337,10 @@ def jump_clip(rest):
         else:
             hz = base_height - 0.08 * math.sin(math.pi * (t - JUMP_LANDING) / (JUMP_END - JUMP_LANDING))
         hips = root_f * FORWARD + hz * UP
-        tucked = {side: sign * HIP_WIDTH * LEFT + (root_f + TUCK[0]) * FORWARD + (hz - TUCK[1]) * UP
-                  for side, sign in (("L", 1.0), ("R", -1.0))}
+        tucked = {
+            side: sign * HIP_WIDTH * LEFT + (root_f + TUCK[0]) * FORWARD + (hz - TUCK[1]) * UP
+            for side, sign in (("L", 1.0), ("R", -1.0))
+        }
         s = t - JUMP_TAKE_OFF
         # left: planted until take-off, tucked in flight, down to its jog stance spot before the end
         if t <= JUMP_TAKE_OFF:
@@ -302,7 +361,16 @@ def jump_clip(rest):
             right = land_r + (end_r - land_r) * _smooth((t - r_lift_off) / (JUMP_END - r_lift_off))
         tuck = 0.0 if t <= JUMP_TAKE_OFF or t >= JUMP_LANDING else min(_smooth(s / 0.08), _smooth((flight - s) / 0.1))
         arms = 60.0 * tuck
-        frames.append(make_pose(rest, hips, 0.0, JOG["lean"], {"L": left, "R": right},
-                                {"L": 10.0 * tuck, "R": 10.0 * tuck}, {"L": arms, "R": arms},
-                                JOG["elbow"] - 30.0 * tuck))
+        frames.append(
+            make_pose(
+                rest,
+                hips,
+                0.0,
+                JOG["lean"],
+                {"L": left, "R": right},
+                {"L": 10.0 * tuck, "R": 10.0 * tuck},
+                {"L": arms, "R": arms},
+                JOG["elbow"] - 30.0 * tuck,
+            )
+        )
     return times, frames

@@ -60,8 +60,9 @@ def _sample(scene, armature, frames):
             scene.frame_set(frame)
             world.append(armature.matrix_world.copy())
             for pb in armature.pose.bones:
-                bases[pb.name].append(armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE',
-                                                             to_space='LOCAL'))
+                bases[pb.name].append(
+                    armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE', to_space='LOCAL')
+                )
     finally:
         scene.frame_set(current, subframe=subframe)
     return world, bases
@@ -85,6 +86,7 @@ class _Stage:
             def give_back():
                 block.name = f"{name} (exported)"
                 holder.name = name
+
             self.later(give_back)
         block.name = name
 
@@ -216,17 +218,34 @@ def _write(path, fmt, name, crowd_names=None):
     members' active actions in the one take of the scene, named ``name``."""
     if fmt == 'GLTF':
         result = bpy.ops.export_scene.gltf(
-            filepath=path, export_format='GLB', use_selection=True, export_yup=True, export_apply=False,
-            export_animations=True, export_animation_mode='NLA_TRACKS' if crowd_names else 'ACTIVE_ACTIONS',
-            export_nla_strips_merged_animation_name=name, export_force_sampling=True, export_frame_range=False,
-            export_anim_slide_to_zero=True, export_optimize_animation_size=True, export_leaf_bone=False,
-            export_bake_animation=False)
+            filepath=path,
+            export_format='GLB',
+            use_selection=True,
+            export_yup=True,
+            export_apply=False,
+            export_animations=True,
+            export_animation_mode='NLA_TRACKS' if crowd_names else 'ACTIVE_ACTIONS',
+            export_nla_strips_merged_animation_name=name,
+            export_force_sampling=True,
+            export_frame_range=False,
+            export_anim_slide_to_zero=True,
+            export_optimize_animation_size=True,
+            export_leaf_bone=False,
+            export_bake_animation=False,
+        )
     else:
         result = bpy.ops.export_scene.fbx(
-            filepath=path, use_selection=True, object_types={'ARMATURE', 'MESH'}, bake_anim=True,
-            bake_anim_use_all_bones=True, bake_anim_use_nla_strips=not crowd_names, bake_anim_use_all_actions=False,
-            bake_anim_force_startend_keying=True, bake_anim_simplify_factor=export_formats.FBX_SIMPLIFY,
-            **export_formats.FBX_OPTIONS)
+            filepath=path,
+            use_selection=True,
+            object_types={'ARMATURE', 'MESH'},
+            bake_anim=True,
+            bake_anim_use_all_bones=True,
+            bake_anim_use_nla_strips=not crowd_names,
+            bake_anim_use_all_actions=False,
+            bake_anim_force_startend_keying=True,
+            bake_anim_simplify_factor=export_formats.FBX_SIMPLIFY,
+            **export_formats.FBX_OPTIONS,
+        )
     if result != {'FINISHED'}:
         raise ExportError(f"the {fmt} exporter did not finish ({result})")
     if fmt == 'GLTF':
@@ -240,11 +259,15 @@ def _check_top_node(armature, label):
     """An engine takes the top node's transform as the root motion: scale 1 and a heading only."""
     rotation = armature.matrix_basis.to_euler('XYZ')  # the bake keeps the character unparented
     if max(abs(s - 1.0) for s in armature.matrix_basis.to_scale()) > 1e-6:
-        raise ExportError(f"\"{armature.name}\" is scaled; {label} expects scale 1 on the top node: "
-                          "apply its scale (Ctrl+A > Scale) and bake again")
+        raise ExportError(
+            f"\"{armature.name}\" is scaled; {label} expects scale 1 on the top node: "
+            "apply its scale (Ctrl+A > Scale) and bake again"
+        )
     if abs(rotation.x) > 1e-6 or abs(rotation.y) > 1e-6:
-        raise ExportError(f"\"{armature.name}\" is rotated about X or Y; {label} expects no rotation on "
-                          "the top node but its heading: apply that rotation (Ctrl+A) and bake again")
+        raise ExportError(
+            f"\"{armature.name}\" is rotated about X or Y; {label} expects no rotation on "
+            "the top node but its heading: apply that rotation (Ctrl+A) and bake again"
+        )
 
 
 def export_character(context, filepath, file_format="", target='GENERIC', root_motion='TARGET', animation_name=""):
@@ -274,8 +297,10 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     if target != 'GENERIC' and where == 'OBJECT':
         _check_top_node(armature, label)
     if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
-        raise ExportError(f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
-                          f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it")
+        raise ExportError(
+            f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
+            f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it"
+        )
     # The file tidied and reported must be the one the exporter writes.
     path = export_formats.file_path(bpy.path.abspath(filepath), fmt)
     directory = os.path.dirname(path) or "."
@@ -318,8 +343,9 @@ def _sample_many(scene, armatures, frames):
                 world, bases = out[armature.name]
                 world.append(armature.matrix_world.copy())
                 for pb in armature.pose.bones:
-                    bases[pb.name].append(armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE',
-                                                                 to_space='LOCAL'))
+                    bases[pb.name].append(
+                        armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE', to_space='LOCAL')
+                    )
     finally:
         scene.frame_set(current, subframe=subframe)
     return out
@@ -349,8 +375,10 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
     if context.mode != 'OBJECT':
         raise ExportError("switch to Object Mode first")
     if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
-        raise ExportError(f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
-                          f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it")
+        raise ExportError(
+            f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
+            f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it"
+        )
     path = export_formats.file_path(bpy.path.abspath(filepath), fmt)
     directory = os.path.dirname(path) or "."
     if not os.path.isdir(directory):
@@ -371,8 +399,17 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
             own_frames = frames[armature.name]
             count = len(own_frames)  # every bake starts at the scene's start frame
             world, bases = sampled[armature.name]
-            copy, meshes = _stage_character(context, stage, armature, fmt, where, "", name, own_frames,
-                                            (world[:count], {b: v[:count] for b, v in bases.items()}))
+            copy, meshes = _stage_character(
+                context,
+                stage,
+                armature,
+                fmt,
+                where,
+                "",
+                name,
+                own_frames,
+                (world[:count], {b: v[:count] for b, v in bases.items()}),
+            )
             animation = copy.animation_data
             if fmt == 'GLTF':  # one NLA track per member: the glTF exporter makes each its own animation
                 action, animation.action = animation.action, None
@@ -393,8 +430,13 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
         view_layer.objects.active = staged[0]
         if fmt == 'FBX':  # the scene's take spans the scene's range and bears its name
             kept = scene.name, scene.frame_start, scene.frame_end
-            stage.later(lambda: (setattr(scene, "name", kept[0]), setattr(scene, "frame_start", kept[1]),
-                                 setattr(scene, "frame_end", kept[2])))
+            stage.later(
+                lambda: (
+                    setattr(scene, "name", kept[0]),
+                    setattr(scene, "frame_start", kept[1]),
+                    setattr(scene, "frame_end", kept[2]),
+                )
+            )
             scene.frame_start, scene.frame_end = everything[0], everything[-1]
             scene.name = take
             names = [take]
@@ -416,19 +458,37 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
     bl_options = {'REGISTER'}
 
     filepath: StringProperty(subtype='FILE_PATH', default="")
-    format: EnumProperty(name="Format", default='GLTF', items=(
-        ('GLTF', "glTF Binary", "A .glb file"), ('FBX', "FBX", "An .fbx file")),
-        description="File format (left unset, the target's own)")
-    target: EnumProperty(name="Target", default='GENERIC', items=EXPORT_TARGETS,
-                         description="The engine the file is for: sets axes, scale, root motion and names")
-    root_motion: EnumProperty(name="Root Motion", default='TARGET', items=(
-        ('TARGET', "As the Target Expects", "Where the chosen engine looks for it"),
-        ('OBJECT', "On the Object", "The armature node carries the root motion"),
-        ('BONE', "On the Root Bone", "A root bone above the hips carries it (one is added where the rig has none)")))
-    animation_name: StringProperty(name="Animation Name", default="",
-                                   description="The animation's name (empty: the scene's setting, or <character>_<scene>)")
-    crowd: BoolProperty(name="Crowd", default=False,
-                        description="Write every baked crowd member into one file, each with its own animation")
+    format: EnumProperty(
+        name="Format",
+        default='GLTF',
+        items=(('GLTF', "glTF Binary", "A .glb file"), ('FBX', "FBX", "An .fbx file")),
+        description="File format (left unset, the target's own)",
+    )
+    target: EnumProperty(
+        name="Target",
+        default='GENERIC',
+        items=EXPORT_TARGETS,
+        description="The engine the file is for: sets axes, scale, root motion and names",
+    )
+    root_motion: EnumProperty(
+        name="Root Motion",
+        default='TARGET',
+        items=(
+            ('TARGET', "As the Target Expects", "Where the chosen engine looks for it"),
+            ('OBJECT', "On the Object", "The armature node carries the root motion"),
+            ('BONE', "On the Root Bone", "A root bone above the hips carries it (one is added where the rig has none)"),
+        ),
+    )
+    animation_name: StringProperty(
+        name="Animation Name",
+        default="",
+        description="The animation's name (empty: the scene's setting, or <character>_<scene>)",
+    )
+    crowd: BoolProperty(
+        name="Crowd",
+        default=False,
+        description="Write every baked crowd member into one file, each with its own animation",
+    )
 
     @classmethod
     def poll(cls, context):
@@ -453,13 +513,16 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
     def execute(self, context):
         try:
             if self.crowd:
-                path, names, count = export_crowd(context, self.filepath, self._format(), self.target,
-                                                  self.root_motion)
-                self.report({'INFO'}, f"Exported {path} ({count} characters, " + (
-                    "one animation each)" if len(names) == count else f"in the take \"{names[0]}\")"))
+                path, names, count = export_crowd(context, self.filepath, self._format(), self.target, self.root_motion)
+                self.report(
+                    {'INFO'},
+                    f"Exported {path} ({count} characters, "
+                    + ("one animation each)" if len(names) == count else f"in the take \"{names[0]}\")"),
+                )
                 return {'FINISHED'}
-            path, name = export_character(context, self.filepath, self._format(), self.target, self.root_motion,
-                                          self.animation_name)
+            path, name = export_character(
+                context, self.filepath, self._format(), self.target, self.root_motion, self.animation_name
+            )
         except ExportError as error:
             self.report({'ERROR'}, f"Cannot export: {error}")
             return {'CANCELLED'}
@@ -472,8 +535,11 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
     def invoke(self, context, event):
         if not self.filepath:
             extension = ".glb" if self._format() == 'GLTF' else ".fbx"
-            name = (context.scene.motion_planner.crowd.name if self.crowd and context.scene.motion_planner.crowd
-                    else context.scene.motion_planner.character.name)
+            name = (
+                context.scene.motion_planner.crowd.name
+                if self.crowd and context.scene.motion_planner.crowd
+                else context.scene.motion_planner.character.name
+            )
             self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(name), extension)
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}

@@ -39,9 +39,18 @@ TARGETS = {
 # rotation is added to any node, and every scaling goes into the file's unit (UnitScaleFactor 100:
 # 1 unit = 1 m), so every node has scale 1. Unreal (Z up) reads that as it is; Unity converts the
 # axes on import.
-FBX_OPTIONS = dict(axis_forward='Y', axis_up='Z', apply_scale_options='FBX_SCALE_ALL', apply_unit_scale=True,
-                   global_scale=1.0, bake_space_transform=False, add_leaf_bones=False, armature_nodetype='NULL',
-                   primary_bone_axis='Y', secondary_bone_axis='X')
+FBX_OPTIONS = dict(
+    axis_forward='Y',
+    axis_up='Z',
+    apply_scale_options='FBX_SCALE_ALL',
+    apply_unit_scale=True,
+    global_scale=1.0,
+    bake_space_transform=False,
+    add_leaf_bones=False,
+    armature_nodetype='NULL',
+    primary_bone_axis='Y',
+    secondary_bone_axis='X',
+)
 # The FBX exporter drops a sampled key that differs from its neighbours and from the last kept key by
 # less than FBX_SIMPLIFY * 1e-3 of the values' size (or FBX_SIMPLIFY * 1e-4 near zero). Its default,
 # 1.0, allows 0.1%: centimetres over a 10 m path. 0.01 allows 1e-5 (0.2 mm there, far less on bones)
@@ -79,7 +88,7 @@ def read_glb(path):
     offset, gltf, binary = 12, None, b""
     while offset < length:
         size, kind = struct.unpack_from("<II", data, offset)
-        chunk = data[offset + 8:offset + 8 + size]
+        chunk = data[offset + 8 : offset + 8 + size]
         if kind == _JSON:
             gltf = json.loads(chunk.decode("utf-8"))
         elif kind == _BIN:
@@ -113,7 +122,7 @@ def _float_view(gltf, binary, index):
     stride = view.get("byteStride", 4 * width) // 4
     start = (view.get("byteOffset", 0) + accessor.get("byteOffset", 0)) // 4
     flat = np.frombuffer(binary, dtype="<f4")
-    rows = flat[start:start + stride * accessor["count"]].reshape(accessor["count"], stride)
+    rows = flat[start : start + stride * accessor["count"]].reshape(accessor["count"], stride)
     return rows[:, :width]
 
 
@@ -151,8 +160,9 @@ def tidy_glb_animations(path, names):
     if len(names) == 1:
         animations[0]["name"] = names[0]
     elif sorted(a.get("name", "") for a in animations) != sorted(names):
-        raise ValueError(f"expected the animations {sorted(names)} in {path}, found "
-                         f"{sorted(a.get('name', '') for a in animations)}")
+        raise ValueError(
+            f"expected the animations {sorted(names)} in {path}, found {sorted(a.get('name', '') for a in animations)}"
+        )
     buffer = bytearray(binary)
     flipped, done = 0, set()
     for animation in animations:

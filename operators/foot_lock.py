@@ -69,8 +69,8 @@ def solve_leg(thigh, shin, foot, ankle_target):
     if np.linalg.norm(pole) < 1e-9:
         pole = np.cross(along, [1.0, 0.0, 0.0])
     pole /= np.linalg.norm(pole)
-    a = (upper ** 2 - lower ** 2 + dist ** 2) / (2 * dist)
-    new_knee = hip + along * a + pole * math.sqrt(max(upper ** 2 - a ** 2, 0.0))
+    a = (upper**2 - lower**2 + dist**2) / (2 * dist)
+    new_knee = hip + along * a + pole * math.sqrt(max(upper**2 - a**2, 0.0))
     new_ankle = hip + along * dist
     new_thigh = _rotate_onto(thigh, hip, new_knee)
     new_shin = _rotate_onto(shin, new_knee, new_ankle)
@@ -122,8 +122,9 @@ def hold(world, toe, toe_clip, leg, mask, grounded):
         # where the clip's own leg is nearly straight the lock gives way rather than pull it straighter
         reach = max(np.linalg.norm(ankle - hip), length * (1.0 - SOFT_REACH))
         move *= _within(ankle - hip, move, reach)
-        new["thigh"][f], new["shin"][f], new["foot"][f] = solve_leg(leg["thigh"][f], leg["shin"][f],
-                                                                      leg["foot"][f], ankle + move)
+        new["thigh"][f], new["shin"][f], new["foot"][f] = solve_leg(
+            leg["thigh"][f], leg["shin"][f], leg["foot"][f], ankle + move
+        )
     return new
 
 
@@ -132,5 +133,5 @@ def _within(start, move, reach):
     (``start`` itself is within it)."""
     if np.linalg.norm(start + move) <= reach:
         return 1.0
-    a, b, c = np.dot(move, move), 2.0 * np.dot(start, move), np.dot(start, start) - reach ** 2
+    a, b, c = np.dot(move, move), 2.0 * np.dot(start, move), np.dot(start, start) - reach**2
     return float(np.clip((-b + math.sqrt(max(b * b - 4 * a * c, 0.0))) / (2 * a), 0.0, 1.0))

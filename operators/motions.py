@@ -102,8 +102,11 @@ def _object_matrices(armature, x, y, heading, axis, unit):
     yaw0 = forward_yaw(axis)
     out = np.empty((len(x), 4, 4))
     for i in range(len(x)):
-        out[i] = np.array(Matrix.LocRotScale((x[i], y[i], location.z),
-                                             Matrix.Rotation(math.radians(heading[i] - yaw0), 3, 'Z'), scale))
+        out[i] = np.array(
+            Matrix.LocRotScale(
+                (x[i], y[i], location.z), Matrix.Rotation(math.radians(heading[i] - yaw0), 3, 'Z'), scale
+            )
+        )
     return out
 
 
@@ -119,8 +122,10 @@ def _write_root_channels(action, armature, bone_name, frames, root_space):
 
 
 SPEED_RANGE = (0.05, 15.0)  # m/s of root travel a human take can have
-SCALE_HINT = ("was it imported at the wrong scale? Import it again with the BVH importer's Scale option set so "
-              "that 1 unit is 1 m (CMU takes: 0.056444; centimetre takes: 0.01), or scale the armature")
+SCALE_HINT = (
+    "was it imported at the wrong scale? Import it again with the BVH importer's Scale option set so "
+    "that 1 unit is 1 m (CMU takes: 0.056444; centimetre takes: 0.01), or scale the armature"
+)
 
 
 def _check_scale(samples, root, first, last, name, kind, low=0.0):
@@ -130,14 +135,16 @@ def _check_scale(samples, root, first, last, name, kind, low=0.0):
     if not 0.3 <= span <= 5.0:
         raise clips.ClipError(f"\"{name}\" is {span:.2f} m tall; {SCALE_HINT}")
     step = max(1, min(int(round(0.25 * samples.fps)), (last - first) // 4))  # quarter seconds: no hip sway
-    path = root[first:last + 1:step, :2]
+    path = root[first : last + 1 : step, :2]
     seconds = (len(path) - 1) * step / samples.fps
     if seconds <= 0:
         return
     speed = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)) / seconds)
     if not low <= speed <= SPEED_RANGE[1]:
-        raise clips.ClipError(f"\"{name}\" moves its root at {speed:.3g} m/s, outside the {SPEED_RANGE[0]:g}-"
-                              f"{SPEED_RANGE[1]:g} m/s a {kind.lower()} motion can have (is Source FPS right?); {SCALE_HINT}")
+        raise clips.ClipError(
+            f"\"{name}\" moves its root at {speed:.3g} m/s, outside the {SPEED_RANGE[0]:g}-"
+            f"{SPEED_RANGE[1]:g} m/s a {kind.lower()} motion can have (is Source FPS right?); {SCALE_HINT}"
+        )
 
 
 def body_radius(joints, root):
@@ -154,8 +161,7 @@ def _unique_name(existing, base):
     return name
 
 
-def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source_fps=0.0, root_bone="",
-                   name=""):
+def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source_fps=0.0, root_bone="", name=""):
     """Register ``action`` as a motion of the scene's character; raises ClipError with what to change."""
     scene = context.scene
     settings = scene.motion_planner
@@ -172,15 +178,19 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     if not curves:
         raise clips.ClipError(f"action \"{action.name}\" animates no bones: it is not an armature action")
     if missing:
-        raise clips.ClipError(f"action \"{action.name}\" is for another skeleton: \"{armature.name}\" has no "
-                              f"bone{'s' if len(missing) > 1 else ''} {', '.join(missing[:4])}"
-                              f"{' ...' if len(missing) > 4 else ''}")
+        raise clips.ClipError(
+            f"action \"{action.name}\" is for another skeleton: \"{armature.name}\" has no "
+            f"bone{'s' if len(missing) > 1 else ''} {', '.join(missing[:4])}"
+            f"{' ...' if len(missing) > 4 else ''}"
+        )
     fps = source_fps if source_fps > 0 else scene_fps(scene)
     first, last = int(math.floor(keys[0] + 1e-6)), int(math.ceil(keys[1] - 1e-6))
     if frame_start or frame_end:
         if not (keys[0] - 1e-6 <= frame_start < frame_end <= keys[1] + 1e-6):
-            raise clips.ClipError(f"the frame range {frame_start:g}-{frame_end:g} is outside the action's keys "
-                                  f"{keys[0]:g}-{keys[1]:g} (or empty)")
+            raise clips.ClipError(
+                f"the frame range {frame_start:g}-{frame_end:g} is outside the action's keys "
+                f"{keys[0]:g}-{keys[1]:g} (or empty)"
+            )
     frames = np.arange(first, last + 1, dtype=float)
     names, parents, rest, pose = clip_data.armature_pose(armature, action, frames)
     world = np.asarray(armature.matrix_world)[None, None] @ pose
@@ -196,16 +206,22 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     axis = np.asarray(FORWARD_VECTORS[settings.forward_axis])
     forward_local = rest[root_index][:3, :3].T @ axis
     feet = find_feet(armature)
-    samples = clips.ClipSamples(fps=fps, frames=frames, root=world[root_index], joints=joints,
-                                feet={f: world[names.index(f)][:, :3, 3] for f in feet},
-                                forward_local=forward_local)
+    samples = clips.ClipSamples(
+        fps=fps,
+        frames=frames,
+        root=world[root_index],
+        joints=joints,
+        feet={f: world[names.index(f)][:, :3, 3] for f in feet},
+        forward_local=forward_local,
+    )
     start = end = None
     if frame_start or frame_end:
         start = int(np.argmin(np.abs(frames - frame_start)))
         end = int(np.argmin(np.abs(frames - frame_end)))
     root_path = world[root_index][:, :3, 3]
-    _check_scale(samples, root_path, 0 if start is None else start, len(frames) - 1 if end is None else end,
-                 action.name, kind)  # before the analysis, whose thresholds are in metres
+    _check_scale(
+        samples, root_path, 0 if start is None else start, len(frames) - 1 if end is None else end, action.name, kind
+    )  # before the analysis, whose thresholds are in metres
     clip = clips.prepare(samples, kind, start, end)
     if kind in ('WALK', 'JOG', 'RUN', 'JUMP'):
         _check_scale(samples, root_path, clip.start, clip.end, action.name, kind, SPEED_RANGE[0])
@@ -232,14 +248,20 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     item.root_bone = root_bone
     item.duration = (clip.end - clip.start) / fps
     item.height_slope = clip.height_slope
-    item.body_radius = body_radius(joints[clip.start:clip.end + 1], world[root_index][clip.start:clip.end + 1, :3, 3])
+    item.body_radius = body_radius(
+        joints[clip.start : clip.end + 1], world[root_index][clip.start : clip.end + 1, :3, 3]
+    )
     root = clip.root_samples(fps)
     root["start_position"] = [float(clip.x[clip.start]), float(clip.y[clip.start])]
     root["start_heading"] = float(clip.heading[clip.start])
     root["unit_scale"] = unit  # lengths above are metres at this unit scale
     item.root_json = json.dumps(root)
-    item.contacts_json = json.dumps({foot: [[float(frames[a]), float(frames[b - 1])]
-                                            for a, b in clips._runs(mask)] for foot, mask in clip.contacts.items()})
+    item.contacts_json = json.dumps(
+        {
+            foot: [[float(frames[a]), float(frames[b - 1])] for a, b in clips._runs(mask)]
+            for foot, mask in clip.contacts.items()
+        }
+    )
     if clip.airborne is not None:
         item.airborne_start, item.airborne_end = clip.airborne
         item.clearance = clip.clearance / unit  # a length property: scene units, as the panel shows it
@@ -267,8 +289,12 @@ class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
     kind: EnumProperty(name="Kind", items=MOTION_KINDS, default='WALK')
     frame_start: FloatProperty(name="Start Frame", default=0.0, description="0 and 0: find it automatically")
     frame_end: FloatProperty(name="End Frame", default=0.0)
-    source_fps: FloatProperty(name="Source FPS", default=0.0, min=0.0,
-                              description="Frame rate the action's keys are at (0: the scene's, with a warning)")
+    source_fps: FloatProperty(
+        name="Source FPS",
+        default=0.0,
+        min=0.0,
+        description="Frame rate the action's keys are at (0: the scene's, with a warning)",
+    )
     root_bone: StringProperty(name="Root Bone", default="", description="Empty: find the hips automatically")
     name: StringProperty(name="Name", default="", description="Motion name (empty: from the kind)")
 
@@ -289,17 +315,21 @@ class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
         if action is None and settings.character.animation_data is not None:
             action = settings.character.animation_data.action
         try:
-            item, notes = prepare_motion(context, action, self.kind, self.frame_start, self.frame_end,
-                                         self.source_fps, self.root_bone, self.name)
+            item, notes = prepare_motion(
+                context, action, self.kind, self.frame_start, self.frame_end, self.source_fps, self.root_bone, self.name
+            )
         except clips.ClipError as error:
             self.report({'ERROR'}, f"Cannot add the motion: {error}")
             return {'CANCELLED'}
         for note in notes:
             self.report({'INFO'}, note)
         if self.source_fps <= 0:
-            self.report({'WARNING'}, f"Read \"{item.name}\" at the scene's {item.source_fps:g} fps: Blender keeps no "
-                        "frame rate with an action, so if the take was recorded at another rate set Source FPS "
-                        "(or import BVH files with Update Scene FPS, which sets the scene's to the file's)")
+            self.report(
+                {'WARNING'},
+                f"Read \"{item.name}\" at the scene's {item.source_fps:g} fps: Blender keeps no "
+                "frame rate with an action, so if the take was recorded at another rate set Source FPS "
+                "(or import BVH files with Update Scene FPS, which sets the scene's to the file's)",
+            )
         self.report({'INFO'}, f"Added motion \"{item.name}\" ({item.kind.lower()}, {item.duration:.2f} s)")
         return {'FINISHED'}
 

@@ -11,14 +11,22 @@ from bpy.props import BoolProperty, StringProperty
 from .. import summaries
 from ..motion_planner import Planner, ProblemError, trajectory
 from .bake import clear_bake
-from .route_scene import draw_corridor, has_route
 from .crowd_scene import CROWD_PREVIEW_COLLECTION, build_crowd, clear_crowd
+from .route_scene import draw_corridor, has_route
 from .scene_problem import SceneError, build_problem, prepare, reachable_motions, unit_scale
 
 PREVIEW_COLLECTION = "Motion Planner Preview"
 PREVIEW_PREFIX = "MP Preview"
-PALETTE = [(0.12, 0.47, 0.71, 1), (0.84, 0.15, 0.16, 1), (0.17, 0.63, 0.17, 1), (0.58, 0.4, 0.74, 1),
-           (1.0, 0.5, 0.05, 1), (0.09, 0.75, 0.81, 1), (0.55, 0.34, 0.29, 1), (0.89, 0.47, 0.76, 1)]
+PALETTE = [
+    (0.12, 0.47, 0.71, 1),
+    (0.84, 0.15, 0.16, 1),
+    (0.17, 0.63, 0.17, 1),
+    (0.58, 0.4, 0.74, 1),
+    (1.0, 0.5, 0.05, 1),
+    (0.09, 0.75, 0.81, 1),
+    (0.55, 0.34, 0.29, 1),
+    (0.89, 0.47, 0.76, 1),
+]
 STEP_SECONDS = 0.05  # planning time per modal step, so the UI stays responsive
 
 
@@ -48,8 +56,10 @@ def colour_material(name, rgba):
 
 
 def _preview_materials(motions):
-    return [colour_material(f"{PREVIEW_PREFIX} {motion.name}", PALETTE[i % len(PALETTE)])
-            for i, motion in enumerate(motions)]
+    return [
+        colour_material(f"{PREVIEW_PREFIX} {motion.name}", PALETTE[i % len(PALETTE)])
+        for i, motion in enumerate(motions)
+    ]
 
 
 def draw_preview(scene, problem, plan):
@@ -90,10 +100,15 @@ def draw_preview(scene, problem, plan):
     verts, faces = [], []
     for x, y in marks:
         base = len(verts)
-        verts += [(x + dx, y + dy, z) for z in (0.0, 2 * half) for dx, dy in
-                  ((-half, -half), (half, -half), (half, half), (-half, half))]
-        faces += [(base + a, base + b, base + c, base + d) for a, b, c, d in
-                  ((0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))]
+        verts += [
+            (x + dx, y + dy, z)
+            for z in (0.0, 2 * half)
+            for dx, dy in ((-half, -half), (half, -half), (half, half), (-half, half))
+        ]
+        faces += [
+            (base + a, base + b, base + c, base + d)
+            for a, b, c, d in ((0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))
+        ]
     mesh = bpy.data.meshes.new(f"{PREVIEW_PREFIX} States")
     mesh.from_pydata(verts, [], faces)
     for material in materials:
@@ -155,8 +170,12 @@ class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
             return {'FINISHED'}
         settings = context.scene.motion_planner
         unreached = sorted({m.name for m in settings.motions} - reachable_motions(settings))
-        note = (f" (the behaviour graph is disconnected: it never reaches {', '.join(unreached)} from the start "
-                f"motion \"{settings.start_motion}\")" if unreached else "")
+        note = (
+            f" (the behaviour graph is disconnected: it never reaches {', '.join(unreached)} from the start "
+            f"motion \"{settings.start_motion}\")"
+            if unreached
+            else ""
+        )
         self.report({'ERROR'}, summaries.plan_text(settings.plan_summary) + note)
         return {'CANCELLED'}
 
@@ -212,7 +231,8 @@ class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
             if context.workspace is not None:
                 context.workspace.status_text_set(
                     f"Planning: {status['expansions']} expansions, {status['seconds']:.1f} s, "
-                    f"{status['closest_m']:.1f} m from the goal at best (Esc to cancel)")
+                    f"{status['closest_m']:.1f} m from the goal at best (Esc to cancel)"
+                )
             return {'RUNNING_MODAL'}
         self._cleanup(context)
         return self._end(context, result)
@@ -228,9 +248,14 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if not (settings.last_plan or settings.last_report or PREVIEW_COLLECTION in bpy.data.collections
-                or settings.last_crowd_plan or settings.last_crowd_report
-                or CROWD_PREVIEW_COLLECTION in bpy.data.collections):
+        if not (
+            settings.last_plan
+            or settings.last_report
+            or PREVIEW_COLLECTION in bpy.data.collections
+            or settings.last_crowd_plan
+            or settings.last_crowd_report
+            or CROWD_PREVIEW_COLLECTION in bpy.data.collections
+        ):
             cls.poll_message_set("There is no plan or bake to clear")
             return False
         return True
@@ -256,13 +281,18 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
 
     filepath: StringProperty(subtype='FILE_PATH', default="")
     filter_glob: StringProperty(default="*.json", options={'HIDDEN'})
-    crowd: BoolProperty(name="Crowd", default=False,
-                        description="Write the crowd's problem (motion-planner-crowd/1) instead of the character's")
+    crowd: BoolProperty(
+        name="Crowd",
+        default=False,
+        description="Write the crowd's problem (motion-planner-crowd/1) instead of the character's",
+    )
 
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if (settings.character is None or (settings.goal is None and not has_route(settings))) and settings.crowd is None:
+        if (
+            settings.character is None or (settings.goal is None and not has_route(settings))
+        ) and settings.crowd is None:
             cls.poll_message_set("Set the character and the goal (or a route) first")
             return False
         return True
@@ -288,8 +318,9 @@ class MOTION_PLANNER_OT_export_problem(bpy.types.Operator):
 
     def invoke(self, context, event):
         if not self.filepath:
-            self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(context.scene.name)
-                                                + ("_crowd" if self.crowd else "_problem"), ".json")
+            self.filepath = bpy.path.ensure_ext(
+                bpy.path.display_name_sanitized(context.scene.name) + ("_crowd" if self.crowd else "_problem"), ".json"
+            )
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}
 

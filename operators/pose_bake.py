@@ -24,8 +24,14 @@ def rotation_vectors(rotations):
     """(..., 3, 3) rotations to axis * angle (..., 3)."""
     trace = np.clip((np.trace(rotations, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
     angle = np.arccos(trace)
-    skew = np.stack([rotations[..., 2, 1] - rotations[..., 1, 2], rotations[..., 0, 2] - rotations[..., 2, 0],
-                     rotations[..., 1, 0] - rotations[..., 0, 1]], axis=-1)
+    skew = np.stack(
+        [
+            rotations[..., 2, 1] - rotations[..., 1, 2],
+            rotations[..., 0, 2] - rotations[..., 2, 0],
+            rotations[..., 1, 0] - rotations[..., 0, 1],
+        ],
+        axis=-1,
+    )
     sin = np.sin(angle)
     small = sin < 1e-6
     factor = np.where(small, 0.5, angle / (2.0 * np.where(small, 1.0, sin)))
@@ -55,7 +61,7 @@ def decay(x0, v0, length, steps):
     if length <= 0:
         return np.zeros((x0.shape[0], len(steps), 3))
     u = np.minimum(np.asarray(steps, float) / length, 1.0)[None, :, None]
-    h00, h10 = 2 * u ** 3 - 3 * u ** 2 + 1, u ** 3 - 2 * u ** 2 + u
+    h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
     return x0[:, None] * h00 + v0[:, None] * length * h10
 
 
@@ -81,8 +87,10 @@ def planted(intervals, action_frames):
     action_frames = np.asarray(action_frames, float)
     if not len(intervals):
         return np.zeros(action_frames.shape, bool)
-    return ((action_frames[:, None] >= intervals[None, :, 0] - 1e-6)
-            & (action_frames[:, None] <= intervals[None, :, 1] + 1e-6)).any(1)
+    return (
+        (action_frames[:, None] >= intervals[None, :, 0] - 1e-6)
+        & (action_frames[:, None] <= intervals[None, :, 1] + 1e-6)
+    ).any(1)
 
 
 class BakedPose:
@@ -113,11 +121,11 @@ class BakedPose:
                 self.names, self.parents, self.rest = names, parents, rest
                 basis = np.empty((len(names), count, 4, 4))
                 raw = np.empty_like(basis)
-            raw[:, k0:k1 + 1] = ext[:, 1:-1]
+            raw[:, k0 : k1 + 1] = ext[:, 1:-1]
             location, rotation, scale = _split(ext)
             steps = np.arange(k1 - k0 + 1)
             if previous is None or blend_frames <= 0:
-                basis[:, k0:k1 + 1] = ext[:, 1:-1]
+                basis[:, k0 : k1 + 1] = ext[:, 1:-1]
             else:
                 source_now = self._continued(previous, k0)
                 source_loc, source_rot, _ = _split(np.stack([basis[:, k0 - 1], source_now], axis=1))
@@ -131,10 +139,11 @@ class BakedPose:
                 v0_loc = x0_loc - (source_loc[:, 0] - (2 * location[:, 1] - location[:, 2]))
                 d_rot = decay(x0_rot, v0_rot, blend_frames, steps)
                 d_loc = decay(x0_loc, v0_loc, blend_frames, steps)
-                basis[:, k0:k1 + 1] = _join(location[:, 1:-1] + d_loc, rotation_matrices(d_rot) @ rotation[:, 1:-1],
-                                            scale[:, 1:-1])
-                self.source[k0:min(k1 + 1, k0 + blend_frames)] = previous[-1]
-                self.target[k0:min(k1 + 1, k0 + blend_frames)] = n
+                basis[:, k0 : k1 + 1] = _join(
+                    location[:, 1:-1] + d_loc, rotation_matrices(d_rot) @ rotation[:, 1:-1], scale[:, 1:-1]
+                )
+                self.source[k0 : min(k1 + 1, k0 + blend_frames)] = previous[-1]
+                self.target[k0 : min(k1 + 1, k0 + blend_frames)] = n
             if previous is None or blend_frames <= 0:
                 previous = (k0, None, None, None, None, ext[:, -1], n)
             else:
@@ -170,8 +179,9 @@ class BakedPose:
         return masks
 
     def _planted_in(self, n, foot, rows):
-        return planted(contacts_of(self.segments[n].item).get(foot, np.zeros((0, 2))),
-                       self.action_frames(n, self.t[rows]))
+        return planted(
+            contacts_of(self.segments[n].item).get(foot, np.zeros((0, 2))), self.action_frames(n, self.t[rows])
+        )
 
     def planted_masks(self, feet):
         """{foot: (F,) bool}: the playing clip has the foot planted, but while a transition blends only if
@@ -181,10 +191,12 @@ class BakedPose:
             rows = self.target == n
             m = self.source[rows][0]
             joined = [self.segments[n].start_time]
-            names, _, _, old = clip_data.armature_pose(self.armature, self.segments[m].item.inplace_action,
-                                                       self.action_frames(m, joined))
-            _, _, _, new = clip_data.armature_pose(self.armature, self.segments[n].item.inplace_action,
-                                                   self.action_frames(n, joined))
+            names, _, _, old = clip_data.armature_pose(
+                self.armature, self.segments[m].item.inplace_action, self.action_frames(m, joined)
+            )
+            _, _, _, new = clip_data.armature_pose(
+                self.armature, self.segments[n].item.inplace_action, self.action_frames(n, joined)
+            )
             for foot, mask in masks.items():
                 i = names.index(foot)
                 if np.linalg.norm(new[i, 0, :3, 3] - old[i, 0, :3, 3]) * self.size * self.unit > CONTACT_MATCH_M:
@@ -230,8 +242,14 @@ class BakedPose:
         for i, name in enumerate(self.names):
             bone = self.armature.data.bones[name]
             channels = keyed.get(name, set())
-            clip_data.write_bone_keys(bag, self.armature.pose.bones[name], frames, self.basis[i],
-                                      location=not bone.use_connect, scale="scale" in channels)
+            clip_data.write_bone_keys(
+                bag,
+                self.armature.pose.bones[name],
+                frames,
+                self.basis[i],
+                location=not bone.use_connect,
+                scale="scale" in channels,
+            )
         return action
 
 

@@ -24,8 +24,9 @@ class RouteError(ValueError):
 
 def natural_key(name):
     """Name order as the outliner shows it: "WP 2" before "WP 10"."""
-    return [(0, int(part), "") if part.isdigit() else (1, 0, part.casefold())
-            for part in re.split(r"(\d+)", name) if part]
+    return [
+        (0, int(part), "") if part.isdigit() else (1, 0, part.casefold()) for part in re.split(r"(\d+)", name) if part
+    ]
 
 
 def waypoint_objects(settings):
@@ -43,8 +44,10 @@ def _chain(vertices, edges, name):
     """The vertex order along the curve's one piece of edges (closed pieces start at their first vertex)."""
     count = len(vertices)
     if count < 2 or not len(edges):
-        raise RouteError(f"route curve \"{name}\" has only {count} point{'s' if count != 1 else ''}: a route "
-                         "needs a curve of at least two points")
+        raise RouteError(
+            f"route curve \"{name}\" has only {count} point{'s' if count != 1 else ''}: a route "
+            "needs a curve of at least two points"
+        )
     neighbours = [[] for _ in range(count)]
     for a, b in edges:
         neighbours[a].append(b)
@@ -64,8 +67,10 @@ def _chain(vertices, edges, name):
         previous, current = current, step[0]
         order.append(current)
     if len(set(order)) != len(used):
-        raise RouteError(f"route curve \"{name}\" has {2 if len(ends) > 2 else 'several'} separate pieces: join its "
-                         "splines into one (or use one spline)")
+        raise RouteError(
+            f"route curve \"{name}\" has {2 if len(ends) > 2 else 'several'} separate pieces: join its "
+            "splines into one (or use one spline)"
+        )
     return order
 
 
@@ -102,11 +107,23 @@ def curve_points(context, obj, scale):
     than half that (the chord error of a smooth curve quarters when its resolution doubles). A bevel or
     extrusion is left out for the read: the route is the curve's centre line."""
     if obj.type != 'CURVE':
-        raise RouteError(f"route curve \"{obj.name}\" is a {obj.type.lower()}, not a curve: pick a curve object "
-                         "(Bezier, NURBS or poly)")
+        raise RouteError(
+            f"route curve \"{obj.name}\" is a {obj.type.lower()}, not a curve: pick a curve object "
+            "(Bezier, NURBS or poly)"
+        )
     curve = obj.data
-    saved = {key: getattr(curve, key) for key in ("resolution_u", "render_resolution_u", "bevel_depth", "extrude",
-                                                  "bevel_mode", "bevel_object", "taper_object")}
+    saved = {
+        key: getattr(curve, key)
+        for key in (
+            "resolution_u",
+            "render_resolution_u",
+            "bevel_depth",
+            "extrude",
+            "bevel_mode",
+            "bevel_object",
+            "taper_object",
+        )
+    }
     try:
         curve.bevel_depth, curve.extrude, curve.bevel_object, curve.taper_object = 0.0, 0.0, None, None
         if curve.bevel_mode == 'OBJECT':
@@ -141,19 +158,28 @@ def read_route(context, settings, scale):
     for obj in waypoint_objects(settings):
         own = obj.motion_planner.waypoint_radius
         at = obj.matrix_world.translation
-        waypoints.append({"position": [at.x * scale, at.y * scale], "radius": (own if own > 0 else settings.goal_radius)
-                          * scale, "name": obj.name})
+        waypoints.append(
+            {
+                "position": [at.x * scale, at.y * scale],
+                "radius": (own if own > 0 else settings.goal_radius) * scale,
+                "name": obj.name,
+            }
+        )
     if waypoints:
         fields["waypoints"] = waypoints
         end = waypoints[-1]["position"]
     if settings.route_curve is not None:
         curve = settings.route_curve
         if curve.name not in context.scene.objects:
-            raise RouteError(f"route curve \"{curve.name}\" is not in this scene (deleted?): pick a curve of the "
-                             "scene as Route, or clear it")
+            raise RouteError(
+                f"route curve \"{curve.name}\" is not in this scene (deleted?): pick a curve of the "
+                "scene as Route, or clear it"
+            )
         if settings.route_half_width <= 0:
-            raise RouteError(f"the route's half width is {settings.route_half_width:g} (route curve "
-                             f"\"{curve.name}\"): the root must have room to move; set Half Width above 0")
+            raise RouteError(
+                f"the route's half width is {settings.route_half_width:g} (route curve "
+                f"\"{curve.name}\"): the root must have room to move; set Half Width above 0"
+            )
         points = curve_points(context, settings.route_curve, scale)
         fields["corridor"] = {"points": points.tolist(), "half_width": settings.route_half_width * scale}
         end = points[-1].tolist()
@@ -165,7 +191,7 @@ def name_objects(settings, path):
     if path.startswith("corridor") and settings.route_curve is not None:
         return f"route curve \"{settings.route_curve.name}\""
     if path.startswith("waypoints["):
-        index = int(path[len("waypoints["):path.index("]")])
+        index = int(path[len("waypoints[") : path.index("]")])
         objects = waypoint_objects(settings)
         if index < len(objects):
             return f"waypoint \"{objects[index].name}\""
@@ -195,4 +221,3 @@ def draw_corridor(collection, problem, scale, material):
     obj.hide_select = True
     collection.objects.link(obj)
     return obj
-

@@ -24,8 +24,16 @@ def _obstacle_collection(context):
 def _box_mesh(name, size_x, size_y, height):
     """A box mesh standing on the ground plane with its origin at the bottom centre."""
     hx, hy = size_x / 2.0, size_y / 2.0
-    verts = [(-hx, -hy, 0.0), (hx, -hy, 0.0), (hx, hy, 0.0), (-hx, hy, 0.0),
-             (-hx, -hy, height), (hx, -hy, height), (hx, hy, height), (-hx, hy, height)]
+    verts = [
+        (-hx, -hy, 0.0),
+        (hx, -hy, 0.0),
+        (hx, hy, 0.0),
+        (-hx, hy, 0.0),
+        (-hx, -hy, height),
+        (hx, -hy, height),
+        (hx, hy, height),
+        (-hx, hy, height),
+    ]
     faces = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
     mesh = bpy.data.meshes.new(name)
     mesh.from_pydata(verts, [], faces)
@@ -54,7 +62,6 @@ class MOTION_PLANNER_OT_add_goal(_AddAtCursor, bpy.types.Operator):
     bl_label = "Add Goal"
     bl_options = {'REGISTER', 'UNDO'}
 
-
     def execute(self, context):
         goal = bpy.data.objects.new("Goal", None)
         goal.empty_display_type = 'SINGLE_ARROW'
@@ -82,8 +89,13 @@ class MOTION_PLANNER_OT_add_waypoint(_AddAtCursor, bpy.types.Operator):
             settings.waypoints = collection
         collection = settings.waypoints
         # named to sort after the ones there, as waypoints are taken in name order
-        numbers = [int(m.group(1)) for o in collection.all_objects if o.type == 'EMPTY'
-                   for m in [re.search(r"(\d+)\D*$", o.name)] if m]
+        numbers = [
+            int(m.group(1))
+            for o in collection.all_objects
+            if o.type == 'EMPTY'
+            for m in [re.search(r"(\d+)\D*$", o.name)]
+            if m
+        ]
         waypoint = bpy.data.objects.new(f"Waypoint {max(numbers, default=0) + 1:03d}", None)
         waypoint.empty_display_type = 'SPHERE'  # as big as the radius it is passed within
         waypoint.empty_display_size = settings.goal_radius
@@ -104,7 +116,6 @@ class MOTION_PLANNER_OT_add_obstacle(_AddAtCursor, bpy.types.Operator):
     size_x: FloatProperty(name="Width", default=1.0, min=0.01, unit='LENGTH')
     size_y: FloatProperty(name="Depth", default=1.0, min=0.01, unit='LENGTH')
     height: FloatProperty(name="Height", default=1.0, min=0.01, unit='LENGTH')
-
 
     def execute(self, context):
         collection = _obstacle_collection(context)
@@ -128,6 +139,7 @@ def key_pingpong(obj, axis, speed, distance, frame_start, fps):
     if obj.parent is not None:  # keys are in the parent's space
         direction = obj.parent.matrix_world.to_3x3().inverted() @ direction
     from .clip_data import channelbag
+
     animation = obj.animation_data
     if animation is not None and animation.action is not None:
         bag = channelbag(animation.action, getattr(animation, "action_slot", None))
@@ -156,9 +168,14 @@ class MOTION_PLANNER_OT_make_pingpong(bpy.types.Operator):
     bl_label = "Move Back and Forth"
     bl_options = {'REGISTER', 'UNDO'}
 
-    axis: EnumProperty(name="Axis", items=(('GLOBAL_X', "Global X", "Along the world's X axis"),
-                                           ('LOCAL_X', "Local X", "Along the obstacle's own X axis")),
-                       default='GLOBAL_X')
+    axis: EnumProperty(
+        name="Axis",
+        items=(
+            ('GLOBAL_X', "Global X", "Along the world's X axis"),
+            ('LOCAL_X', "Local X", "Along the obstacle's own X axis"),
+        ),
+        default='GLOBAL_X',
+    )
     speed: FloatProperty(name="Speed", default=1.0, min=0.01, unit='VELOCITY')
     distance: FloatProperty(name="Distance", default=4.0, min=0.01, unit='LENGTH')
 
@@ -184,6 +201,10 @@ class MOTION_PLANNER_OT_make_pingpong(bpy.types.Operator):
         return {'FINISHED'}
 
 
-_classes = (MOTION_PLANNER_OT_add_goal, MOTION_PLANNER_OT_add_waypoint, MOTION_PLANNER_OT_add_obstacle,
-            MOTION_PLANNER_OT_make_pingpong)
+_classes = (
+    MOTION_PLANNER_OT_add_goal,
+    MOTION_PLANNER_OT_add_waypoint,
+    MOTION_PLANNER_OT_add_obstacle,
+    MOTION_PLANNER_OT_make_pingpong,
+)
 register, unregister = bpy.utils.register_classes_factory(_classes)

@@ -67,11 +67,20 @@ def motion_entry(item, scale):
     # the duration is the last root time (a FloatProperty is single precision)
     # prepared in metres at the unit scale of the day; the clip's length in scene units is what it is
     factor = scale / root.get("unit_scale", 1.0)
-    entry = {"name": item.name, "duration": root["times"][-1], "cost": item.cost,
-             "root": {"times": root["times"], "forward": [v * factor for v in root["forward"]],
-                      "left": [v * factor for v in root["left"]], "turn": root["turn"]},
-             "speeds": parse_speeds(item.speeds, item.name),
-             "turns": [item.turn_min, item.turn_max, item.turn_step], "turn_mode": item.turn_mode.lower()}
+    entry = {
+        "name": item.name,
+        "duration": root["times"][-1],
+        "cost": item.cost,
+        "root": {
+            "times": root["times"],
+            "forward": [v * factor for v in root["forward"]],
+            "left": [v * factor for v in root["left"]],
+            "turn": root["turn"],
+        },
+        "speeds": parse_speeds(item.speeds, item.name),
+        "turns": [item.turn_min, item.turn_max, item.turn_step],
+        "turn_mode": item.turn_mode.lower(),
+    }
     if item.airborne_end > item.airborne_start:
         entry["airborne"] = [item.airborne_start, item.airborne_end]
         entry["clearance"] = item.clearance * scale  # scene units, as typed
@@ -93,15 +102,22 @@ def _footprint(obj, matrix, scale):
     centre = matrix @ ((lo + hi) / 2.0)
     axis_x = matrix.to_3x3() @ Vector((1.0, 0.0, 0.0))
     top = max((matrix @ c).z for c in corners)
-    return ([centre.x * scale, centre.y * scale], [abs(hi.x - lo.x) * sx * scale, abs(hi.y - lo.y) * sy * scale],
-            math.degrees(math.atan2(axis_x.y, axis_x.x)), top * scale)
+    return (
+        [centre.x * scale, centre.y * scale],
+        [abs(hi.x - lo.x) * sx * scale, abs(hi.y - lo.y) * sy * scale],
+        math.degrees(math.atan2(axis_x.y, axis_x.x)),
+        top * scale,
+    )
 
 
 def _is_animated(obj):
     while obj is not None:
         animation = obj.animation_data
-        if animation is not None and (animation.action is not None or len(animation.drivers) or any(
-                not track.mute and len(track.strips) for track in animation.nla_tracks)):
+        if animation is not None and (
+            animation.action is not None
+            or len(animation.drivers)
+            or any(not track.mute and len(track.strips) for track in animation.nla_tracks)
+        ):
             return True
         if len(obj.constraints):
             return True
@@ -112,15 +128,25 @@ def _is_animated(obj):
 def _cycle_period(obj):
     """Frames in one period when every transform F-curve of the object cycles, else None."""
     from . import clip_data
+
     animation = obj.animation_data
-    if obj.parent is not None or len(obj.constraints) or animation is None or animation.action is None or len(
-            animation.drivers):
+    if (
+        obj.parent is not None
+        or len(obj.constraints)
+        or animation is None
+        or animation.action is None
+        or len(animation.drivers)
+    ):
         return None
     bag = clip_data.channelbag(animation.action, getattr(animation, "action_slot", None))
     if bag is None:
         return None
-    curves = [fc for fc in bag.fcurves if fc.data_path in ("location", "rotation_euler", "rotation_quaternion",
-                                                            "scale", "delta_location", "delta_rotation_euler")]
+    curves = [
+        fc
+        for fc in bag.fcurves
+        if fc.data_path
+        in ("location", "rotation_euler", "rotation_quaternion", "scale", "delta_location", "delta_rotation_euler")
+    ]
     if not curves or not all(any(m.type == 'CYCLES' for m in fc.modifiers) for fc in curves):
         return None
     ranges = {tuple(round(v, 6) for v in fc.range()) for fc in curves if len(fc.keyframe_points) > 1}
@@ -132,6 +158,7 @@ def _cycle_period(obj):
 
 def _last_key(obj):
     from . import clip_data
+
     animation = obj.animation_data
     if obj.parent is not None or len(obj.constraints) or animation is None or len(animation.drivers):
         return None
@@ -192,16 +219,22 @@ def read_obstacles(context, settings, horizon, scale):
             matrices = [poses[obj.name][f] for f in frames]
             scales = np.array([tuple(m.to_scale()) for m in matrices])
             if np.ptp(scales, axis=0).max() > 1e-4:
-                raise SceneError(f"obstacle \"{obj.name}\" changes its scale over time: only moving and turning "
-                                 "obstacles are supported")
+                raise SceneError(
+                    f"obstacle \"{obj.name}\" changes its scale over time: only moving and turning "
+                    "obstacles are supported"
+                )
             if any(_matrix_tilted(m) for m in matrices):
                 raise SceneError(f"obstacle \"{obj.name}\" tilts while it moves: obstacles may only turn about Z")
             prints = [_footprint(obj, m, scale) for m in matrices]
             centre, size, angle, top = prints[0]
             angles = np.degrees(np.unwrap(np.radians([p[2] for p in prints])))
             # times count from the scene's start frame, also for a cycle keyed elsewhere (that is its phase)
-            track = {"times": ((frames - start) / fps).tolist(), "centers": [p[0] for p in prints],
-                     "angles": angles.tolist(), "cycle": bool(cyclic)}
+            track = {
+                "times": ((frames - start) / fps).tolist(),
+                "centers": [p[0] for p in prints],
+                "angles": angles.tolist(),
+                "cycle": bool(cyclic),
+            }
             entries[obj.name] = (obj, centre, size, float(angles[0]), max(p[3] for p in prints), track)
 
     obstacles = []
@@ -209,8 +242,10 @@ def read_obstacles(context, settings, horizon, scale):
         obj, centre, size, angle, top, track = entries[name]
         height = obj.motion_planner.height_override * scale if obj.motion_planner.height_override > 0 else top
         if height <= 0:
-            raise SceneError(f"obstacle \"{obj.name}\" does not rise above the ground (its top is at "
-                             f"{top:.2f} m): move it up or set its height override")
+            raise SceneError(
+                f"obstacle \"{obj.name}\" does not rise above the ground (its top is at "
+                f"{top:.2f} m): move it up or set its height override"
+            )
         if min(size) <= 0:
             raise SceneError(f"obstacle \"{obj.name}\" has no footprint: it is flat in X or Y")
         entry = {"name": obj.name, "center": centre, "size": size, "angle": angle, "height": height}
@@ -226,7 +261,7 @@ PRE_BAKE_KEY = "motion_planner_pre_bake"  # the character's own transform before
 def pre_bake_basis(armature):
     """The character's own ``matrix_basis`` from before a bake, or None where there is no bake."""
     saved = armature.get(PRE_BAKE_KEY)
-    return None if saved is None else Matrix([list(saved[i:i + 4]) for i in range(0, 16, 4)])
+    return None if saved is None else Matrix([list(saved[i : i + 4]) for i in range(0, 16, 4)])
 
 
 def character_start(context, settings, armature=None):
@@ -248,8 +283,10 @@ def character_start(context, settings, armature=None):
             scene.frame_set(current[0], subframe=current[1])
     heading = heading_of(matrix, settings.forward_axis)
     if heading is None:
-        raise SceneError(f"the character's forward axis ({settings.forward_axis}) points straight up or down; "
-                         "set Forward Axis to the axis the character faces")
+        raise SceneError(
+            f"the character's forward axis ({settings.forward_axis}) points straight up or down; "
+            "set Forward Axis to the axis the character faces"
+        )
     return matrix, heading
 
 
@@ -275,14 +312,23 @@ def build_problem(context):
     goal = settings.goal.matrix_world if settings.goal is not None else None
     start = matrix.translation * scale
     if goal is None and math.hypot(route_end[0] - start.x, route_end[1] - start.y) <= settings.goal_radius * scale:
-        route = (f"route curve \"{settings.route_curve.name}\" ends" if settings.route_curve is not None
-                 else f"the last waypoint, \"{waypoint_objects(settings)[-1].name}\", is")
-        raise SceneError(f"{route} where the character stands, and without a goal empty the route's end is the "
-                         "goal: draw the route away from the character (for a curve: Curve > Switch Direction), or "
-                         "set a goal empty (for a loop)")
-    goal_entry = {"position": [goal.translation.x * scale, goal.translation.y * scale] if goal else route_end,
-                  "radius": settings.goal_radius * scale, "heading": None,
-                  "heading_tolerance": settings.goal_heading_tolerance, "motions": None}
+        route = (
+            f"route curve \"{settings.route_curve.name}\" ends"
+            if settings.route_curve is not None
+            else f"the last waypoint, \"{waypoint_objects(settings)[-1].name}\", is"
+        )
+        raise SceneError(
+            f"{route} where the character stands, and without a goal empty the route's end is the "
+            "goal: draw the route away from the character (for a curve: Curve > Switch Direction), or "
+            "set a goal empty (for a loop)"
+        )
+    goal_entry = {
+        "position": [goal.translation.x * scale, goal.translation.y * scale] if goal else route_end,
+        "radius": settings.goal_radius * scale,
+        "heading": None,
+        "heading_tolerance": settings.goal_heading_tolerance,
+        "motions": None,
+    }
     if settings.goal_use_heading:
         goal_entry["heading"] = heading_of(goal, settings.forward_axis)
         if goal_entry["heading"] is None:
@@ -294,9 +340,12 @@ def build_problem(context):
         goal_entry["motions"] = idle
     problem = {
         "format": PROBLEM_FORMAT,
-        "character": {"position": [matrix.translation.x * scale, matrix.translation.y * scale], "heading": heading,
-                      "radius": character_radius(settings, scale) * scale,
-                      "motion": settings.start_motion or None},
+        "character": {
+            "position": [matrix.translation.x * scale, matrix.translation.y * scale],
+            "heading": heading,
+            "radius": character_radius(settings, scale) * scale,
+            "motion": settings.start_motion or None,
+        },
         "goal": goal_entry,
         "motions": motions,
         "transitions": transitions,
@@ -318,8 +367,10 @@ def motion_library(settings, scale):
     for edge in settings.transitions:
         for label, name in (("from", edge.source), ("to", edge.target)):
             if name not in names:
-                raise SceneError(f"a transition {edge.source or '?'} -> {edge.target or '?'} names no motion "
-                                 f"\"{name}\" ({label}); fix or remove it in the behaviour graph")
+                raise SceneError(
+                    f"a transition {edge.source or '?'} -> {edge.target or '?'} names no motion "
+                    f"\"{name}\" ({label}); fix or remove it in the behaviour graph"
+                )
         transitions.append({"from": edge.source, "to": edge.target, "cost": edge.cost})
     if settings.start_motion and settings.start_motion not in names:
         raise SceneError(f"the start motion \"{settings.start_motion}\" is not in the motion library")
@@ -330,15 +381,24 @@ def motion_library(settings, scale):
 
 
 def planner_settings(settings):
-    return {"time_limit": settings.time_limit, "max_expansions": settings.max_expansions,
-            "weight": settings.weight, "time_weight": settings.time_weight, "horizon": settings.horizon}
+    return {
+        "time_limit": settings.time_limit,
+        "max_expansions": settings.max_expansions,
+        "weight": settings.weight,
+        "time_weight": settings.time_weight,
+        "horizon": settings.horizon,
+    }
 
 
 def bounds_entry(settings, scale):
     """[xmin, ymin, xmax, ymax] (m) of the bounds object's footprint."""
     corners = [settings.bounds.matrix_world @ Vector(c) for c in settings.bounds.bound_box]
-    return [min(c.x for c in corners) * scale, min(c.y for c in corners) * scale,
-            max(c.x for c in corners) * scale, max(c.y for c in corners) * scale]
+    return [
+        min(c.x for c in corners) * scale,
+        min(c.y for c in corners) * scale,
+        max(c.x for c in corners) * scale,
+        max(c.y for c in corners) * scale,
+    ]
 
 
 def reachable_motions(settings):
@@ -359,17 +419,20 @@ def reachable_motions(settings):
 def graph_problem(settings):
     """Why the behaviour graph cannot take the character anywhere, or "" when it can."""
     if not len(settings.transitions):
-        return ("the behaviour graph is empty: no motion may follow another; press Default Graph or add "
-                "transitions")
+        return "the behaviour graph is empty: no motion may follow another; press Default Graph or add transitions"
     start = settings.start_motion
     if start and not any(edge.source == start for edge in settings.transitions):
-        return (f"the behaviour graph is disconnected: no transition leads out of the start motion \"{start}\"; "
-                "add one or change the start motion")
+        return (
+            f"the behaviour graph is disconnected: no transition leads out of the start motion \"{start}\"; "
+            "add one or change the start motion"
+        )
     kinds = {m.name: m.kind for m in settings.motions}
     if start and all(kinds.get(name) in ('IDLE', 'TURN') for name in reachable_motions(settings)):
-        return (f"the behaviour graph is disconnected: from the start motion \"{start}\" it reaches only "
-                f"{', '.join(sorted(reachable_motions(settings)))}, none of which travels; add transitions to "
-                "a walk or run")
+        return (
+            f"the behaviour graph is disconnected: from the start motion \"{start}\" it reaches only "
+            f"{', '.join(sorted(reachable_motions(settings)))}, none of which travels; add transitions to "
+            "a walk or run"
+        )
     return ""
 
 

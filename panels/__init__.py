@@ -4,8 +4,8 @@
 import bpy
 
 from .. import summaries
-from . import crowd
 from ..operators.scene_problem import character_radius, unit_scale
+from . import crowd
 
 PANEL_CATEGORY = "Motion Planner"
 
@@ -111,8 +111,12 @@ class MOTION_PLANNER_PT_route(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "waypoints")
         layout.operator("motion_planner.add_waypoint", icon='EMPTY_AXIS')
         obj = context.active_object
-        if obj is not None and obj.type == 'EMPTY' and settings.waypoints is not None and (
-                obj.name in settings.waypoints.all_objects):
+        if (
+            obj is not None
+            and obj.type == 'EMPTY'
+            and settings.waypoints is not None
+            and (obj.name in settings.waypoints.all_objects)
+        ):
             box = layout.box()
             box.label(text=obj.name, icon='EMPTY_AXIS')
             box.prop(obj.motion_planner, "waypoint_radius")
@@ -131,8 +135,12 @@ class MOTION_PLANNER_PT_obstacles(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "obstacles")
         layout.prop(settings, "bounds")
         obj = context.active_object
-        if obj is not None and obj.type == 'MESH' and settings.obstacles is not None and (
-                obj.name in settings.obstacles.all_objects):
+        if (
+            obj is not None
+            and obj.type == 'MESH'
+            and settings.obstacles is not None
+            and (obj.name in settings.obstacles.all_objects)
+        ):
             box = layout.box()
             box.label(text=obj.name, icon='MESH_CUBE')
             box.prop(obj.motion_planner, "height_override")
@@ -147,8 +155,7 @@ class MOTION_PLANNER_PT_motions(_MotionPlannerPanel, bpy.types.Panel):
         settings = context.scene.motion_planner
         layout = self.layout
         row = layout.row()
-        row.template_list("MOTION_PLANNER_UL_motions", "", settings, "motions", settings, "active_motion_index",
-                          rows=3)
+        row.template_list("MOTION_PLANNER_UL_motions", "", settings, "motions", settings, "active_motion_index", rows=3)
         col = row.column(align=True)
         col.operator("motion_planner.remove_motion", icon='REMOVE', text="")
         add = layout.box()
@@ -177,8 +184,9 @@ class MOTION_PLANNER_PT_motions(_MotionPlannerPanel, bpy.types.Panel):
         col.prop(item, "clearance")
         info = layout.box().column(align=True)
         info.label(text=f"In-place: {item.inplace_action.name if item.inplace_action else 'not prepared'}")
-        info.label(text=f"Frames {item.frame_start:g}-{item.frame_end:g} at {item.source_fps:g} fps, "
-                        f"{item.duration:.2f} s")
+        info.label(
+            text=f"Frames {item.frame_start:g}-{item.frame_end:g} at {item.source_fps:g} fps, {item.duration:.2f} s"
+        )
         info.label(text=f"Root bone: {item.root_bone or '-'}")
         info.label(text=f"Body radius: {item.body_radius:.2f} m")
 
@@ -192,8 +200,9 @@ class MOTION_PLANNER_PT_graph(_MotionPlannerPanel, bpy.types.Panel):
         settings = context.scene.motion_planner
         layout = self.layout
         row = layout.row()
-        row.template_list("MOTION_PLANNER_UL_transitions", "", settings, "transitions", settings,
-                          "active_transition_index", rows=4)
+        row.template_list(
+            "MOTION_PLANNER_UL_transitions", "", settings, "transitions", settings, "active_transition_index", rows=4
+        )
         col = row.column(align=True)
         col.operator("motion_planner.add_transition", icon='ADD', text="")
         col.operator("motion_planner.remove_transition", icon='REMOVE', text="")
@@ -209,8 +218,15 @@ class MOTION_PLANNER_PT_settings(_MotionPlannerPanel, bpy.types.Panel):
         settings = context.scene.motion_planner
         layout = self.layout
         layout.use_property_split = True
-        for name in ("weight", "time_limit", "max_expansions", "time_weight", "horizon", "crossfade_frames",
-                     "lock_feet"):
+        for name in (
+            "weight",
+            "time_limit",
+            "max_expansions",
+            "time_weight",
+            "horizon",
+            "crossfade_frames",
+            "lock_feet",
+        ):
             layout.prop(settings, name)
         layout.operator("motion_planner.export_problem", icon='FILE_TEXT')
 

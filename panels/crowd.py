@@ -50,8 +50,9 @@ class MOTION_PLANNER_PT_crowd(bpy.types.Panel):
         if settings.crowd is not None:
             members = crowd_members(settings)
             layout.label(text=f"{len(members)} characters", icon='ARMATURE_DATA')
-            layout.template_list("MOTION_PLANNER_UL_crowd", "", settings.crowd, "all_objects", settings,
-                                 "active_crowd_index", rows=4)
+            layout.template_list(
+                "MOTION_PLANNER_UL_crowd", "", settings.crowd, "all_objects", settings, "active_crowd_index", rows=4
+            )
             member = active_member(settings)
             if member is not None:
                 box = layout.box().column()
@@ -72,9 +73,11 @@ class MOTION_PLANNER_PT_crowd(bpy.types.Panel):
         status = settings.crowd_status
         if status.plan_status:
             box = layout.box().column(align=True)
-            box.label(text=f"{status.plan_status.replace('_', ' ').title()}: {status.found} of {status.characters} "
-                           f"found in {status.plan_seconds:.1f} s",
-                      icon='CHECKMARK' if status.plan_status == "found" else 'ERROR')
+            box.label(
+                text=f"{status.plan_status.replace('_', ' ').title()}: {status.found} of {status.characters} "
+                f"found in {status.plan_seconds:.1f} s",
+                icon='CHECKMARK' if status.plan_status == "found" else 'ERROR',
+            )
             for line in _wrap(status.plan_message, 40):
                 box.label(text=line)
             for line in _wrap(f"! Checker: {status.check}" if status.check else "", 40):

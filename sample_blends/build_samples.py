@@ -100,6 +100,7 @@ def sliding_gate(bpy):
         gate.keyframe_insert("location", index=0, frame=1 + seconds * fps)
     gate.location.x = 0.0
     from bpy_extras import anim_utils
+
     animation = gate.animation_data
     bag = anim_utils.action_get_channelbag_for_slot(animation.action, animation.action_slot)
     for fcurve in bag.fcurves:
@@ -124,9 +125,13 @@ def garden_path(bpy):
     bpy.context.scene.collection.objects.link(path)
     settings = bpy.context.scene.motion_planner
     settings.route_curve, settings.route_half_width = path, 1.2
-    for name, x, y, sx, sy in (("Hedge Inner", 4.0, -2.0, 0.8, 7.0), ("Hedge West", -2.2, -3.0, 0.8, 6.0),
-                               ("Hedge South", 4.0, -10.0, 9.0, 0.8), ("Hedge Middle", 11.0, -1.0, 0.8, 6.0),
-                               ("Hedge East", 16.2, 1.0, 0.8, 6.0)):
+    for name, x, y, sx, sy in (
+        ("Hedge Inner", 4.0, -2.0, 0.8, 7.0),
+        ("Hedge West", -2.2, -3.0, 0.8, 6.0),
+        ("Hedge South", 4.0, -10.0, 9.0, 0.8),
+        ("Hedge Middle", 11.0, -1.0, 0.8, 6.0),
+        ("Hedge East", 16.2, 1.0, 0.8, 6.0),
+    ):
         _box(bpy, name, x, y, sx, sy, 1.2)
     _box(bpy, "Step", 8.0, -2.5, 3.0, 0.2, 0.3)
 
@@ -159,10 +164,13 @@ def crowd_doorway(bpy):
     """12 characters through a 1.5 m door in a wall, 6 each way."""
     _box(bpy, "Wall North", 0.0, 4.375, 0.3, 7.25, 2.5)
     _box(bpy, "Wall South", 0.0, -4.375, 0.3, 7.25, 2.5)
-    west = [(-4.0 - 1.2 * (i // 3), -1.2 + 1.2 * (i % 3), 0.0, 4.5 + 1.2 * (i // 3), -1.8 + 1.8 * (i % 3))
-            for i in range(6)]
-    east = [(4.0 + 1.2 * (i // 3), -1.2 + 1.2 * (i % 3), 180.0, -4.5 - 1.2 * (i // 3), -1.8 + 1.8 * (i % 3))
-            for i in range(6)]
+    west = [
+        (-4.0 - 1.2 * (i // 3), -1.2 + 1.2 * (i % 3), 0.0, 4.5 + 1.2 * (i // 3), -1.8 + 1.8 * (i % 3)) for i in range(6)
+    ]
+    east = [
+        (4.0 + 1.2 * (i // 3), -1.2 + 1.2 * (i % 3), 180.0, -4.5 - 1.2 * (i // 3), -1.8 + 1.8 * (i % 3))
+        for i in range(6)
+    ]
     _crowd(bpy, 12, west + east)
     _bounds(bpy, -9.0, -8.0, 9.0, 8.0)
 
@@ -175,9 +183,18 @@ def _clear_of(point, boxes, margin):
 def crowd_plaza(bpy):
     """40 characters from the plaza's edges to random goals among benches, two carts rolling across."""
     import random
+
     rng = random.Random(14)
-    benches = [(-6.0, -6.0, 2.0, 0.5), (6.0, -6.0, 2.0, 0.5), (-6.0, 6.0, 2.0, 0.5), (6.0, 6.0, 2.0, 0.5),
-               (0.0, -9.0, 0.5, 2.0), (0.0, 9.0, 0.5, 2.0), (-10.0, 0.0, 0.5, 2.0), (10.0, 0.0, 0.5, 2.0)]
+    benches = [
+        (-6.0, -6.0, 2.0, 0.5),
+        (6.0, -6.0, 2.0, 0.5),
+        (-6.0, 6.0, 2.0, 0.5),
+        (6.0, 6.0, 2.0, 0.5),
+        (0.0, -9.0, 0.5, 2.0),
+        (0.0, 9.0, 0.5, 2.0),
+        (-10.0, 0.0, 0.5, 2.0),
+        (10.0, 0.0, 0.5, 2.0),
+    ]
     for i, (x, y, sx, sy) in enumerate(benches):
         _box(bpy, f"Bench {i + 1}", x, y, sx, sy, 0.45)
     planters = [(-3.0, 0.0, 1.2, 1.2), (3.0, 0.0, 1.2, 1.2)]
@@ -195,8 +212,11 @@ def crowd_plaza(bpy):
         along = rng.uniform(-13.0, 13.0)
         start = [(along, -14.0), (along, 14.0), (-14.0, along), (14.0, along)][side]
         goal = (rng.uniform(-11.0, 11.0), rng.uniform(-11.0, 11.0))
-        if not (_clear_of(goal, keep_out, 0.6) and all(math.dist(start, p) > 1.0 for p in starts)
-                and all(math.dist(goal, p) > 1.2 for p in goals)):
+        if not (
+            _clear_of(goal, keep_out, 0.6)
+            and all(math.dist(start, p) > 1.0 for p in starts)
+            and all(math.dist(goal, p) > 1.2 for p in goals)
+        ):
             continue
         starts.append(start)
         goals.append(goal)
@@ -206,9 +226,17 @@ def crowd_plaza(bpy):
     _bounds(bpy, -15.0, -15.0, 15.0, 15.0)
 
 
-SCENES = {"open_field": open_field, "obstacle_in_front": obstacle_in_front, "hurdles": hurdles,
-          "moving_carts": moving_carts, "sliding_gate": sliding_gate, "garden_path": garden_path,
-          "crowd_crossing": crowd_crossing, "crowd_doorway": crowd_doorway, "crowd_plaza": crowd_plaza}
+SCENES = {
+    "open_field": open_field,
+    "obstacle_in_front": obstacle_in_front,
+    "hurdles": hurdles,
+    "moving_carts": moving_carts,
+    "sliding_gate": sliding_gate,
+    "garden_path": garden_path,
+    "crowd_crossing": crowd_crossing,
+    "crowd_doorway": crowd_doorway,
+    "crowd_plaza": crowd_plaza,
+}
 
 
 def build(bpy, name, directory=HERE, resources=None):
@@ -224,6 +252,7 @@ def build(bpy, name, directory=HERE, resources=None):
 def main():
     """Build every scene, or those named on the command line."""
     import bpy
+
     resources = tempfile.mkdtemp(prefix="mp_samples_")
     names = [arg for arg in sys.argv[1:] if arg in SCENES] or list(SCENES)
     for name in names:

@@ -19,20 +19,20 @@ class Node:
 
 
 def _property(data, at):
-    kind = data[at:at + 1]
+    kind = data[at : at + 1]
     at += 1
     if kind in _SCALARS:
         value = struct.unpack_from(_SCALARS[kind], data, at)[0]
         return value, at + struct.calcsize(_SCALARS[kind])
     if kind in _ARRAYS:
         count, encoding, size = struct.unpack_from("<III", data, at)
-        raw = data[at + 12:at + 12 + size]
+        raw = data[at + 12 : at + 12 + size]
         if encoding == 1:
             raw = zlib.decompress(raw)
         return np.frombuffer(raw, dtype=_ARRAYS[kind], count=count), at + 12 + size
     if kind in (b"S", b"R"):
         (size,) = struct.unpack_from("<I", data, at)
-        raw = data[at + 4:at + 4 + size]
+        raw = data[at + 4 : at + 4 + size]
         return (raw.decode("utf-8", "replace") if kind == b"S" else raw), at + 4 + size
     raise ValueError(f"unknown FBX property type {kind!r} at {at}")
 
@@ -43,7 +43,7 @@ def _node(data, at, wide):
     at += struct.calcsize(head)
     if end == 0:
         return None, at
-    name = data[at:at + name_length].decode("ascii")
+    name = data[at : at + name_length].decode("ascii")
     at += name_length
     properties = []
     for _ in range(count):
@@ -82,8 +82,10 @@ def global_settings(root):
 def curves(root):
     """Every AnimationCurve's key values, by curve id."""
     objects = root.find("Objects")[0]
-    return {n.properties[0]: np.asarray(n.find("KeyValueFloat")[0].properties[0], float)
-            for n in objects.find("AnimationCurve")}
+    return {
+        n.properties[0]: np.asarray(n.find("KeyValueFloat")[0].properties[0], float)
+        for n in objects.find("AnimationCurve")
+    }
 
 
 def rotation_curves(root):
@@ -93,5 +95,8 @@ def rotation_curves(root):
     values = curves(root)
     links = [c.properties for c in root.find("Connections")[0].find("C")]
     rotation_nodes = {p[1]: names[p[2]] for p in links if p[0] == "OP" and len(p) > 3 and p[3] == "Lcl Rotation"}
-    return {(rotation_nodes[p[2]], p[3]): values[p[1]] for p in links
-            if p[0] == "OP" and p[2] in rotation_nodes and p[1] in values}
+    return {
+        (rotation_nodes[p[2]], p[3]): values[p[1]]
+        for p in links
+        if p[0] == "OP" and p[2] in rotation_nodes and p[1] in values
+    }

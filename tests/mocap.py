@@ -4,7 +4,6 @@ import os
 
 import numpy as np
 import pytest
-
 from paths import MOCAP_DIR
 
 CMU_SCALE = 0.056444
@@ -14,8 +13,10 @@ def mocap_path(name):
     """The path of a shared clip; skips the test where the clips are missing, except in CI."""
     path = MOCAP_DIR / name
     if not path.is_file():
-        reason = (f"CMU clip {name} not found in {MOCAP_DIR}: put ../shared/mocap beside the clone "
-                  "or point MOTION_PLANNER_MOCAP at a folder with the clips")
+        reason = (
+            f"CMU clip {name} not found in {MOCAP_DIR}: put ../shared/mocap beside the clone "
+            "or point MOTION_PLANNER_MOCAP at a folder with the clips"
+        )
         if os.environ.get("CI") == "true":
             pytest.fail(reason)
         pytest.skip(reason)
@@ -26,8 +27,9 @@ def import_bvh(bpy, name, scale=CMU_SCALE):
     """Import a shared BVH take; returns (armature object, action)."""
     path = mocap_path(name)
     before = set(bpy.data.objects)
-    result = bpy.ops.import_anim.bvh(filepath=str(path), global_scale=scale,
-                                     update_scene_fps=False, update_scene_duration=False)
+    result = bpy.ops.import_anim.bvh(
+        filepath=str(path), global_scale=scale, update_scene_fps=False, update_scene_duration=False
+    )
     assert result == {'FINISHED'}
     (armature,) = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
     return armature, armature.animation_data.action

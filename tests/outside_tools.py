@@ -10,12 +10,12 @@ import os
 import shutil
 import subprocess
 
+import fbx_reader
 import numpy as np
 import pytest
-
-import fbx_reader
-from motion_planner import trajectory
 from paths import REPO_ROOT
+
+from motion_planner import trajectory
 
 VALIDATOR_SCRIPT = REPO_ROOT / "tools" / "gltf_validate.mjs"
 VALIDATOR_PACKAGE = REPO_ROOT / ".venv" / "node_modules" / "gltf-validator"
@@ -48,8 +48,9 @@ def assimp_scene(path, tmp_path):
         _missing("Assimp (Debian package assimp-utils)")
     dump = tmp_path / f"{path.name}.assimp.json"
     dump.unlink(missing_ok=True)  # never read an earlier file's dump
-    out = subprocess.run(["assimp", "export", str(path), str(dump), "-fassjson"], capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run(
+        ["assimp", "export", str(path), str(dump), "-fassjson"], capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0 and dump.is_file(), out.stdout + out.stderr
     return json.loads(dump.read_text())
 
@@ -62,6 +63,7 @@ def nodes(scene):
         found[node["name"]] = (node, parent)
         for child in node.get("children", []):
             walk(child, node["name"])
+
     walk(scene["rootnode"], None)
     return found
 
@@ -85,9 +87,13 @@ def node_matrix(node):
 
 def quaternion_matrix(q):
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def _interpolate(keys, times):
@@ -119,8 +125,7 @@ def planned_root(problem, plan, times):
     segments = plan["segments"]
     out = np.empty((len(times), 2))
     for k, t in enumerate(times):
-        s = next(s for i, s in reversed(list(enumerate(segments)))
-                 if i == 0 or t >= s["start_time"] - 1e-9)
+        s = next(s for i, s in reversed(list(enumerate(segments))) if i == 0 or t >= s["start_time"] - 1e-9)
         motion = motions[s["motion"]]
         tau = min(max((t - s["start_time"]) * s["speed"], 0.0), motion.duration)
         x, y, _ = trajectory.world_path(motion, s["turn"], s["position"], s["heading"], np.array([tau]))
@@ -165,8 +170,11 @@ def check_export(path, tmp_path, problem, plan, *, name, node_name, carrier, dur
             q = np.array([k[1] for k in channel["rotationkeys"]])
             assert np.all(np.sum(q[1:] * q[:-1], axis=1) >= 0.0), (fmt, channel["name"])
         # Assimp keeps glTF's keys as the file has them, channel by channel
-        series = [np.array([k[1] for k in c[part]]) for c in channels.values()
-                  for part in ("positionkeys", "rotationkeys", "scalingkeys")]
+        series = [
+            np.array([k[1] for k in c[part]])
+            for c in channels.values()
+            for part in ("positionkeys", "rotationkeys", "scalingkeys")
+        ]
     else:
         fbx = fbx_reader.read(path)
         settings = fbx_reader.global_settings(fbx)

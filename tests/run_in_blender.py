@@ -16,6 +16,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 def _borrow_pytest():
     try:
         import pytest  # noqa: F401
+
         return
     except ImportError:
         pass
@@ -31,9 +32,10 @@ def main():
     _borrow_pytest()
     import pytest
 
-    args = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-    code = pytest.main(["-c", str(REPO_ROOT / "pytest.ini"), "--rootdir", str(REPO_ROOT),
-                        str(REPO_ROOT / "tests"), *args])
+    args = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
+    code = pytest.main(
+        ["-c", str(REPO_ROOT / "pytest.ini"), "--rootdir", str(REPO_ROOT), str(REPO_ROOT / "tests"), *args]
+    )
     if code != 0:
         raise SystemExit(int(code))
 

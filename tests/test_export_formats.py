@@ -7,7 +7,6 @@ import struct
 
 import numpy as np
 import pytest
-
 from paths import REPO_ROOT
 
 _spec = importlib.util.spec_from_file_location("export_formats", REPO_ROOT / "operators" / "export_formats.py")
@@ -24,16 +23,34 @@ def _glb(path, rotations, translations):
         views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(blob)})
         offset += len(blob)
     gltf = {
-        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"name": "n"}],
-        "buffers": [{"byteLength": offset}], "bufferViews": views,
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "n"}],
+        "buffers": [{"byteLength": offset}],
+        "bufferViews": views,
         "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": len(times), "type": "SCALAR",
-             "min": [0.0], "max": [float(times[-1])]},
+            {
+                "bufferView": 0,
+                "componentType": 5126,
+                "count": len(times),
+                "type": "SCALAR",
+                "min": [0.0],
+                "max": [float(times[-1])],
+            },
             {"bufferView": 1, "componentType": 5126, "count": len(times), "type": "VEC4"},
-            {"bufferView": 2, "componentType": 5126, "count": len(times), "type": "VEC3"}],
-        "animations": [{"name": "Animation", "samplers": [{"input": 0, "output": 1}, {"input": 0, "output": 2}],
-                        "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}},
-                                     {"sampler": 1, "target": {"node": 0, "path": "translation"}}]}],
+            {"bufferView": 2, "componentType": 5126, "count": len(times), "type": "VEC3"},
+        ],
+        "animations": [
+            {
+                "name": "Animation",
+                "samplers": [{"input": 0, "output": 1}, {"input": 0, "output": 2}],
+                "channels": [
+                    {"sampler": 0, "target": {"node": 0, "path": "rotation"}},
+                    {"sampler": 1, "target": {"node": 0, "path": "translation"}},
+                ],
+            }
+        ],
     }
     export_formats.write_glb(path, gltf, b"".join(blobs))
 

@@ -4,14 +4,18 @@ import subprocess
 import sys
 
 import pytest
-
 from paths import EXTENSION_ID, REPO_ROOT
 
 pytestmark = pytest.mark.blender
 
 OPERATORS = ("add_goal", "add_obstacle")
-PANELS = ("MOTION_PLANNER_PT_main", "MOTION_PLANNER_PT_character", "MOTION_PLANNER_PT_goal",
-          "MOTION_PLANNER_PT_obstacles", "MOTION_PLANNER_PT_settings")
+PANELS = (
+    "MOTION_PLANNER_PT_main",
+    "MOTION_PLANNER_PT_character",
+    "MOTION_PLANNER_PT_goal",
+    "MOTION_PLANNER_PT_obstacles",
+    "MOTION_PLANNER_PT_settings",
+)
 
 
 def _registered(bpy):
@@ -21,9 +25,11 @@ def _registered(bpy):
         "object_prop": hasattr(bpy.types.Object, "motion_planner"),
         "operators": tuple(hasattr(bpy.types, f"MOTION_PLANNER_OT_{name}") for name in OPERATORS),
         "panels": tuple(hasattr(bpy.types, name) for name in PANELS),
-        "handlers": {name: len(getattr(bpy.app.handlers, name))
-                     for name in dir(bpy.app.handlers) if not name.startswith("_")
-                     and isinstance(getattr(bpy.app.handlers, name), list)},
+        "handlers": {
+            name: len(getattr(bpy.app.handlers, name))
+            for name in dir(bpy.app.handlers)
+            if not name.startswith("_") and isinstance(getattr(bpy.app.handlers, name), list)
+        },
     }
 
 
@@ -70,8 +76,7 @@ def _extension_classes(bpy, module):
     for name, loaded in list(sys.modules.items()):
         if name == module or name.startswith(module + "."):
             for value in vars(loaded).values():
-                if (isinstance(value, type) and issubclass(value, bpy.types.bpy_struct)
-                        and value.__module__ == name):
+                if isinstance(value, type) and issubclass(value, bpy.types.bpy_struct) and value.__module__ == name:
                     classes.add(value)
     return sorted(classes, key=lambda cls: cls.__name__)
 
@@ -100,18 +105,21 @@ def test_add_goal_and_obstacle_from_the_3d_cursor(blender):
 def test_built_zip_installs_with_blenders_operator(bpy_factory, tmp_path):
     """Build and validate the zip, then install it into a fresh user repository as a user would."""
     bpy = bpy_factory
-    build = subprocess.run([sys.executable, str(REPO_ROOT / "tools" / "build_extension.py"),
-                            "--output-dir", str(tmp_path / "dist")], capture_output=True, text=True)
+    build = subprocess.run(
+        [sys.executable, str(REPO_ROOT / "tools" / "build_extension.py"), "--output-dir", str(tmp_path / "dist")],
+        capture_output=True,
+        text=True,
+    )
     assert build.returncode == 0, build.stdout + build.stderr
     zip_path = build.stdout.strip().splitlines()[-1]
     _check_zip_contents(zip_path, tmp_path / "unpacked")
 
     repo_dir = tmp_path / "user_repo"
     repo_dir.mkdir()
-    bpy.context.preferences.extensions.repos.new(name="Installed", module="installed_repo",
-                                                 custom_directory=str(repo_dir), source='USER')
-    result = bpy.ops.extensions.package_install_files(filepath=zip_path, repo="installed_repo",
-                                                      enable_on_install=True)
+    bpy.context.preferences.extensions.repos.new(
+        name="Installed", module="installed_repo", custom_directory=str(repo_dir), source='USER'
+    )
+    result = bpy.ops.extensions.package_install_files(filepath=zip_path, repo="installed_repo", enable_on_install=True)
     assert result == {'FINISHED'}
     assert (repo_dir / EXTENSION_ID / "blender_manifest.toml").is_file()
     assert not (repo_dir / EXTENSION_ID / "tests").exists()
@@ -129,10 +137,16 @@ def test_reload_scripts_runs_every_edited_submodule(bpy_factory, tmp_path):
 
     bpy = bpy_factory
     package = tmp_path / "reload_repo" / EXTENSION_ID
-    shutil.copytree(REPO_ROOT, package, ignore=shutil.ignore_patterns(
-        ".git", ".venv*", "tests", "dist", "demo_output", "sample_blends", "docs", "__pycache__"))
-    bpy.context.preferences.extensions.repos.new(name="Reload", module="reload_repo",
-                                                 custom_directory=str(package.parent), source='USER')
+    shutil.copytree(
+        REPO_ROOT,
+        package,
+        ignore=shutil.ignore_patterns(
+            ".git", ".venv*", "tests", "dist", "demo_output", "sample_blends", "docs", "__pycache__"
+        ),
+    )
+    bpy.context.preferences.extensions.repos.new(
+        name="Reload", module="reload_repo", custom_directory=str(package.parent), source='USER'
+    )
     module = f"bl_ext.reload_repo.{EXTENSION_ID}"
     assert bpy.ops.preferences.addon_enable(module=module) == {'FINISHED'}
     edited = ("motion_planner/geometry.py", "operators/scene_problem.py", "panels/__init__.py")
@@ -164,11 +178,12 @@ def _check_zip_contents(zip_path, unpack_dir):
         archive.extractall(unpack_dir)
     assert "blender_manifest.toml" in names and "motion_planner/planner.py" in names
     assert [n for n in names if not (n.endswith(".py") or n == "blender_manifest.toml")] == []
-    assert [n for n in names if n.split("/")[0] not in ("motion_planner", "operators", "panels")
-            and "/" in n] == []
+    assert [n for n in names if n.split("/")[0] not in ("motion_planner", "operators", "panels") and "/" in n] == []
     assert [n for n in names if n.removeprefix("motion_planner/").removesuffix(".py") in DEVELOPER_MODULES] == []
-    script = ("import importlib, pkgutil, motion_planner\n"
-              "for m in pkgutil.walk_packages(motion_planner.__path__, 'motion_planner.'):\n"
-              "    m.name.endswith('__main__') or importlib.import_module(m.name)\n")
+    script = (
+        "import importlib, pkgutil, motion_planner\n"
+        "for m in pkgutil.walk_packages(motion_planner.__path__, 'motion_planner.'):\n"
+        "    m.name.endswith('__main__') or importlib.import_module(m.name)\n"
+    )
     result = subprocess.run([sys.executable, "-c", script], cwd=unpack_dir, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr

@@ -1,7 +1,6 @@
 """Imports point one way (panels -> operators -> motion_planner) and never go round in a circle."""
 
 import ast
-from pathlib import Path
 
 from paths import REPO_ROOT
 
@@ -29,7 +28,7 @@ def _imports(name, path, modules):
         if isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".") if package else []
-                base = base[:len(base) - node.level + 1]
+                base = base[: len(base) - node.level + 1]
                 stem = ".".join(base + ([node.module] if node.module else []))
             else:
                 stem = node.module or ""
@@ -58,8 +57,12 @@ def _layer(name):
 
 
 def test_imports_point_down_the_layers():
-    upward = [f"{name} imports {target}" for name, targets in _graph().items() for target in targets
-              if _layer(target) > _layer(name)]
+    upward = [
+        f"{name} imports {target}"
+        for name, targets in _graph().items()
+        for target in targets
+        if _layer(target) > _layer(name)
+    ]
     assert upward == []
 
 
@@ -80,7 +83,7 @@ def test_no_import_circles():
         state[name] = "open"
         for target in sorted(graph.get(name, ())):
             if state.get(target) == "open":
-                circles.append(" -> ".join(trail[trail.index(target):] + [target]))
+                circles.append(" -> ".join(trail[trail.index(target) :] + [target]))
             elif target not in state:
                 visit(target, trail + [target])
         state[name] = "done"

@@ -27,7 +27,8 @@ def _plan_record(plan):
     stats = dict(plan.get("stats", {}))
     stats.pop("seconds", None)
     return {key: plan.get(key) for key in ("status", "message", "cost", "duration", "segments", "end")} | {
-        "stats": stats}
+        "stats": stats
+    }
 
 
 def core_records():

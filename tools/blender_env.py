@@ -29,8 +29,9 @@ def enable_extension(bpy, base):
     """Register the development repository (again, after a factory reset) and enable the extension."""
     repos = bpy.context.preferences.extensions.repos
     if not any(repo.module == DEV_REPO_MODULE for repo in repos):
-        repos.new(name="Motion Planner Dev", module=DEV_REPO_MODULE, custom_directory=str(repository_dir(base)),
-                  source='USER')
+        repos.new(
+            name="Motion Planner Dev", module=DEV_REPO_MODULE, custom_directory=str(repository_dir(base)), source='USER'
+        )
     result = bpy.ops.preferences.addon_enable(module=module_name())
     if result != {'FINISHED'}:
         raise RuntimeError(f"enabling {module_name()} returned {result}")

@@ -40,8 +40,12 @@ def run(bpy, resources, count, spread, seed):
         assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
         row["bake_s"] = time.perf_counter() - started
         report = json.loads(settings.last_crowd_report)
-        row.update(baked=len(report["characters"]), frames=report["frames"],
-                   min_separation_m=report["min_separation_m"], deviation_mm=1000 * report["plan_deviation_max_m"])
+        row.update(
+            baked=len(report["characters"]),
+            frames=report["frames"],
+            min_separation_m=report["min_separation_m"],
+            deviation_mm=1000 * report["plan_deviation_max_m"],
+        )
     return row
 
 
@@ -53,6 +57,7 @@ def main():
     args = parser.parse_args()
     import bpy
     import numpy as np
+
     resources = tempfile.mkdtemp(prefix="mp_crowd_bench_")
     rows = []
     for seed in args.seeds:
@@ -62,8 +67,10 @@ def main():
     bakes = [r["bake_s"] for r in rows if "bake_s" in r]
     if bakes:
         p50, p95 = np.percentile(bakes, [50, 95])
-        print(f"bake of {args.count} characters: p50 {p50:.1f} s, p95 {p95:.1f} s, max {max(bakes):.1f} s "
-              f"over {len(bakes)} seeds (target: under 60 s)")
+        print(
+            f"bake of {args.count} characters: p50 {p50:.1f} s, p95 {p95:.1f} s, max {max(bakes):.1f} s "
+            f"over {len(bakes)} seeds (target: under 60 s)"
+        )
 
 
 if __name__ == "__main__":

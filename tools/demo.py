@@ -55,6 +55,7 @@ def _render(bpy, camera, frame, path, size=(640, 480)):
 
 def _pixels(bpy, path):
     import numpy as np
+
     image = bpy.data.images.load(str(path))
     width, height = image.size
     pixels = np.empty(width * height * 4, dtype=np.float32)
@@ -66,6 +67,7 @@ def _pixels(bpy, path):
 def render_pictures(bpy, problem, plan, out):
     """A top view with the path and a strip of frames of the character moving; returns the files."""
     import numpy as np
+
     scene = bpy.context.scene
     scene.render.engine = 'CYCLES'
     scene.cycles.device = 'CPU'
@@ -144,16 +146,23 @@ def crowd_demo(bpy, scene_name, out, render):
         scene.render.engine = 'CYCLES'
         scene.cycles.device, scene.cycles.samples, scene.cycles.use_denoising = 'CPU', 12, False
         x0, y0, x1, y1 = json.loads(written[0].read_text()).get("bounds", (-15, -15, 15, 15))
-        top = _camera(bpy, "Demo Top", ((x0 + x1) / 2, (y0 + y1) / 2, 40.0), ((x0 + x1) / 2, (y0 + y1) / 2, 0.0),
-                      ortho_scale=max(x1 - x0, (y1 - y0) * 4 / 3) + 2.0)
+        top = _camera(
+            bpy,
+            "Demo Top",
+            ((x0 + x1) / 2, (y0 + y1) / 2, 40.0),
+            ((x0 + x1) / 2, (y0 + y1) / 2, 0.0),
+            ortho_scale=max(x1 - x0, (y1 - y0) * 4 / 3) + 2.0,
+        )
         middle = (scene.frame_start + scene.frame_end) // 2
         written.append(_render(bpy, top, middle, out / "crowd_top_view.png", (800, 600)))
     print("\n== Motion Planner crowd demo:", scene_name, "==")
     print(f"plan: {plan['status']} - {plan['message']} ({plan['stats']['seconds']:.1f} s)")
     gap = report["min_separation_m"]
-    print(f"bake: {len(report['characters'])} members, {report['frames']} frames; deviation from the plans at most "
-          f"{report['plan_deviation_max_m'] * 1000:.3f} mm; closest two "
-          f"{'n/a' if gap is None else f'{gap:.3f} m'} apart")
+    print(
+        f"bake: {len(report['characters'])} members, {report['frames']} frames; deviation from the plans at most "
+        f"{report['plan_deviation_max_m'] * 1000:.3f} mm; closest two "
+        f"{'n/a' if gap is None else f'{gap:.3f} m'} apart"
+    )
     return written
 
 
@@ -168,10 +177,13 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     blend = REPO_ROOT / "sample_blends" / f"{args.scene}.blend"
     if not blend.is_file():
-        sys.exit(f"error: no example scene {blend}; choose one of "
-                 f"{sorted(p.stem for p in (REPO_ROOT / 'sample_blends').glob('*.blend'))}")
+        sys.exit(
+            f"error: no example scene {blend}; choose one of "
+            f"{sorted(p.stem for p in (REPO_ROOT / 'sample_blends').glob('*.blend'))}"
+        )
 
     import bpy
+
     from motion_planner import parse_problem
     from motion_planner.svg import render_svg
 
@@ -211,14 +223,18 @@ def main():
     stats = plan["stats"]
     print("\n== Motion Planner demo:", args.scene, "==")
     print(f"plan: {plan['status']} - {plan['message']}")
-    print(f"  cost {plan['cost']:.2f}, {plan['duration']:.2f} s of motion, motions: "
-          f"{' '.join(s['motion'] for s in plan['segments'])}")
+    print(
+        f"  cost {plan['cost']:.2f}, {plan['duration']:.2f} s of motion, motions: "
+        f"{' '.join(s['motion'] for s in plan['segments'])}"
+    )
     print(f"  planned in {stats['seconds'] * 1000:.0f} ms ({stats['expansions']} expansions)")
     clearance = report["min_clearance_m"]
-    print(f"bake: {report['strips']} strips, {report['frames']} frames; deviation from the plan "
-          f"{report['plan_deviation_max_m'] * 1000:.3f} mm; min clearance "
-          f"{'n/a' if clearance is None else f'{clearance:.3f} m'}; foot skate {report['foot_skate_ratio']:.3f} "
-          f"(the clips alone {report['clip_skate_ratio']:.3f})")
+    print(
+        f"bake: {report['strips']} strips, {report['frames']} frames; deviation from the plan "
+        f"{report['plan_deviation_max_m'] * 1000:.3f} mm; min clearance "
+        f"{'n/a' if clearance is None else f'{clearance:.3f} m'}; foot skate {report['foot_skate_ratio']:.3f} "
+        f"(the clips alone {report['clip_skate_ratio']:.3f})"
+    )
     print("files:")
     for path in written:
         print(f"  {path}")

@@ -6,18 +6,19 @@ import subprocess
 import sys
 
 import pytest
+from paths import REPO_ROOT
 
 from motion_planner import examples as ex
 from motion_planner.planner import plan
 from motion_planner.problem import parse_problem
 from motion_planner.svg import render_svg
 from motion_planner.validate import check_plan
-from paths import REPO_ROOT
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "motion_planner", *map(str, args)], cwd=REPO_ROOT,
-                          capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "motion_planner", *map(str, args)], cwd=REPO_ROOT, capture_output=True, text=True
+    )
 
 
 @pytest.fixture
@@ -43,12 +44,25 @@ def test_plan_found_writes_plan_and_svg(tmp_path, wall_problem):
     assert check.returncode == 0, check.stdout + check.stderr
 
 
-@pytest.mark.parametrize("status, change, code", [
-    ("no_path", lambda d: d["obstacles"].extend([ex.box("n", 6, 1, 3.4, 0.3), ex.box("s", 6, -1, 3.4, 0.3),
-                                                  ex.box("e", 7.6, 0, 0.3, 2.3), ex.box("w", 4.4, 0, 0.3, 2.3)]), 3),
-    ("budget", lambda d: d["settings"].update(max_expansions=2), 3),
-    ("invalid_problem", lambda d: d["character"].update(radius=-1), 4),
-])
+@pytest.mark.parametrize(
+    "status, change, code",
+    [
+        (
+            "no_path",
+            lambda d: d["obstacles"].extend(
+                [
+                    ex.box("n", 6, 1, 3.4, 0.3),
+                    ex.box("s", 6, -1, 3.4, 0.3),
+                    ex.box("e", 7.6, 0, 0.3, 2.3),
+                    ex.box("w", 4.4, 0, 0.3, 2.3),
+                ]
+            ),
+            3,
+        ),
+        ("budget", lambda d: d["settings"].update(max_expansions=2), 3),
+        ("invalid_problem", lambda d: d["character"].update(radius=-1), 4),
+    ],
+)
 def test_plan_file_is_written_in_every_case(tmp_path, wall_problem, status, change, code):
     data = copy.deepcopy(wall_problem)
     change(data)
@@ -111,9 +125,15 @@ class TestChecker:
 
     def test_collision_is_found(self, wall_problem):
         problem = parse_problem(wall_problem)
-        straight = {"format": "motion-planner-plan/1", "status": "found", "cost": 0, "duration": 0,
-                    "segments": [{"motion": "walk", "speed": 1.0, "start_time": 0.0, "position": [0.0, 0.0],
-                                  "heading": 0.0, "turn": 0.0}]}
+        straight = {
+            "format": "motion-planner-plan/1",
+            "status": "found",
+            "cost": 0,
+            "duration": 0,
+            "segments": [
+                {"motion": "walk", "speed": 1.0, "start_time": 0.0, "position": [0.0, 0.0], "heading": 0.0, "turn": 0.0}
+            ],
+        }
         assert any("penetrates obstacle \"wall\"" in e for e in check_plan(problem, straight))
 
     def test_wrong_cost_duration_and_goal(self, solved):
@@ -128,8 +148,14 @@ class TestChecker:
 
 
 def test_svg_shows_obstacles_path_start_and_goal():
-    data = ex.problem((0, 0), (8, 2), [ex.box("crate", 4, 1, 1, 1, height=0.4),
-                                       ex.box("cart", 4, -3, 1, 1, track=ex.pingpong_track(4, -3, 0, 2, 3.0))])
+    data = ex.problem(
+        (0, 0),
+        (8, 2),
+        [
+            ex.box("crate", 4, 1, 1, 1, height=0.4),
+            ex.box("cart", 4, -3, 1, 1, track=ex.pingpong_track(4, -3, 0, 2, 3.0)),
+        ],
+    )
     problem = parse_problem(data)
     result = plan(problem)
     svg = render_svg(problem, result, explored=[(1.0, 1.0), (2.0, 0.5)])

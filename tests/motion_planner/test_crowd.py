@@ -8,16 +8,24 @@ import sys
 
 import numpy as np
 import pytest
+from paths import REPO_ROOT
 
 from motion_planner import crowd_scenes as cs
 from motion_planner import examples as ex
-from motion_planner.crowd import (CROWD_PLAN_FORMAT, character_plan, character_problem, min_separation, parse_crowd,
-                                  plan_crowd, plan_parsed, validate_crowd)
+from motion_planner.crowd import (
+    CROWD_PLAN_FORMAT,
+    character_plan,
+    character_problem,
+    min_separation,
+    parse_crowd,
+    plan_crowd,
+    plan_parsed,
+    validate_crowd,
+)
 from motion_planner.crowd_index import CrowdIndex, root_knots
 from motion_planner.fuzz import random_crowd
 from motion_planner.problem import ProblemError
 from motion_planner.validate import check_plan
-from paths import REPO_ROOT
 
 
 def two_walkers(**changes):
@@ -34,21 +42,34 @@ def assert_valid(data, result, statuses=("found",)):
 
 # --- reading and bad input -------------------------------------------------------------------------
 
-@pytest.mark.parametrize("change, path, words", [
-    (lambda d: d.update(characters=[]), "characters", ["empty"]),
-    (lambda d: d["characters"][1].pop("goal"), "characters[1].goal", ["\"B\"", "no goal"]),
-    (lambda d: d["characters"][1].update(position=[0.3, 0.1]), "characters[0].position, characters[1].position",
-     ["\"A\"", "\"B\"", "touch"]),
-    (lambda d: d["characters"][0].update(speed_scale=0), "characters[0].speed_scale", ["greater than 0"]),
-    (lambda d: d["characters"][1].update(start_time=-1), "characters[1].start_time", ["at least 0"]),
-    (lambda d: d["characters"][1].update(radius=-0.3), "characters[1].radius", ["\"B\""]),
-    (lambda d: d["characters"][1].update(name="A"), "characters[1].name", ["used twice"]),
-    (lambda d: d["characters"][0].update(motions=[{"name": "idle"}]), "characters[0].motions[0].duration",
-     ["\"A\"", "missing"]),
-    (lambda d: d["characters"][1]["goal"].update(position=[6.05, 0.0], radius=0.01),
-     "characters[0].goal, characters[1].goal", ["cannot stand"]),
-    (lambda d: d["motions"][1].update(duration=-1), "motions[1].duration", ["greater than 0"]),
-])
+
+@pytest.mark.parametrize(
+    "change, path, words",
+    [
+        (lambda d: d.update(characters=[]), "characters", ["empty"]),
+        (lambda d: d["characters"][1].pop("goal"), "characters[1].goal", ["\"B\"", "no goal"]),
+        (
+            lambda d: d["characters"][1].update(position=[0.3, 0.1]),
+            "characters[0].position, characters[1].position",
+            ["\"A\"", "\"B\"", "touch"],
+        ),
+        (lambda d: d["characters"][0].update(speed_scale=0), "characters[0].speed_scale", ["greater than 0"]),
+        (lambda d: d["characters"][1].update(start_time=-1), "characters[1].start_time", ["at least 0"]),
+        (lambda d: d["characters"][1].update(radius=-0.3), "characters[1].radius", ["\"B\""]),
+        (lambda d: d["characters"][1].update(name="A"), "characters[1].name", ["used twice"]),
+        (
+            lambda d: d["characters"][0].update(motions=[{"name": "idle"}]),
+            "characters[0].motions[0].duration",
+            ["\"A\"", "missing"],
+        ),
+        (
+            lambda d: d["characters"][1]["goal"].update(position=[6.05, 0.0], radius=0.01),
+            "characters[0].goal, characters[1].goal",
+            ["cannot stand"],
+        ),
+        (lambda d: d["motions"][1].update(duration=-1), "motions[1].duration", ["greater than 0"]),
+    ],
+)
 def test_bad_input_names_the_field_and_the_character(change, path, words):
     data = two_walkers()
     change(data)
@@ -66,7 +87,9 @@ def test_own_motions_replace_the_shared_ones_and_speed_scale_multiplies_every_ra
     own = [m for m in ex.demo_motions() if m["name"] in ("idle", "walk")]
     own[1]["speeds"] = [1.0]
     data["characters"][0]["motions"] = own
-    data["characters"][0]["transitions"] = [t for t in ex.demo_transitions() if {t["from"], t["to"]} <= {"idle", "walk"}]
+    data["characters"][0]["transitions"] = [
+        t for t in ex.demo_transitions() if {t["from"], t["to"]} <= {"idle", "walk"}
+    ]
     data["characters"][1]["speed_scale"] = 1.2
     crowd = parse_crowd(data)
     a, b = character_problem(crowd, 0), character_problem(crowd, 1)
@@ -75,11 +98,15 @@ def test_own_motions_replace_the_shared_ones_and_speed_scale_multiplies_every_ra
     result = plan_crowd(data)
     assert_valid(data, result)
     assert {s["motion"] for s in result["characters"][0]["segments"]} <= {"idle", "walk"}
-    assert {round(s["speed"], 9) for s in result["characters"][1]["segments"] if s["motion"] == "walk"} <= {0.6, 1.2,
-                                                                                                            1.8}
+    assert {round(s["speed"], 9) for s in result["characters"][1]["segments"] if s["motion"] == "walk"} <= {
+        0.6,
+        1.2,
+        1.8,
+    }
 
 
 # --- the checker on hand-built plans ---------------------------------------------------------------
+
 
 def hand_plan(data, segments_by_character):
     """A crowd plan that replays the given (shared-clock) segments, with cost and duration right."""
@@ -94,21 +121,45 @@ def hand_plan(data, segments_by_character):
             cost += p.transitions[(previous, s["motion"])] + motions[s["motion"]].cost
             previous = s["motion"]
         end_time = t[-1] if segments else character.start_time
-        entries.append({"name": character.name, "status": "found", "message": "", "cost": cost,
-                        "duration": float(end_time), "start_time": character.start_time, "segments": segments,
-                        "end": {"time": float(end_time), "position": [float(x[-1]), float(y[-1])], "heading": 0.0}})
-    return {"format": CROWD_PLAN_FORMAT, "status": "found", "message": "", "characters": entries,
-            "stats": {"seconds": 0.0, "order": []}}
+        entries.append(
+            {
+                "name": character.name,
+                "status": "found",
+                "message": "",
+                "cost": cost,
+                "duration": float(end_time),
+                "start_time": character.start_time,
+                "segments": segments,
+                "end": {"time": float(end_time), "position": [float(x[-1]), float(y[-1])], "heading": 0.0},
+            }
+        )
+    return {
+        "format": CROWD_PLAN_FORMAT,
+        "status": "found",
+        "message": "",
+        "characters": entries,
+        "stats": {"seconds": 0.0, "order": []},
+    }
 
 
 def walks(start, count, t0=0.0):
-    return [{"motion": "walk", "speed": 1.0, "start_time": t0 + k, "position": [start[0] + 1.3 * k, start[1]],
-             "heading": 0.0, "turn": 0.0} for k in range(count)]
+    return [
+        {
+            "motion": "walk",
+            "speed": 1.0,
+            "start_time": t0 + k,
+            "position": [start[0] + 1.3 * k, start[1]],
+            "heading": 0.0,
+            "turn": 0.0,
+        }
+        for k in range(count)
+    ]
 
 
 def test_checker_catches_a_walk_into_a_standing_character():
-    data = cs.crowd([cs.character("A", (0, 0), (5.2, 0), motion="walk"),
-                     cs.character("B", (3.0, 0.1), (3.0, 0.1), motion="walk")])
+    data = cs.crowd(
+        [cs.character("A", (0, 0), (5.2, 0), motion="walk"), cs.character("B", (3.0, 0.1), (3.0, 0.1), motion="walk")]
+    )
     result = hand_plan(data, [walks((0, 0), 4), []])
     errors = validate_crowd(data, result)
     assert any("\"A\" and \"B\" touch" in e for e in errors), errors
@@ -118,14 +169,37 @@ def test_checker_catches_a_walk_into_a_standing_character():
 
 def test_checker_catches_a_contact_with_a_character_that_has_not_started_yet():
     # B stands at its start until t=5; A passes it at about t=2.3 (B's own walk, later, is far from A's end)
-    data = cs.crowd([cs.character("A", (0, 0), (5.2, 0), motion="walk"),
-                     cs.character("B", (3.0, 0.2), (6.9, -3.7), heading=-90.0, motion="walk", start_time=5.0)])
-    b_walk = [{"motion": "walk", "speed": 1.0, "start_time": 5.0 + k, "position": [3.0, 0.2 - 1.3 * k],
-               "heading": -90.0, "turn": 0.0} for k in range(3)]
-    b_walk.append({"motion": "idle", "speed": 1.0, "start_time": 8.0, "position": [3.0, 0.2 - 3.9], "heading": 0.0,
-                   "turn": 90.0})
-    b_walk += [{"motion": "walk", "speed": 1.0, "start_time": 9.0 + k, "position": [3.0 + 1.3 * k, 0.2 - 3.9],
-                "heading": 0.0, "turn": 0.0} for k in range(3)]
+    data = cs.crowd(
+        [
+            cs.character("A", (0, 0), (5.2, 0), motion="walk"),
+            cs.character("B", (3.0, 0.2), (6.9, -3.7), heading=-90.0, motion="walk", start_time=5.0),
+        ]
+    )
+    b_walk = [
+        {
+            "motion": "walk",
+            "speed": 1.0,
+            "start_time": 5.0 + k,
+            "position": [3.0, 0.2 - 1.3 * k],
+            "heading": -90.0,
+            "turn": 0.0,
+        }
+        for k in range(3)
+    ]
+    b_walk.append(
+        {"motion": "idle", "speed": 1.0, "start_time": 8.0, "position": [3.0, 0.2 - 3.9], "heading": 0.0, "turn": 90.0}
+    )
+    b_walk += [
+        {
+            "motion": "walk",
+            "speed": 1.0,
+            "start_time": 9.0 + k,
+            "position": [3.0 + 1.3 * k, 0.2 - 3.9],
+            "heading": 0.0,
+            "turn": 0.0,
+        }
+        for k in range(3)
+    ]
     result = hand_plan(data, [walks((0, 0), 4), b_walk])
     for i in range(2):  # each on its own is a valid single-character plan
         assert check_plan(character_problem(parse_crowd(data), i), character_plan(result, i)) == []
@@ -147,6 +221,7 @@ def test_checker_catches_a_plan_that_is_wrong_on_its_own():
 
 
 # --- small crowds ----------------------------------------------------------------------------------
+
 
 def test_crossing_groups_are_found_and_validate():
     data = cs.crossing(5, per_side=4)
@@ -172,9 +247,15 @@ def test_swap_through_a_doorway_is_found_and_validates():
 def test_goal_inside_another_characters_way():
     # A's goal lies in a corridor on B's way, too narrow to pass a standing character: A must arrive last
     walls = [ex.box("s", 3.5, -0.8, 9.0, 0.3), ex.box("nw", 0.75, 0.8, 3.5, 0.3), ex.box("ne", 5.75, 0.8, 4.5, 0.3)]
-    data = cs.crowd([cs.character("A", (3.0, 1.4), (3.0, 0.0), heading=-90, goal_radius=0.2),
-                     cs.character("B", (0.0, 0.0), (7.0, 0.0), start_time=2.0)], walls, bounds=[-1, -3, 8, 4],
-                    settings={"time_limit": 2.0, "weight": 1.5})
+    data = cs.crowd(
+        [
+            cs.character("A", (3.0, 1.4), (3.0, 0.0), heading=-90, goal_radius=0.2),
+            cs.character("B", (0.0, 0.0), (7.0, 0.0), start_time=2.0),
+        ],
+        walls,
+        bounds=[-1, -3, 8, 4],
+        settings={"time_limit": 2.0, "weight": 1.5},
+    )
     result = plan_crowd(data)
     assert_valid(data, result)
     assert result["stats"]["order"][0] == "B"  # A's goal lies on B's way: A plans after B
@@ -185,10 +266,21 @@ def test_goal_inside_another_characters_way():
 
 
 def test_a_boxed_in_character_is_partial_and_touches_no_one():
-    walls = [ex.box("n", 0, 1.2, 2.4, 0.3), ex.box("s", 0, -1.2, 2.4, 0.3), ex.box("e", 1.2, 0, 0.3, 2.4),
-             ex.box("w", -1.2, 0, 0.3, 2.4)]
-    data = cs.crowd([cs.character("Boxed", (0, 0), (6, 0)), cs.character("Free", (3, 3), (3, -3), heading=-90),
-                     cs.character("Other", (5, -3), (5, 3), heading=90)], walls, bounds=[-4, -5, 9, 5])
+    walls = [
+        ex.box("n", 0, 1.2, 2.4, 0.3),
+        ex.box("s", 0, -1.2, 2.4, 0.3),
+        ex.box("e", 1.2, 0, 0.3, 2.4),
+        ex.box("w", -1.2, 0, 0.3, 2.4),
+    ]
+    data = cs.crowd(
+        [
+            cs.character("Boxed", (0, 0), (6, 0)),
+            cs.character("Free", (3, 3), (3, -3), heading=-90),
+            cs.character("Other", (5, -3), (5, 3), heading=90),
+        ],
+        walls,
+        bounds=[-4, -5, 9, 5],
+    )
     result = plan_crowd(data)
     assert result["status"] == "partial"
     statuses = {e["name"]: e["status"] for e in result["characters"]}
@@ -217,6 +309,7 @@ def test_random_small_crowds_found_plans_validate(index):
 
 
 # --- the index ------------------------------------------------------------------------------------
+
 
 def test_index_never_misses_what_brute_force_finds():
     rng = np.random.default_rng(5)
@@ -255,9 +348,11 @@ def test_index_never_misses_what_brute_force_finds():
 
 # --- command line ---------------------------------------------------------------------------------
 
+
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "motion_planner", *map(str, args)], cwd=REPO_ROOT,
-                          capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "motion_planner", *map(str, args)], cwd=REPO_ROOT, capture_output=True, text=True
+    )
 
 
 def test_cli_plans_and_validates_crowds_with_the_exit_codes_of_problems(tmp_path):
@@ -280,10 +375,17 @@ def test_cli_plans_and_validates_crowds_with_the_exit_codes_of_problems(tmp_path
     assert result.returncode == 4 and "characters[1].goal" in result.stderr
     assert json.loads(out.read_text())["status"] == "invalid_problem"
 
-    walls = [ex.box("n", 0, 1.2, 2.4, 0.3), ex.box("s", 0, -1.2, 2.4, 0.3), ex.box("e", 1.2, 0, 0.3, 2.4),
-             ex.box("w", -1.2, 0, 0.3, 2.4)]
-    partial = cs.crowd([cs.character("Boxed", (0, 0), (6, 0)), cs.character("Free", (3, 3), (3, -3), heading=-90)],
-                       walls, bounds=[-4, -5, 9, 5])
+    walls = [
+        ex.box("n", 0, 1.2, 2.4, 0.3),
+        ex.box("s", 0, -1.2, 2.4, 0.3),
+        ex.box("e", 1.2, 0, 0.3, 2.4),
+        ex.box("w", -1.2, 0, 0.3, 2.4),
+    ]
+    partial = cs.crowd(
+        [cs.character("Boxed", (0, 0), (6, 0)), cs.character("Free", (3, 3), (3, -3), heading=-90)],
+        walls,
+        bounds=[-4, -5, 9, 5],
+    )
     crowd_file.write_text(json.dumps(partial))
     result = run_cli("plan", crowd_file, "-o", out)
     assert result.returncode == 3 and result.stderr.startswith("partial:"), result.stderr

@@ -63,9 +63,13 @@ def test_motion_libraries_stay_in_the_issue_ranges_and_their_graphs_are_connecte
     jumps = idles = spread = start = 0
     for seed in range(150):
         lib = families.motion_library(np.random.default_rng(seed))
-        data = {"format": "motion-planner-problem/1", "character": {"position": [0, 0], "heading": 0, "radius": 0.3,
-                "motion": lib.start}, "goal": {"position": [5, 0], "radius": 0.5}, "motions": lib.motions,
-                "transitions": lib.transitions}
+        data = {
+            "format": "motion-planner-problem/1",
+            "character": {"position": [0, 0], "heading": 0, "radius": 0.3, "motion": lib.start},
+            "goal": {"position": [5, 0], "radius": 0.5},
+            "motions": lib.motions,
+            "transitions": lib.transitions,
+        }
         problem = parse_problem(data)
         names = [m.name for m in problem.motions]
         for motion in problem.motions:
@@ -143,8 +147,23 @@ def test_the_planning_cases_find_enough_plans_to_test_anything(planned):
 
 def test_written_cases_plan_the_same_from_the_command_line(tmp_path, capsys):
     name = f"gate-s{SEED}-000"
-    assert bench.main(["--families", "--case", name, "--in-process", "--time-limit", str(TIME_LIMIT),
-                       "--write", str(tmp_path), "--json", str(tmp_path / "rows.json")]) == 0
+    assert (
+        bench.main(
+            [
+                "--families",
+                "--case",
+                name,
+                "--in-process",
+                "--time-limit",
+                str(TIME_LIMIT),
+                "--write",
+                str(tmp_path),
+                "--json",
+                str(tmp_path / "rows.json"),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert name in out and "bad plan" in out
     row = json.loads((tmp_path / "rows.json").read_text())["rows"][0]

@@ -6,14 +6,25 @@ import math
 import numpy as np
 import pytest
 
-from motion_planner.geometry import (ObstacleSet, disk_outside_bounds, rect_distance, rect_excess, rect_signed_distance,
-                                     rects_hit)
+from motion_planner.geometry import (
+    ObstacleSet,
+    disk_outside_bounds,
+    rect_distance,
+    rect_excess,
+    rect_signed_distance,
+    rects_hit,
+)
 from motion_planner.problem import Obstacle, Track
 
 
 def random_rects(rng, n):
-    return (rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-360, 360, n),
-            rng.uniform(0.05, 3.0, n), rng.uniform(0.05, 3.0, n))
+    return (
+        rng.uniform(-5, 5, n),
+        rng.uniform(-5, 5, n),
+        rng.uniform(-360, 360, n),
+        rng.uniform(0.05, 3.0, n),
+        rng.uniform(0.05, 3.0, n),
+    )
 
 
 def rect_world(cx, cy, angle, lx, ly):
@@ -176,8 +187,9 @@ def random_track(rng, cycle):
 
 def random_moving_set(seed):
     rng = np.random.default_rng(seed)
-    obstacles = [moving(random_track(rng, bool(i % 2)), size=tuple(rng.uniform(0.2, 2.5, 2)), name=f"o{i}")
-                 for i in range(6)]
+    obstacles = [
+        moving(random_track(rng, bool(i % 2)), size=tuple(rng.uniform(0.2, 2.5, 2)), name=f"o{i}") for i in range(6)
+    ]
     return ObstacleSet(obstacles), rng
 
 
@@ -187,8 +199,9 @@ def corner_paths(group, index, times):
     hx, hy = group.half[index]
     local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
     c, s = np.cos(np.radians(a))[:, None], np.sin(np.radians(a))[:, None]
-    return np.stack([x[:, None] + c * local[:, 0] - s * local[:, 1], y[:, None] + s * local[:, 0] + c * local[:, 1]],
-                    axis=-1)
+    return np.stack(
+        [x[:, None] + c * local[:, 0] - s * local[:, 1], y[:, None] + s * local[:, 0] + c * local[:, 1]], axis=-1
+    )
 
 
 @pytest.mark.parametrize("seed", [21, 22, 23])

@@ -18,8 +18,18 @@ CELL = 0.1
 
 def random_problem(seed):
     rng = random.Random(seed)
-    boxes = [ex.box(f"b{i}", round(rng.uniform(1, 9), 2), round(rng.uniform(-4, 4), 2), round(rng.uniform(0.2, 3), 2),
-                    round(rng.uniform(0.2, 3), 2), height=2.0, angle=round(rng.uniform(0, 90), 1)) for i in range(6)]
+    boxes = [
+        ex.box(
+            f"b{i}",
+            round(rng.uniform(1, 9), 2),
+            round(rng.uniform(-4, 4), 2),
+            round(rng.uniform(0.2, 3), 2),
+            round(rng.uniform(0.2, 3), 2),
+            height=2.0,
+            angle=round(rng.uniform(0, 90), 1),
+        )
+        for i in range(6)
+    ]
     return parse_problem(ex.problem((-1, 0), (11, 0), boxes, bounds=(-2, -5, 12, 5)))
 
 
@@ -31,8 +41,18 @@ def grid_path_lengths(problem, obstacles):
     xs = np.arange(xmin + CELL / 2, xmax, CELL)
     ys = np.arange(ymin + CELL / 2, ymax, CELL)
     gx, gy = np.meshgrid(xs, ys)
-    clearance = np.min(rect_distance(gx[..., None], gy[..., None], obstacles.center[:, 0], obstacles.center[:, 1],
-                                     obstacles.angle, obstacles.half[:, 0], obstacles.half[:, 1]), axis=-1)
+    clearance = np.min(
+        rect_distance(
+            gx[..., None],
+            gy[..., None],
+            obstacles.center[:, 0],
+            obstacles.center[:, 1],
+            obstacles.angle,
+            obstacles.half[:, 0],
+            obstacles.half[:, 1],
+        ),
+        axis=-1,
+    )
     edge = np.minimum.reduce([gx - xmin, gy - ymin, xmax - gx, ymax - gy])
     free = (clearance > problem.radius + CELL) & (edge > problem.radius + CELL)
     ny, nx = free.shape
@@ -73,8 +93,11 @@ def test_heuristic_never_exceeds_a_real_path_and_knows_the_walls(seed, kind):
     assert reachable.sum() > 100
     bound = kind(problem, obstacles).lower_bounds(gx[reachable], gy[reachable])
     assert np.all(bound <= real[reachable] + 1e-9), "the heuristic overestimates a real path"
-    straight = np.maximum(np.hypot(gx[reachable] - problem.goal_position[0], gy[reachable] - problem.goal_position[1])
-                          - problem.goal_radius, 0.0)
+    straight = np.maximum(
+        np.hypot(gx[reachable] - problem.goal_position[0], gy[reachable] - problem.goal_position[1])
+        - problem.goal_radius,
+        0.0,
+    )
     assert np.all(bound >= straight - 1e-9)
     if kind is VisibilityHeuristic:  # exact around the obstacles: close to the real paths wherever they bend
         assert np.mean(real[reachable] - bound) < 0.15 * np.mean(real[reachable] - straight) + 0.3
@@ -91,8 +114,12 @@ def test_visibility_heuristic_goes_round_a_wall_exactly():
 
 
 def test_visibility_heuristic_walled_off_goal_is_unreachable():
-    walls = [ex.box("left", 4, 0, 0.3, 6, height=2.0), ex.box("right", 8, 0, 0.3, 6, height=2.0),
-             ex.box("top", 6, 2.85, 4.3, 0.3, height=2.0), ex.box("bottom", 6, -2.85, 4.3, 0.3, height=2.0)]
+    walls = [
+        ex.box("left", 4, 0, 0.3, 6, height=2.0),
+        ex.box("right", 8, 0, 0.3, 6, height=2.0),
+        ex.box("top", 6, 2.85, 4.3, 0.3, height=2.0),
+        ex.box("bottom", 6, -2.85, 4.3, 0.3, height=2.0),
+    ]
     problem = parse_problem(ex.problem((0, 0), (6, 0), walls, bounds=(-2, -5, 12, 5)))
     heuristic = VisibilityHeuristic(problem, ObstacleSet(problem.obstacles))
     assert math.isinf(heuristic.lower_bounds([0.0], [0.0])[0])
@@ -102,8 +129,11 @@ def test_visibility_heuristic_walled_off_goal_is_unreachable():
 def test_visibility_heuristic_leaves_out_walls_along_the_edge_of_the_bounds():
     """A room's walls just outside where the disk can be never block a way the search asks about."""
     inner = [ex.box("post", 3, 0.5, 0.6, 2.0, height=2.0), ex.box("crate", 6, -1, 1.0, 1.0, height=2.0, angle=30)]
-    edge = [ex.box("north", 4, 3.1, 14, 0.3, height=2.0), ex.box("south", 4, -3.1, 14, 0.3, height=2.0),
-            ex.box("west", -3.1, 0, 0.3, 6, height=2.0)]
+    edge = [
+        ex.box("north", 4, 3.1, 14, 0.3, height=2.0),
+        ex.box("south", 4, -3.1, 14, 0.3, height=2.0),
+        ex.box("west", -3.1, 0, 0.3, 6, height=2.0),
+    ]
     bounds = (-3, -3, 11, 3)
     room = parse_problem(ex.problem((-1, 0), (9, 0), inner + edge, bounds=bounds))
     bare = parse_problem(ex.problem((-1, 0), (9, 0), inner, bounds=bounds))
@@ -124,4 +154,4 @@ def test_lattice_gives_each_code_one_slot_across_growth():
         for code, slot in zip(codes.tolist(), slots.tolist()):
             assert seen.setdefault(code, slot) == slot
     assert len(set(seen.values())) == len(seen) == lattice.used
-    assert np.all(np.isinf(lattice.best_f[:lattice.used]))
+    assert np.all(np.isinf(lattice.best_f[: lattice.used]))

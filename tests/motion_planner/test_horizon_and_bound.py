@@ -34,8 +34,9 @@ def test_the_plan_whose_last_expanded_state_just_fits_the_horizon_is_still_found
 
 @pytest.mark.parametrize("weight", [1.0, 1.05, 1.5])
 def test_found_plans_report_a_bound_within_the_weight(weight):
-    problem, result = _solve(ex.problem((0, 0), (40, 10), [ex.box("wall", 20, 5, 0.3, 12, height=2)],
-                                        settings={"weight": weight}))
+    problem, result = _solve(
+        ex.problem((0, 0), (40, 10), [ex.box("wall", 20, 5, 0.3, 12, height=2)], settings={"weight": weight})
+    )
     assert result["status"] == "found"
     bound = result["stats"]["bound"]
     assert 1.0 <= bound <= weight + 1e-9

@@ -41,8 +41,8 @@ def test_same_code_same_slot_and_distinct_codes_never_merge(seed):
     order = rng.permutation(len(codes))
     fresh = np.setdiff1d(rng.integers(0, 1 << 62, 500), codes)
     again = lattice.slots(np.concatenate([codes[order], fresh]))
-    assert np.array_equal(again[:len(codes)], slots[order])
-    assert sorted(again[len(codes):].tolist()) == list(range(len(codes), len(codes) + len(fresh)))
+    assert np.array_equal(again[: len(codes)], slots[order])
+    assert sorted(again[len(codes) :].tolist()) == list(range(len(codes), len(codes) + len(fresh)))
     assert lattice.used == len(codes) + len(fresh)
     assert 2 * lattice.used <= len(lattice.keys), "the table stays at most half full"
 
@@ -119,7 +119,7 @@ def test_states_extend_and_add_round_trip_through_growth():
     for name, dtype in FIELDS:
         stored = getattr(states, name)
         assert stored.dtype == dtype
-        assert np.array_equal(stored[:states.count], np.asarray(expected[name], dtype)), name
+        assert np.array_equal(stored[: states.count], np.asarray(expected[name], dtype)), name
 
 
 def test_states_fields_left_out_are_minus_one_and_scalars_broadcast():

@@ -18,21 +18,47 @@ MAX_DEPTH = 4
 
 
 def small_motions():
-    root = lambda duration, distance: {"times": [0.0, duration / 2, duration], "forward": [0.0, distance / 2, distance],  # noqa: E731
-                                       "left": [0.0, 0.0, 0.0], "turn": [0.0, 0.0, 0.0]}
+    root = lambda duration, distance: {  # noqa: E731
+        "times": [0.0, duration / 2, duration],
+        "forward": [0.0, distance / 2, distance],
+        "left": [0.0, 0.0, 0.0],
+        "turn": [0.0, 0.0, 0.0],
+    }
     return [
         {"name": "idle", "duration": 1.0, "cost": 0.5, "root": root(1.0, 0.0), "turns": [-90.0, 90.0, 90.0]},
-        {"name": "walk", "duration": 1.0, "cost": 1.0, "root": root(1.0, 1.3), "speeds": [1.0, 1.5],
-         "turns": [-30.0, 30.0, 15.0], "turn_mode": "spread"},
-        {"name": "jog", "duration": 0.8, "cost": 1.3, "root": root(0.8, 2.0), "turns": [-15.0, 15.0, 15.0],
-         "turn_mode": "spread"},
+        {
+            "name": "walk",
+            "duration": 1.0,
+            "cost": 1.0,
+            "root": root(1.0, 1.3),
+            "speeds": [1.0, 1.5],
+            "turns": [-30.0, 30.0, 15.0],
+            "turn_mode": "spread",
+        },
+        {
+            "name": "jog",
+            "duration": 0.8,
+            "cost": 1.3,
+            "root": root(0.8, 2.0),
+            "turns": [-15.0, 15.0, 15.0],
+            "turn_mode": "spread",
+        },
     ]
 
 
 def small_transitions():
-    return [{"from": a, "to": b, "cost": c} for a, b, c in [
-        ("idle", "walk", 0.1), ("idle", "idle", 0.0), ("walk", "walk", 0.0), ("walk", "jog", 0.2),
-        ("jog", "jog", 0.0), ("jog", "walk", 0.1), ("walk", "idle", 0.1)]]
+    return [
+        {"from": a, "to": b, "cost": c}
+        for a, b, c in [
+            ("idle", "walk", 0.1),
+            ("idle", "idle", 0.0),
+            ("walk", "walk", 0.0),
+            ("walk", "jog", 0.2),
+            ("jog", "jog", 0.0),
+            ("jog", "walk", 0.1),
+            ("walk", "idle", 0.1),
+        ]
+    ]
 
 
 def exhaustive_optimum(problem, max_depth=MAX_DEPTH):
@@ -43,15 +69,29 @@ def exhaustive_optimum(problem, max_depth=MAX_DEPTH):
     for (a, b), cost in problem.transitions.items():
         successors.setdefault(a, []).append((b, cost))
     gx, gy = problem.goal_position
-    heap = [(0.0, 0, 0, problem.start_position[0], problem.start_position[1], problem.start_heading, 0.0,
-             problem.start_motion)]
+    heap = [
+        (
+            0.0,
+            0,
+            0,
+            problem.start_position[0],
+            problem.start_position[1],
+            problem.start_heading,
+            0.0,
+            problem.start_motion,
+        )
+    ]
     counter = 1
     while heap:
         g, depth, _, x, y, h, t, current = heapq.heappop(heap)
-        if math.hypot(x - gx, y - gy) <= problem.goal_radius and (
-                problem.goal_motions is None or current in problem.goal_motions) and (
+        if (
+            math.hypot(x - gx, y - gy) <= problem.goal_radius
+            and (problem.goal_motions is None or current in problem.goal_motions)
+            and (
                 problem.goal_heading is None
-                or abs((h - problem.goal_heading + 180.0) % 360.0 - 180.0) <= problem.goal_heading_tolerance + 1e-9):
+                or abs((h - problem.goal_heading + 180.0) % 360.0 - 180.0) <= problem.goal_heading_tolerance + 1e-9
+            )
+        ):
             return g
         if depth == max_depth:
             continue
@@ -66,16 +106,28 @@ def exhaustive_optimum(problem, max_depth=MAX_DEPTH):
                     if _collisions(problem, obstacles, motion, wx, wy, t + real, real * speed, ""):
                         continue
                     step = transition_cost + motion.cost + problem.settings.time_weight * duration
-                    heapq.heappush(heap, (g + step, depth + 1, counter, float(wx[-1]), float(wy[-1]), float(wh[-1]),
-                                          t + duration, name))
+                    heapq.heappush(
+                        heap,
+                        (g + step, depth + 1, counter, float(wx[-1]), float(wy[-1]), float(wh[-1]), t + duration, name),
+                    )
                     counter += 1
     return math.inf
 
 
 def small_problem(start_heading, goal, obstacles, weight=1.0, goal_motions=None, goal_heading=None):
-    return ex.problem((0.0, 0.0), goal, obstacles, heading=start_heading, motion="idle", goal_radius=0.6,
-                      motions=small_motions(), transitions=small_transitions(), goal_motions=goal_motions,
-                      goal_heading=goal_heading, settings={"weight": weight, "time_limit": 20.0})
+    return ex.problem(
+        (0.0, 0.0),
+        goal,
+        obstacles,
+        heading=start_heading,
+        motion="idle",
+        goal_radius=0.6,
+        motions=small_motions(),
+        transitions=small_transitions(),
+        goal_motions=goal_motions,
+        goal_heading=goal_heading,
+        settings={"weight": weight, "time_limit": 20.0},
+    )
 
 
 HAND_MADE = [
@@ -98,13 +150,16 @@ def random_problems(count=10, seed=3):
             bx, by = rng.uniform(-4, 4), rng.uniform(-4, 4)
             if math.hypot(bx, by) < 1.2 or math.hypot(bx - goal[0], by - goal[1]) < 1.4:
                 continue
-            boxes.append(ex.box(f"box{i}", bx, by, rng.uniform(0.3, 1.2), rng.uniform(0.3, 1.2),
-                                angle=rng.uniform(0, 90)))
+            boxes.append(
+                ex.box(f"box{i}", bx, by, rng.uniform(0.3, 1.2), rng.uniform(0.3, 1.2), angle=rng.uniform(0, 90))
+            )
         problems.append((rng.choice([0.0, 30.0, 90.0, -120.0]), goal, boxes))
     return problems
 
 
-@pytest.mark.parametrize("case", HAND_MADE + random_problems(), ids=lambda c: f"h{c[0]:g}-goal{c[1][0]:.1f},{c[1][1]:.1f}")
+@pytest.mark.parametrize(
+    "case", HAND_MADE + random_problems(), ids=lambda c: f"h{c[0]:g}-goal{c[1][0]:.1f},{c[1][1]:.1f}"
+)
 def test_weight_1_is_within_2_percent_of_exhaustive_and_heuristic_is_admissible(case):
     problem = parse_problem(small_problem(*case))
     optimum = exhaustive_optimum(problem)

@@ -43,8 +43,9 @@ def test_open_field_plan_is_valid_and_heuristic_is_admissible_at_the_start():
 
 def test_plans_follow_the_clips_own_root_path():
     """A curved clip ends where the clip ends: the U-turn comes back toward its start, turned by 180."""
-    problem = parse_problem(ex.problem((0, 0), (0, 1.6), [], motion=None, goal_radius=0.2,
-                                       goal_heading=180.0, transitions=[]))
+    problem = parse_problem(
+        ex.problem((0, 0), (0, 1.6), [], motion=None, goal_radius=0.2, goal_heading=180.0, transitions=[])
+    )
     result = plan(problem)
     assert_valid(problem, result)
     assert [s["motion"] for s in result["segments"]] == ["uturn"]
@@ -81,8 +82,12 @@ def test_low_hurdles_are_jumped_and_tall_ones_block_the_jump():
 
 
 def test_goal_walled_off_answers_no_path_at_once():
-    walls = [ex.box("n", 10, 2, 4.3, 0.3, height=2), ex.box("s", 10, -2, 4.3, 0.3, height=2),
-             ex.box("e", 12, 0, 0.3, 4.3, height=2), ex.box("w", 8, 0, 0.3, 4.3, height=2)]
+    walls = [
+        ex.box("n", 10, 2, 4.3, 0.3, height=2),
+        ex.box("s", 10, -2, 4.3, 0.3, height=2),
+        ex.box("e", 12, 0, 0.3, 4.3, height=2),
+        ex.box("w", 8, 0, 0.3, 4.3, height=2),
+    ]
     problem, result = solve(ex.problem((0, 0), (10, 0), walls))
     assert result["status"] == "no_path"
     assert result["stats"]["expansions"] == 0
@@ -132,10 +137,17 @@ def test_cart_crossing_the_path_is_avoided_at_the_time_the_character_is_there():
 
 
 def test_sliding_gate_is_passed_by_waiting_for_it():
-    gate_track = {"times": [0, 3.0, 4.0, 7.0, 8.0, 11.0], "centers": [[4, 0], [4, 0], [4, 2.4], [4, 2.4], [4, 0], [4, 0]],
-                  "angles": [0] * 6, "cycle": True}
-    obstacles = [ex.box("top", 4, 3.1, 0.3, 3.8, height=2.5), ex.box("bottom", 4, -3.1, 0.3, 3.8, height=2.5),
-                 ex.box("gate", 4, 0, 0.3, 2.4, height=2.5, track=gate_track)]
+    gate_track = {
+        "times": [0, 3.0, 4.0, 7.0, 8.0, 11.0],
+        "centers": [[4, 0], [4, 0], [4, 2.4], [4, 2.4], [4, 0], [4, 0]],
+        "angles": [0] * 6,
+        "cycle": True,
+    }
+    obstacles = [
+        ex.box("top", 4, 3.1, 0.3, 3.8, height=2.5),
+        ex.box("bottom", 4, -3.1, 0.3, 3.8, height=2.5),
+        ex.box("gate", 4, 0, 0.3, 2.4, height=2.5, track=gate_track),
+    ]
     problem, result = solve(ex.problem((0, 0), (7, 0), obstacles, bounds=(-2, -5, 10, 5)))
     assert_valid(problem, result)
     assert result["duration"] > 3.0, "the gate is closed until t=3: the character must wait or dawdle"
@@ -143,8 +155,11 @@ def test_sliding_gate_is_passed_by_waiting_for_it():
 
 def test_a_short_horizon_with_a_closed_gate_exhausts_to_no_path():
     gate_track = {"times": [0, 30.0, 31.0], "centers": [[4, 0], [4, 0], [4, 2.4]], "angles": [0] * 3, "cycle": False}
-    obstacles = [ex.box("top", 4, 3.1, 0.3, 3.8, height=2.5), ex.box("bottom", 4, -3.1, 0.3, 3.8, height=2.5),
-                 ex.box("gate", 4, 0, 0.3, 2.4, height=2.5, track=gate_track)]
+    obstacles = [
+        ex.box("top", 4, 3.1, 0.3, 3.8, height=2.5),
+        ex.box("bottom", 4, -3.1, 0.3, 3.8, height=2.5),
+        ex.box("gate", 4, 0, 0.3, 2.4, height=2.5, track=gate_track),
+    ]
     data = ex.problem((0, 0), (7, 0), obstacles, bounds=(-1, -1.2, 9, 1.2), settings={"horizon": 3.0})
     problem, result = solve(data)
     assert result["status"] == "no_path"
@@ -221,8 +236,12 @@ def test_states_in_different_motions_expanded_together_get_the_children_their_ow
 
     def children(together):
         planner = Planner(problem)
-        ids = np.array([planner.states.add(x=x, y=y, h=h, t=1.0, motion=m, g=1.0, parent=0, turn=0.0, speed=1.0)
-                        for (x, y, h), m in zip(poses, range(len(planner.names)))])
+        ids = np.array(
+            [
+                planner.states.add(x=x, y=y, h=h, t=1.0, motion=m, g=1.0, parent=0, turn=0.0, speed=1.0)
+                for (x, y, h), m in zip(poses, range(len(planner.names)))
+            ]
+        )
         first = planner.states.count
         if together:
             planner._expand(ids, planner.children)
@@ -231,8 +250,10 @@ def test_states_in_different_motions_expanded_together_get_the_children_their_ow
                 planner._expand(np.array([state]), planner.tables[int(planner.states.motion[state])])
         st = planner.states
         made = range(first, st.count)
-        return sorted((int(st.parent[i]), planner.names[st.motion[i]],
-                       *(round(float(v[i]), 9) for v in (st.x, st.y, st.h, st.g))) for i in made)
+        return sorted(
+            (int(st.parent[i]), planner.names[st.motion[i]], *(round(float(v[i]), 9) for v in (st.x, st.y, st.h, st.g)))
+            for i in made
+        )
 
     together = children(True)
     assert together == children(False)

@@ -27,9 +27,15 @@ def test_random_problems_are_the_same_for_a_seed_and_differ_between_seeds():
 
 
 def _turnable(name, duration, distance, cost, **extra):
-    motion = {"name": name, "duration": duration, "cost": cost,
-              "root": _root(duration, lambda t: distance / duration * t, samples=11), "speeds": [1.0],
-              "turns": [-180.0, 180.0, 15.0], "turn_mode": "start"}
+    motion = {
+        "name": name,
+        "duration": duration,
+        "cost": cost,
+        "root": _root(duration, lambda t: distance / duration * t, samples=11),
+        "speeds": [1.0],
+        "turns": [-180.0, 180.0, 15.0],
+        "turn_mode": "start",
+    }
     motion.update(extra)
     return motion
 
@@ -37,14 +43,33 @@ def _turnable(name, duration, distance, cost, **extra):
 def test_a_jump_takes_off_clear_of_the_hurdle_between_two_samples():
     """Take-off between two root samples: the planner once tested the sample before (clear) and the one
     after (airborne) and missed the instant of take-off itself, 1 cm inside the hurdle."""
-    motions = [_turnable("idle", 1.0, 0.0, 0.6), _turnable("walk", 1.1, 1.45, 1.0, speeds=[0.5, 1.0, 1.5]),
-               _turnable("jog", 0.72, 2.0, 1.4),
-               _turnable("jump", 1.0, 2.4, 2.5, airborne=[0.25, 0.75], clearance=0.6)]
-    pairs = [("idle", "walk"), ("walk", "walk"), ("walk", "jog"), ("jog", "jog"), ("jog", "jump"), ("jump", "jog"),
-             ("jump", "walk"), ("walk", "idle"), ("jog", "walk"), ("idle", "idle")]
-    data = problem((0, 0), (24, 0), [box(f"h{i}", x, 0, 0.3, 6, height=0.5) for i, x in enumerate([6, 12, 18])],
-                   motions=motions, transitions=[{"from": a, "to": b, "cost": 0.1} for a, b in pairs],
-                   bounds=(-3, -3, 28, 3), goal_radius=0.6)
+    motions = [
+        _turnable("idle", 1.0, 0.0, 0.6),
+        _turnable("walk", 1.1, 1.45, 1.0, speeds=[0.5, 1.0, 1.5]),
+        _turnable("jog", 0.72, 2.0, 1.4),
+        _turnable("jump", 1.0, 2.4, 2.5, airborne=[0.25, 0.75], clearance=0.6),
+    ]
+    pairs = [
+        ("idle", "walk"),
+        ("walk", "walk"),
+        ("walk", "jog"),
+        ("jog", "jog"),
+        ("jog", "jump"),
+        ("jump", "jog"),
+        ("jump", "walk"),
+        ("walk", "idle"),
+        ("jog", "walk"),
+        ("idle", "idle"),
+    ]
+    data = problem(
+        (0, 0),
+        (24, 0),
+        [box(f"h{i}", x, 0, 0.3, 6, height=0.5) for i, x in enumerate([6, 12, 18])],
+        motions=motions,
+        transitions=[{"from": a, "to": b, "cost": 0.1} for a, b in pairs],
+        bounds=(-3, -3, 28, 3),
+        goal_radius=0.6,
+    )
     parsed = parse_problem(data)
     result = plan(parsed)
     assert result["status"] == "found"
@@ -58,18 +83,29 @@ def test_a_jump_takes_off_clear_of_the_hurdle_between_two_samples():
 def test_bends_of_the_root_path_between_samples_become_samples():
     """A clip whose root zigzags between the planner's samples: its corners are sampled."""
     data = problem((0, 0), (3, 0))["motions"][1]
-    data["root"] = {"times": [0.0, 0.25, 0.5, 0.75, 1.0], "forward": [0.0, 0.3, 0.6, 0.9, 1.2],
-                    "left": [0.0, 0.1, 0.0, -0.1, 0.0], "turn": [0.0] * 5}
-    motion = parse_problem(problem((0, 0), (3, 0), motions=[data], transitions=[
-        {"from": "walk", "to": "walk"}], motion="walk")).motions[0]
+    data["root"] = {
+        "times": [0.0, 0.25, 0.5, 0.75, 1.0],
+        "forward": [0.0, 0.3, 0.6, 0.9, 1.2],
+        "left": [0.0, 0.1, 0.0, -0.1, 0.0],
+        "turn": [0.0] * 5,
+    }
+    motion = parse_problem(
+        problem((0, 0), (3, 0), motions=[data], transitions=[{"from": "walk", "to": "walk"}], motion="walk")
+    ).motions[0]
     coarse = trajectory.sample_times(motion, 1.0)
     assert not np.isin([0.25, 0.75], coarse).all()
     assert np.isin([0.25, 0.5, 0.75], trajectory.sample_times(motion, 1.0, bend_tolerance=1e-4)).all()
 
 
 def _cart(times, ys, cycle=True):
-    return box("cart", 0.0, ys[0], 1.5, 0.8, track={"times": times, "centers": [[0.0, y] for y in ys],
-                                                     "angles": [0.0] * len(times), "cycle": cycle})
+    return box(
+        "cart",
+        0.0,
+        ys[0],
+        1.5,
+        0.8,
+        track={"times": times, "centers": [[0.0, y] for y in ys], "angles": [0.0] * len(times), "cycle": cycle},
+    )
 
 
 @pytest.mark.parametrize("cycle", [True, False])
@@ -119,9 +155,16 @@ def _hurdle_problem(seed, index):
     if width < 0.05:
         return None
     xs = np.sort(rng.uniform(2.0, gx - 2.0, int(rng.integers(1, 4))))
-    data["obstacles"] = [{"name": f"h{i}", "center": [float(x), 0.0], "size": [float(rng.uniform(0.05, width)), 7.0],
-                          "angle": 0.0, "height": float(rng.uniform(0.05, jumps[0].clearance - 0.05))}
-                         for i, x in enumerate(xs)]
+    data["obstacles"] = [
+        {
+            "name": f"h{i}",
+            "center": [float(x), 0.0],
+            "size": [float(rng.uniform(0.05, width)), 7.0],
+            "angle": 0.0,
+            "height": float(rng.uniform(0.05, jumps[0].clearance - 0.05)),
+        }
+        for i, x in enumerate(xs)
+    ]
     data["settings"]["weight"] = 1.0
     return data
 

@@ -38,13 +38,19 @@ def set_in(data, path, value):
 
 CASES = [
     ("no motions", lambda d: d.update(motions=[]), "motions"),
-    ("unknown transition target", lambda d: d["transitions"].append({"from": "walk", "to": "swim"}),
-     f"transitions[{len(ex.demo_transitions())}].to"),
+    (
+        "unknown transition target",
+        lambda d: d["transitions"].append({"from": "walk", "to": "swim"}),
+        f"transitions[{len(ex.demo_transitions())}].to",
+    ),
     ("unknown start motion", lambda d: set_in(d, ["character", "motion"], "swim"), "character.motion"),
     ("root times start late", lambda d: set_in(d, ["motions", 1, "root", "times", 0], 0.1), "motions[1].root.times"),
     ("root times end early", lambda d: set_in(d, ["motions", 1, "root", "times", -1], 0.9), "motions[1].root.times"),
-    ("root times not increasing", lambda d: set_in(d, ["motions", 1, "root", "times", 3], 0.1),
-     "motions[1].root.times"),
+    (
+        "root times not increasing",
+        lambda d: set_in(d, ["motions", 1, "root", "times", 3], 0.1),
+        "motions[1].root.times",
+    ),
     ("root column length", lambda d: d["motions"][1]["root"]["left"].pop(), "motions[1].root.left"),
     ("NaN position", lambda d: set_in(d, ["goal", "position", 0], math.nan), "goal.position[0]"),
     ("infinite cost", lambda d: set_in(d, ["motions", 0, "cost"], math.inf), "motions[0].cost"),
@@ -54,17 +60,26 @@ CASES = [
     ("negative speed", lambda d: set_in(d, ["motions", 1, "speeds"], [-1.0]), "motions[1].speeds[0]"),
     ("zero radius", lambda d: set_in(d, ["character", "radius"], 0.0), "character.radius"),
     ("negative radius", lambda d: set_in(d, ["character", "radius"], -0.3), "character.radius"),
-    ("turn step 0 with a range", lambda d: set_in(d, ["motions", 1, "turns"], [-45.0, 45.0, 0.0]),
-     "motions[1].turns[2]"),
+    (
+        "turn step 0 with a range",
+        lambda d: set_in(d, ["motions", 1, "turns"], [-45.0, 45.0, 0.0]),
+        "motions[1].turns[2]",
+    ),
     ("negative obstacle height", lambda d: set_in(d, ["obstacles", 0, "height"], -1.0), "obstacles[0].height"),
     ("weight below 1", lambda d: set_in(d, ["settings", "weight"], 0.5), "settings.weight"),
     ("bad turn mode", lambda d: set_in(d, ["motions", 1, "turn_mode"], "sideways"), "motions[1].turn_mode"),
     ("wrong format", lambda d: d.update(format="something-else/1"), "format"),
     ("duplicate motion name", lambda d: set_in(d, ["motions", 2, "name"], "walk"), "motions[2].name"),
-    ("start overlapping an obstacle", lambda d: d["obstacles"].append(ex.box("post", 0.2, 0, 0.3, 0.3)),
-     "character.position"),
-    ("start overlapping a moving obstacle", lambda d: d["obstacles"].append(
-        ex.box("cart", 5, 5, 1, 1, track=ex.pingpong_track(0, 0, 0, 5, 4.0))), "character.position"),
+    (
+        "start overlapping an obstacle",
+        lambda d: d["obstacles"].append(ex.box("post", 0.2, 0, 0.3, 0.3)),
+        "character.position",
+    ),
+    (
+        "start overlapping a moving obstacle",
+        lambda d: d["obstacles"].append(ex.box("cart", 5, 5, 1, 1, track=ex.pingpong_track(0, 0, 0, 5, 4.0))),
+        "character.position",
+    ),
     ("goal inside a static obstacle", lambda d: d["obstacles"].append(ex.box("block", 6, 0, 3, 3)), "goal.position"),
 ]
 

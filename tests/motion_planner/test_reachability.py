@@ -20,12 +20,17 @@ def _pen(size, gap=0.0, t=0.2, at=(10.0, 0.0)):
     """Four walls round ``at``; the west one with a gap of ``gap`` m in its middle (0: closed)."""
     cx, cy = at
     h = size / 2
-    walls = [box("north", cx, cy + h, size + t, t, height=2), box("south", cx, cy - h, size + t, t, height=2),
-             box("east", cx + h, cy, t, size + t, height=2)]
+    walls = [
+        box("north", cx, cy + h, size + t, t, height=2),
+        box("south", cx, cy - h, size + t, t, height=2),
+        box("east", cx + h, cy, t, size + t, height=2),
+    ]
     if gap:
         piece = (size - gap) / 2
-        walls += [box("west_a", cx - h, cy + (gap + piece) / 2, t, piece, height=2),
-                  box("west_b", cx - h, cy - (gap + piece) / 2, t, piece, height=2)]
+        walls += [
+            box("west_a", cx - h, cy + (gap + piece) / 2, t, piece, height=2),
+            box("west_b", cx - h, cy - (gap + piece) / 2, t, piece, height=2),
+        ]
     else:
         walls.append(box("west", cx - h, cy, t, size + t, height=2))
     return walls
@@ -78,6 +83,7 @@ def test_never_walled_off_where_the_search_finds_a_way(seed, monkeypatch):
 
 def test_hurdles_wider_than_any_jump_carries_the_disk_answer_no_path_naming_the_jumps():
     """The demo jump is airborne for 1.25 m of its path: a 0.3 m hurdle needs 0.3 + 0.6 m, a 1 m one 1.6 m."""
+
     def hurdles(width):
         return problem((0, 0), (12, 0), [box("hurdle", 6, 0, width, 3.0, height=0.4)], bounds=(-2, -1.5, 14, 1.5))
 

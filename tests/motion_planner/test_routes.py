@@ -56,12 +56,20 @@ def no_in_place_turns():
 
 # --- bad input ------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("change, path, words", [
-    (lambda d: d["corridor"].update(half_width=-0.5), "corridor.half_width", "at least 0"),
-    (lambda d: d["corridor"].update(points=[[0.0, 0.0]]), "corridor.points", "at least 2 points"),
-    (lambda d: d["corridor"].update(points=[[1.0, 1.0], [1.0, 1.0]]), "corridor.points", "no length"),
-    (lambda d: d.update(waypoints=[{"position": [3.0, 0.0], "radius": -1}]), "waypoints[0].radius", "greater than 0"),
-])
+
+@pytest.mark.parametrize(
+    "change, path, words",
+    [
+        (lambda d: d["corridor"].update(half_width=-0.5), "corridor.half_width", "at least 0"),
+        (lambda d: d["corridor"].update(points=[[0.0, 0.0]]), "corridor.points", "at least 2 points"),
+        (lambda d: d["corridor"].update(points=[[1.0, 1.0], [1.0, 1.0]]), "corridor.points", "no length"),
+        (
+            lambda d: d.update(waypoints=[{"position": [3.0, 0.0], "radius": -1}]),
+            "waypoints[0].radius",
+            "greater than 0",
+        ),
+    ],
+)
 def test_bad_route_fields_are_named_by_their_path(change, path, words):
     data = route_problem([(0, 0), (10, 0)], 1.0)
     change(data)
@@ -70,15 +78,26 @@ def test_bad_route_fields_are_named_by_their_path(change, path, words):
     assert error.value.path == path and words in error.value.detail
 
 
-@pytest.mark.parametrize("change, path, words", [
-    (lambda d: d["character"].update(position=[0.0, 3.0]), "corridor", "does not contain the start"),
-    (lambda d: d["goal"].update(position=[10.0, 4.0]), "goal.position", "outside the corridor"),
-    (lambda d: d.update(waypoints=[{"position": [5.0, 3.0], "radius": 0.5}]), "waypoints[0].position",
-     "outside the corridor"),
-    (lambda d: (d.update(waypoints=[{"position": [5.0, 0.0], "radius": 0.5, "name": "WP.001"}]),
-                d["obstacles"].append(ex.box("Rock", 5.0, 0.0, 1.5, 1.5))), "waypoints[0].position",
-     "waypoint \"WP.001\" lies inside obstacle \"Rock\""),
-])
+@pytest.mark.parametrize(
+    "change, path, words",
+    [
+        (lambda d: d["character"].update(position=[0.0, 3.0]), "corridor", "does not contain the start"),
+        (lambda d: d["goal"].update(position=[10.0, 4.0]), "goal.position", "outside the corridor"),
+        (
+            lambda d: d.update(waypoints=[{"position": [5.0, 3.0], "radius": 0.5}]),
+            "waypoints[0].position",
+            "outside the corridor",
+        ),
+        (
+            lambda d: (
+                d.update(waypoints=[{"position": [5.0, 0.0], "radius": 0.5, "name": "WP.001"}]),
+                d["obstacles"].append(ex.box("Rock", 5.0, 0.0, 1.5, 1.5)),
+            ),
+            "waypoints[0].position",
+            "waypoint \"WP.001\" lies inside obstacle \"Rock\"",
+        ),
+    ],
+)
 def test_route_no_plan_can_follow_is_an_invalid_problem_naming_the_field(change, path, words):
     data = route_problem([(0, 0), (10, 0)], 1.0)
     change(data)
@@ -88,6 +107,7 @@ def test_route_no_plan_can_follow_is_an_invalid_problem_naming_the_field(change,
 
 
 # --- the search -----------------------------------------------------------------------------------
+
 
 def test_a_winding_route_with_3_m_hairpins_is_followed_inside_the_corridor():
     points = hairpins(50.0, 3.0)
@@ -117,8 +137,11 @@ def test_ten_waypoints_are_passed_in_order_and_listed():
     passed = result["waypoints_passed"]
     assert len(passed) == 10 and passed == sorted(passed) and len(set(passed)) == 10
     for waypoint, index in zip(problem.waypoints, passed):  # each at the end of its segment
-        end = result["segments"][index + 1]["position"] if index + 1 < len(result["segments"]) else (
-            result["end"]["position"])
+        end = (
+            result["segments"][index + 1]["position"]
+            if index + 1 < len(result["segments"])
+            else (result["end"]["position"])
+        )
         assert math.dist(end, waypoint.position) <= waypoint.radius + 1e-9
     assert result["stats"]["heuristic_start"] <= result["cost"] + 1e-9
 
@@ -185,6 +208,7 @@ def test_an_obstacle_on_the_route_is_passed_on_its_free_side_and_a_low_step_jump
 
 # --- the checker ----------------------------------------------------------------------------------
 
+
 def test_the_checker_names_the_waypoint_skipped_and_the_segment_that_skipped_it():
     problem = parse_problem(ten_waypoints())
     moved = ten_waypoints()
@@ -208,6 +232,7 @@ def test_the_checker_names_the_segment_and_time_that_leave_the_corridor():
 
 
 # --- the property, the picture, the CLI -----------------------------------------------------------
+
 
 @pytest.mark.parametrize("seed", [31])
 def test_random_route_problems_plans_all_pass_the_checker(seed):
@@ -242,16 +267,25 @@ def test_plan_file_of_a_route_lists_the_waypoints_passed(tmp_path):
     import sys
 
     from paths import REPO_ROOT
+
     path = tmp_path / "p.json"
     data = ex.problem((0, 0), (10, 0))
     data["waypoints"] = [{"position": [5.0, 1.0], "radius": 0.6}]
     path.write_text(json.dumps(data))
     out = tmp_path / "plan.json"
-    run = subprocess.run([sys.executable, "-m", "motion_planner", "plan", str(path), "-o", str(out)], cwd=REPO_ROOT,
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "motion_planner", "plan", str(path), "-o", str(out)],
+        cwd=REPO_ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
     assert len(json.loads(out.read_text())["waypoints_passed"]) == 1
-    check = subprocess.run([sys.executable, "-m", "motion_planner", "validate", str(path), str(out)], cwd=REPO_ROOT,
-                           capture_output=True, text=True)
+    check = subprocess.run(
+        [sys.executable, "-m", "motion_planner", "validate", str(path), str(out)],
+        cwd=REPO_ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert check.returncode == 0, check.stdout + check.stderr
     assert polyline_distance(np.array([[0.0, 0.0], [1.0, 0.0]]), 0.5, 2.0) == pytest.approx(2.0)

@@ -20,8 +20,17 @@ def random_motion(rng, turn_mode="spread", airborne=False):
     left = np.concatenate([[0.0], np.cumsum(rng.normal(0, 0.08, len(times) - 1))])
     turn = np.concatenate([[0.0], np.cumsum(rng.normal(0, 8.0, len(times) - 1))])
     flight = tuple(sorted(rng.uniform(0.05, 0.95, 2) * duration)) if airborne else None
-    return Motion(name="m", duration=duration, cost=1.0, root=RootPath(times, forward, left, turn), speeds=[1.0],
-                  turns=[-40.0, 0.0, 25.0], turn_range=(-40.0, 25.0, 0.0), turn_mode=turn_mode, airborne=flight)
+    return Motion(
+        name="m",
+        duration=duration,
+        cost=1.0,
+        root=RootPath(times, forward, left, turn),
+        speeds=[1.0],
+        turns=[-40.0, 0.0, 25.0],
+        turn_range=(-40.0, 25.0, 0.0),
+        turn_mode=turn_mode,
+        airborne=flight,
+    )
 
 
 def rot(a_deg, x, y):
@@ -89,8 +98,10 @@ def test_local_path_starts_at_rest_clamps_clip_time_and_ignores_a_start_turn():
     assert (f[3], l[3], h[3]) == (f[2], l[2], h[2])
     assert h[2] == pytest.approx(motion.root.turn[-1] + 30.0)
     start = random_motion(rng, "start")
-    assert np.array_equal(np.c_[trajectory.local_path(start, 45.0, start.root.times)],
-                          np.c_[start.root.forward, start.root.left, start.root.turn])
+    assert np.array_equal(
+        np.c_[trajectory.local_path(start, 45.0, start.root.times)],
+        np.c_[start.root.forward, start.root.left, start.root.turn],
+    )
 
 
 def test_path_length_adds_up_over_sub_ranges_and_is_the_same_for_every_turn():
@@ -112,8 +123,9 @@ def test_path_length_adds_up_over_sub_ranges_and_is_the_same_for_every_turn():
 
 
 def test_peak_speed_by_hand():
-    root = RootPath(np.array([0.0, 0.5, 1.0, 2.0]), np.array([0.0, 0.5, 2.0, 2.0]), np.array([0.0, 0.0, 2.0, 2.0]),
-                    np.zeros(4))
+    root = RootPath(
+        np.array([0.0, 0.5, 1.0, 2.0]), np.array([0.0, 0.5, 2.0, 2.0]), np.array([0.0, 0.0, 2.0, 2.0]), np.zeros(4)
+    )
     motion = Motion("m", 2.0, 1.0, root, [1.0], [0.0], (0.0, 0.0, 0.0))
     assert trajectory.peak_speed(motion) == pytest.approx(math.hypot(1.5, 2.0) / 0.5)
     assert trajectory.path_length(motion) == pytest.approx(0.5 + 2.5)
@@ -157,7 +169,7 @@ def test_sample_times_with_bends_leave_every_root_sample_near_its_chord(mode):
         after = np.searchsorted(tau, inner)
         keep = ~np.isin(inner, tau)
         inner, after = inner[keep], after[keep]
-        for turn in (motion.turns if mode == "spread" else [0.0]):
+        for turn in motion.turns if mode == "spread" else [0.0]:
             f, l, _ = trajectory.local_path(motion, turn, tau)
             fi, li, _ = trajectory.local_path(motion, turn, inner)
             for k in range(len(inner)):

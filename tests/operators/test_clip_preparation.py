@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-
 from mocap import bone_heads, import_bvh, play
 
 pytestmark = pytest.mark.blender
@@ -29,6 +28,7 @@ def character(blender):
         if bpy.context.scene.motion_planner.character is None:
             bpy.context.scene.motion_planner.character = armature
         return armature, action
+
     return load
 
 
@@ -36,11 +36,14 @@ def root_of(item):
     return json.loads(item.root_json)
 
 
-@pytest.mark.parametrize("take, kind, measured", [
-    ("cmu_07_06_walk.bvh", 'WALK', 1.238),
-    ("cmu_06_01_walk.bvh", 'WALK', 1.038),
-    ("cmu_09_11_run.bvh", 'RUN', 3.496),
-])
+@pytest.mark.parametrize(
+    "take, kind, measured",
+    [
+        ("cmu_07_06_walk.bvh", 'WALK', 1.238),
+        ("cmu_06_01_walk.bvh", 'WALK', 1.038),
+        ("cmu_09_11_run.bvh", 'RUN', 3.496),
+    ],
+)
 def test_speed_and_cycle_of_walks_and_runs(blender, character, take, kind, measured):
     armature, action = character(take)
     item = add(blender, action, kind)
@@ -58,17 +61,31 @@ def test_speed_and_cycle_of_walks_and_runs(blender, character, take, kind, measu
 
 def test_user_action_is_left_untouched(blender, character):
     armature, action = character("cmu_07_06_walk.bvh")
-    before = {(fc.data_path, fc.array_index): [tuple(k.co) for k in fc.keyframe_points]
-              for fc in action.layers[0].strips[0].channelbags[0].fcurves}
+    before = {
+        (fc.data_path, fc.array_index): [tuple(k.co) for k in fc.keyframe_points]
+        for fc in action.layers[0].strips[0].channelbags[0].fcurves
+    }
     add(blender, action, 'WALK')
-    after = {(fc.data_path, fc.array_index): [tuple(k.co) for k in fc.keyframe_points]
-             for fc in action.layers[0].strips[0].channelbags[0].fcurves}
+    after = {
+        (fc.data_path, fc.array_index): [tuple(k.co) for k in fc.keyframe_points]
+        for fc in action.layers[0].strips[0].channelbags[0].fcurves
+    }
     assert before == after
 
 
 # Airborne frames from PROVENANCE.md (both toes more than 4 cm above their standing height).
-JUMPS = [(229, 271), (430, 466), (597, 639), (785, 832), (1289, 1334), (1550, 1591), (1779, 1824),
-         (2217, 2259), (2433, 2479), (2634, 2680)]
+JUMPS = [
+    (229, 271),
+    (430, 466),
+    (597, 639),
+    (785, 832),
+    (1289, 1334),
+    (1550, 1591),
+    (1779, 1824),
+    (2217, 2259),
+    (2433, 2479),
+    (2634, 2680),
+]
 
 
 def test_each_forward_jump_cut_by_frame_range_finds_its_flight(blender, character):
@@ -131,10 +148,13 @@ def test_inplace_copy_and_replay_reproduce_the_take(blender, character):
     assert np.abs(replayed - original).max() < 0.01
 
 
-@pytest.mark.parametrize("change, message", [
-    (dict(kind='WALK', frame_start=2, frame_end=150), "hardly travels"),
-    (dict(kind='JUMP', frame_start=5000, frame_end=5100), "outside the action"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (dict(kind='WALK', frame_start=2, frame_end=150), "hardly travels"),
+        (dict(kind='JUMP', frame_start=5000, frame_end=5100), "outside the action"),
+    ],
+)
 def test_bad_takes_are_refused_with_a_reason(blender, character, change, message):
     bpy = blender
     armature, action = character("cmu_01_01_forward_jumps_turnaround.bvh")

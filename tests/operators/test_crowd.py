@@ -8,12 +8,12 @@ import threading
 import time
 import types
 
-import numpy as np
-import pytest
-
 import blender_env
 import fbx_reader
+import numpy as np
 import outside_tools
+import pytest
+
 from motion_planner import crowd as core_crowd
 from motion_planner.validate import check_plan
 
@@ -227,15 +227,14 @@ def test_plan_bake_and_clear_a_crossing_crowd(crossing, tmp_path):
         assert character["strips"] == len(entry["segments"])
         assert character["foot_skate_ratio"] - character["clip_skate_ratio"] < 0.02
     fps = scene.render.fps / scene.render.fps_base
-    assert scene.frame_end == max(math.ceil(scene.frame_start + e["duration"] * fps - 1e-6)
-                                  for e in plan["characters"])
+    assert scene.frame_end == max(math.ceil(scene.frame_start + e["duration"] * fps - 1e-6) for e in plan["characters"])
     # the gap the report gives is the one the evaluated scene has
     radius = {c["name"]: c["radius"] for c in data["characters"]}
     smallest = math.inf
     for frame in range(scene.frame_start, scene.frame_end + 1):
         scene.frame_set(frame)
         for i, m in enumerate(members):
-            for n in members[i + 1:]:
+            for n in members[i + 1 :]:
                 gap = (m.matrix_world.translation.xy - n.matrix_world.translation.xy).length
                 smallest = min(smallest, gap - radius[m.name] - radius[n.name])
     assert smallest == pytest.approx(report["min_separation_m"], abs=1e-6)
@@ -252,8 +251,10 @@ def test_plan_bake_and_clear_a_crossing_crowd(crossing, tmp_path):
 
 
 def bake_state(bpy, armature):
-    return [(t.name, [(s.name, s.action.name, round(s.frame_start, 4), round(s.frame_end, 4)) for s in t.strips])
-            for t in armature.animation_data.nla_tracks]
+    return [
+        (t.name, [(s.name, s.action.name, round(s.frame_start, 4), round(s.frame_end, 4)) for s in t.strips])
+        for t in armature.animation_data.nla_tracks
+    ]
 
 
 def test_replanning_and_rebaking_replace_only_the_crowds_own_results(crossing):
@@ -403,7 +404,7 @@ def test_each_members_plan_passes_the_single_character_checks(crossing, tmp_path
     plan = json.loads(settings.last_crowd_plan)
     crowd = core_crowd.parse_crowd(data)
     assert [c.name for c in crowd.characters] == [m.name for m in members_of(bpy)]
-    for i, member in enumerate(members_of(bpy)):
+    for i in range(len(members_of(bpy))):
         assert check_plan(core_crowd.character_problem(crowd, i), core_crowd.character_plan(plan, i)) == []
 
 
@@ -438,8 +439,9 @@ def modal_plan_crowd(bpy, run):
     op.report = lambda level, text: op.reports.append((set(level), text))
     for name in ("_cleanup", "_end", "modal", "cancel"):
         setattr(op, name, types.MethodType(getattr(cls, name), op))
-    context = types.SimpleNamespace(window_manager=FakeWindowManager(), workspace=FakeWorkspace(),
-                                    scene=bpy.context.scene)
+    context = types.SimpleNamespace(
+        window_manager=FakeWindowManager(), workspace=FakeWorkspace(), scene=bpy.context.scene
+    )
     return op, context
 
 
@@ -453,6 +455,7 @@ def held_run(bpy, data):
         original(done, total, name)
         while not (release.is_set() or run.cancelled):
             time.sleep(0.005)
+
     run._progress = progress
     return run, release
 

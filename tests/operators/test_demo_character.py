@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-
 from mocap import bone_heads, play
 
 pytestmark = pytest.mark.blender
@@ -35,8 +34,17 @@ def test_rig_skin_library_and_graph(demo):
     assert {g.name for g in body.vertex_groups} == bones
     assert [m.name for m in settings.motions] == ["idle", "walk", "jog", "jump"]
     assert {(t.source, t.target) for t in settings.transitions} == {
-        ("idle", "idle"), ("idle", "walk"), ("walk", "walk"), ("walk", "idle"), ("walk", "jog"), ("jog", "jog"),
-        ("jog", "walk"), ("jog", "jump"), ("jump", "jog"), ("jump", "walk")}
+        ("idle", "idle"),
+        ("idle", "walk"),
+        ("walk", "walk"),
+        ("walk", "idle"),
+        ("walk", "jog"),
+        ("jog", "jog"),
+        ("jog", "walk"),
+        ("jog", "jump"),
+        ("jump", "jog"),
+        ("jump", "walk"),
+    }
     walk = motion(settings, "walk")
     assert walk.speeds == "0.5 1 1.5" and walk.turn_mode == 'SPREAD' and walk.turn_step > 0
     assert settings.start_motion == "idle" and settings.forward_axis == '-Y'
@@ -58,8 +66,9 @@ def test_running_jump_clears_half_a_metre_over_more_than_a_metre(demo):
     jump = motion(settings, "jump")
     root = json.loads(jump.root_json)
     times = np.asarray(root["times"])
-    travelled = np.interp(jump.airborne_end, times, root["forward"]) - np.interp(jump.airborne_start, times,
-                                                                                 root["forward"])
+    travelled = np.interp(jump.airborne_end, times, root["forward"]) - np.interp(
+        jump.airborne_start, times, root["forward"]
+    )
     assert travelled >= 1.2
     assert jump.clearance >= 0.5
 
@@ -134,6 +143,7 @@ def test_no_bone_flips_in_the_clips(demo, name):
     turn = np.degrees(np.arccos(np.clip((np.trace(relative, axis1=-2, axis2=-1) - 1) / 2, -1, 1)))
     assert turn.max() < 90.0, f"{armature.pose.bones[int(turn.max(axis=0).argmax())].name} turns {turn.max():.0f} deg"
     from bpy_extras import anim_utils
+
     bag = anim_utils.action_get_channelbag_for_slot(item.action, item.action.slots[0])
     for bone in armature.pose.bones:
         curves = [bag.fcurves.find(f'pose.bones["{bone.name}"].rotation_quaternion', index=i) for i in range(4)]

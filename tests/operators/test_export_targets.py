@@ -4,11 +4,11 @@ ecosystems' own tools (Khronos glTF-Validator, Assimp) read them, and without a 
 import json
 
 import numpy as np
-import pytest
-
 import outside_tools
+import pytest
 from exports import reimport
 from mocap import import_bvh
+
 from motion_planner import parse_problem
 
 pytestmark = pytest.mark.blender
@@ -43,8 +43,11 @@ def joints(bpy, armature, frames, names=None):
     skinned meshes' vertices (F, V, 3), which show the leaf bones' turns too, and of the origin (F, 3)."""
     scene = bpy.context.scene
     names = names or [b.name for b in armature.pose.bones]
-    meshes = [o for o in bpy.data.objects if o.type == 'MESH' and any(
-        m.type == 'ARMATURE' and m.object == armature for m in o.modifiers)]
+    meshes = [
+        o
+        for o in bpy.data.objects
+        if o.type == 'MESH' and any(m.type == 'ARMATURE' and m.object == armature for m in o.modifiers)
+    ]
     heads, vertices, origin = [], [], []
     for frame in frames:
         scene.frame_set(frame)
@@ -119,21 +122,37 @@ def _snapshot(bpy):
     for obj in bpy.data.objects:
         animation = obj.animation_data
         objects[obj.name] = (
-            obj.type, obj.data.name if obj.data else None, obj.parent.name if obj.parent else None,
-            tuple(round(v, 6) for row in obj.matrix_world for v in row), obj.select_get(view_layer=view_layer),
-            obj.hide_get(view_layer=view_layer), obj.hide_viewport,
+            obj.type,
+            obj.data.name if obj.data else None,
+            obj.parent.name if obj.parent else None,
+            tuple(round(v, 6) for row in obj.matrix_world for v in row),
+            obj.select_get(view_layer=view_layer),
+            obj.hide_get(view_layer=view_layer),
+            obj.hide_viewport,
             tuple(m.object.name for m in obj.modifiers if m.type == 'ARMATURE' and m.object),
-            None if animation is None else (
+            None
+            if animation is None
+            else (
                 animation.action.name if animation.action else None,
-                tuple((t.name, t.mute, tuple((s.name, s.action.name, s.frame_start, s.frame_end, s.mute)
-                                             for s in t.strips)) for t in animation.nla_tracks)),
-            tuple((pb.name, tuple(c.type for c in pb.constraints)) for pb in obj.pose.bones) if obj.pose else ())
+                tuple(
+                    (
+                        t.name,
+                        t.mute,
+                        tuple((s.name, s.action.name, s.frame_start, s.frame_end, s.mute) for s in t.strips),
+                    )
+                    for t in animation.nla_tracks
+                ),
+            ),
+            tuple((pb.name, tuple(c.type for c in pb.constraints)) for pb in obj.pose.bones) if obj.pose else (),
+        )
     return {
         "objects": objects,
         "active": view_layer.objects.active.name if view_layer.objects.active else None,
         "frame": (scene.frame_current, scene.frame_start, scene.frame_end, scene.name),
-        "blocks": {kind: sorted((b.name, b.users) for b in getattr(bpy.data, kind))
-                   for kind in ("objects", "meshes", "armatures", "actions", "collections", "materials")},
+        "blocks": {
+            kind: sorted((b.name, b.users) for b in getattr(bpy.data, kind))
+            for kind in ("objects", "meshes", "armatures", "actions", "collections", "materials")
+        },
         "bones": {a.name: sorted(b.name for b in a.bones) for a in bpy.data.armatures},
         "collections": sorted((c.name, tuple(sorted(o.name for o in c.objects))) for c in bpy.data.collections),
     }
@@ -228,9 +247,17 @@ def test_outside_tools_read_one_clean_animation(baked, tmp_path, target):
         path = _export(bpy, tmp_path / f"{target}.{EXTENSIONS[fmt]}", target, fmt)
         bones = set(armature.data.bones.keys()) | ({"root"} if ROOT_MOTION[target] == 'BONE' else set())
         figures = outside_tools.check_export(
-            path, tmp_path, problem, plan, name=name, node_name=node_name,
-            carrier="root" if ROOT_MOTION[target] == 'BONE' else node_name, duration=duration, bones=bones,
-            skinned=skinned)
+            path,
+            tmp_path,
+            problem,
+            plan,
+            name=name,
+            node_name=node_name,
+            carrier="root" if ROOT_MOTION[target] == 'BONE' else node_name,
+            duration=duration,
+            bones=bones,
+            skinned=skinned,
+        )
         print(target, fmt, figures)
         assert figures["keys"] == scene.frame_end - scene.frame_start + 1
 
@@ -242,8 +269,9 @@ def test_a_cmu_mocap_rig_exports_faithfully(blender, tmp_path):
     armature, run = import_bvh(bpy, "cmu_09_11_run.bvh")
     settings = bpy.context.scene.motion_planner
     settings.character = armature
-    assert bpy.ops.motion_planner.add_motion(action=run.name, kind='RUN', source_fps=120.0005,
-                                             name="run") == {'FINISHED'}
+    assert bpy.ops.motion_planner.add_motion(action=run.name, kind='RUN', source_fps=120.0005, name="run") == {
+        'FINISHED'
+    }
     edge = settings.transitions.add()
     edge.source, edge.target, edge.cost = "run", "run", 0.1
     settings.character_radius = 0.3
@@ -280,5 +308,6 @@ def test_a_path_without_the_formats_extension_gets_it_and_the_file_is_tidied(bak
         assert bpy.ops.motion_planner.export(filepath=str(tmp_path / given), format='GLTF') == {'FINISHED'}
         written = tmp_path / (given.rsplit(".", 1)[0] + ".glb")
         gltf, _ = export_formats.read_glb(written)
-        assert [a["name"] for a in gltf["animations"]] == [export_formats.animation_name(
-            bpy.context.scene.motion_planner.character.name, bpy.context.scene.name)]
+        assert [a["name"] for a in gltf["animations"]] == [
+            export_formats.animation_name(bpy.context.scene.motion_planner.character.name, bpy.context.scene.name)
+        ]

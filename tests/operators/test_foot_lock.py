@@ -4,21 +4,22 @@ bone lengths, the pose Blender evaluates from its matrices), soft reach, and the
 import importlib
 import math
 
+import blender_env
 import numpy as np
 import pytest
-
-import blender_env
 
 pytestmark = pytest.mark.blender
 
 # armature space, the character facing -Y: the knee bends forward (towards -Y)
-BONES = [("hips", (0.0, 0.0, 1.0), (0.0, 0.0, 1.1), None),
-         ("thigh", (0.1, 0.0, 0.95), (0.1, -0.15, 0.55), "hips"),
-         ("shin", (0.1, -0.15, 0.55), (0.1, 0.0, 0.12), "thigh"),
-         ("foot", (0.1, 0.0, 0.12), (0.1, -0.12, 0.02), "shin"),
-         ("toe", (0.1, -0.12, 0.02), (0.1, -0.2, 0.02), "foot"),
-         ("tail", (0.0, 0.1, 1.0), (0.0, 0.3, 1.0), "hips"),
-         ("tail_tip", (0.0, 0.3, 1.0), (0.0, 0.4, 1.0), "tail")]
+BONES = [
+    ("hips", (0.0, 0.0, 1.0), (0.0, 0.0, 1.1), None),
+    ("thigh", (0.1, 0.0, 0.95), (0.1, -0.15, 0.55), "hips"),
+    ("shin", (0.1, -0.15, 0.55), (0.1, 0.0, 0.12), "thigh"),
+    ("foot", (0.1, 0.0, 0.12), (0.1, -0.12, 0.02), "shin"),
+    ("toe", (0.1, -0.12, 0.02), (0.1, -0.2, 0.02), "foot"),
+    ("tail", (0.0, 0.1, 1.0), (0.0, 0.3, 1.0), "hips"),
+    ("tail_tip", (0.0, 0.3, 1.0), (0.0, 0.4, 1.0), "tail"),
+]
 
 
 @pytest.fixture
@@ -72,10 +73,13 @@ def test_soft_reach_is_the_target_up_to_98_percent_then_eases_short_of_full_leng
     assert foot_lock.soft_reach(1.1 * length, length) > 0.9995 * length  # it does come close
 
 
-@pytest.mark.xfail(strict=True, reason="soft_reach saturates in floating point: 1 - exp(-x) rounds to 1 once the "
-                                       "target is ~1.7 leg lengths away, so it returns the full length and solve_leg "
-                                       "puts the knee on the hip-ankle line (no caller asks that far today: hold "
-                                       "caps its targets at 98% of the leg)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="soft_reach saturates in floating point: 1 - exp(-x) rounds to 1 once the "
+    "target is ~1.7 leg lengths away, so it returns the full length and solve_leg "
+    "puts the knee on the hip-ankle line (no caller asks that far today: hold "
+    "caps its targets at 98% of the leg)",
+)
 def test_soft_reach_stays_short_of_full_length_for_far_targets_too(leg):
     _, foot_lock, _ = leg
     for length in (0.5, 0.882, 1.0, 1.7):
@@ -145,14 +149,18 @@ def test_blender_evaluates_the_solved_leg_where_solve_leg_puts_it(leg):
     thigh, shin, foot = foot_lock.solve_leg(m["thigh"], m["shin"], m["foot"], target)
     toe = foot @ np.linalg.inv(m["foot"]) @ m["toe"]
     from mathutils import Matrix
+
     for name, matrix in (("thigh", thigh), ("shin", shin), ("foot", foot)):
         armature.pose.bones[name].matrix = Matrix(matrix.tolist())
         bpy.context.view_layer.update()
     shown = pose_matrices(armature)
     assert np.linalg.norm(shown["foot"][:3, 3] - target) < 1e-3
     assert np.linalg.norm(shown["toe"][:3, 3] - toe[:3, 3]) < 1e-3
-    assert np.allclose(shown["shin"][:3, 3], thigh[:3, 3] + thigh[:3, 1] * np.linalg.norm(m["shin"][:3, 3] - m["thigh"][:3, 3]),
-                       atol=1e-5)
+    assert np.allclose(
+        shown["shin"][:3, 3],
+        thigh[:3, 3] + thigh[:3, 1] * np.linalg.norm(m["shin"][:3, 3] - m["thigh"][:3, 3]),
+        atol=1e-5,
+    )
 
 
 def _turning_walk(count):
@@ -188,15 +196,19 @@ def test_hold_keeps_a_planted_toe_still_and_leaves_other_frames_alone(leg):
     assert np.abs(held[start:end, :2] - loose[middle, :2]).max() < 1e-3, "held where it is mid-contact"
     assert np.abs(held[start:end, 2] - loose[start:end, 2]).max() < 1e-3, "at the clip's height"
     ramp = foot_lock.RAMP_FRAMES
-    untouched = np.r_[0:start - ramp, end + ramp:count]
+    untouched = np.r_[0 : start - ramp, end + ramp : count]
     for name in ("thigh", "shin", "foot"):
         assert np.array_equal(new[name][untouched], legs[name][untouched]), name
     # the ramps ease from the hold towards the loose foot: moved, but less than at the run's edge
-    before = np.linalg.norm(held[start - ramp:start] - loose[start - ramp:start], axis=1)
+    before = np.linalg.norm(held[start - ramp : start] - loose[start - ramp : start], axis=1)
     edge = np.linalg.norm(held[start] - loose[start])
     assert (before > 1e-4).all() and (np.diff(before) > 0).all() and before[-1] < edge
-    after = np.linalg.norm(held[end:end + ramp] - loose[end:end + ramp], axis=1)
-    assert (after > 1e-4).all() and (np.diff(after) < 0).all() and after[0] < np.linalg.norm(held[end - 1] - loose[end - 1])
+    after = np.linalg.norm(held[end : end + ramp] - loose[end : end + ramp], axis=1)
+    assert (
+        (after > 1e-4).all()
+        and (np.diff(after) < 0).all()
+        and after[0] < np.linalg.norm(held[end - 1] - loose[end - 1])
+    )
     # the leg is never pulled straight while it holds
     hip = new["thigh"][:, :3, 3]
     reach = np.linalg.norm(new["foot"][:, :3, 3] - hip, axis=1)
@@ -222,8 +234,8 @@ def test_hold_puts_a_grounded_unheld_toe_on_the_clips_ground(leg):
     loose = _toe_world(world, legs["foot"], legs["foot"], shown)
     held = _toe_world(world, legs["foot"], new["foot"], shown)
     ramp = foot_lock.RAMP_FRAMES
-    assert np.abs(held[4 + ramp:12, 2] - (loose[4 + ramp:12, 2] + 0.04)).max() < 1e-3
-    rise = held[4:4 + ramp, 2] - loose[4:4 + ramp, 2]
+    assert np.abs(held[4 + ramp : 12, 2] - (loose[4 + ramp : 12, 2] + 0.04)).max() < 1e-3
+    rise = held[4 : 4 + ramp, 2] - loose[4 : 4 + ramp, 2]
     assert (np.diff(rise) > 0).all() and rise[0] > 0.005 and rise[-1] < 0.04 - 0.005
     assert np.abs(held[4:12, :2] - loose[4:12, :2]).max() < 1e-6, "only the height changes"
     for name in ("thigh", "shin", "foot"):

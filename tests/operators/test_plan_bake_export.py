@@ -48,8 +48,16 @@ def plan_and_bake(bpy):
 
 def bake_state(bpy):
     armature = bpy.context.scene.motion_planner.character
-    tracks = [(t.name, [(s.name, s.action.name, round(s.frame_start, 4), round(s.frame_end, 4), s.blend_in,
-                         s.blend_out) for s in t.strips]) for t in armature.animation_data.nla_tracks]
+    tracks = [
+        (
+            t.name,
+            [
+                (s.name, s.action.name, round(s.frame_start, 4), round(s.frame_end, 4), s.blend_in, s.blend_out)
+                for s in t.strips
+            ],
+        )
+        for t in armature.animation_data.nla_tracks
+    ]
     return tracks, sorted(a.name for a in bpy.data.actions)
 
 
@@ -173,29 +181,44 @@ def test_scene_changing_operators_are_undoable(blender):
     """Undo needs a window, which background Blender lacks: check that every operator that edits the
     scene registers an undo step."""
     bpy = blender
-    for name in ("add_goal", "add_obstacle", "add_motion", "setup_demo_character", "make_pingpong", "plan_path",
-                 "bake", "clear"):
+    for name in (
+        "add_goal",
+        "add_obstacle",
+        "add_motion",
+        "setup_demo_character",
+        "make_pingpong",
+        "plan_path",
+        "bake",
+        "clear",
+    ):
         cls = getattr(bpy.types, f"MOTION_PLANNER_OT_{name}")
         assert 'UNDO' in cls.bl_options, name
 
 
-@pytest.mark.parametrize("breakage, message", [
-    ("empty graph", "behaviour graph is empty"),
-    ("dead end", "disconnected: no transition leads out of the start motion \"idle\""),
-    ("idle only", "disconnected: from the start motion \"idle\" it reaches only idle"),
-    ("unreached", "disconnected: it never reaches jog, jump from the start motion \"idle\""),
-    ("no character", "(?i)set the character"),
-    ("no goal", "(?i)set the goal"),
-    ("motion without action", "has no action"),
-    ("goal unreachable", "wall"),
-    ("tilted obstacle", "tilted"),
-])
+@pytest.mark.parametrize(
+    "breakage, message",
+    [
+        ("empty graph", "behaviour graph is empty"),
+        ("dead end", "disconnected: no transition leads out of the start motion \"idle\""),
+        ("idle only", "disconnected: from the start motion \"idle\" it reaches only idle"),
+        ("unreached", "disconnected: it never reaches jog, jump from the start motion \"idle\""),
+        ("no character", "(?i)set the character"),
+        ("no goal", "(?i)set the goal"),
+        ("motion without action", "has no action"),
+        ("goal unreachable", "wall"),
+        ("tilted obstacle", "tilted"),
+    ],
+)
 def test_error_paths_report_and_change_nothing(demo_scene, breakage, message):
     bpy = demo_scene
     settings = bpy.context.scene.motion_planner
     graph = {(t.source, t.target) for t in settings.transitions}
-    keep = {"empty graph": set(), "dead end": graph - {e for e in graph if e[0] == "idle"},
-            "idle only": {("idle", "idle")}, "unreached": {("idle", "idle"), ("idle", "walk"), ("walk", "walk")}}
+    keep = {
+        "empty graph": set(),
+        "dead end": graph - {e for e in graph if e[0] == "idle"},
+        "idle only": {("idle", "idle")},
+        "unreached": {("idle", "idle"), ("idle", "walk"), ("walk", "walk")},
+    }
     if breakage in keep:
         for i in reversed(range(len(settings.transitions))):
             if (settings.transitions[i].source, settings.transitions[i].target) not in keep[breakage]:
@@ -292,11 +315,14 @@ def test_scene_unit_scale_is_honoured(demo_scene, tmp_path):
     assert (end.x * 2.0, end.y * 2.0) == pytest.approx(tuple(plan["end"]["position"]), abs=0.002)
 
 
-@pytest.mark.parametrize("breakage, message", [
-    ("parented", "is parented to"),
-    ("quaternion", "rotation mode to XYZ Euler"),
-    ("active action", "active action"),
-])
+@pytest.mark.parametrize(
+    "breakage, message",
+    [
+        ("parented", "is parented to"),
+        ("quaternion", "rotation mode to XYZ Euler"),
+        ("active action", "active action"),
+    ],
+)
 def test_bake_refuses_what_it_cannot_key_and_changes_nothing(demo_scene, breakage, message):
     bpy = demo_scene
     armature = bpy.context.scene.motion_planner.character

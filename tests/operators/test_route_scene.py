@@ -110,6 +110,7 @@ def test_the_issue_target_a_50_m_route_with_3_m_hairpins_bakes_inside_its_1_m_co
     """The serpentine of the core tests (6 m straights, U-turns of 3 m radius), turned to start along the
     demo character's -Y: planned, baked, and the baked root read back every frame."""
     from motion_planner.families import winding_route
+
     bpy = demo
     pieces, side = [], 1
     for _ in range(4):
@@ -180,8 +181,7 @@ def test_waypoints_are_added_at_the_cursor_taken_in_name_order_and_passed_in_ord
     assert check_plan(problem, plan) == [] and plan["waypoints_passed"] == sorted(plan["waypoints_passed"])
     assert len(plan["waypoints_passed"]) == 3
     record = []
-    bpy.types.MOTION_PLANNER_PT_status.draw(types.SimpleNamespace(layout=_recording_layout()(bpy, record)),
-                                            bpy.context)
+    bpy.types.MOTION_PLANNER_PT_status.draw(types.SimpleNamespace(layout=_recording_layout()(bpy, record)), bpy.context)
     assert ("label", "Passed 3 waypoints in order") in record
 
 

@@ -6,10 +6,10 @@ import importlib
 import json
 import math
 
+import blender_env
 import numpy as np
 import pytest
 
-import blender_env
 from motion_planner.geometry import ObstacleSet
 from motion_planner.problem import parse_problem
 
@@ -60,17 +60,31 @@ class Scene:
         item.action = self.bpy.data.actions.new(name)
         item.inplace_action = self.bpy.data.actions.new(f"{name}_inplace")
         times = np.linspace(0.0, 1.0, len(forward)).tolist()
-        item.root_json = json.dumps({"times": times, "forward": forward, "left": [0.0] * len(forward),
-                                     "turn": [0.0] * len(forward),
-                                     "unit_scale": self.unit if prepared_unit is None else prepared_unit})
+        item.root_json = json.dumps(
+            {
+                "times": times,
+                "forward": forward,
+                "left": [0.0] * len(forward),
+                "turn": [0.0] * len(forward),
+                "unit_scale": self.unit if prepared_unit is None else prepared_unit,
+            }
+        )
         item.speeds, item.cost = "1", 1.0
         item.turn_min, item.turn_max, item.turn_step, item.turn_mode = -30.0, 30.0, 15.0, 'SPREAD'
         for key, value in fields.items():
             setattr(item, key, value)
         return item
 
-    def box(self, name, location, lo=(-0.5, -0.5, 0.0), hi=(0.5, 0.5, 1.0), collection=None, rotation=0.0,
-            scale=(1.0, 1.0, 1.0)):
+    def box(
+        self,
+        name,
+        location,
+        lo=(-0.5, -0.5, 0.0),
+        hi=(0.5, 0.5, 1.0),
+        collection=None,
+        rotation=0.0,
+        scale=(1.0, 1.0, 1.0),
+    ):
         """A box mesh spanning lo..hi in its own space."""
         bpy = self.bpy
         (x0, y0, z0), (x1, y1, z1) = lo, hi
@@ -103,8 +117,9 @@ def test_unit_scale_0_01_gives_every_length_in_metres(blender):
     s.goal.location = (900.0, 400.0, 0.0)
     s.settings.goal_radius = 50.0
     s.box("Crate", (500.0, 0.0, 0.0), lo=(-50.0, -100.0, 0.0), hi=(50.0, 100.0, 120.0))
-    bounds = s.box("Bounds", (0.0, 0.0, 0.0), lo=(-1000.0, -800.0, 0.0), hi=(2000.0, 1000.0, 10.0),
-                   collection=s.scene.collection)
+    bounds = s.box(
+        "Bounds", (0.0, 0.0, 0.0), lo=(-1000.0, -800.0, 0.0), hi=(2000.0, 1000.0, 10.0), collection=s.scene.collection
+    )
     s.settings.bounds = bounds
     # a jump prepared at this unit scale (its root is metres already, its clearance a length property in
     # scene units, as the panel shows it) and a walk prepared at unit scale 1
@@ -120,7 +135,9 @@ def test_unit_scale_0_01_gives_every_length_in_metres(blender):
     assert p["bounds"] == pytest.approx([-10.0, -8.0, 20.0, 10.0])
     motions = {m["name"]: m for m in p["motions"]}
     assert motions["walk"]["root"]["forward"] == pytest.approx([0.0, 0.65, 1.3])
-    assert motions["jump"]["clearance"] == pytest.approx(0.45) and motions["jump"]["airborne"] == pytest.approx([0.3, 0.7])
+    assert motions["jump"]["clearance"] == pytest.approx(0.45) and motions["jump"]["airborne"] == pytest.approx(
+        [0.3, 0.7]
+    )
     # 1.3 m at unit scale 1 was 1.3 Blender units of armature motion: 1.3 cm now
     assert motions["old_walk"]["root"]["forward"] == pytest.approx([0.0, 0.013])
 
@@ -331,13 +348,16 @@ def test_the_rest_of_the_problem_is_the_panels_settings(blender):
     assert p["character"]["motion"] == "walk"
     assert p["goal"]["motions"] == ["idle"] and p["goal"]["heading"] is None
     assert p["goal"]["heading_tolerance"] == pytest.approx(12.0)
-    assert p["transitions"] == [{"from": "walk", "to": "walk", "cost": pytest.approx(0.25)},
-                                {"from": "walk", "to": "idle", "cost": 0.0}]
+    assert p["transitions"] == [
+        {"from": "walk", "to": "walk", "cost": pytest.approx(0.25)},
+        {"from": "walk", "to": "idle", "cost": 0.0},
+    ]
     idle = next(m for m in p["motions"] if m["name"] == "idle")
     assert idle["speeds"] == [0.5, 1.0, 2.0] and idle["turn_mode"] == "start" and "airborne" not in idle
     assert idle["turns"] == pytest.approx([-30.0, 30.0, 15.0]) and idle["duration"] == 1.0
-    assert p["settings"] == pytest.approx({"time_limit": 3.0, "max_expansions": 5000, "weight": 1.5,
-                                           "time_weight": 0.2, "horizon": 40.0})
+    assert p["settings"] == pytest.approx(
+        {"time_limit": 3.0, "max_expansions": 5000, "weight": 1.5, "time_weight": 0.2, "horizon": 40.0}
+    )
     assert "bounds" not in p
     s.settings.start_motion = ""
     assert s.problem()["character"]["motion"] is None
@@ -396,20 +416,24 @@ def _bad_speeds(s):
     s.settings.motions["walk"].speeds = "fast"
 
 
-@pytest.mark.parametrize("breakage, message", [
-    (_no_goal, r"^set the goal \(an empty\), or a route, in the Motion Planner panel$"),
-    (_no_character, r"^set the character \(an armature\) in the Motion Planner panel$"),
-    (_empty_library, r"motion library is empty: add motions"),
-    (_tilted, r"obstacle \"Ramp\" is tilted: obstacles may only be rotated about Z"),
-    (_sunken, r"obstacle \"Pit\" does not rise above the ground \(its top is at -0.50 m\).*height override"),
-    (_flat, r"obstacle \"Sheet\" has no footprint: it is flat in X or Y"),
-    (_growing, r"obstacle \"Balloon\" changes its scale over time"),
-    (_facing_up, r"forward axis \(-Y\) points straight up or down; set Forward Axis"),
-    (_goal_facing_down, r"goal's forward axis points straight up or down; rotate the goal about Z only"),
-    (_rest_without_idle, r"End at Rest needs an idle motion"),
-    (_dangling_transition, r"walk -> sprint names no motion \"sprint\" \(to\)"),
-    (_bad_speeds, r"motion \"walk\": speeds must be numbers"),
-], ids=lambda v: v.__name__.strip("_") if callable(v) else None)
+@pytest.mark.parametrize(
+    "breakage, message",
+    [
+        (_no_goal, r"^set the goal \(an empty\), or a route, in the Motion Planner panel$"),
+        (_no_character, r"^set the character \(an armature\) in the Motion Planner panel$"),
+        (_empty_library, r"motion library is empty: add motions"),
+        (_tilted, r"obstacle \"Ramp\" is tilted: obstacles may only be rotated about Z"),
+        (_sunken, r"obstacle \"Pit\" does not rise above the ground \(its top is at -0.50 m\).*height override"),
+        (_flat, r"obstacle \"Sheet\" has no footprint: it is flat in X or Y"),
+        (_growing, r"obstacle \"Balloon\" changes its scale over time"),
+        (_facing_up, r"forward axis \(-Y\) points straight up or down; set Forward Axis"),
+        (_goal_facing_down, r"goal's forward axis points straight up or down; rotate the goal about Z only"),
+        (_rest_without_idle, r"End at Rest needs an idle motion"),
+        (_dangling_transition, r"walk -> sprint names no motion \"sprint\" \(to\)"),
+        (_bad_speeds, r"motion \"walk\": speeds must be numbers"),
+    ],
+    ids=lambda v: v.__name__.strip("_") if callable(v) else None,
+)
 def test_scene_errors_say_what_to_change_and_change_nothing(blender, breakage, message):
     s = Scene(blender)
     s.box("Crate", (3.0, 3.0, 0.0))

@@ -12,12 +12,12 @@ import math
 
 import numpy as np
 import pytest
-
 from exports import reimport
 from mocap import import_bvh, play
+from paths import REPO_ROOT
+
 from motion_planner import parse_problem, trajectory
 from motion_planner.validate import check_plan
-from paths import REPO_ROOT
 
 pytestmark = pytest.mark.blender
 
@@ -57,10 +57,13 @@ def set_up(bpy, name):
         armature, run = import_bvh(bpy, "cmu_09_11_run.bvh")
         _, walk = import_bvh(bpy, "cmu_09_12_navigate_walk_uturn.bvh")
         settings.character = armature
-        for action, kind, options, motion in ((walk, 'WALK', dict(frame_start=2, frame_end=180), "walk"),
-                                              (run, 'RUN', {}, "run")):
-            assert bpy.ops.motion_planner.add_motion(action=action.name, kind=kind, source_fps=CMU_FPS, name=motion,
-                                                     **options) == {'FINISHED'}
+        for action, kind, options, motion in (
+            (walk, 'WALK', dict(frame_start=2, frame_end=180), "walk"),
+            (run, 'RUN', {}, "run"),
+        ):
+            assert bpy.ops.motion_planner.add_motion(
+                action=action.name, kind=kind, source_fps=CMU_FPS, name=motion, **options
+            ) == {'FINISHED'}
         _edges(settings, (("walk", "walk"), ("walk", "run"), ("run", "run"), ("run", "walk")))
         settings.start_motion, settings.character_radius = "walk", 0.3
         start = armature.matrix_world.translation
@@ -70,12 +73,17 @@ def set_up(bpy, name):
     elif name == "cmu_01_01":  # its forward jumps as JUMP clips, an idle from the standing between them
         armature, take = import_bvh(bpy, "cmu_01_01_forward_jumps_turnaround.bvh")
         settings.character = armature
-        for kind, a, b, motion in (('IDLE', 314, 373, "idle"), ('JUMP', 150, 314, "jump 1"),
-                                   ('JUMP', 373, 540, "jump 2")):
-            assert bpy.ops.motion_planner.add_motion(action=take.name, kind=kind, source_fps=CMU_FPS, frame_start=a,
-                                                     frame_end=b, name=motion) == {'FINISHED'}
-        _edges(settings, (("idle", "idle"), ("idle", "jump 1"), ("idle", "jump 2"), ("jump 1", "idle"),
-                          ("jump 2", "idle")))
+        for kind, a, b, motion in (
+            ('IDLE', 314, 373, "idle"),
+            ('JUMP', 150, 314, "jump 1"),
+            ('JUMP', 373, 540, "jump 2"),
+        ):
+            assert bpy.ops.motion_planner.add_motion(
+                action=take.name, kind=kind, source_fps=CMU_FPS, frame_start=a, frame_end=b, name=motion
+            ) == {'FINISHED'}
+        _edges(
+            settings, (("idle", "idle"), ("idle", "jump 1"), ("idle", "jump 2"), ("jump 1", "idle"), ("jump 2", "idle"))
+        )
         settings.start_motion = "idle"
         start = armature.matrix_world.translation
         _goal(bpy, start.x, start.y - 1.9, radius=0.3)  # two jumps ahead (the take faces -Y)
@@ -157,10 +165,13 @@ def measure(bpy, problem):
         play(armature, action)
         rows = np.nonzero(playing == i)[0]
         pairs = np.r_[rows[0] - 1, rows] if rows[0] > 0 else rows
-        here = action_frames[pairs] if rows[0] == 0 else np.r_[first + (frames[rows[0] - 1] - start) / scale,
-                                                                 action_frames[rows]]
+        here = (
+            action_frames[pairs]
+            if rows[0] == 0
+            else np.r_[first + (frames[rows[0] - 1] - start) / scale, action_frames[rows]]
+        )
         alone, _ = _evaluate(bpy, armature, here)
-        clip[:, rows] = alone[:, -len(rows):]
+        clip[:, rows] = alone[:, -len(rows) :]
         if len(pairs) > 1:
             clip_flips[:, pairs[1:]] = _turns(alone) > 90.0
         own, _ = _evaluate(bpy, armature, np.arange(first, first + (end - start) / scale + 1e-6, 1.0 / scale))
@@ -199,10 +210,15 @@ def measure(bpy, problem):
         x, y, _ = trajectory.world_path(motion, segment["turn"], segment["position"], segment["heading"], [tau])
         deviation = max(deviation, math.hypot(world[k, 0, 3] - x[0], world[k, 1, 3] - y[0]))
     assert check_plan(problem, plan) == []
-    return {"pose_pop_ratio": float(steps.max() / clip_step), "rotation_flips": flips,
-            "foot_float_max_m": float_max, "leg_overstretch_frames": int(overstretched.sum()),
-            "foot_skate_ratio": skating / planted if planted else 0.0, "plan_deviation_max_m": deviation,
-            "unposed_frames": int((~posed).sum())}
+    return {
+        "pose_pop_ratio": float(steps.max() / clip_step),
+        "rotation_flips": flips,
+        "foot_float_max_m": float_max,
+        "leg_overstretch_frames": int(overstretched.sum()),
+        "foot_skate_ratio": skating / planted if planted else 0.0,
+        "plan_deviation_max_m": deviation,
+        "unposed_frames": int((~posed).sum()),
+    }
 
 
 @pytest.mark.parametrize("name", ["demo", *SCENES, "cmu_09", "cmu_01_01"])
@@ -253,13 +269,14 @@ def test_every_frame_is_posed_at_any_frame_rate(blender, fps, fps_base):
     rest = np.array([np.array(b.matrix_local) for b in armature.data.bones])[:, None]
     assert (np.abs(pose - rest).max(axis=(0, 2, 3)) > 1e-3).all(), "a frame shows the rest pose"
     end = frames.index(scene.frame_end)
-    assert np.allclose(pose[:, end:], pose[:, end:end + 1], atol=1e-5), "the last pose is held"
+    assert np.allclose(pose[:, end:], pose[:, end : end + 1], atol=1e-5), "the last pose is held"
     assert np.allclose(world[end:], world[end], atol=1e-5)
 
 
 def _rotation_keys(action, slot):
     """{(bone, property): (K, n) key values} of an action's bone rotation curves."""
     from bpy_extras import anim_utils
+
     curves = {}
     for fcurve in anim_utils.action_get_channelbag_for_slot(action, slot).fcurves:
         bone, _, prop = fcurve.data_path.rpartition(".")

@@ -8,9 +8,18 @@ import pytest
 
 pytestmark = pytest.mark.blender
 
-PANELS = ("MOTION_PLANNER_PT_main", "MOTION_PLANNER_PT_character", "MOTION_PLANNER_PT_goal",
-          "MOTION_PLANNER_PT_route", "MOTION_PLANNER_PT_obstacles", "MOTION_PLANNER_PT_motions", "MOTION_PLANNER_PT_graph",
-          "MOTION_PLANNER_PT_settings", "MOTION_PLANNER_PT_status", "MOTION_PLANNER_PT_crowd")
+PANELS = (
+    "MOTION_PLANNER_PT_main",
+    "MOTION_PLANNER_PT_character",
+    "MOTION_PLANNER_PT_goal",
+    "MOTION_PLANNER_PT_route",
+    "MOTION_PLANNER_PT_obstacles",
+    "MOTION_PLANNER_PT_motions",
+    "MOTION_PLANNER_PT_graph",
+    "MOTION_PLANNER_PT_settings",
+    "MOTION_PLANNER_PT_status",
+    "MOTION_PLANNER_PT_crowd",
+)
 
 
 class RecordingLayout:
@@ -112,7 +121,7 @@ def test_panels_draw_for_a_set_up_scene(blender):
     settings.last_plan = '{"status": "no_path", "message": "set by a script", "stats": {"expansions": 7}}'
     settings.last_report = ""
     labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
-    assert labels[labels.index("No Path"):][:3] == ["No Path", "set by a script", "7 expansions in 0 ms"]
+    assert labels[labels.index("No Path") :][:3] == ["No Path", "set by a script", "7 expansions in 0 ms"]
     assert not any(label.startswith("Baked") for label in labels)
     settings.character_radius = 0.0
     radius = max(m.body_radius for m in settings.motions)
@@ -133,22 +142,25 @@ def test_the_status_shows_how_close_a_weighted_plan_is_to_the_cheapest(blender):
     assert f"Within {100 * (bound - 1):.1f}% of the cheapest plan" in labels
 
 
-@pytest.mark.parametrize("operator, message", [
-    ("plan_path", "Set the character (an armature) first"),
-    ("bake", "Set the character first"),
-    ("export", "Set the character first"),
-    ("add_motion", "Set the character (an armature) first"),
-    ("remove_motion", "The motion library is empty"),
-    ("add_transition", "Add motions to the library first"),
-    ("remove_transition", "The behaviour graph has no transitions"),
-    ("default_graph", "Add motions to the library first"),
-    ("clear", "There is no plan or bake to clear"),
-    ("make_pingpong", "Select the obstacles (mesh objects) to move"),
-    ("export_problem", "Set the character and the goal (or a route) first"),
-    ("add_crowd", "Set the character (an armature) first"),
-    ("plan_crowd", "Set the crowd (a collection of armatures) first"),
-    ("bake_crowd", "Set the crowd first"),
-])
+@pytest.mark.parametrize(
+    "operator, message",
+    [
+        ("plan_path", "Set the character (an armature) first"),
+        ("bake", "Set the character first"),
+        ("export", "Set the character first"),
+        ("add_motion", "Set the character (an armature) first"),
+        ("remove_motion", "The motion library is empty"),
+        ("add_transition", "Add motions to the library first"),
+        ("remove_transition", "The behaviour graph has no transitions"),
+        ("default_graph", "Add motions to the library first"),
+        ("clear", "There is no plan or bake to clear"),
+        ("make_pingpong", "Select the obstacles (mesh objects) to move"),
+        ("export_problem", "Set the character and the goal (or a route) first"),
+        ("add_crowd", "Set the character (an armature) first"),
+        ("plan_crowd", "Set the crowd (a collection of armatures) first"),
+        ("bake_crowd", "Set the crowd first"),
+    ],
+)
 def test_poll_messages_on_an_empty_scene(blender, operator, message):
     with pytest.raises(RuntimeError) as error:
         getattr(blender.ops.motion_planner, operator)()
@@ -208,8 +220,9 @@ def test_the_crowd_section_lists_the_members_and_the_active_ones_settings(blende
         assert ("operator", f"motion_planner.{operator}") in record
     uilist = bpy.types.MOTION_PLANNER_UL_crowd
     shown_flag = 1 << 30  # UIList.bitflag_filter_item, which an instance has
-    flags, order = uilist.filter_items(types.SimpleNamespace(bitflag_filter_item=shown_flag), bpy.context,
-                                       settings.crowd, "all_objects")
+    flags, order = uilist.filter_items(
+        types.SimpleNamespace(bitflag_filter_item=shown_flag), bpy.context, settings.crowd, "all_objects"
+    )
     shown = [o.name for o, flag in zip(settings.crowd.all_objects, flags) if flag]
     assert sorted(shown) == members  # the bodies and goals are left out of the list
     assert sorted(order) == list(range(len(settings.crowd.all_objects)))

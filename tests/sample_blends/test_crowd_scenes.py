@@ -5,9 +5,9 @@ demo's test, tests/sample_blends/test_demo_exports.py)."""
 import json
 
 import pytest
+from paths import REPO_ROOT
 
 from motion_planner import crowd as core_crowd
-from paths import REPO_ROOT
 
 pytestmark = pytest.mark.blender
 

@@ -3,12 +3,12 @@
 import json
 import sys
 
-import pytest
-
 import blender_env
 import outside_tools
-from motion_planner import crowd, parse_problem
+import pytest
 from paths import REPO_ROOT
+
+from motion_planner import crowd, parse_problem
 
 pytestmark = pytest.mark.blender
 
@@ -27,15 +27,22 @@ def test_demo_writes_one_checked_file_per_target(blender, tmp_path, monkeypatch)
     fps = scene.render.fps / scene.render.fps_base
     targets = sys.modules[f"{blender_env.module_name()}.operators.export_formats"].TARGETS
     written = sorted(p.name for p in tmp_path.glob("hurdles_*.*") if p.suffix in (".glb", ".fbx"))
-    assert written == sorted(f"hurdles_{t.lower()}.{'glb' if s.format == 'GLTF' else 'fbx'}"
-                             for t, s in targets.items())
+    assert written == sorted(
+        f"hurdles_{t.lower()}.{'glb' if s.format == 'GLTF' else 'fbx'}" for t, s in targets.items()
+    )
     for target, spec in targets.items():
         path = tmp_path / f"hurdles_{target.lower()}.{'glb' if spec.format == 'GLTF' else 'fbx'}"
         node = spec.armature_node or armature.name
         figures = outside_tools.check_export(
-            path, tmp_path, problem, plan, name=f"{armature.name}_{scene.name}".replace(" ", "_"), node_name=node,
+            path,
+            tmp_path,
+            problem,
+            plan,
+            name=f"{armature.name}_{scene.name}".replace(" ", "_"),
+            node_name=node,
             carrier="root" if spec.root_motion == 'BONE' else node,
-            duration=(scene.frame_end - scene.frame_start) / fps)
+            duration=(scene.frame_end - scene.frame_start) / fps,
+        )
         print(path.name, figures)
 
 

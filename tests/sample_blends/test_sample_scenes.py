@@ -3,10 +3,10 @@
 import json
 
 import pytest
+from paths import REPO_ROOT
 
 from motion_planner import parse_problem
 from motion_planner.validate import check_plan
-from paths import REPO_ROOT
 
 pytestmark = pytest.mark.blender
 
