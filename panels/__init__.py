@@ -10,6 +10,14 @@ from . import crowd
 PANEL_CATEGORY = "Motion Planner"
 
 
+def _active_in(context, collection, kind):
+    """The active object where it is of this kind and in this collection (its own settings are shown)."""
+    obj = context.active_object
+    if obj is not None and obj.type == kind and collection is not None and obj.name in collection.all_objects:
+        return obj
+    return None
+
+
 class _MotionPlannerPanel:
     bl_space_type = 'VIEW_3D'
     bl_region_type = 'UI'
@@ -110,13 +118,8 @@ class MOTION_PLANNER_PT_route(_MotionPlannerPanel, bpy.types.Panel):
         sub.prop(settings, "route_half_width")
         layout.prop(settings, "waypoints")
         layout.operator("motion_planner.add_waypoint", icon='EMPTY_AXIS')
-        obj = context.active_object
-        if (
-            obj is not None
-            and obj.type == 'EMPTY'
-            and settings.waypoints is not None
-            and (obj.name in settings.waypoints.all_objects)
-        ):
+        obj = _active_in(context, settings.waypoints, 'EMPTY')
+        if obj is not None:
             box = layout.box()
             box.label(text=obj.name, icon='EMPTY_AXIS')
             box.prop(obj.motion_planner, "waypoint_radius")
@@ -134,13 +137,8 @@ class MOTION_PLANNER_PT_obstacles(_MotionPlannerPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.prop(settings, "obstacles")
         layout.prop(settings, "bounds")
-        obj = context.active_object
-        if (
-            obj is not None
-            and obj.type == 'MESH'
-            and settings.obstacles is not None
-            and (obj.name in settings.obstacles.all_objects)
-        ):
+        obj = _active_in(context, settings.obstacles, 'MESH')
+        if obj is not None:
             box = layout.box()
             box.label(text=obj.name, icon='MESH_CUBE')
             box.prop(obj.motion_planner, "height_override")

@@ -5,7 +5,7 @@ and what the last crowd plan and bake came to (from typed properties: drawing pa
 import bpy
 
 from ..operators.crowd_scene import crowd_members
-from .text import wrap as _wrap
+from ..summaries import wrap as _wrap
 
 
 class MOTION_PLANNER_UL_crowd(bpy.types.UIList):
