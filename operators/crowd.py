@@ -33,7 +33,7 @@ from .planning import colour_material
 from .scene_problem import PRE_BAKE_KEY, SceneError, character_radius, pre_bake_basis, unit_scale
 
 CROWD_COLLECTION = "Crowd"
-TOUCH_SLACK_M = 0.01  # the checker's tolerance: disks may overlap this much
+TOUCH_SLACK_M = core_crowd.CONTACT_TOLERANCE  # the checker's: disks may overlap this much
 
 
 def member_colour(index):
@@ -220,6 +220,8 @@ def store_plan(settings, plan):
     status.found = sum(e.get("status") == "found" for e in entries)
     status.plan_seconds = plan.get("stats", {}).get("seconds", 0.0)
     status.check = ""
+    # a new plan: the last bake's figures were of the old one (its keys stay until Bake Crowd replaces them)
+    status.baked, status.min_separation, status.worst_deviation, status.failed = 0, 0.0, 0.0, ""
 
 
 def plan_summary(plan):
@@ -485,9 +487,11 @@ def bake_crowd(context):
                     context, armature, problem, segments, planned, pose, sampled[armature.name], cache
                 )
                 reports.append({"name": armature.name, **report})
-        except Exception:  # nothing half-baked stays behind
+        except Exception:  # nothing half-baked stays behind, nor a report of it
             for armature in members:
                 single_bake.clear_bake(armature)
+            settings.last_crowd_report = ""
+            settings.crowd_status.baked = 0
             raise
         scene.frame_end = last
     finally:

@@ -535,11 +535,9 @@ class MOTION_PLANNER_OT_export(bpy.types.Operator):
     def invoke(self, context, event):
         if not self.filepath:
             extension = ".glb" if self._format() == 'GLTF' else ".fbx"
-            name = (
-                context.scene.motion_planner.crowd.name
-                if self.crowd and context.scene.motion_planner.crowd
-                else context.scene.motion_planner.character.name
-            )
+            settings = context.scene.motion_planner
+            crowd = self.crowd or settings.character is None  # poll lets a baked crowd through without one
+            name = settings.crowd.name if crowd and settings.crowd else settings.character.name
             self.filepath = bpy.path.ensure_ext(bpy.path.display_name_sanitized(name), extension)
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}

@@ -67,7 +67,7 @@ class MOTION_PLANNER_PT_crowd(bpy.types.Panel):
         row = layout.row(align=True)
         for fmt, text in (('FBX', "Export FBX"), ('GLTF', "Export glTF")):
             op = row.operator("motion_planner.export", text=text, icon='EXPORT')
-            op.format, op.crowd = fmt, True
+            op.format, op.crowd, op.target = fmt, True, settings.export_target  # the engine chosen above
         op = layout.operator("motion_planner.export_problem", text="Export Crowd Problem", icon='FILE_TEXT')
         op.crowd = True
         status = settings.crowd_status

@@ -274,7 +274,9 @@ def test_replanning_and_rebaking_replace_only_the_crowds_own_results(crossing):
     assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
     first = {m.name: bake_state(bpy, m) for m in members_of(bpy)}
     objects = sorted(o.name for o in bpy.data.objects)
+    assert settings.crowd_status.baked == len(first)
     assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
+    assert settings.crowd_status.baked == 0  # the status no longer shows the old plan's bake under the new plan
     assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
     assert {m.name: bake_state(bpy, m) for m in members_of(bpy)} == first
     assert sorted(o.name for o in bpy.data.objects) == objects
