@@ -60,3 +60,22 @@ def pytest_collection_modifyitems(items):
         for node in item.listchain():
             if isinstance(node, pytest.Package) and Path(node.path).resolve() == root:
                 node.setup = lambda: None
+
+
+_exit_status = 0
+
+
+def pytest_sessionfinish(session, exitstatus):
+    global _exit_status
+    _exit_status = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """Everything is reported by now. bpy 4.5's own exit can deadlock in its static destructors (its
+    file-closing thread waits on a condition variable that its GlobalState destroys), so where Blender
+    was loaded, leave with the run's status without running them."""
+    if "bpy" in sys.modules:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_exit_status)
