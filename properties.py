@@ -202,6 +202,14 @@ def _summarise_report(settings, _context):
     summaries.fill_report(settings.report_summary, settings.last_report)
 
 
+def _summarise_crowd_plan(settings, _context):
+    summaries.fill_crowd_plan(settings.crowd_status, settings.last_crowd_plan)
+
+
+def _summarise_crowd_report(settings, _context):
+    summaries.fill_crowd_report(settings.crowd_status, settings.last_crowd_report)
+
+
 class MotionPlannerCrowdStatus(bpy.types.PropertyGroup):
     """What the panel shows of the last crowd plan and bake (kept apart so that drawing reads no JSON)."""
 
@@ -378,10 +386,16 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
         "member sharing the scene's motion library",
     )
     last_crowd_plan: StringProperty(
-        name="Last Crowd Plan", default="", description="The last crowd plan as JSON (motion-planner-crowd-plan/1)"
+        name="Last Crowd Plan",
+        default="",
+        description="The last crowd plan as JSON (motion-planner-crowd-plan/1)",
+        update=_summarise_crowd_plan,
     )
     last_crowd_report: StringProperty(
-        name="Last Crowd Report", default="", description="The last crowd bake's reports as JSON"
+        name="Last Crowd Report",
+        default="",
+        description="The last crowd bake's reports as JSON",
+        update=_summarise_crowd_report,
     )
     crowd_status: PointerProperty(type=MotionPlannerCrowdStatus)
     active_crowd_index: IntProperty(name="Active Crowd Member", default=0)

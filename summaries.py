@@ -140,3 +140,27 @@ def wrap(text, width):
         else:
             line = f"{line} {word}".strip()
     return lines + ([line] if line else [])
+
+
+def fill_crowd_plan(status, text):
+    """Write what a ``motion-planner-crowd-plan/1`` string says into the crowd status; a new plan also
+    clears the figures of the last crowd bake, which was of the plan before."""
+    plan = _parsed(text) or {}
+    entries = plan.get("characters") or []
+    status.plan_status = plan.get("status") or ("unreadable" if text and not plan else "")
+    status.plan_message = plan.get("message") or ""
+    status.characters = len(entries)
+    status.found = sum(e.get("status") == "found" for e in entries)
+    status.plan_seconds = (plan.get("stats") or {}).get("seconds") or 0.0
+    status.check = ""
+    fill_crowd_report(status, "")
+
+
+def fill_crowd_report(status, text):
+    """Write what a crowd bake's report string says into the crowd status."""
+    report = _parsed(text) or {}
+    gap = report.get("min_separation_m")
+    status.baked = len(report.get("characters") or [])
+    status.min_separation = gap if gap is not None else 0.0
+    status.worst_deviation = report.get("plan_deviation_max_m") or 0.0
+    status.failed = "; ".join(f"{s['name']} ({s['status']}: {s['message']})" for s in report.get("not_baked") or [])

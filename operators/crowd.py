@@ -211,17 +211,7 @@ def draw_crowd_preview(scene, crowd_data, plan):
 
 def store_plan(settings, plan):
     """Keep the crowd plan and what the panel shows of it."""
-    settings.last_crowd_plan = json.dumps(plan)
-    status = settings.crowd_status
-    entries = plan.get("characters", [])
-    status.plan_status = plan.get("status", "")
-    status.plan_message = plan.get("message", "")
-    status.characters = len(entries)
-    status.found = sum(e.get("status") == "found" for e in entries)
-    status.plan_seconds = plan.get("stats", {}).get("seconds", 0.0)
-    status.check = ""
-    # a new plan: the last bake's figures were of the old one (its keys stay until Bake Crowd replaces them)
-    status.baked, status.min_separation, status.worst_deviation, status.failed = 0, 0.0, 0.0, ""
+    settings.last_crowd_plan = json.dumps(plan)  # its update fills the crowd status (summaries.fill_crowd_plan)
 
 
 def plan_summary(plan):
@@ -267,10 +257,15 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
 
     _timer = None
     _run = None
+    _scene = None
+    running = False  # a run in the background: one at a time
 
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
+        if MOTION_PLANNER_OT_plan_crowd.running:
+            cls.poll_message_set("The crowd is being planned (Esc cancels it)")
+            return False
         if settings.crowd is None:
             cls.poll_message_set("Set the crowd (a collection of armatures) first, or press Add Crowd")
             return False
@@ -294,10 +289,11 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
         return data
 
     def _end(self, context, data, plan):
-        settings = context.scene.motion_planner
+        scene = self._scene or context.scene  # the scene it was started in, should the user switch
+        settings = scene.motion_planner
         store_plan(settings, plan)
         if plan.get("status") in ("found", "partial"):
-            draw_crowd_preview(context.scene, data, plan)
+            draw_crowd_preview(scene, data, plan)
             # the independent checker, on the plan as kept: a contact is shown, not baked unnoticed
             problems = core_crowd.validate_crowd(data, plan)
             settings.crowd_status.check = "; ".join(problems[:3]) + (" ..." if len(problems) > 3 else "")
@@ -336,6 +332,8 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
         if data is None:
             return {'CANCELLED'}
         self._run = _CrowdRun(data)
+        self._scene = context.scene
+        MOTION_PLANNER_OT_plan_crowd.running = True
         wm = context.window_manager
         wm.progress_begin(0, max(1, self._run.total))
         self._timer = wm.event_timer_add(0.1, window=context.window)
@@ -344,6 +342,7 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
         return {'RUNNING_MODAL'}
 
     def _cleanup(self, context):
+        MOTION_PLANNER_OT_plan_crowd.running = False
         wm = context.window_manager
         if self._run is not None and self._run.thread.is_alive():
             self._run.cancelled = True
@@ -491,7 +490,6 @@ def bake_crowd(context):
             for armature in members:
                 single_bake.clear_bake(armature)
             settings.last_crowd_report = ""
-            settings.crowd_status.baked = 0
             raise
         scene.frame_end = last
     finally:
@@ -509,12 +507,7 @@ def bake_crowd(context):
         "min_separation_frame": int(frames[frame]) if frame is not None else None,
         "plan_deviation_max_m": max(r["plan_deviation_max_m"] for r in reports),
     }
-    settings.last_crowd_report = json.dumps(report)
-    status = settings.crowd_status
-    status.baked = len(reports)
-    status.min_separation = gap if gap is not None else 0.0
-    status.worst_deviation = report["plan_deviation_max_m"]
-    status.failed = "; ".join(f"{s['name']} ({s['status']}: {s['message']})" for s in skipped)
+    settings.last_crowd_report = json.dumps(report)  # its update fills the crowd status
     return report
 
 
@@ -547,6 +540,9 @@ class MOTION_PLANNER_OT_bake_crowd(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
+        if MOTION_PLANNER_OT_plan_crowd.running:
+            cls.poll_message_set("The crowd is being planned (Esc cancels it)")
+            return False
         if settings.crowd is None:
             cls.poll_message_set("Set the crowd first")
             return False
@@ -569,7 +565,6 @@ class MOTION_PLANNER_OT_bake_crowd(bpy.types.Operator):
             for armature in crowd_members(settings):
                 single_bake.clear_bake(armature)
             settings.last_crowd_report = ""
-            settings.crowd_status.baked = 0
             self.report(
                 {'ERROR'},
                 f"Crowd bake failed and was removed: {error}; if a bone was renamed since Add "

@@ -204,12 +204,8 @@ def clear_crowd(settings):
         armature = bpy.data.objects.get(name)
         if armature is not None and armature.type == 'ARMATURE':
             clear_bake(armature)
-    settings.last_crowd_plan = ""
+    settings.last_crowd_plan = ""  # their updates empty the crowd status
     settings.last_crowd_report = ""
-    status = settings.crowd_status
-    status.plan_status, status.plan_message, status.failed, status.check = "", "", "", ""
-    status.characters = status.found = status.baked = 0
-    status.plan_seconds = status.min_separation = status.worst_deviation = 0.0
 
 
 def baked_members(settings):

@@ -437,7 +437,8 @@ class FakeWorkspace:
 def modal_plan_crowd(bpy, run):
     """Plan Crowd's modal methods on a stand-in operator that is already running ``run``."""
     cls = bpy.types.MOTION_PLANNER_OT_plan_crowd
-    op = types.SimpleNamespace(_run=run, _timer="timer", reports=[])
+    op = types.SimpleNamespace(_run=run, _timer="timer", reports=[], _scene=bpy.context.scene)
+    cls.running = True  # as invoke leaves it
     op.report = lambda level, text: op.reports.append((set(level), text))
     for name in ("_cleanup", "_end", "modal", "cancel"):
         setattr(op, name, types.MethodType(getattr(cls, name), op))
@@ -475,9 +476,12 @@ def test_the_modal_plan_crowd_shows_progress_then_keeps_the_plan(crossing, tmp_p
     assert op.modal(context, timer) == {'RUNNING_MODAL'}
     assert context.workspace.status[-1].startswith("Planning the crowd: 1 of 4 characters, last ")
     assert ("progress", 1) in context.window_manager.calls and settings.last_crowd_plan == ""
+    # one run at a time, and no bake of a plan that is still coming
+    assert not bpy.ops.motion_planner.plan_crowd.poll() and not bpy.ops.motion_planner.bake_crowd.poll()
     release.set()
     run.thread.join(60)
     assert op.modal(context, timer) == {'FINISHED'}
+    assert not bpy.types.MOTION_PLANNER_OT_plan_crowd.running and bpy.ops.motion_planner.plan_crowd.poll()
     assert json.loads(settings.last_crowd_plan)["status"] == "found"
     assert "Motion Planner Crowd Preview" in bpy.data.collections
     assert ("timer_removed", "timer") in context.window_manager.calls
@@ -526,3 +530,32 @@ def test_a_plan_the_crowd_checker_refuses_is_kept_with_a_warning_that_says_why(c
     plan = core_crowd.plan_crowd(data)
     op, context = modal_plan_crowd(bpy, None)
     assert op._end(context, data, plan) == {'FINISHED'} and settings.crowd_status.check == ""
+
+
+def test_a_crowd_plan_or_report_set_by_a_script_updates_what_the_panel_shows(blender):
+    settings = blender.context.scene.motion_planner
+    plan = {
+        "format": "motion-planner-crowd-plan/1",
+        "status": "partial",
+        "message": "1 of 2 found",
+        "characters": [{"name": "A", "status": "found"}, {"name": "B", "status": "no_path"}],
+        "stats": {"seconds": 1.5},
+    }
+    settings.last_crowd_plan = json.dumps(plan)
+    status = settings.crowd_status
+    assert (status.plan_status, status.characters, status.found) == ("partial", 2, 1)
+    assert status.plan_seconds == pytest.approx(1.5)
+    settings.last_crowd_report = json.dumps(
+        {
+            "characters": [{"name": "A"}],
+            "min_separation_m": 0.25,
+            "plan_deviation_max_m": 1e-6,
+            "not_baked": [{"name": "B", "status": "no_path", "message": "boxed"}],
+        }
+    )
+    assert (status.baked, status.failed) == (1, "B (no_path: boxed)")
+    assert status.min_separation == pytest.approx(0.25)
+    settings.last_crowd_plan = json.dumps(plan)  # a new plan: the old bake's figures go
+    assert (status.baked, status.failed) == (0, "")
+    settings.last_crowd_plan = ""
+    assert (status.plan_status, status.characters) == ("", 0)
