@@ -248,6 +248,15 @@ class _CrowdRun:
             self.error = error
 
 
+def _crowd_being_planned(cls):
+    """Whether Plan Crowd runs in the background (one run at a time, and no bake of a plan still coming);
+    the poll message says so."""
+    if MOTION_PLANNER_OT_plan_crowd.running:
+        cls.poll_message_set("The crowd is being planned (Esc cancels it)")
+        return True
+    return False
+
+
 class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
     """Plan every crowd member to its goal around the obstacles and each other"""
 
@@ -263,8 +272,7 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if MOTION_PLANNER_OT_plan_crowd.running:
-            cls.poll_message_set("The crowd is being planned (Esc cancels it)")
+        if _crowd_being_planned(cls):
             return False
         if settings.crowd is None:
             cls.poll_message_set("Set the crowd (a collection of armatures) first, or press Add Crowd")
@@ -540,8 +548,7 @@ class MOTION_PLANNER_OT_bake_crowd(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if MOTION_PLANNER_OT_plan_crowd.running:
-            cls.poll_message_set("The crowd is being planned (Esc cancels it)")
+        if _crowd_being_planned(cls):
             return False
         if settings.crowd is None:
             cls.poll_message_set("Set the crowd first")

@@ -53,19 +53,46 @@ def _baked_frames(armature):
 
 def _sample(scene, armature, frames):
     """The armature's world matrix and every bone's visual basis (constraints included) per frame."""
+    return _sample_many(scene, [armature], frames)[armature.name]
+
+
+def _sample_many(scene, armatures, frames):
+    """:func:`_sample` for several armatures in one pass over the frames (a crowd's): {name: (world, bases)}."""
     current, subframe = scene.frame_current, scene.frame_subframe
-    world, bases = [], {pb.name: [] for pb in armature.pose.bones}
+    out = {a.name: ([], {pb.name: [] for pb in a.pose.bones}) for a in armatures}
     try:
         for frame in frames:
             scene.frame_set(frame)
-            world.append(armature.matrix_world.copy())
-            for pb in armature.pose.bones:
-                bases[pb.name].append(
-                    armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE', to_space='LOCAL')
-                )
+            for armature in armatures:
+                world, bases = out[armature.name]
+                world.append(armature.matrix_world.copy())
+                for pb in armature.pose.bones:
+                    bases[pb.name].append(
+                        armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE', to_space='LOCAL')
+                    )
     finally:
         scene.frame_set(current, subframe=subframe)
-    return world, bases
+    return out
+
+
+def _file_to_write(context, filepath, fmt):
+    """The path the exporter will write, once the file, the mode and the units allow it; raises ExportError."""
+    scene = context.scene
+    if not filepath:
+        raise ExportError("choose a file to export to")
+    if context.mode != 'OBJECT':
+        raise ExportError("switch to Object Mode first")
+    if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
+        raise ExportError(
+            f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
+            f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it"
+        )
+    # The file tidied and reported must be the one the exporter writes.
+    path = export_formats.file_path(bpy.path.abspath(filepath), fmt)
+    directory = os.path.dirname(path) or "."
+    if not os.path.isdir(directory):
+        raise ExportError(f"the folder {directory} does not exist")
+    return path
 
 
 class _Stage:
@@ -290,22 +317,9 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
         raise ExportError("set the character first")
     if not _baked(armature):
         raise ExportError("nothing is baked yet: press Bake to Timeline first")
-    if not filepath:
-        raise ExportError("choose a file to export to")
-    if context.mode != 'OBJECT':
-        raise ExportError("switch to Object Mode first")
     if target != 'GENERIC' and where == 'OBJECT':
         _check_top_node(armature, label)
-    if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
-        raise ExportError(
-            f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
-            f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it"
-        )
-    # The file tidied and reported must be the one the exporter writes.
-    path = export_formats.file_path(bpy.path.abspath(filepath), fmt)
-    directory = os.path.dirname(path) or "."
-    if not os.path.isdir(directory):
-        raise ExportError(f"the folder {directory} does not exist")
+    path = _file_to_write(context, filepath, fmt)
     name = export_formats.animation_name(armature.name, scene.name, animation_name or settings.export_animation_name)
     frames = _baked_frames(armature)
 
@@ -332,25 +346,6 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     return path, name
 
 
-def _sample_many(scene, armatures, frames):
-    """:func:`_sample` for several armatures in one pass over the frames (a crowd's): {name: (world, bases)}."""
-    current, subframe = scene.frame_current, scene.frame_subframe
-    out = {a.name: ([], {pb.name: [] for pb in a.pose.bones}) for a in armatures}
-    try:
-        for frame in frames:
-            scene.frame_set(frame)
-            for armature in armatures:
-                world, bases = out[armature.name]
-                world.append(armature.matrix_world.copy())
-                for pb in armature.pose.bones:
-                    bases[pb.name].append(
-                        armature.convert_space(pose_bone=pb, matrix=pb.matrix, from_space='POSE', to_space='LOCAL')
-                    )
-    finally:
-        scene.frame_set(current, subframe=subframe)
-    return out
-
-
 def export_crowd(context, filepath, file_format="", target='GENERIC', root_motion='TARGET'):
     """Write every baked crowd member into one file on the shared clock (all start at the scene's start
     frame): glTF with an animation ``<member>_<scene>`` per member; FBX with one take ``<crowd>_<scene>`` in
@@ -370,19 +365,7 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
         label = next(text for key, text, _ in EXPORT_TARGETS if key == target)
         for armature in members:
             _check_top_node(armature, label)
-    if not filepath:
-        raise ExportError("choose a file to export to")
-    if context.mode != 'OBJECT':
-        raise ExportError("switch to Object Mode first")
-    if fmt == 'GLTF' and abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
-        raise ExportError(
-            f"glTF is in metres, and the exporter ignores the scene's Unit Scale "
-            f"({scene.unit_settings.scale_length:g}): set it to 1, or export FBX, which keeps it"
-        )
-    path = export_formats.file_path(bpy.path.abspath(filepath), fmt)
-    directory = os.path.dirname(path) or "."
-    if not os.path.isdir(directory):
-        raise ExportError(f"the folder {directory} does not exist")
+    path = _file_to_write(context, filepath, fmt)
     frames = {a.name: _baked_frames(a) for a in members}
     everything = sorted({f for fs in frames.values() for f in fs})
     sampled = _sample_many(scene, members, everything)
