@@ -215,7 +215,12 @@ class _Children:
 
 
 class Planner:
-    """Incremental A*: call :meth:`step` until it returns a plan dict (or use :func:`plan`)."""
+    """Incremental A*: call :meth:`step` until it returns a plan dict (or use :func:`plan`).
+
+    A different search (seed mode, the benchmark's baseline) subclasses it through its hooks only:
+    :meth:`estimate_start`, :meth:`claim`, :meth:`holders` and :meth:`expand`, with :meth:`add_child` to
+    queue what it makes, and ``batch_size``. Everything with a leading underscore may change freely.
+    """
 
     batch_size = BATCH
 
@@ -379,7 +384,7 @@ class Planner:
             speed=0.0,
             passed=0,
         )
-        h0, self.h_start = self._start_estimate()
+        h0, self.h_start = self.estimate_start()
         if self.others is not None:
             self.h_start = max(self.h_start, float(self.others.wait_cost(np.zeros(1))[0]))
         self.states.estimate[start] = self.h_start
@@ -405,7 +410,7 @@ class Planner:
                 f"horizon of {self.settings.horizon:g} s (settings.horizon); raise the horizon",
             )
         else:
-            self._claim(start, self.h_start)
+            self.claim(start, self.h_start)
             self._push(start, self.h_start, h0)
 
     # --- set-up ----------------------------------------------------------------------------------
@@ -524,8 +529,8 @@ class Planner:
 
     # --- states ----------------------------------------------------------------------------------
 
-    def _start_estimate(self):
-        """(distance lower bound, cost-to-go lower bound) at the start; inf when walled off."""
+    def estimate_start(self):
+        """Hook: (distance lower bound, cost-to-go lower bound) at the start; inf when walled off."""
         x, y = self.problem.start_position
         distance = float(self.heuristic.lower_bounds([x], [y], [0])[0])
         return distance, float(
@@ -669,8 +674,8 @@ class Planner:
             code = code * (self.route.count + 1) + passed
         return 2 * code + self._meets_goal(to_goal, h, m, passed)
 
-    def _claim(self, state, f):
-        """Let ``state`` hold its lattice cell with estimate ``f``."""
+    def claim(self, state, f):
+        """Hook: let the start state ``state`` hold its lattice cell with estimate ``f``."""
         st = self.states
         code = self._codes(
             st.x[state : state + 1],
@@ -685,8 +690,8 @@ class Planner:
         self.lattice.best_id[slot] = state
         st.slot[state] = slot[0]
 
-    def _holders(self, ids):
-        """Which of these states still hold their lattice cell (a better one may have taken it since)."""
+    def holders(self, ids):
+        """Hook: which of these states still hold their lattice cell (a better one may have taken it since)."""
         return self.lattice.best_id[self.states.slot[ids]] == ids
 
     def _meets_goal(self, to_goal, h, m, passed=None):
@@ -747,7 +752,7 @@ class Planner:
             while self.open and len(popped) < room and self.open[0][0] <= f0 + BATCH_F_WINDOW:
                 popped.append(heapq.heappop(self.open)[-1])
             ids = np.array(popped, np.int64)
-            ids = ids[self._holders(ids)]  # the others lost their cell to a cheaper state after they were queued
+            ids = ids[self.holders(ids)]  # the others lost their cell to a cheaper state after they were queued
             goal = self._goals(ids)
             if goal.any():
                 self.result = self._finish("found", int(ids[np.argmax(goal)]), None)
@@ -755,11 +760,11 @@ class Planner:
             ids = ids[self.states.t[ids] <= s.horizon]
             if self.tables is None:
                 if len(ids):
-                    self._expand(ids, self.children)
+                    self.expand(ids, self.children)
             else:
                 motions = self.states.motion[ids]
                 for motion in dict.fromkeys(motions.tolist()):  # in the order they left the queue
-                    self._expand(ids[motions == motion], self.tables[motion])
+                    self.expand(ids[motions == motion], self.tables[motion])
             self.expansions += len(ids)
             done += len(ids)
             if self.expansions >= s.max_expansions:
@@ -800,8 +805,8 @@ class Planner:
             pass
         return result
 
-    def _expand(self, states, table):
-        """Expand states, all children of all of them in one set of array operations: what the behaviour
+    def expand(self, states, table):
+        """Hook: expand states, all children of all of them in one set of array operations: what the behaviour
         graph allows, less what leaves the bounds, hits an obstacle (static, moving, another character)
         or the corridor's edge, queued where it beats the holder of its lattice cell."""
         if not table.count:
@@ -1012,6 +1017,17 @@ class Planner:
             ids.tolist(),
         ):
             push(open_, item)
+
+    def add_child(self, parent, *, x, y, h, t, motion, g, turn, speed, estimate, distance):
+        """Make and queue one child of ``parent`` with f = g + ``estimate`` (for a subclass's
+        :meth:`expand`; it keeps its own duplicate test); returns its id."""
+        child = self.states.add(x=x, y=y, h=h, t=t, motion=motion, g=g, parent=parent, turn=turn, speed=speed)
+        self.generated += 1
+        to_goal = math.hypot(x - self.problem.goal_position[0], y - self.problem.goal_position[1])
+        if to_goal < self.closest[0]:
+            self.closest = (to_goal, child)
+        heapq.heappush(self.open, (g + estimate, -g, distance, child))
+        return child
 
     # --- result ----------------------------------------------------------------------------------
 

@@ -7,7 +7,6 @@ obstacles a jump clears), moving obstacles sampled every 0.1 s along that segmen
 """
 
 import dataclasses
-import heapq
 import math
 import time
 
@@ -22,6 +21,9 @@ MOVING_STEP_S = 0.1
 
 
 class SeedPlanner(Planner):
+    """The original search on the planner's hooks (:class:`Planner` says which): its own heuristic,
+    duplicate test and expansion; the planner's queue, limits and plan output."""
+
     batch_size = 1  # the original expanded one state at a time
 
     def __init__(self, problem, **kwargs):
@@ -29,29 +31,29 @@ class SeedPlanner(Planner):
         capped = dataclasses.replace(problem.settings, time_limit=SEED_TIME_CAP)
         super().__init__(dataclasses.replace(problem, settings=capped), **kwargs)
 
-    def _start_estimate(self):
+    def estimate_start(self):
         x, y = self.problem.start_position
         d = math.hypot(x - self.problem.goal_position[0], y - self.problem.goal_position[1])
         return d, d
 
-    def _key(self, x, y, h, t, m):
+    def _seed_key(self, x, y, h, t, m):
         return (round(x, 6), round(y, 6), h)
 
-    def _state_key(self, state):
+    def _seed_state_key(self, state):
         st = self.states
-        return self._key(float(st.x[state]), float(st.y[state]), float(st.h[state]), 0.0, 0)
+        return self._seed_key(float(st.x[state]), float(st.y[state]), float(st.h[state]), 0.0, 0)
 
-    def _claim(self, state, f):
-        self.best[self._state_key(state)] = (f, state)
+    def claim(self, state, f):
+        self.best[self._seed_state_key(state)] = (f, state)
 
-    def _holders(self, ids):
-        return np.array([self.best[self._state_key(state)][1] == state for state in ids.tolist()], bool)
+    def holders(self, ids):
+        return np.array([self.best[self._seed_state_key(state)][1] == state for state in ids.tolist()], bool)
 
-    def _expand(self, states, table=None):
+    def expand(self, states, table=None):
         for state in states:
-            self._expand_one(state)
+            self._seed_expand_one(state)
 
-    def _expand_one(self, state):
+    def _seed_expand_one(self, state):
         st = self.states
         table = self.children
         if not table.count:
@@ -113,27 +115,25 @@ class SeedPlanner(Planner):
             row = rows[k]
             x, y, h = float(ex[k]), float(ey[k]), float(ph + table.end_heading[row])
             g = pg + float(table.var_cost[parent, v[k]])
-            key = self._key(x, y, h, 0.0, 0)
+            key = self._seed_key(x, y, h, 0.0, 0)
             old = self.best.get(key)
             if old is not None and old[0] <= g:
                 continue
-            child = st.add(
+            distance = math.hypot(x - gx, y - gy)
+            child = self.add_child(
+                state,
                 x=x,
                 y=y,
                 h=h,
                 t=float(ts[k]),
                 motion=int(table.motion[row]),
                 g=g,
-                parent=state,
                 turn=float(table.turn[row]),
                 speed=float(table.var_rate[v[k]]),
+                estimate=distance,
+                distance=distance,
             )
             self.best[key] = (g, child)
-            self.generated += 1
-            distance = math.hypot(x - gx, y - gy)
-            if distance < self.closest[0]:
-                self.closest = (distance, child)
-            heapq.heappush(self.open, (g + distance, -g, distance, child))
 
 
 def seed_plan(problem):

@@ -210,7 +210,7 @@ def test_seed_mode_is_the_original_search():
     assert result["status"] == "found"
     planner = SeedPlanner(problem)
     assert planner.h_start == pytest.approx(8.0)  # the Euclidean distance in metres, not scaled to cost
-    assert planner._key(1.0, 2.0, 30.0, 5.0, 1) == (1.0, 2.0, 30.0)  # position and heading only
+    assert planner._seed_key(1.0, 2.0, 30.0, 5.0, 1) == (1.0, 2.0, 30.0)  # position and heading only
     ours = plan(problem)
     assert ours["cost"] <= result["cost"] + 1e-9 or check_plan(problem, result) != []
 
@@ -244,10 +244,10 @@ def test_states_in_different_motions_expanded_together_get_the_children_their_ow
         )
         first = planner.states.count
         if together:
-            planner._expand(ids, planner.children)
+            planner.expand(ids, planner.children)
         else:
             for state in ids:
-                planner._expand(np.array([state]), planner.tables[int(planner.states.motion[state])])
+                planner.expand(np.array([state]), planner.tables[int(planner.states.motion[state])])
         st = planner.states
         made = range(first, st.count)
         return sorted(
