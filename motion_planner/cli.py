@@ -12,6 +12,7 @@ import time
 from . import crowd
 from .planner import Planner, invalid_plan
 from .problem import ProblemError, load_problem
+from .route import check_route
 from .svg import render_svg
 from .validate import check_plan
 
@@ -104,6 +105,7 @@ def _validate(args: argparse.Namespace) -> int:
         return _validate_crowd(args, data)
     try:
         problem = load_problem(args.problem)
+        check_route(problem)  # route input no plan satisfies, as ``plan`` refuses it
     except ProblemError as error:
         print(f"invalid problem: {error}", file=sys.stderr)
         return EXIT_USAGE

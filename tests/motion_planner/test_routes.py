@@ -289,3 +289,16 @@ def test_plan_file_of_a_route_lists_the_waypoints_passed(tmp_path):
     )
     assert check.returncode == 0, check.stdout + check.stderr
     assert polyline_distance(np.array([[0.0, 0.0], [1.0, 0.0]]), 0.5, 2.0) == pytest.approx(2.0)
+
+
+def test_validate_refuses_a_route_no_plan_can_follow_naming_the_field(tmp_path, capsys):
+    from motion_planner import cli
+
+    data = route_problem([(0, 0), (10, 0)], 1.0)
+    data["character"]["position"] = [0.0, 3.0]  # the corridor does not hold the start
+    problem_path, plan_path = tmp_path / "p.json", tmp_path / "plan.json"
+    problem_path.write_text(json.dumps(data))
+    plan_path.write_text(json.dumps(plan(parse_problem(route_problem([(0, 0), (10, 0)], 1.0)))))
+    assert cli.main(["validate", str(problem_path), str(plan_path)]) == cli.EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "invalid problem: corridor:" in err and "does not contain the start" in err
