@@ -626,11 +626,14 @@ class Planner:
             reach = (s.horizon + longest) * fastest
             (x, y) = p.start_position
             xmin, ymin, xmax, ymax = x - reach, y - reach, x + reach, y + reach
-        self.cell_origin = (math.floor(xmin / self.res_p) - 2, math.floor(ymin / self.res_p) - 2)
-        self.cell_counts = (
-            math.floor(xmax / self.res_p) + 3 - self.cell_origin[0],
-            math.floor(ymax / self.res_p) + 3 - self.cell_origin[1],
-        )
+        # The lattice is laid out in the start's frame (its position a cell's centre, its heading a bin's),
+        # so a problem moved or turned as a whole is planned alike.
+        self.heading_shift = p.start_heading - self.motion_res_h / 2
+        a = math.radians(p.start_heading)
+        self.lattice_frame = (p.start_position[0], p.start_position[1], math.cos(a), math.sin(a))
+        corners = self._lattice_xy(np.array([xmin, xmax, xmax, xmin]), np.array([ymin, ymin, ymax, ymax]))
+        self.cell_origin = tuple(int(np.floor(c.min())) - 2 for c in corners)
+        self.cell_counts = tuple(int(np.floor(c.max())) + 3 - o for c, o in zip(corners, self.cell_origin))
         motion_reach = self.children.reach if self.children.count else 0.0
         self.fine_zone = (1 if p.goal_heading is not None or self.dynamic else 2) * motion_reach + p.goal_radius
         self.fine_res = self.res_p / 4.0
@@ -646,6 +649,12 @@ class Planner:
                 "the size of this problem; use a coarser position, heading or time resolution",
             )
 
+    def _lattice_xy(self, x, y):
+        """Positions in cell units of the start's frame, the start at a cell's centre."""
+        x0, y0, c, sn = self.lattice_frame
+        dx, dy = np.asarray(x, float) - x0, np.asarray(y, float) - y0
+        return (c * dx + sn * dy) / self.res_p + 0.5, (c * dy - sn * dx) / self.res_p + 0.5
+
     def _codes(self, x, y, h, t, m, to_goal=None, passed=None):
         """Lattice cell codes of states given as arrays (``to_goal``: their distances to the goal centre).
 
@@ -654,19 +663,22 @@ class Planner:
         """
         nx, ny = self.cell_counts
         nh, nm, nt = self.radices
-        kx = np.clip(np.floor(x / self.res_p).astype(np.int64) - self.cell_origin[0], 0, nx - 1)
-        ky = np.clip(np.floor(y / self.res_p).astype(np.int64) - self.cell_origin[1], 0, ny - 1)
+        fx, fy = self._lattice_xy(x, y)
+        kx = np.clip(np.floor(fx).astype(np.int64) - self.cell_origin[0], 0, nx - 1)
+        ky = np.clip(np.floor(fy).astype(np.int64) - self.cell_origin[1], 0, ny - 1)
         cell = kx * ny + ky
         gx, gy = self.problem.goal_position
         to_goal = np.hypot(x - gx, y - gy) if to_goal is None else to_goal
         near = to_goal < self.fine_zone
         if near.any():
             half = self.fine_count // 2
-            fx = np.floor((x[near] - gx) / self.fine_res).astype(np.int64) + half
-            fy = np.floor((y[near] - gy) / self.fine_res).astype(np.int64) + half
+            _, _, c, sn = self.lattice_frame
+            dx, dy = x[near] - gx, y[near] - gy
+            fx = np.floor((c * dx + sn * dy) / self.fine_res).astype(np.int64) + half
+            fy = np.floor((c * dy - sn * dx) / self.fine_res).astype(np.int64) + half
             cell[near] = nx * ny + fx * self.fine_count + fy
         m = np.asarray(m, np.int64)
-        kh = np.floor(np.mod(h, 360.0) / self.motion_res_h[m + 1]).astype(np.int64)
+        kh = np.floor(np.mod(h - self.heading_shift[m + 1], 360.0) / self.motion_res_h[m + 1]).astype(np.int64)
         code = (cell * nh + kh) * nm + (m + 1)
         if self.dynamic:
             code = code * nt + np.clip(np.floor(t / self.res_t).astype(np.int64), 0, nt - 1)

@@ -1,6 +1,9 @@
 """Search-state arrays and the duplicate-detection lattice: codes map to slots one to one, through
 probing collisions and table growth, on seeded random code sets."""
 
+import json
+import math
+
 import numpy as np
 import pytest
 
@@ -131,3 +134,40 @@ def test_states_fields_left_out_are_minus_one_and_scalars_broadcast():
     assert states.y[0] == -2.0 and states.y[1:4].tolist() == [-1.0, -1.0, -1.0]
     assert states.motion[:4].tolist() == [-1, 7, 7, 7]
     assert states.parent[:4].tolist() == [-1, -1, -1, -1]
+
+
+def _moved(data, dx, dy, turn):
+    """The problem moved by (dx, dy) and turned by ``turn`` degrees about the origin, as a whole."""
+    import copy
+
+    c, s = math.cos(math.radians(turn)), math.sin(math.radians(turn))
+
+    def at(p):
+        return [c * p[0] - s * p[1] + dx, s * p[0] + c * p[1] + dy]
+
+    out = copy.deepcopy(data)
+    out["character"]["position"] = at(out["character"]["position"])
+    out["character"]["heading"] += turn
+    out["goal"]["position"] = at(out["goal"]["position"])
+    for obstacle in out.get("obstacles", []):
+        obstacle["center"] = at(obstacle["center"])
+        obstacle["angle"] = obstacle.get("angle", 0.0) + turn
+    out.pop("bounds", None)
+    return out
+
+
+@pytest.mark.parametrize("name", ["01_open_field", "03_slalom", "08_field_40m"])
+def test_a_problem_moved_or_turned_as_a_whole_is_planned_alike(name):
+    """The lattice is laid out in the start's frame: moving the scene, or turning it, changes no plan cost."""
+    from paths import REPO_ROOT
+
+    from motion_planner.planner import plan
+    from motion_planner.problem import parse_problem
+
+    data = json.loads((REPO_ROOT / "motion_planner" / "benchmarks" / f"{name}.json").read_text())
+    data.pop("bounds", None)
+    costs = [
+        plan(parse_problem(_moved(data, dx, dy, turn)))["cost"]
+        for dx, dy, turn in ((0.0, 0.0, 0.0), (1.0e5, -2.0e5, 0.0), (37.5, -12.25, 33.0), (-4.0, 9.0, 211.0))
+    ]
+    assert costs == pytest.approx([costs[0]] * 4, abs=1e-6)

@@ -216,15 +216,16 @@ def test_seed_mode_is_the_original_search():
 
 
 def test_lattice_bins_in_place_turns_by_their_step_and_moving_motions_finely():
-    """Idle (no root travel, turns in 45 degree steps) shares a cell across 20 degrees; walk does not."""
+    """Idle (no root travel, turns in 45 degree steps) shares a cell across 30 degrees; walk does not. Bins
+    are centred on the start's heading (0 here)."""
     planner = Planner(parse_problem(ex.problem((0, 0), (12, 3), [])))
     idle, walk = planner.names.index("idle"), planner.names.index("walk")
     x, y, t = np.full(2, 5.1), np.full(2, 2.1), np.zeros(2)
-    headings = np.array([50.0, 70.0])
+    headings = np.array([30.0, 60.0])
     idle_codes = planner._codes(x, y, headings, t, np.full(2, idle))
     walk_codes = planner._codes(x, y, headings, t, np.full(2, walk))
     assert idle_codes[0] == idle_codes[1] and walk_codes[0] != walk_codes[1]
-    assert planner._codes(x, y, np.array([40.0, 50.0]), t, np.full(2, idle))[0] != idle_codes[0]
+    assert planner._codes(x, y, np.array([20.0, 30.0]), t, np.full(2, idle))[0] != idle_codes[0]
 
 
 def test_states_in_different_motions_expanded_together_get_the_children_their_own_motions_allow():
