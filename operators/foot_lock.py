@@ -13,6 +13,7 @@ import numpy as np
 
 RAMP_FRAMES = 3  # frames before touch-down and after lift-off over which a foot eases in and out
 SOFT_REACH = 0.02  # the last 2% of a leg's length is approached softly (soft IK)
+SOFT_TAIL = 10.0  # in SOFT_REACH lengths past the soft start: where the exponential hands over to a 1/x tail
 
 
 def leg_chain(armature, toe):
@@ -47,11 +48,17 @@ def _rotate_onto(matrix, new_head, new_tail):
 
 def soft_reach(dist, length):
     """How far the ankle goes for a target ``dist`` from the hip: the target itself up to 98% of the
-    leg's length, then ever slower towards the full length, which it never reaches."""
+    leg's length, then ever slower towards the full length, which it never reaches.
+
+    Past SOFT_TAIL the exponential's gap to full length would round away (at about 1.7 leg lengths
+    ``1 - exp(-x)`` is 1 and the leg straight), so the gap then shrinks as 1/x from where the exponential
+    left it, matching its value and slope; the last float below the length bounds what remains."""
     soft_start = length * (1.0 - SOFT_REACH)
     if dist <= soft_start:
         return dist
-    return soft_start + length * SOFT_REACH * (1.0 - math.exp(-(dist - soft_start) / (length * SOFT_REACH)))
+    x = (dist - soft_start) / (length * SOFT_REACH)
+    gap = math.exp(-x) if x <= SOFT_TAIL else math.exp(-SOFT_TAIL) / (1.0 + x - SOFT_TAIL)
+    return min(soft_start + length * SOFT_REACH * (1.0 - gap), math.nextafter(length, 0.0))
 
 
 def solve_leg(thigh, shin, foot, ankle_target):

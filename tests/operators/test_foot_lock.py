@@ -73,17 +73,33 @@ def test_soft_reach_is_the_target_up_to_98_percent_then_eases_short_of_full_leng
     assert foot_lock.soft_reach(1.1 * length, length) > 0.9995 * length  # it does come close
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="soft_reach saturates in floating point: 1 - exp(-x) rounds to 1 once the "
-    "target is ~1.7 leg lengths away, so it returns the full length and solve_leg "
-    "puts the knee on the hip-ankle line (no caller asks that far today: hold "
-    "caps its targets at 98% of the leg)",
-)
 def test_soft_reach_stays_short_of_full_length_for_far_targets_too(leg):
+    """Far targets (where ``1 - exp(-x)`` rounds to 1) still leave the leg short of straight, and farther
+    never reaches less far."""
     _, foot_lock, _ = leg
     for length in (0.5, 0.882, 1.0, 1.7):
         assert foot_lock.soft_reach(2.0 * length, length) < length, length
+        far = np.concatenate([np.linspace(1.0, 3.0, 2000), np.geomspace(3.0, 1e30, 2000)]) * length
+        reach = np.array([foot_lock.soft_reach(d, length) for d in far])
+        assert (reach < length).all() and (np.diff(reach) >= 0).all(), length
+        assert reach[0] > 0.99 * length and reach[-1] > (1.0 - 1e-12) * length, "and it comes ever closer"
+    # up to where the exponential hands over, it is the exponential (what the bake's reports were made with)
+    length, x = 0.88, foot_lock.SOFT_TAIL
+    soft_start = 0.98 * length
+    assert foot_lock.soft_reach(soft_start + x * 0.02 * length, length) == pytest.approx(
+        soft_start + 0.02 * length * (1.0 - math.exp(-x)), abs=1e-15
+    )
+
+
+def test_solve_leg_keeps_the_knee_bent_for_a_target_two_leg_lengths_away(leg):
+    _, foot_lock, armature = leg
+    m = pose_matrices(armature)
+    hip = m["thigh"][:3, 3]
+    length = np.linalg.norm(m["shin"][:3, 3] - hip) + np.linalg.norm(m["foot"][:3, 3] - m["shin"][:3, 3])
+    target = hip + np.array([0.0, -0.2, -1.0]) / math.hypot(0.2, 1.0) * 2.0 * length
+    thigh, shin, foot = foot_lock.solve_leg(m["thigh"], m["shin"], m["foot"], target)
+    assert np.linalg.norm(foot[:3, 3] - hip) < length
+    assert np.linalg.norm(np.cross(shin[:3, 3] - hip, foot[:3, 3] - hip)) > 1e-6, "the knee is off the line"
 
 
 def random_targets(rng, hip, length, count, low=0.35, high=0.97):
