@@ -19,7 +19,7 @@ from .scene_problem import (
     bounds_entry,
     character_radius,
     character_start,
-    heading_of,
+    goal_entry,
     motion_library,
     planner_settings,
     read_obstacles,
@@ -93,29 +93,6 @@ def member_radius(settings, armature, scale):
     return (own if own > 0 else character_radius(settings, scale, armature)) * scale
 
 
-def goal_entry(settings, empty, scale, name):
-    entry = {
-        "position": [empty.matrix_world.translation.x * scale, empty.matrix_world.translation.y * scale],
-        "radius": settings.goal_radius * scale,
-        "heading": None,
-        "heading_tolerance": settings.goal_heading_tolerance,
-        "motions": None,
-    }
-    if settings.goal_use_heading:
-        entry["heading"] = heading_of(empty.matrix_world, settings.forward_axis)
-        if entry["heading"] is None:
-            raise SceneError(
-                f"the goal \"{empty.name}\" of \"{name}\" points its forward axis straight up or down; "
-                "rotate it about Z only"
-            )
-    if settings.goal_end_at_rest:
-        idle = [item.name for item in settings.motions if item.kind == 'IDLE']
-        if not idle:
-            raise SceneError("End at Rest needs an idle motion in the library")
-        entry["motions"] = idle
-    return entry
-
-
 def check_starts(characters):
     """Starts that touch cannot be planned: name both members and how far apart they stand."""
     for i, a in enumerate(characters):
@@ -146,7 +123,7 @@ def build_crowd(context):
                 "heading": heading,
                 "radius": member_radius(settings, armature, scale),
                 "motion": settings.start_motion or None,
-                "goal": goal_entry(settings, own.goal, scale, armature.name),
+                "goal": goal_entry(settings, own.goal, scale, member=armature.name),
                 "start_time": own.start_delay,
                 "speed_scale": own.speed_scale,
             }

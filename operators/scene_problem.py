@@ -309,9 +309,11 @@ def build_problem(context):
         raise SceneError(str(error)) from None
     if settings.goal is None and settings.goal_use_heading:
         raise SceneError("Arrive Facing Goal needs a goal empty to face like; set the goal or turn it off")
-    goal = settings.goal.matrix_world if settings.goal is not None else None
     start = matrix.translation * scale
-    if goal is None and math.hypot(route_end[0] - start.x, route_end[1] - start.y) <= settings.goal_radius * scale:
+    if (
+        settings.goal is None
+        and math.hypot(route_end[0] - start.x, route_end[1] - start.y) <= settings.goal_radius * scale
+    ):
         route = (
             f"route curve \"{settings.route_curve.name}\" ends"
             if settings.route_curve is not None
@@ -322,22 +324,7 @@ def build_problem(context):
             "goal: draw the route away from the character (for a curve: Curve > Switch Direction), or "
             "set a goal empty (for a loop)"
         )
-    goal_entry = {
-        "position": [goal.translation.x * scale, goal.translation.y * scale] if goal else route_end,
-        "radius": settings.goal_radius * scale,
-        "heading": None,
-        "heading_tolerance": settings.goal_heading_tolerance,
-        "motions": None,
-    }
-    if settings.goal_use_heading:
-        goal_entry["heading"] = heading_of(goal, settings.forward_axis)
-        if goal_entry["heading"] is None:
-            raise SceneError("the goal's forward axis points straight up or down; rotate the goal about Z only")
-    if settings.goal_end_at_rest:
-        idle = [item.name for item in settings.motions if item.kind == 'IDLE']
-        if not idle:
-            raise SceneError("End at Rest needs an idle motion in the library")
-        goal_entry["motions"] = idle
+    goal = goal_entry(settings, settings.goal, scale, route_end)
     problem = {
         "format": PROBLEM_FORMAT,
         "character": {
@@ -346,7 +333,7 @@ def build_problem(context):
             "radius": character_radius(settings, scale) * scale,
             "motion": settings.start_motion or None,
         },
-        "goal": goal_entry,
+        "goal": goal,
         "motions": motions,
         "transitions": transitions,
         "obstacles": read_obstacles(context, settings, settings.horizon, scale),
@@ -356,6 +343,36 @@ def build_problem(context):
     if settings.bounds is not None:
         problem["bounds"] = bounds_entry(settings, scale)
     return problem
+
+
+def goal_entry(settings, empty, scale, route_end=None, member=""):
+    """The problem's goal block, the same for the character and every crowd member: at the goal empty
+    (None: at ``route_end``, a route's end), with the scene's radius, heading and End at Rest rules;
+    ``member`` names a crowd member in the messages. Raises SceneError."""
+    entry = {
+        "position": route_end
+        if empty is None
+        else [empty.matrix_world.translation.x * scale, empty.matrix_world.translation.y * scale],
+        "radius": settings.goal_radius * scale,
+        "heading": None,
+        "heading_tolerance": settings.goal_heading_tolerance,
+        "motions": None,
+    }
+    if settings.goal_use_heading:
+        entry["heading"] = heading_of(empty.matrix_world, settings.forward_axis)
+        if entry["heading"] is None:
+            raise SceneError(
+                f"the goal \"{empty.name}\" of \"{member}\" points its forward axis straight up or down; "
+                "rotate it about Z only"
+                if member
+                else "the goal's forward axis points straight up or down; rotate the goal about Z only"
+            )
+    if settings.goal_end_at_rest:
+        idle = [item.name for item in settings.motions if item.kind == 'IDLE']
+        if not idle:
+            raise SceneError("End at Rest needs an idle motion in the library")
+        entry["motions"] = idle
+    return entry
 
 
 def motion_library(settings, scale):

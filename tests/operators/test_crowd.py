@@ -122,6 +122,23 @@ def test_the_crowd_problem_reads_each_members_start_goal_and_variety(crossing, t
     assert core_crowd.parse_crowd(data) is not None
 
 
+def test_a_members_goal_follows_the_characters_goal_rules_and_names_the_member(crossing, tmp_path):
+    """Arrive Facing Goal and End at Rest read each member's goal as they read the character's."""
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    settings.goal_use_heading, settings.goal_end_at_rest = True, True
+    a, b, c, d = members_of(bpy)
+    a.motion_planner.goal.rotation_euler = (0.0, 0.0, math.radians(90.0))  # its -Y front faces +X: yaw 0
+    goal = {e["name"]: e["goal"] for e in crowd_problem(bpy, tmp_path)["characters"]}[a.name]
+    assert goal["heading"] == pytest.approx(0.0, abs=1e-4)
+    assert goal["motions"] == [m.name for m in settings.motions if m.kind == 'IDLE'] != []
+    assert goal["radius"] == pytest.approx(settings.goal_radius)
+    c.motion_planner.goal.rotation_euler = (math.radians(90.0), 0.0, 0.0)  # its -Y front points down
+    message = f"the goal \"{c.motion_planner.goal.name}\" of \"{c.name}\" points its forward axis straight up"
+    with pytest.raises(RuntimeError, match=message):
+        bpy.ops.motion_planner.export_problem(filepath=str(tmp_path / "down.json"), crowd=True)
+
+
 def _break(bpy, breakage):
     settings = bpy.context.scene.motion_planner
     a, b, c, d = members_of(bpy)
