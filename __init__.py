@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Character Motion Planner: goal-driven behaviour planning for mocap characters.
 
-Only registration lives here. The planning core is ``motion_planner`` (no bpy),
-the Blender side is ``operators`` and the UI is ``panels``.
+Only registration lives here. The planning core is ``motion_planner`` (no bpy); the Blender side is
+``animation`` and ``scene`` (libraries), ``operators`` (the operators only) and the UI is ``panels``.
 """
 
 if "bpy" in locals():

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The Blender side: operators that read the scene, run the planner and write results back."""
+"""The operators and nothing else: each reads the scene, runs the planner or writes results back through
+the libraries in ``scene`` and ``animation``. Nothing imports these modules but this registration."""
 
 from . import bake, crowd, demo_character, export, library, motions, planning, scene_edit
 

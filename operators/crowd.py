@@ -6,7 +6,6 @@ together (``motion_planner.crowd``) so that no two touch, and each found member 
 armature exactly as Bake to Timeline bakes the character.
 """
 
-import colorsys
 import json
 import math
 import random
@@ -18,28 +17,16 @@ from bpy.props import FloatProperty, IntProperty
 from mathutils import Matrix, Vector
 
 from ..motion_planner import crowd as core_crowd
-from ..motion_planner import trajectory
 from ..motion_planner.problem import ProblemError
-from . import bake as single_bake
-from .crowd_scene import (
-    CROWD_PREVIEW_COLLECTION,
-    CROWD_PREVIEW_PREFIX,
-    build_crowd,
-    check_members,
-    crowd_members,
-    remove_crowd_preview,
-)
-from .planning import colour_material
-from .scene_problem import PRE_BAKE_KEY, SceneError, character_radius, pre_bake_basis, unit_scale
+from ..scene import baking as single_bake
+from ..scene.crowds import build_crowd, check_members, crowd_members
+from ..scene.owned import PRE_BAKE_KEY, clear_bake, pre_bake_basis, remove_crowd_preview
+from ..scene.previews import draw_crowd_preview
+from ..scene.reading import SceneError, character_radius
+from ..scene.units import unit_scale
 
 CROWD_COLLECTION = "Crowd"
 TOUCH_SLACK_M = core_crowd.CONTACT_TOLERANCE  # the checker's: disks may overlap this much
-
-
-def member_colour(index):
-    """A colour per member: hues spread by the golden ratio, so neighbours in the list differ."""
-    r, g, b = colorsys.hsv_to_rgb((0.61803398875 * index) % 1.0, 0.75, 0.9)
-    return (r, g, b, 1.0)
 
 
 # --- Add Crowd -------------------------------------------------------------------------------------
@@ -171,42 +158,6 @@ class MOTION_PLANNER_OT_add_crowd(bpy.types.Operator):
 
 
 # --- Plan Crowd ------------------------------------------------------------------------------------
-
-
-def draw_crowd_preview(scene, crowd_data, plan):
-    """One curve per member with segments (its planned root path), in the member's colour; replaces the
-    previous crowd preview."""
-    remove_crowd_preview()
-    entries = [e for e in plan.get("characters", []) if e.get("segments")]
-    if not entries:
-        return None
-    collection = bpy.data.collections.new(CROWD_PREVIEW_COLLECTION)
-    scene.collection.children.link(collection)
-    scale = unit_scale(scene)
-    crowd = core_crowd.parse_crowd(crowd_data)
-    order = [c.name for c in crowd.characters]
-    for entry in entries:
-        index = order.index(entry["name"])
-        motions = {m.name: m for m in crowd.characters[index].problem.motions}
-        curve = bpy.data.curves.new(f"{CROWD_PREVIEW_PREFIX} {entry['name']}", 'CURVE')
-        curve.dimensions = '3D'
-        curve.bevel_depth = 0.03 / scale
-        curve.materials.append(colour_material(f"{CROWD_PREVIEW_PREFIX} {entry['name']}", member_colour(index)))
-        points = []
-        for segment in entry["segments"]:
-            motion = motions[segment["motion"]]
-            tau = np.linspace(0.0, motion.duration, max(2, int(motion.duration * 20) + 1))
-            x, y, _ = trajectory.world_path(motion, segment["turn"], segment["position"], segment["heading"], tau)
-            points.append(np.c_[x, y])
-        xy = np.concatenate(points) / scale
-        spline = curve.splines.new('POLY')
-        spline.points.add(len(xy) - 1)
-        co = np.c_[xy, np.full(len(xy), 0.03 / scale), np.ones(len(xy))]
-        spline.points.foreach_set("co", co.ravel())
-        obj = bpy.data.objects.new(f"{CROWD_PREVIEW_PREFIX} {entry['name']}", curve)
-        obj.hide_select = True
-        collection.objects.link(obj)
-    return collection
 
 
 def store_plan(settings, plan):
@@ -472,7 +423,7 @@ def bake_crowd(context):
 
     members = crowd_members(settings)
     for armature in members:
-        single_bake.clear_bake(armature)
+        clear_bake(armature)
     baked = []
     wm = context.window_manager
     wm.progress_begin(0, len(jobs) + 1)
@@ -496,7 +447,7 @@ def bake_crowd(context):
                 reports.append({"name": armature.name, **report})
         except Exception:  # nothing half-baked stays behind, nor a report of it
             for armature in members:
-                single_bake.clear_bake(armature)
+                clear_bake(armature)
             settings.last_crowd_report = ""
             raise
         scene.frame_end = last
@@ -570,7 +521,7 @@ class MOTION_PLANNER_OT_bake_crowd(bpy.types.Operator):
             return {'CANCELLED'}
         except (ValueError, KeyError, RuntimeError) as error:  # e.g. a bone renamed since Add Motion
             for armature in crowd_members(settings):
-                single_bake.clear_bake(armature)
+                clear_bake(armature)
             settings.last_crowd_report = ""
             self.report(
                 {'ERROR'},

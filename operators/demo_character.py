@@ -9,11 +9,10 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
+from ..animation import clip_data, demo_rig
 from ..motion_planner import clips
-from . import clip_data, demo_rig
-from .library import default_graph
-from .motions import prepare_motion
-from .planning import colour_material
+from ..scene.motion_library import default_graph, prepare_motion
+from ..scene.owned import colour_material
 
 DEMO_NAME = "MP Demo Character"
 DEMO_ACTION_PREFIX = "MP_demo_"

@@ -14,10 +14,10 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, StringProperty
 from mathutils import Matrix
 
+from ..animation import clip_data, export_formats
 from ..properties import EXPORT_TARGETS
-from . import clip_data, export_formats
-from .bake import ROOT_TRACK
-from .crowd_scene import baked_members
+from ..scene.crowds import baked_members
+from ..scene.owned import ROOT_TRACK
 
 ADDED_ROOT = "root"
 

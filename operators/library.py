@@ -4,42 +4,7 @@
 import bpy
 from bpy.props import IntProperty
 
-# Which kinds may follow which in the one-click default graph, with the transition's cost.
-DEFAULT_EDGES = {
-    ('IDLE', 'IDLE'): 0.0,
-    ('IDLE', 'WALK'): 0.1,
-    ('WALK', 'IDLE'): 0.1,
-    ('WALK', 'WALK'): 0.0,
-    ('WALK', 'JOG'): 0.1,
-    ('JOG', 'WALK'): 0.1,
-    ('JOG', 'JOG'): 0.0,
-    ('WALK', 'RUN'): 0.1,
-    ('RUN', 'WALK'): 0.1,
-    ('RUN', 'RUN'): 0.0,
-    ('JOG', 'RUN'): 0.1,
-    ('RUN', 'JOG'): 0.1,
-    ('JOG', 'JUMP'): 0.2,
-    ('RUN', 'JUMP'): 0.2,
-    ('JUMP', 'JOG'): 0.1,
-    ('JUMP', 'RUN'): 0.1,
-    ('JUMP', 'WALK'): 0.2,
-    ('WALK', 'TURN'): 0.1,
-    ('TURN', 'WALK'): 0.1,
-    ('IDLE', 'TURN'): 0.1,
-    ('TURN', 'IDLE'): 0.1,
-    ('IDLE', 'OTHER'): 0.1,
-    ('OTHER', 'IDLE'): 0.1,
-}
-
-
-def default_graph(motions):
-    """(source, target, cost) for every pair of library motions whose kinds the default graph links."""
-    return [
-        (a.name, b.name, DEFAULT_EDGES[(a.kind, b.kind)])
-        for a in motions
-        for b in motions
-        if (a.kind, b.kind) in DEFAULT_EDGES
-    ]
+from ..scene.motion_library import default_graph
 
 
 class MOTION_PLANNER_OT_remove_motion(bpy.types.Operator):

@@ -5,120 +5,17 @@ import json
 import time
 
 import bpy
-import numpy as np
 from bpy.props import BoolProperty, StringProperty
 
 from .. import summaries
-from ..motion_planner import Planner, ProblemError, trajectory
-from .bake import clear_bake
-from .crowd_scene import CROWD_PREVIEW_COLLECTION, build_crowd, clear_crowd
-from .route_scene import draw_corridor, has_route
-from .scene_problem import SceneError, build_problem, prepare, reachable_motions, unit_scale
+from ..motion_planner import Planner, ProblemError
+from ..scene.crowds import build_crowd, clear_crowd
+from ..scene.owned import CROWD_PREVIEW_COLLECTION, PREVIEW_COLLECTION, clear_bake, remove_preview
+from ..scene.previews import draw_preview
+from ..scene.reading import SceneError, build_problem, prepare, reachable_motions
+from ..scene.routes import has_route
 
-PREVIEW_COLLECTION = "Motion Planner Preview"
-PREVIEW_PREFIX = "MP Preview"
-PALETTE = [
-    (0.12, 0.47, 0.71, 1),
-    (0.84, 0.15, 0.16, 1),
-    (0.17, 0.63, 0.17, 1),
-    (0.58, 0.4, 0.74, 1),
-    (1.0, 0.5, 0.05, 1),
-    (0.09, 0.75, 0.81, 1),
-    (0.55, 0.34, 0.29, 1),
-    (0.89, 0.47, 0.76, 1),
-]
 STEP_SECONDS = 0.05  # planning time per modal step, so the UI stays responsive
-
-
-def remove_preview(scene):
-    """Delete the preview collection with everything in it (all of it is ours)."""
-    collection = bpy.data.collections.get(PREVIEW_COLLECTION)
-    if collection is None:
-        return
-    for obj in list(collection.objects):
-        data = obj.data
-        bpy.data.objects.remove(obj)
-        if data is not None and data.users == 0:
-            (bpy.data.curves if isinstance(data, bpy.types.Curve) else bpy.data.meshes).remove(data)
-    bpy.data.collections.remove(collection)
-
-
-def colour_material(name, rgba):
-    """A material of one colour in the viewport and in renders (its Principled BSDF's base colour)."""
-    material = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    material.diffuse_color = rgba
-    if material.node_tree is None:
-        material.use_nodes = True
-    for node in material.node_tree.nodes:
-        if node.type == 'BSDF_PRINCIPLED':
-            node.inputs["Base Color"].default_value = rgba
-    return material
-
-
-def _preview_materials(motions):
-    return [
-        colour_material(f"{PREVIEW_PREFIX} {motion.name}", PALETTE[i % len(PALETTE)])
-        for i, motion in enumerate(motions)
-    ]
-
-
-def draw_preview(scene, problem, plan):
-    """The planned root path, one curve per segment coloured by motion, and a mark at every state."""
-    remove_preview(scene)
-    if not plan.get("segments"):
-        return None
-    collection = bpy.data.collections.new(PREVIEW_COLLECTION)
-    scene.collection.children.link(collection)
-    scale = unit_scale(scene)
-    motions = {m.name: (i, m) for i, m in enumerate(problem.motions)}
-    materials = _preview_materials(problem.motions)
-
-    curve = bpy.data.curves.new(f"{PREVIEW_PREFIX} Path", 'CURVE')
-    curve.dimensions = '3D'
-    curve.bevel_depth = 0.04 / scale
-    for material in materials:
-        curve.materials.append(material)
-    marks, mark_materials = [], []
-    for segment in plan["segments"]:
-        index, motion = motions[segment["motion"]]
-        tau = np.linspace(0.0, motion.duration, max(2, int(motion.duration * 20) + 1))
-        x, y, _ = trajectory.world_path(motion, segment["turn"], segment["position"], segment["heading"], tau)
-        spline = curve.splines.new('POLY')
-        spline.points.add(len(tau) - 1)
-        co = np.c_[x / scale, y / scale, np.full(len(tau), 0.03 / scale), np.ones(len(tau))]
-        spline.points.foreach_set("co", co.ravel())
-        spline.material_index = index
-        marks.append((segment["position"][0] / scale, segment["position"][1] / scale))
-        mark_materials.append(index)
-    end = plan["end"]["position"]
-    marks.append((end[0] / scale, end[1] / scale))
-    mark_materials.append(mark_materials[-1])
-    path = bpy.data.objects.new(f"{PREVIEW_PREFIX} Path", curve)
-    collection.objects.link(path)
-
-    half = 0.08 / scale
-    verts, faces = [], []
-    for x, y in marks:
-        base = len(verts)
-        verts += [
-            (x + dx, y + dy, z)
-            for z in (0.0, 2 * half)
-            for dx, dy in ((-half, -half), (half, -half), (half, half), (-half, half))
-        ]
-        faces += [
-            (base + a, base + b, base + c, base + d)
-            for a, b, c, d in ((0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))
-        ]
-    mesh = bpy.data.meshes.new(f"{PREVIEW_PREFIX} States")
-    mesh.from_pydata(verts, [], faces)
-    for material in materials:
-        mesh.materials.append(material)
-    mesh.polygons.foreach_set("material_index", np.repeat(mark_materials, 6))
-    mesh.update()
-    states = bpy.data.objects.new(f"{PREVIEW_PREFIX} States", mesh)
-    collection.objects.link(states)
-    draw_corridor(collection, problem, scale, colour_material(f"{PREVIEW_PREFIX} Corridor", (0.95, 0.77, 0.06, 1)))
-    return collection
 
 
 def finish(context, problem, plan):

@@ -7,6 +7,8 @@ import bpy
 from bpy.props import EnumProperty, FloatProperty
 from mathutils import Vector
 
+from ..animation.clip_data import channelbag
+
 OBSTACLES_COLLECTION_NAME = "Obstacles"
 WAYPOINTS_COLLECTION_NAME = "Waypoints"
 
@@ -138,8 +140,6 @@ def key_pingpong(obj, axis, speed, distance, frame_start, fps):
         direction = Vector((1.0, 0.0, 0.0))
     if obj.parent is not None:  # keys are in the parent's space
         direction = obj.parent.matrix_world.to_3x3().inverted() @ direction
-    from .clip_data import channelbag
-
     animation = obj.animation_data
     if animation is not None and animation.action is not None:
         bag = channelbag(animation.action, getattr(animation, "action_slot", None))

@@ -4,7 +4,8 @@
 import bpy
 
 from .. import summaries
-from ..operators.scene_problem import character_radius, unit_scale
+from ..scene.reading import character_radius
+from ..scene.units import unit_scale
 from . import crowd
 
 PANEL_CATEGORY = "Motion Planner"

@@ -4,7 +4,7 @@ and what the last crowd plan and bake came to (from typed properties: drawing pa
 
 import bpy
 
-from ..operators.crowd_scene import crowd_members
+from ..scene.crowds import crowd_members
 from ..summaries import wrap as _wrap
 
 

@@ -1,4 +1,4 @@
-"""The .glb handling of operators/export_formats.py (no bpy): renaming the animation and making
+"""The .glb handling of animation/export_formats.py (no bpy): renaming the animation and making
 rotation keys sign-continuous in the binary, leaving everything else as it was."""
 
 import importlib.util
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from paths import REPO_ROOT
 
-_spec = importlib.util.spec_from_file_location("export_formats", REPO_ROOT / "operators" / "export_formats.py")
+_spec = importlib.util.spec_from_file_location("export_formats", REPO_ROOT / "animation" / "export_formats.py")
 export_formats = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(export_formats)
 

@@ -149,7 +149,7 @@ def test_reload_scripts_runs_every_edited_submodule(bpy_factory, tmp_path):
     )
     module = f"bl_ext.reload_repo.{EXTENSION_ID}"
     assert bpy.ops.preferences.addon_enable(module=module) == {'FINISHED'}
-    edited = ("motion_planner/geometry.py", "operators/scene_problem.py", "panels/__init__.py")
+    edited = ("motion_planner/geometry.py", "scene/reading.py", "panels/__init__.py")
     for relative in edited:
         with open(package / relative, "a", encoding="utf-8") as handle:
             handle.write("\nRELOAD_MARKER = 'edited'\n")
@@ -178,7 +178,9 @@ def _check_zip_contents(zip_path, unpack_dir):
         archive.extractall(unpack_dir)
     assert "blender_manifest.toml" in names and "motion_planner/planner.py" in names
     assert [n for n in names if not (n.endswith(".py") or n == "blender_manifest.toml")] == []
-    assert [n for n in names if n.split("/")[0] not in ("motion_planner", "operators", "panels") and "/" in n] == []
+    packages = ("motion_planner", "animation", "scene", "operators", "panels")
+    assert [n for n in names if n.split("/")[0] not in packages and "/" in n] == []
+    assert {n.split("/")[0] for n in names if "/" in n} == set(packages)
     assert [n for n in names if n.removeprefix("motion_planner/").removesuffix(".py") in DEVELOPER_MODULES] == []
     script = (
         "import importlib, pkgutil, motion_planner\n"

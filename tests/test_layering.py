@@ -1,10 +1,22 @@
-"""Imports point one way (panels -> operators -> motion_planner) and never go round in a circle."""
+"""Imports point one way (panels -> operators -> scene -> animation -> motion_planner) and never go round
+in a circle; operator modules are imported by the operators package's registration only."""
 
 import ast
 
 from paths import REPO_ROOT
 
-LAYERS = {"motion_planner": 0, "summaries": 1, "properties": 1, "operators": 2, "panels": 3, "": 4}
+# a module may import from its own layer and below; "" is the extension's own __init__ (registration)
+LAYERS = {
+    "motion_planner": 0,
+    "summaries": 1,
+    "properties": 1,
+    "animation": 2,
+    "scene": 3,
+    "modal": 4,
+    "operators": 5,
+    "panels": 6,
+    "": 7,
+}
 
 
 def _modules():
@@ -66,6 +78,18 @@ def test_imports_point_down_the_layers():
     assert upward == []
 
 
+def test_no_module_imports_an_operator_module():
+    """operators/ holds operators: what others need lives in a library below it, so only the package's
+    registration (and the extension's, which imports the package) reaches into it."""
+    reaching = [
+        f"{name} imports {target}"
+        for name, targets in _graph().items()
+        for target in targets
+        if target.startswith("operators.") and name != "operators"
+    ]
+    assert reaching == []
+
+
 def test_the_core_imports_nothing_of_blender_or_the_extension():
     core = {name: path for name, path in _modules().items() if name.split(".")[0] == "motion_planner"}
     for name, path in core.items():
@@ -97,7 +121,8 @@ def test_no_import_circles():
 def test_the_checker_sees_imports_of_each_form():
     """The graph is only worth trusting if it finds the edges that are there."""
     graph = _graph()
-    assert "operators.scene_problem" in graph["operators.planning"]
+    assert "scene.reading" in graph["operators.planning"] and "scene.owned" in graph["scene.reading"]
+    assert "operators.planning" in graph["operators"] and "animation.clip_data" in graph["animation.pose_bake"]
     assert "motion_planner.planner" in graph["motion_planner.cli"]
     assert "operators" in graph[""] and "panels" in graph[""] and "summaries" in graph["properties"]
-    assert any(target.startswith("motion_planner") for target in graph["operators.bake"])
+    assert any(target.startswith("motion_planner") for target in graph["scene.baking"])

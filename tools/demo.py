@@ -84,7 +84,7 @@ def render_pictures(bpy, problem, plan, out):
     sun.rotation_euler = (math.radians(35), math.radians(15), math.radians(30))
     scene.collection.objects.link(sun)
 
-    colour = sys.modules[f"{blender_env.module_name()}.operators.planning"].colour_material
+    colour = sys.modules[f"{blender_env.module_name()}.scene.owned"].colour_material
     tallest = max([o["height"] for o in problem["obstacles"]] + [1.0])
     for obj in scene.motion_planner.obstacles.all_objects if scene.motion_planner.obstacles else []:
         shade = 0.75 - 0.5 * min(1.0, obj.dimensions.z / tallest)
@@ -208,7 +208,7 @@ def main():
     written += [out / "plan.json", out / "plan.svg"]
     bpy.ops.motion_planner.bake()
     report = json.loads(settings.last_report)
-    targets = sys.modules[f"{blender_env.module_name()}.operators.export_formats"].TARGETS
+    targets = sys.modules[f"{blender_env.module_name()}.animation.export_formats"].TARGETS
     for target, spec in targets.items():  # one file per engine, in that engine's format
         path = out / f"{args.scene}_{target.lower()}.{'glb' if spec.format == 'GLTF' else 'fbx'}"
         if bpy.ops.motion_planner.export(filepath=str(path), target=target) != {'FINISHED'}:

@@ -371,7 +371,7 @@ def test_the_crowd_export_has_one_animation_per_member(crossing, tmp_path):
     members = members_of(bpy)
     assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
     assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
-    export_formats = operators_module(bpy, "export_formats")
+    export_formats = sys.modules[f"{blender_env.module_name()}.animation.export_formats"]
     names = {m.name: f"{m.name}_{scene.name}".replace(" ", "_") for m in members}
     objects = sorted(o.name for o in bpy.data.objects)
 

@@ -303,7 +303,7 @@ def test_a_path_without_the_formats_extension_gets_it_and_the_file_is_tidied(bak
     import sys
 
     bpy, _, _ = baked
-    export_formats = next(m for n, m in sys.modules.items() if n.endswith(".operators.export_formats"))
+    export_formats = next(m for n, m in sys.modules.items() if n.endswith(".animation.export_formats"))
     for given in ("run.gltf", "run_plain"):
         assert bpy.ops.motion_planner.export(filepath=str(tmp_path / given), format='GLTF') == {'FINISHED'}
         written = tmp_path / (given.rsplit(".", 1)[0] + ".glb")

@@ -26,7 +26,7 @@ BONES = [
 def leg(blender):
     """(bpy, the foot_lock module as Blender loaded it, an armature object with one bent leg)."""
     bpy = blender
-    foot_lock = importlib.import_module(f"{blender_env.module_name()}.operators.foot_lock")
+    foot_lock = importlib.import_module(f"{blender_env.module_name()}.animation.foot_lock")
     data = bpy.data.armatures.new("Leg")
     armature = bpy.data.objects.new("Leg", data)
     bpy.context.scene.collection.objects.link(armature)

@@ -21,7 +21,8 @@ class Scene:
 
     def __init__(self, bpy, unit=1.0):
         self.bpy = bpy
-        self.sp = importlib.import_module(f"{blender_env.module_name()}.operators.scene_problem")
+        self.sp = importlib.import_module(f"{blender_env.module_name()}.scene.reading")
+        self.owned = importlib.import_module(f"{blender_env.module_name()}.scene.owned")
         self.scene = bpy.context.scene
         if unit != 1.0:
             self.scene.unit_settings.system = 'METRIC'
@@ -185,7 +186,7 @@ def test_start_pose_before_a_bake_is_the_saved_one(blender):
     s.settings.forward_axis = 'X'
     a = math.radians(45.0)
     saved = [[math.cos(a), -math.sin(a), 0.0, 2.0], [math.sin(a), math.cos(a), 0.0, 3.0], [0, 0, 1, 0], [0, 0, 0, 1]]
-    hero[s.sp.PRE_BAKE_KEY] = [v for row in saved for v in row]
+    hero[s.owned.PRE_BAKE_KEY] = [v for row in saved for v in row]
     hero.location = (7.0, 7.0, 0.0)
     p = s.problem()
     assert p["character"]["position"] == pytest.approx([2.0, 3.0]) and p["character"]["heading"] == pytest.approx(45.0)

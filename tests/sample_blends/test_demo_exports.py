@@ -25,7 +25,7 @@ def test_demo_writes_one_checked_file_per_target(blender, tmp_path, monkeypatch)
     problem = parse_problem(json.loads((tmp_path / "problem.json").read_text()))
     plan = json.loads((tmp_path / "plan.json").read_text())
     fps = scene.render.fps / scene.render.fps_base
-    targets = sys.modules[f"{blender_env.module_name()}.operators.export_formats"].TARGETS
+    targets = sys.modules[f"{blender_env.module_name()}.animation.export_formats"].TARGETS
     written = sorted(p.name for p in tmp_path.glob("hurdles_*.*") if p.suffix in (".glb", ".fbx"))
     assert written == sorted(
         f"hurdles_{t.lower()}.{'glb' if s.format == 'GLTF' else 'fbx'}" for t, s in targets.items()

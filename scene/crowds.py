@@ -12,9 +12,9 @@ import math
 
 import bpy
 
-from . import clip_data, pose_bake
-from .bake import ROOT_TRACK, clear_bake
-from .scene_problem import (
+from ..animation import clip_data, pose_bake
+from .owned import ROOT_TRACK, clear_bake, remove_crowd_preview
+from .reading import (
     SceneError,
     bounds_entry,
     character_radius,
@@ -23,8 +23,8 @@ from .scene_problem import (
     motion_library,
     planner_settings,
     read_obstacles,
-    unit_scale,
 )
+from .units import unit_scale
 
 CROWD_FORMAT = "motion-planner-crowd/1"
 
@@ -140,29 +140,6 @@ def build_crowd(context):
     if settings.bounds is not None:
         crowd["bounds"] = bounds_entry(settings, scale)
     return crowd
-
-
-CROWD_PREVIEW_COLLECTION = "Motion Planner Crowd Preview"
-CROWD_PREVIEW_PREFIX = "MP Crowd Preview"
-
-
-def remove_crowd_preview():
-    """Delete the crowd's preview collection with its curves and their materials (all of it is ours)."""
-    collection = bpy.data.collections.get(CROWD_PREVIEW_COLLECTION)
-    if collection is None:
-        return
-    materials = set()
-    for obj in list(collection.objects):
-        data = obj.data
-        if data is not None:
-            materials.update(m for m in data.materials if m is not None)
-        bpy.data.objects.remove(obj)
-        if data is not None and data.users == 0:
-            bpy.data.curves.remove(data)
-    bpy.data.collections.remove(collection)
-    for material in materials:
-        if material.users == 0 and material.name.startswith(CROWD_PREVIEW_PREFIX):
-            bpy.data.materials.remove(material)
 
 
 def crowd_plan_names(settings):

@@ -9,12 +9,14 @@ import json
 import math
 
 import numpy as np
-from mathutils import Matrix, Vector
+from mathutils import Vector
 
+from ..animation import clip_data
 from ..motion_planner.problem import PROBLEM_FORMAT, ProblemError, parse_problem
 from ..motion_planner.route import check_route
-from .motions import FORWARD_VECTORS, scene_fps, unit_scale
-from .route_scene import RouteError, has_route, name_objects, read_route, waypoint_objects
+from .owned import pre_bake_basis
+from .routes import RouteError, has_route, name_objects, read_route, waypoint_objects
+from .units import FORWARD_VECTORS, scene_fps, unit_scale
 
 
 class SceneError(ValueError):
@@ -127,8 +129,6 @@ def _is_animated(obj):
 
 def _cycle_period(obj):
     """Frames in one period when every transform F-curve of the object cycles, else None."""
-    from . import clip_data
-
     animation = obj.animation_data
     if (
         obj.parent is not None
@@ -157,8 +157,6 @@ def _cycle_period(obj):
 
 
 def _last_key(obj):
-    from . import clip_data
-
     animation = obj.animation_data
     if obj.parent is not None or len(obj.constraints) or animation is None or len(animation.drivers):
         return None
@@ -253,15 +251,6 @@ def read_obstacles(context, settings, horizon, scale):
             entry["track"] = track
         obstacles.append(entry)
     return obstacles
-
-
-PRE_BAKE_KEY = "motion_planner_pre_bake"  # the character's own transform before a bake, kept on the object
-
-
-def pre_bake_basis(armature):
-    """The character's own ``matrix_basis`` from before a bake, or None where there is no bake."""
-    saved = armature.get(PRE_BAKE_KEY)
-    return None if saved is None else Matrix([list(saved[i : i + 4]) for i in range(0, 16, 4)])
 
 
 def character_start(context, settings, armature=None):

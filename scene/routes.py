@@ -12,10 +12,10 @@ import bpy
 import numpy as np
 
 from ..motion_planner.route import polyline_distance
+from .owned import CORRIDOR_PREVIEW
 
 MAX_CHORD_ERROR = 0.1  # m, the contract's
 MAX_RESOLUTION = 1024
-CORRIDOR_PREVIEW = "MP Preview Corridor"
 
 
 class RouteError(ValueError):
