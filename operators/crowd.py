@@ -16,6 +16,7 @@ import numpy as np
 from bpy.props import FloatProperty, IntProperty
 from mathutils import Matrix, Vector
 
+from ..modal import PLAN_CROWD, ModalRun, crowd_being_planned
 from ..motion_planner import crowd as core_crowd
 from ..motion_planner.problem import ProblemError
 from ..scene import baking as single_bake
@@ -199,31 +200,22 @@ class _CrowdRun:
             self.error = error
 
 
-def _crowd_being_planned(cls):
-    """Whether Plan Crowd runs in the background (one run at a time, and no bake of a plan still coming);
-    the poll message says so."""
-    if MOTION_PLANNER_OT_plan_crowd.running:
-        cls.poll_message_set("The crowd is being planned (Esc cancels it)")
-        return True
-    return False
-
-
-class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
+class MOTION_PLANNER_OT_plan_crowd(ModalRun, bpy.types.Operator):
     """Plan every crowd member to its goal around the obstacles and each other"""
 
-    bl_idname = "motion_planner.plan_crowd"
+    bl_idname = PLAN_CROWD
     bl_label = "Plan Crowd"
     bl_options = {'REGISTER', 'UNDO'}
 
-    _timer = None
+    timer_interval = 0.1  # the planner runs on its own thread: the timer only shows its progress
+    cancelled_message = "Crowd planning cancelled; the scene is as it was"
     _run = None
     _scene = None
-    running = False  # a run in the background: one at a time
 
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if _crowd_being_planned(cls):
+        if crowd_being_planned(cls):
             return False
         if settings.crowd is None:
             cls.poll_message_set("Set the crowd (a collection of armatures) first, or press Add Crowd")
@@ -292,50 +284,26 @@ class MOTION_PLANNER_OT_plan_crowd(bpy.types.Operator):
             return {'CANCELLED'}
         self._run = _CrowdRun(data)
         self._scene = context.scene
-        MOTION_PLANNER_OT_plan_crowd.running = True
-        wm = context.window_manager
-        wm.progress_begin(0, max(1, self._run.total))
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
+        started = self._begin_modal(context, max(1, self._run.total))
         self._run.thread.start()
-        return {'RUNNING_MODAL'}
+        return started
 
-    def _cleanup(self, context):
-        MOTION_PLANNER_OT_plan_crowd.running = False
-        wm = context.window_manager
+    def _stop(self):
+        """Stop the planner's thread and wait for it: nothing may touch the plan after the modal ends."""
         if self._run is not None and self._run.thread.is_alive():
             self._run.cancelled = True
             self._run.thread.join()
-        if self._timer is not None:
-            wm.event_timer_remove(self._timer)
-            self._timer = None
-        wm.progress_end()
-        if context.workspace is not None:
-            context.workspace.status_text_set(None)
 
-    def cancel(self, context):
-        """Blender ends the modal (a file is loaded, the window closes): stop the planner, leave no timer,
-        progress or status text behind."""
-        self._cleanup(context)
-
-    def modal(self, context, event):
+    def _advance(self, context):
         run = self._run
-        if event.type == 'ESC':
-            self._cleanup(context)
-            self.report({'WARNING'}, "Crowd planning cancelled; the scene is as it was")
-            return {'CANCELLED'}
-        if event.type != 'TIMER':
-            return {'PASS_THROUGH'}
-        if run.thread.is_alive():
-            context.window_manager.progress_update(run.done)
-            if context.workspace is not None:
-                context.workspace.status_text_set(
-                    f"Planning the crowd: {run.done} of {run.total} characters"
-                    + (f", last {run.name}" if run.name else "")
-                    + " (Esc to cancel)"
-                )
-            return {'RUNNING_MODAL'}
-        self._cleanup(context)
+        if not run.thread.is_alive():
+            return None
+        return run.done, f"Planning the crowd: {run.done} of {run.total} characters" + (
+            f", last {run.name}" if run.name else ""
+        )
+
+    def _finish(self, context):
+        run = self._run
         if run.error is not None:
             self.report({'ERROR'}, f"The crowd planner failed: {run.error}")
             return {'CANCELLED'}
@@ -499,7 +467,7 @@ class MOTION_PLANNER_OT_bake_crowd(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if _crowd_being_planned(cls):
+        if crowd_being_planned(cls):
             return False
         if settings.crowd is None:
             cls.poll_message_set("Set the crowd first")

@@ -8,6 +8,7 @@ import bpy
 from bpy.props import BoolProperty, StringProperty
 
 from .. import summaries
+from ..modal import ModalRun
 from ..motion_planner import Planner, ProblemError
 from ..scene.crowds import build_crowd, clear_crowd
 from ..scene.owned import CROWD_PREVIEW_COLLECTION, PREVIEW_COLLECTION, clear_bake, remove_preview
@@ -27,16 +28,17 @@ def finish(context, problem, plan):
         remove_preview(context.scene)
 
 
-class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
+class MOTION_PLANNER_OT_plan_path(ModalRun, bpy.types.Operator):
     """Plan a path for the character to the goal around the obstacles"""
 
     bl_idname = "motion_planner.plan_path"
     bl_label = "Plan Path"
     bl_options = {'REGISTER', 'UNDO'}
 
-    _timer = None
+    cancelled_message = "Planning cancelled; the scene is as it was"
     _planner = None
     _problem = None
+    _result = None
 
     @classmethod
     def poll(cls, context):
@@ -90,49 +92,25 @@ class MOTION_PLANNER_OT_plan_path(bpy.types.Operator):
             return {'CANCELLED'}
         if self._planner.result is not None:
             return self._end(context, self._planner.result)
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.01, window=context.window)
-        wm.progress_begin(0, 100)
-        wm.modal_handler_add(self)
-        return {'RUNNING_MODAL'}
+        return self._begin_modal(context, 100)
 
-    def _cleanup(self, context):
-        wm = context.window_manager
-        if self._timer is not None:
-            wm.event_timer_remove(self._timer)
-            self._timer = None
-        wm.progress_end()
-        if context.workspace is not None:
-            context.workspace.status_text_set(None)
-
-    def cancel(self, context):
-        """Blender ends the modal (a file is loaded, the window closes): leave no timer or status behind."""
-        self._cleanup(context)
-
-    def modal(self, context, event):
-        if event.type == 'ESC':
-            self._cleanup(context)
-            self.report({'WARNING'}, "Planning cancelled; the scene is as it was")
-            return {'CANCELLED'}
-        if event.type != 'TIMER':
-            return {'PASS_THROUGH'}
+    def _advance(self, context):
+        """Plan for STEP_SECONDS; the share of the time limit used and how close it came, or None once
+        the planner has a result."""
         planner = self._planner
         deadline = time.perf_counter() + STEP_SECONDS
-        result = None
-        while result is None and time.perf_counter() < deadline:
-            result = planner.step(64)
-        if result is None:
-            status = planner.status()
-            limit = planner.settings.time_limit
-            context.window_manager.progress_update(min(99, int(100 * status["seconds"] / limit)))
-            if context.workspace is not None:
-                context.workspace.status_text_set(
-                    f"Planning: {status['expansions']} expansions, {status['seconds']:.1f} s, "
-                    f"{status['closest_m']:.1f} m from the goal at best (Esc to cancel)"
-                )
-            return {'RUNNING_MODAL'}
-        self._cleanup(context)
-        return self._end(context, result)
+        while self._result is None and time.perf_counter() < deadline:
+            self._result = planner.step(64)
+        if self._result is not None:
+            return None
+        status = planner.status()
+        return min(99, int(100 * status["seconds"] / planner.settings.time_limit)), (
+            f"Planning: {status['expansions']} expansions, {status['seconds']:.1f} s, "
+            f"{status['closest_m']:.1f} m from the goal at best"
+        )
+
+    def _finish(self, context):
+        return self._end(context, self._result)
 
 
 class MOTION_PLANNER_OT_clear(bpy.types.Operator):

@@ -6,13 +6,13 @@ import math
 import sys
 import threading
 import time
-import types
 
 import blender_env
 import fbx_reader
 import numpy as np
 import outside_tools
 import pytest
+from modal_stand_in import event, is_running, stand_in
 
 from motion_planner import crowd as core_crowd
 from motion_planner.validate import check_plan
@@ -427,41 +427,12 @@ def test_each_members_plan_passes_the_single_character_checks(crossing, tmp_path
         assert check_plan(core_crowd.character_problem(crowd, i), core_crowd.character_plan(plan, i)) == []
 
 
-class FakeWindowManager:
-    """What the modal asks of the window manager, recorded (background Blender has no windows)."""
-
-    def __init__(self):
-        self.calls = []
-
-    def progress_update(self, value):
-        self.calls.append(("progress", value))
-
-    def progress_end(self):
-        self.calls.append(("progress_end",))
-
-    def event_timer_remove(self, timer):
-        self.calls.append(("timer_removed", timer))
-
-
-class FakeWorkspace:
-    def __init__(self):
-        self.status = []
-
-    def status_text_set(self, text):
-        self.status.append(text)
-
-
 def modal_plan_crowd(bpy, run):
-    """Plan Crowd's modal methods on a stand-in operator that is already running ``run``."""
-    cls = bpy.types.MOTION_PLANNER_OT_plan_crowd
-    op = types.SimpleNamespace(_run=run, _timer="timer", reports=[], _scene=bpy.context.scene)
-    cls.running = True  # as invoke leaves it
-    op.report = lambda level, text: op.reports.append((set(level), text))
-    for name in ("_cleanup", "_end", "modal", "cancel"):
-        setattr(op, name, types.MethodType(getattr(cls, name), op))
-    context = types.SimpleNamespace(
-        window_manager=FakeWindowManager(), workspace=FakeWorkspace(), scene=bpy.context.scene
-    )
+    """Plan Crowd's modal methods on a stand-in operator, started on ``run`` as invoke starts it (None: not
+    started, for its other methods)."""
+    op, context = stand_in(bpy, bpy.types.MOTION_PLANNER_OT_plan_crowd, _run=run, _scene=bpy.context.scene)
+    if run is not None:
+        assert op._begin_modal(context, run.total) == {'RUNNING_MODAL'}
     return op, context
 
 
@@ -498,7 +469,7 @@ def test_the_modal_plan_crowd_shows_progress_then_keeps_the_plan(crossing, tmp_p
     release.set()
     run.thread.join(60)
     assert op.modal(context, timer) == {'FINISHED'}
-    assert not bpy.types.MOTION_PLANNER_OT_plan_crowd.running and bpy.ops.motion_planner.plan_crowd.poll()
+    assert not is_running("motion_planner.plan_crowd") and bpy.ops.motion_planner.plan_crowd.poll()
     assert json.loads(settings.last_crowd_plan)["status"] == "found"
     assert "Motion Planner Crowd Preview" in bpy.data.collections
     assert ("timer_removed", "timer") in context.window_manager.calls
@@ -525,10 +496,6 @@ def test_escape_or_cancel_stops_the_planner_and_leaves_the_scene_as_it_was(cross
     assert sorted(o.name for o in bpy.data.objects) == objects
     assert ("timer_removed", "timer") in context.window_manager.calls
     assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
-
-
-def event(kind):
-    return types.SimpleNamespace(type=kind)
 
 
 def test_a_plan_the_crowd_checker_refuses_is_kept_with_a_warning_that_says_why(crossing, tmp_path):

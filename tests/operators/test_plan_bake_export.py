@@ -2,9 +2,12 @@
 
 import json
 import math
+import sys
 
+import blender_env
 import numpy as np
 import pytest
+from modal_stand_in import event, is_running, stand_in
 
 from motion_planner import parse_problem
 from motion_planner.validate import check_plan
@@ -340,3 +343,55 @@ def test_bake_refuses_what_it_cannot_key_and_changes_nothing(demo_scene, breakag
         bpy.ops.motion_planner.bake()
     assert ([t.name for t in armature.animation_data.nla_tracks] if armature.animation_data else []) == tracks
     assert bpy.context.scene.motion_planner.last_report == ""
+
+
+def modal_plan_path(bpy, monkeypatch):
+    """Plan Path's modal methods on a stand-in operator, started as invoke starts it, with steps short
+    enough that the plan takes several of them."""
+    planning = sys.modules[f"{blender_env.module_name()}.operators.planning"]
+    monkeypatch.setattr(planning, "STEP_SECONDS", 0.0005)
+    op, context = stand_in(bpy, bpy.types.MOTION_PLANNER_OT_plan_path)
+    op._problem, op._planner = op._start(bpy.context)
+    assert op._planner is not None and op._planner.result is None
+    assert op._begin_modal(context, 100) == {'RUNNING_MODAL'}
+    return op, context
+
+
+def test_the_modal_plan_path_shows_progress_then_keeps_and_draws_the_plan(demo_scene, monkeypatch):
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    op, context = modal_plan_path(bpy, monkeypatch)
+    assert op.modal(context, event("MOUSEMOVE")) == {'PASS_THROUGH'}
+    results = [op.modal(context, event("TIMER")) for _ in range(2000)]
+    results = results[: results.index({'FINISHED'}) + 1]
+    assert results[:-1] and all(r == {'RUNNING_MODAL'} for r in results[:-1]), "several steps, then done"
+    assert is_running("motion_planner.plan_path") is False
+    shown = [s for s in context.workspace.status if s is not None]
+    assert shown and all(
+        s.startswith("Planning: ") and s.endswith(" m from the goal at best (Esc to cancel)") for s in shown
+    )
+    assert [c[1] for c in context.window_manager.calls if c[0] == "progress"] == sorted(
+        c[1] for c in context.window_manager.calls if c[0] == "progress"
+    )
+    assert json.loads(settings.last_plan)["status"] == "found" and "Motion Planner Preview" in bpy.data.collections
+    assert op.reports and op.reports[-1][0] == {'INFO'} and op.reports[-1][1].startswith("found")
+    assert ("timer_removed", "timer") in context.window_manager.calls
+    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
+
+
+@pytest.mark.parametrize("how", ["escape", "blender ends it"])
+def test_escape_or_cancel_ends_plan_path_and_leaves_the_scene_as_it_was(demo_scene, monkeypatch, how):
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    op, context = modal_plan_path(bpy, monkeypatch)
+    assert op.modal(context, event("TIMER")) == {'RUNNING_MODAL'}
+    assert is_running("motion_planner.plan_path")
+    if how == "escape":
+        assert op.modal(context, event("ESC")) == {'CANCELLED'}
+        assert op.reports == [({'WARNING'}, "Planning cancelled; the scene is as it was")]
+    else:
+        op.cancel(context)
+    assert not is_running("motion_planner.plan_path")
+    assert settings.last_plan == "" and "Motion Planner Preview" not in bpy.data.collections
+    assert ("timer_removed", "timer") in context.window_manager.calls
+    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
