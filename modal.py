@@ -4,7 +4,7 @@ drives the work in steps, the progress bar and status text while it runs, Esc to
 cleanup in ``cancel()`` when Blender ends the modal itself (a file is loaded, the window closes), so no
 timer, progress or status text stays behind. Other operators ask here whether a run is in progress."""
 
-PLAN_CROWD = "motion_planner.plan_crowd"  # Plan Crowd's bl_idname: Bake Crowd waits for its run
+PLAN_CROWD = "motion_planner.plan_crowd"  # Plan Crowd's bl_idname: Bake Crowd and Clear wait for its run
 
 _running = set()  # the bl_idnames of the modal runs in progress
 
@@ -22,8 +22,8 @@ def refuse_while_running(cls, bl_idname, message):
 
 
 def crowd_being_planned(cls):
-    """Whether Plan Crowd runs in the background (one run at a time, and no bake of a plan still coming);
-    the poll message says so."""
+    """Whether Plan Crowd runs in the background (one run at a time, no bake of a plan still coming and
+    no clearing under it); the poll message says so."""
     return refuse_while_running(cls, PLAN_CROWD, "The crowd is being planned (Esc cancels it)")
 
 

@@ -466,10 +466,14 @@ def test_the_modal_plan_crowd_shows_progress_then_keeps_the_plan(crossing, tmp_p
     assert ("progress", 1) in context.window_manager.calls and settings.last_crowd_plan == ""
     # one run at a time, and no bake of a plan that is still coming
     assert not bpy.ops.motion_planner.plan_crowd.poll() and not bpy.ops.motion_planner.bake_crowd.poll()
+    # nor clearing under it: the plan would land on the cleared scene
+    with pytest.raises(RuntimeError, match=r"The crowd is being planned \(Esc cancels it\)"):
+        bpy.ops.motion_planner.clear()
     release.set()
     run.thread.join(60)
     assert op.modal(context, timer) == {'FINISHED'}
     assert not is_running("motion_planner.plan_crowd") and bpy.ops.motion_planner.plan_crowd.poll()
+    assert bpy.ops.motion_planner.clear.poll()
     assert json.loads(settings.last_crowd_plan)["status"] == "found"
     assert "Motion Planner Crowd Preview" in bpy.data.collections
     assert ("timer_removed", "timer") in context.window_manager.calls
