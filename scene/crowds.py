@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Reading the scene's crowd into a ``motion-planner-crowd/1`` dict (shared/spec/formats.md).
+"""The scene's crowd: adding one (copies of the character with goals of their own), reading it into a
+``motion-planner-crowd/1`` dict (shared/spec/formats.md), its members and the removal of their bakes.
 
 Every member shares the scene's motion library, obstacles, bounds and settings; each has its own
 start (its world transform at the start frame, as the single character's), goal empty, start delay,
@@ -9,11 +10,13 @@ names the member and says what to change.
 
 import json
 import math
+import random
 
 import bpy
+from mathutils import Matrix, Vector
 
 from ..animation import clip_data, pose_bake
-from .owned import ROOT_TRACK, clear_bake, remove_crowd_preview
+from .owned import PRE_BAKE_KEY, ROOT_TRACK, clear_bake, pre_bake_basis, remove_crowd_preview
 from .reading import (
     SceneError,
     bounds_entry,
@@ -169,3 +172,90 @@ def baked_members(settings):
         for a in crowd_members(settings)
         if a.animation_data is not None and any(t.name == ROOT_TRACK for t in a.animation_data.nla_tracks)
     ]
+
+
+CROWD_COLLECTION = "Crowd"
+
+
+def _scatter(rng, count, centre, half, spacing, tries=4000):
+    """``count`` points in the square of half-size ``half`` round ``centre``, each ``spacing`` from the
+    others (rejection sampling), or None where they do not fit."""
+    points = []
+    for _ in range(tries):
+        if len(points) == count:
+            break
+        p = (centre[0] + rng.uniform(-half, half), centre[1] + rng.uniform(-half, half))
+        if all(math.dist(p, q) >= spacing for q in points):
+            points.append(p)
+    return points if len(points) == count else None
+
+
+def duplicate_character(source, collection, name):
+    """A copy of the character object sharing its armature data and clips (linked), with copies of its
+    meshes bound to it; without the source's bake (tracks, actions, pre-bake transform)."""
+    copy = source.copy()
+    copy.name = name
+    copy.animation_data_clear()
+    if PRE_BAKE_KEY in copy:
+        copy.matrix_basis = pre_bake_basis(source)
+        del copy[PRE_BAKE_KEY]
+    collection.objects.link(copy)
+    for child in source.children:
+        if child.type != 'MESH':
+            continue
+        mesh = child.copy()  # linked mesh data
+        mesh.name = f"{name} {child.name.removeprefix(source.name).strip() or 'Body'}"
+        mesh.animation_data_clear()
+        mesh.parent = copy
+        mesh.matrix_parent_inverse = child.matrix_parent_inverse.copy()
+        for modifier in mesh.modifiers:
+            if modifier.type == 'ARMATURE' and modifier.object == source:
+                modifier.object = copy
+        collection.objects.link(mesh)
+    return copy
+
+
+def add_goal_empty(collection, name, x, y):
+    goal = bpy.data.objects.new(name, None)
+    goal.empty_display_type = 'SINGLE_ARROW'
+    goal.empty_display_size = 0.4
+    goal.location = (x, y, 0.0)
+    collection.objects.link(goal)
+    return goal
+
+
+def add_crowd(context, count, spread, seed):
+    """A new crowd collection of ``count`` copies of the character scattered round the 3D cursor, each with
+    a goal of its own in the same area; returns the collection. Raises SceneError."""
+    scene = context.scene
+    settings = scene.motion_planner
+    source = settings.character
+    scale = unit_scale(scene)
+    radius = character_radius(settings, scale)  # scene units
+    spacing = 2.0 * radius + 0.2 / scale
+    centre = tuple(scene.cursor.location)[:2]
+    rng = random.Random(seed)
+    starts = _scatter(rng, count, centre, spread / 2.0, spacing)
+    goals = _scatter(rng, count, centre, spread / 2.0, spacing)
+    if starts is None or goals is None:
+        raise SceneError(
+            f"{count} characters of radius {radius * scale:.2f} m do not fit in {spread:g} x {spread:g}: "
+            "make the spread larger or the count smaller"
+        )
+    collection = bpy.data.collections.new(CROWD_COLLECTION)
+    scene.collection.children.link(collection)
+    goal_collection = bpy.data.collections.new(f"{collection.name} Goals")
+    collection.children.link(goal_collection)
+    basis = pre_bake_basis(source)  # where the character stood before a bake of its own
+    basis = source.matrix_basis.copy() if basis is None else basis
+    for i, ((x, y), (gx, gy)) in enumerate(zip(starts, goals)):
+        member = duplicate_character(source, collection, f"{source.name} {i + 1:02d}")
+        yaw = Matrix.Rotation(rng.uniform(-math.pi, math.pi), 4, 'Z')
+        member.matrix_basis = (
+            Matrix.Translation(Vector((x, y, basis.translation.z)))
+            @ yaw
+            @ Matrix.LocRotScale(None, basis.to_quaternion(), basis.to_scale())
+        )
+        member.motion_planner.goal = add_goal_empty(goal_collection, f"{member.name} Goal", gx, gy)
+    settings.crowd = collection
+    return collection

@@ -64,3 +64,18 @@ def event(kind):
 
 def is_running(bl_idname):
     return sys.modules[f"{blender_env.module_name()}.modal"].is_running(bl_idname)
+
+
+def end_run(op, context, how, message):
+    """End a running modal by Esc (which reports ``message``) or as Blender does, through cancel()."""
+    if how == "escape":
+        assert op.modal(context, event("ESC")) == {'CANCELLED'}
+        assert op.reports == [({'WARNING'}, message)]
+    else:
+        op.cancel(context)
+
+
+def assert_nothing_left(context):
+    """No timer, progress bar or status text stays behind, however the run ended."""
+    assert ("timer_removed", "timer") in context.window_manager.calls
+    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None

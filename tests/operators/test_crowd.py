@@ -12,7 +12,7 @@ import fbx_reader
 import numpy as np
 import outside_tools
 import pytest
-from modal_stand_in import event, is_running, stand_in
+from modal_stand_in import assert_nothing_left, end_run, event, is_running, stand_in
 
 from motion_planner import crowd as core_crowd
 from motion_planner.validate import check_plan
@@ -22,6 +22,10 @@ pytestmark = pytest.mark.blender
 
 def operators_module(bpy, name):
     return sys.modules[f"{blender_env.module_name()}.operators.{name}"]
+
+
+def scene_module(bpy, name):
+    return sys.modules[f"{blender_env.module_name()}.scene.{name}"]
 
 
 def members_of(bpy):
@@ -196,9 +200,9 @@ def test_a_member_added_since_the_plan_is_not_baked_blind(crossing):
     bpy = crossing
     assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
     settings = bpy.context.scene.motion_planner
-    newcomer = operators_module(bpy, "crowd").duplicate_character(settings.character, settings.crowd, "Newcomer")
+    newcomer = scene_module(bpy, "crowds").duplicate_character(settings.character, settings.crowd, "Newcomer")
     newcomer.location = (0.0, -12.0, 0.0)
-    newcomer.motion_planner.goal = operators_module(bpy, "crowd").add_goal_empty(settings.crowd, "Its goal", 3, -12)
+    newcomer.motion_planner.goal = scene_module(bpy, "crowds").add_goal_empty(settings.crowd, "Its goal", 3, -12)
     with pytest.raises(RuntimeError, match=r"members the last crowd plan does not know \(Newcomer\)"):
         bpy.ops.motion_planner.bake_crowd()
     assert settings.last_crowd_report == ""
@@ -476,8 +480,7 @@ def test_the_modal_plan_crowd_shows_progress_then_keeps_the_plan(crossing, tmp_p
     assert bpy.ops.motion_planner.clear.poll()
     assert json.loads(settings.last_crowd_plan)["status"] == "found"
     assert "Motion Planner Crowd Preview" in bpy.data.collections
-    assert ("timer_removed", "timer") in context.window_manager.calls
-    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
+    assert_nothing_left(context)
 
 
 @pytest.mark.parametrize("how", ["escape", "blender ends it"])
@@ -490,16 +493,11 @@ def test_escape_or_cancel_stops_the_planner_and_leaves_the_scene_as_it_was(cross
     run.thread.start()
     while run.done == 0:
         time.sleep(0.005)
-    if how == "escape":
-        assert op.modal(context, event("ESC")) == {'CANCELLED'}
-        assert op.reports == [({'WARNING'}, "Crowd planning cancelled; the scene is as it was")]
-    else:
-        op.cancel(context)
+    end_run(op, context, how, "Crowd planning cancelled; the scene is as it was")
     assert not run.thread.is_alive() and run.result["status"] == "cancelled"
     assert settings.last_crowd_plan == "" and "Motion Planner Crowd Preview" not in bpy.data.collections
     assert sorted(o.name for o in bpy.data.objects) == objects
-    assert ("timer_removed", "timer") in context.window_manager.calls
-    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
+    assert_nothing_left(context)
 
 
 def test_a_plan_the_crowd_checker_refuses_is_kept_with_a_warning_that_says_why(crossing, tmp_path):

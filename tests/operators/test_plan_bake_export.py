@@ -7,7 +7,7 @@ import sys
 import blender_env
 import numpy as np
 import pytest
-from modal_stand_in import event, is_running, stand_in
+from modal_stand_in import assert_nothing_left, end_run, event, is_running, stand_in
 
 from motion_planner import parse_problem
 from motion_planner.validate import check_plan
@@ -375,8 +375,7 @@ def test_the_modal_plan_path_shows_progress_then_keeps_and_draws_the_plan(demo_s
     )
     assert json.loads(settings.last_plan)["status"] == "found" and "Motion Planner Preview" in bpy.data.collections
     assert op.reports and op.reports[-1][0] == {'INFO'} and op.reports[-1][1].startswith("found")
-    assert ("timer_removed", "timer") in context.window_manager.calls
-    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
+    assert_nothing_left(context)
 
 
 @pytest.mark.parametrize("how", ["escape", "blender ends it"])
@@ -386,12 +385,7 @@ def test_escape_or_cancel_ends_plan_path_and_leaves_the_scene_as_it_was(demo_sce
     op, context = modal_plan_path(bpy, monkeypatch)
     assert op.modal(context, event("TIMER")) == {'RUNNING_MODAL'}
     assert is_running("motion_planner.plan_path")
-    if how == "escape":
-        assert op.modal(context, event("ESC")) == {'CANCELLED'}
-        assert op.reports == [({'WARNING'}, "Planning cancelled; the scene is as it was")]
-    else:
-        op.cancel(context)
+    end_run(op, context, how, "Planning cancelled; the scene is as it was")
     assert not is_running("motion_planner.plan_path")
     assert settings.last_plan == "" and "Motion Planner Preview" not in bpy.data.collections
-    assert ("timer_removed", "timer") in context.window_manager.calls
-    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
+    assert_nothing_left(context)
