@@ -6,13 +6,13 @@ import math
 import sys
 import threading
 import time
-import types
 
 import blender_env
 import fbx_reader
 import numpy as np
 import outside_tools
 import pytest
+from modal_stand_in import assert_nothing_left, end_run, event, is_running, stand_in
 
 from motion_planner import crowd as core_crowd
 from motion_planner.validate import check_plan
@@ -22,6 +22,10 @@ pytestmark = pytest.mark.blender
 
 def operators_module(bpy, name):
     return sys.modules[f"{blender_env.module_name()}.operators.{name}"]
+
+
+def scene_module(bpy, name):
+    return sys.modules[f"{blender_env.module_name()}.scene.{name}"]
 
 
 def members_of(bpy):
@@ -122,6 +126,23 @@ def test_the_crowd_problem_reads_each_members_start_goal_and_variety(crossing, t
     assert core_crowd.parse_crowd(data) is not None
 
 
+def test_a_members_goal_follows_the_characters_goal_rules_and_names_the_member(crossing, tmp_path):
+    """Arrive Facing Goal and End at Rest read each member's goal as they read the character's."""
+    bpy = crossing
+    settings = bpy.context.scene.motion_planner
+    settings.goal_use_heading, settings.goal_end_at_rest = True, True
+    a, b, c, d = members_of(bpy)
+    a.motion_planner.goal.rotation_euler = (0.0, 0.0, math.radians(90.0))  # its -Y front faces +X: yaw 0
+    goal = {e["name"]: e["goal"] for e in crowd_problem(bpy, tmp_path)["characters"]}[a.name]
+    assert goal["heading"] == pytest.approx(0.0, abs=1e-4)
+    assert goal["motions"] == [m.name for m in settings.motions if m.kind == 'IDLE'] != []
+    assert goal["radius"] == pytest.approx(settings.goal_radius)
+    c.motion_planner.goal.rotation_euler = (math.radians(90.0), 0.0, 0.0)  # its -Y front points down
+    message = f"the goal \"{c.motion_planner.goal.name}\" of \"{c.name}\" points its forward axis straight up"
+    with pytest.raises(RuntimeError, match=message):
+        bpy.ops.motion_planner.export_problem(filepath=str(tmp_path / "down.json"), crowd=True)
+
+
 def _break(bpy, breakage):
     settings = bpy.context.scene.motion_planner
     a, b, c, d = members_of(bpy)
@@ -179,9 +200,9 @@ def test_a_member_added_since_the_plan_is_not_baked_blind(crossing):
     bpy = crossing
     assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
     settings = bpy.context.scene.motion_planner
-    newcomer = operators_module(bpy, "crowd").duplicate_character(settings.character, settings.crowd, "Newcomer")
+    newcomer = scene_module(bpy, "crowds").duplicate_character(settings.character, settings.crowd, "Newcomer")
     newcomer.location = (0.0, -12.0, 0.0)
-    newcomer.motion_planner.goal = operators_module(bpy, "crowd").add_goal_empty(settings.crowd, "Its goal", 3, -12)
+    newcomer.motion_planner.goal = scene_module(bpy, "crowds").add_goal_empty(settings.crowd, "Its goal", 3, -12)
     with pytest.raises(RuntimeError, match=r"members the last crowd plan does not know \(Newcomer\)"):
         bpy.ops.motion_planner.bake_crowd()
     assert settings.last_crowd_report == ""
@@ -354,7 +375,7 @@ def test_the_crowd_export_has_one_animation_per_member(crossing, tmp_path):
     members = members_of(bpy)
     assert bpy.ops.motion_planner.plan_crowd() == {'FINISHED'}
     assert bpy.ops.motion_planner.bake_crowd() == {'FINISHED'}
-    export_formats = operators_module(bpy, "export_formats")
+    export_formats = sys.modules[f"{blender_env.module_name()}.animation.export_formats"]
     names = {m.name: f"{m.name}_{scene.name}".replace(" ", "_") for m in members}
     objects = sorted(o.name for o in bpy.data.objects)
 
@@ -410,41 +431,12 @@ def test_each_members_plan_passes_the_single_character_checks(crossing, tmp_path
         assert check_plan(core_crowd.character_problem(crowd, i), core_crowd.character_plan(plan, i)) == []
 
 
-class FakeWindowManager:
-    """What the modal asks of the window manager, recorded (background Blender has no windows)."""
-
-    def __init__(self):
-        self.calls = []
-
-    def progress_update(self, value):
-        self.calls.append(("progress", value))
-
-    def progress_end(self):
-        self.calls.append(("progress_end",))
-
-    def event_timer_remove(self, timer):
-        self.calls.append(("timer_removed", timer))
-
-
-class FakeWorkspace:
-    def __init__(self):
-        self.status = []
-
-    def status_text_set(self, text):
-        self.status.append(text)
-
-
 def modal_plan_crowd(bpy, run):
-    """Plan Crowd's modal methods on a stand-in operator that is already running ``run``."""
-    cls = bpy.types.MOTION_PLANNER_OT_plan_crowd
-    op = types.SimpleNamespace(_run=run, _timer="timer", reports=[], _scene=bpy.context.scene)
-    cls.running = True  # as invoke leaves it
-    op.report = lambda level, text: op.reports.append((set(level), text))
-    for name in ("_cleanup", "_end", "modal", "cancel"):
-        setattr(op, name, types.MethodType(getattr(cls, name), op))
-    context = types.SimpleNamespace(
-        window_manager=FakeWindowManager(), workspace=FakeWorkspace(), scene=bpy.context.scene
-    )
+    """Plan Crowd's modal methods on a stand-in operator, started on ``run`` as invoke starts it (None: not
+    started, for its other methods)."""
+    op, context = stand_in(bpy, bpy.types.MOTION_PLANNER_OT_plan_crowd, _run=run, _scene=bpy.context.scene)
+    if run is not None:
+        assert op._begin_modal(context, run.total) == {'RUNNING_MODAL'}
     return op, context
 
 
@@ -478,14 +470,17 @@ def test_the_modal_plan_crowd_shows_progress_then_keeps_the_plan(crossing, tmp_p
     assert ("progress", 1) in context.window_manager.calls and settings.last_crowd_plan == ""
     # one run at a time, and no bake of a plan that is still coming
     assert not bpy.ops.motion_planner.plan_crowd.poll() and not bpy.ops.motion_planner.bake_crowd.poll()
+    # nor clearing under it: the plan would land on the cleared scene
+    with pytest.raises(RuntimeError, match=r"The crowd is being planned \(Esc cancels it\)"):
+        bpy.ops.motion_planner.clear()
     release.set()
     run.thread.join(60)
     assert op.modal(context, timer) == {'FINISHED'}
-    assert not bpy.types.MOTION_PLANNER_OT_plan_crowd.running and bpy.ops.motion_planner.plan_crowd.poll()
+    assert not is_running("motion_planner.plan_crowd") and bpy.ops.motion_planner.plan_crowd.poll()
+    assert bpy.ops.motion_planner.clear.poll()
     assert json.loads(settings.last_crowd_plan)["status"] == "found"
     assert "Motion Planner Crowd Preview" in bpy.data.collections
-    assert ("timer_removed", "timer") in context.window_manager.calls
-    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
+    assert_nothing_left(context)
 
 
 @pytest.mark.parametrize("how", ["escape", "blender ends it"])
@@ -498,20 +493,11 @@ def test_escape_or_cancel_stops_the_planner_and_leaves_the_scene_as_it_was(cross
     run.thread.start()
     while run.done == 0:
         time.sleep(0.005)
-    if how == "escape":
-        assert op.modal(context, event("ESC")) == {'CANCELLED'}
-        assert op.reports == [({'WARNING'}, "Crowd planning cancelled; the scene is as it was")]
-    else:
-        op.cancel(context)
+    end_run(op, context, how, "Crowd planning cancelled; the scene is as it was")
     assert not run.thread.is_alive() and run.result["status"] == "cancelled"
     assert settings.last_crowd_plan == "" and "Motion Planner Crowd Preview" not in bpy.data.collections
     assert sorted(o.name for o in bpy.data.objects) == objects
-    assert ("timer_removed", "timer") in context.window_manager.calls
-    assert context.window_manager.calls[-1] == ("progress_end",) and context.workspace.status[-1] is None
-
-
-def event(kind):
-    return types.SimpleNamespace(type=kind)
+    assert_nothing_left(context)
 
 
 def test_a_plan_the_crowd_checker_refuses_is_kept_with_a_warning_that_says_why(crossing, tmp_path):

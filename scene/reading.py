@@ -9,12 +9,14 @@ import json
 import math
 
 import numpy as np
-from mathutils import Matrix, Vector
+from mathutils import Vector
 
+from ..animation import clip_data
 from ..motion_planner.problem import PROBLEM_FORMAT, ProblemError, parse_problem
 from ..motion_planner.route import check_route
-from .motions import FORWARD_VECTORS, scene_fps, unit_scale
-from .route_scene import RouteError, has_route, name_objects, read_route, waypoint_objects
+from .owned import pre_bake_basis
+from .routes import RouteError, has_route, name_objects, read_route, waypoint_objects
+from .units import FORWARD_VECTORS, scene_fps, unit_scale
 
 
 class SceneError(ValueError):
@@ -127,8 +129,6 @@ def _is_animated(obj):
 
 def _cycle_period(obj):
     """Frames in one period when every transform F-curve of the object cycles, else None."""
-    from . import clip_data
-
     animation = obj.animation_data
     if (
         obj.parent is not None
@@ -157,8 +157,6 @@ def _cycle_period(obj):
 
 
 def _last_key(obj):
-    from . import clip_data
-
     animation = obj.animation_data
     if obj.parent is not None or len(obj.constraints) or animation is None or len(animation.drivers):
         return None
@@ -255,15 +253,6 @@ def read_obstacles(context, settings, horizon, scale):
     return obstacles
 
 
-PRE_BAKE_KEY = "motion_planner_pre_bake"  # the character's own transform before a bake, kept on the object
-
-
-def pre_bake_basis(armature):
-    """The character's own ``matrix_basis`` from before a bake, or None where there is no bake."""
-    saved = armature.get(PRE_BAKE_KEY)
-    return None if saved is None else Matrix([list(saved[i : i + 4]) for i in range(0, 16, 4)])
-
-
 def character_start(context, settings, armature=None):
     """Root position (m) and heading (degrees) of the character (or of ``armature``, a crowd member) at the
     scene's start frame: where it stood before a bake, if there is one (the bake's first frame has the
@@ -309,9 +298,11 @@ def build_problem(context):
         raise SceneError(str(error)) from None
     if settings.goal is None and settings.goal_use_heading:
         raise SceneError("Arrive Facing Goal needs a goal empty to face like; set the goal or turn it off")
-    goal = settings.goal.matrix_world if settings.goal is not None else None
     start = matrix.translation * scale
-    if goal is None and math.hypot(route_end[0] - start.x, route_end[1] - start.y) <= settings.goal_radius * scale:
+    if (
+        settings.goal is None
+        and math.hypot(route_end[0] - start.x, route_end[1] - start.y) <= settings.goal_radius * scale
+    ):
         route = (
             f"route curve \"{settings.route_curve.name}\" ends"
             if settings.route_curve is not None
@@ -322,22 +313,7 @@ def build_problem(context):
             "goal: draw the route away from the character (for a curve: Curve > Switch Direction), or "
             "set a goal empty (for a loop)"
         )
-    goal_entry = {
-        "position": [goal.translation.x * scale, goal.translation.y * scale] if goal else route_end,
-        "radius": settings.goal_radius * scale,
-        "heading": None,
-        "heading_tolerance": settings.goal_heading_tolerance,
-        "motions": None,
-    }
-    if settings.goal_use_heading:
-        goal_entry["heading"] = heading_of(goal, settings.forward_axis)
-        if goal_entry["heading"] is None:
-            raise SceneError("the goal's forward axis points straight up or down; rotate the goal about Z only")
-    if settings.goal_end_at_rest:
-        idle = [item.name for item in settings.motions if item.kind == 'IDLE']
-        if not idle:
-            raise SceneError("End at Rest needs an idle motion in the library")
-        goal_entry["motions"] = idle
+    goal = goal_entry(settings, settings.goal, scale, route_end)
     problem = {
         "format": PROBLEM_FORMAT,
         "character": {
@@ -346,7 +322,7 @@ def build_problem(context):
             "radius": character_radius(settings, scale) * scale,
             "motion": settings.start_motion or None,
         },
-        "goal": goal_entry,
+        "goal": goal,
         "motions": motions,
         "transitions": transitions,
         "obstacles": read_obstacles(context, settings, settings.horizon, scale),
@@ -356,6 +332,36 @@ def build_problem(context):
     if settings.bounds is not None:
         problem["bounds"] = bounds_entry(settings, scale)
     return problem
+
+
+def goal_entry(settings, empty, scale, route_end=None, member=""):
+    """The problem's goal block, the same for the character and every crowd member: at the goal empty
+    (None: at ``route_end``, a route's end), with the scene's radius, heading and End at Rest rules;
+    ``member`` names a crowd member in the messages. Raises SceneError."""
+    entry = {
+        "position": route_end
+        if empty is None
+        else [empty.matrix_world.translation.x * scale, empty.matrix_world.translation.y * scale],
+        "radius": settings.goal_radius * scale,
+        "heading": None,
+        "heading_tolerance": settings.goal_heading_tolerance,
+        "motions": None,
+    }
+    if settings.goal_use_heading:
+        entry["heading"] = heading_of(empty.matrix_world, settings.forward_axis)
+        if entry["heading"] is None:
+            raise SceneError(
+                f"the goal \"{empty.name}\" of \"{member}\" points its forward axis straight up or down; "
+                "rotate it about Z only"
+                if member
+                else "the goal's forward axis points straight up or down; rotate the goal about Z only"
+            )
+    if settings.goal_end_at_rest:
+        idle = [item.name for item in settings.motions if item.kind == 'IDLE']
+        if not idle:
+            raise SceneError("End at Rest needs an idle motion in the library")
+        entry["motions"] = idle
+    return entry
 
 
 def motion_library(settings, scale):

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Reading the scene's crowd into a ``motion-planner-crowd/1`` dict (shared/spec/formats.md).
+"""The scene's crowd: adding one (copies of the character with goals of their own), reading it into a
+``motion-planner-crowd/1`` dict (shared/spec/formats.md), its members and the removal of their bakes.
 
 Every member shares the scene's motion library, obstacles, bounds and settings; each has its own
 start (its world transform at the start frame, as the single character's), goal empty, start delay,
@@ -9,22 +10,24 @@ names the member and says what to change.
 
 import json
 import math
+import random
 
 import bpy
+from mathutils import Matrix, Vector
 
-from . import clip_data, pose_bake
-from .bake import ROOT_TRACK, clear_bake
-from .scene_problem import (
+from ..animation import clip_data, pose_bake
+from .owned import PRE_BAKE_KEY, ROOT_TRACK, clear_bake, pre_bake_basis, remove_crowd_preview
+from .reading import (
     SceneError,
     bounds_entry,
     character_radius,
     character_start,
-    heading_of,
+    goal_entry,
     motion_library,
     planner_settings,
     read_obstacles,
-    unit_scale,
 )
+from .units import unit_scale
 
 CROWD_FORMAT = "motion-planner-crowd/1"
 
@@ -93,29 +96,6 @@ def member_radius(settings, armature, scale):
     return (own if own > 0 else character_radius(settings, scale, armature)) * scale
 
 
-def goal_entry(settings, empty, scale, name):
-    entry = {
-        "position": [empty.matrix_world.translation.x * scale, empty.matrix_world.translation.y * scale],
-        "radius": settings.goal_radius * scale,
-        "heading": None,
-        "heading_tolerance": settings.goal_heading_tolerance,
-        "motions": None,
-    }
-    if settings.goal_use_heading:
-        entry["heading"] = heading_of(empty.matrix_world, settings.forward_axis)
-        if entry["heading"] is None:
-            raise SceneError(
-                f"the goal \"{empty.name}\" of \"{name}\" points its forward axis straight up or down; "
-                "rotate it about Z only"
-            )
-    if settings.goal_end_at_rest:
-        idle = [item.name for item in settings.motions if item.kind == 'IDLE']
-        if not idle:
-            raise SceneError("End at Rest needs an idle motion in the library")
-        entry["motions"] = idle
-    return entry
-
-
 def check_starts(characters):
     """Starts that touch cannot be planned: name both members and how far apart they stand."""
     for i, a in enumerate(characters):
@@ -146,7 +126,7 @@ def build_crowd(context):
                 "heading": heading,
                 "radius": member_radius(settings, armature, scale),
                 "motion": settings.start_motion or None,
-                "goal": goal_entry(settings, own.goal, scale, armature.name),
+                "goal": goal_entry(settings, own.goal, scale, member=armature.name),
                 "start_time": own.start_delay,
                 "speed_scale": own.speed_scale,
             }
@@ -163,29 +143,6 @@ def build_crowd(context):
     if settings.bounds is not None:
         crowd["bounds"] = bounds_entry(settings, scale)
     return crowd
-
-
-CROWD_PREVIEW_COLLECTION = "Motion Planner Crowd Preview"
-CROWD_PREVIEW_PREFIX = "MP Crowd Preview"
-
-
-def remove_crowd_preview():
-    """Delete the crowd's preview collection with its curves and their materials (all of it is ours)."""
-    collection = bpy.data.collections.get(CROWD_PREVIEW_COLLECTION)
-    if collection is None:
-        return
-    materials = set()
-    for obj in list(collection.objects):
-        data = obj.data
-        if data is not None:
-            materials.update(m for m in data.materials if m is not None)
-        bpy.data.objects.remove(obj)
-        if data is not None and data.users == 0:
-            bpy.data.curves.remove(data)
-    bpy.data.collections.remove(collection)
-    for material in materials:
-        if material.users == 0 and material.name.startswith(CROWD_PREVIEW_PREFIX):
-            bpy.data.materials.remove(material)
 
 
 def crowd_plan_names(settings):
@@ -215,3 +172,90 @@ def baked_members(settings):
         for a in crowd_members(settings)
         if a.animation_data is not None and any(t.name == ROOT_TRACK for t in a.animation_data.nla_tracks)
     ]
+
+
+CROWD_COLLECTION = "Crowd"
+
+
+def _scatter(rng, count, centre, half, spacing, tries=4000):
+    """``count`` points in the square of half-size ``half`` round ``centre``, each ``spacing`` from the
+    others (rejection sampling), or None where they do not fit."""
+    points = []
+    for _ in range(tries):
+        if len(points) == count:
+            break
+        p = (centre[0] + rng.uniform(-half, half), centre[1] + rng.uniform(-half, half))
+        if all(math.dist(p, q) >= spacing for q in points):
+            points.append(p)
+    return points if len(points) == count else None
+
+
+def duplicate_character(source, collection, name):
+    """A copy of the character object sharing its armature data and clips (linked), with copies of its
+    meshes bound to it; without the source's bake (tracks, actions, pre-bake transform)."""
+    copy = source.copy()
+    copy.name = name
+    copy.animation_data_clear()
+    if PRE_BAKE_KEY in copy:
+        copy.matrix_basis = pre_bake_basis(source)
+        del copy[PRE_BAKE_KEY]
+    collection.objects.link(copy)
+    for child in source.children:
+        if child.type != 'MESH':
+            continue
+        mesh = child.copy()  # linked mesh data
+        mesh.name = f"{name} {child.name.removeprefix(source.name).strip() or 'Body'}"
+        mesh.animation_data_clear()
+        mesh.parent = copy
+        mesh.matrix_parent_inverse = child.matrix_parent_inverse.copy()
+        for modifier in mesh.modifiers:
+            if modifier.type == 'ARMATURE' and modifier.object == source:
+                modifier.object = copy
+        collection.objects.link(mesh)
+    return copy
+
+
+def add_goal_empty(collection, name, x, y):
+    goal = bpy.data.objects.new(name, None)
+    goal.empty_display_type = 'SINGLE_ARROW'
+    goal.empty_display_size = 0.4
+    goal.location = (x, y, 0.0)
+    collection.objects.link(goal)
+    return goal
+
+
+def add_crowd(context, count, spread, seed):
+    """A new crowd collection of ``count`` copies of the character scattered round the 3D cursor, each with
+    a goal of its own in the same area; returns the collection. Raises SceneError."""
+    scene = context.scene
+    settings = scene.motion_planner
+    source = settings.character
+    scale = unit_scale(scene)
+    radius = character_radius(settings, scale)  # scene units
+    spacing = 2.0 * radius + 0.2 / scale
+    centre = tuple(scene.cursor.location)[:2]
+    rng = random.Random(seed)
+    starts = _scatter(rng, count, centre, spread / 2.0, spacing)
+    goals = _scatter(rng, count, centre, spread / 2.0, spacing)
+    if starts is None or goals is None:
+        raise SceneError(
+            f"{count} characters of radius {radius * scale:.2f} m do not fit in {spread:g} x {spread:g}: "
+            "make the spread larger or the count smaller"
+        )
+    collection = bpy.data.collections.new(CROWD_COLLECTION)
+    scene.collection.children.link(collection)
+    goal_collection = bpy.data.collections.new(f"{collection.name} Goals")
+    collection.children.link(goal_collection)
+    basis = pre_bake_basis(source)  # where the character stood before a bake of its own
+    basis = source.matrix_basis.copy() if basis is None else basis
+    for i, ((x, y), (gx, gy)) in enumerate(zip(starts, goals)):
+        member = duplicate_character(source, collection, f"{source.name} {i + 1:02d}")
+        yaw = Matrix.Rotation(rng.uniform(-math.pi, math.pi), 4, 'Z')
+        member.matrix_basis = (
+            Matrix.Translation(Vector((x, y, basis.translation.z)))
+            @ yaw
+            @ Matrix.LocRotScale(None, basis.to_quaternion(), basis.to_scale())
+        )
+        member.motion_planner.goal = add_goal_empty(goal_collection, f"{member.name} Goal", gx, gy)
+    settings.crowd = collection
+    return collection
