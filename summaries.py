@@ -7,11 +7,13 @@ operator or a script, its update fills a typed summary once, so that no redraw p
 
 import json
 
+ROOT_SNAP_DEGREES = 30.0  # a turn of the whole character this large between two frames reads as a snap
 REPORT_LINES = (  # figure, how to show it, whether it is bad at all
     ("pose_pop_ratio", "Pose pop {:.2f}x the clips' own", lambda v: v > 1.2),
     ("rotation_flips", "Rotation flips {:d}", lambda v: v > 0),
     ("foot_float_max_m", "Foot float {:.3f} m", lambda v: v > 0.02),
     ("leg_overstretch_frames", "Overstretched legs {:d} frames", lambda v: v > 0),
+    ("root_turn_max_deg", "Root turn {:.0f} deg in one frame", lambda v: v > ROOT_SNAP_DEGREES),
 )
 
 

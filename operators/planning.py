@@ -15,6 +15,7 @@ from ..scene.owned import CROWD_PREVIEW_COLLECTION, PREVIEW_COLLECTION, clear_ba
 from ..scene.previews import draw_preview
 from ..scene.reading import SceneError, build_problem, prepare, reachable_motions
 from ..scene.routes import has_route
+from ..scene.units import lengths_at_unit_default, unit_scale
 
 STEP_SECONDS = 0.05  # planning time per modal step, so the UI stays responsive
 
@@ -55,12 +56,25 @@ class MOTION_PLANNER_OT_plan_path(ModalRun, bpy.types.Operator):
         return True
 
     def _start(self, context):
+        self._warn_unit_defaults(context)
         try:
             _, problem = prepare(context)
             return problem, Planner(problem)
         except (SceneError, ProblemError) as error:
             self.report({'ERROR'}, f"Cannot plan: {error}")
             return None, None
+
+    def _warn_unit_defaults(self, context):
+        settings, scale = context.scene.motion_planner, unit_scale(context.scene)
+        for name, label, metres in lengths_at_unit_default(settings, scale):
+            if name == "route_half_width" and settings.route_curve is None:
+                continue
+            value = getattr(settings, name)
+            self.report(
+                {'WARNING'},
+                f"{label} is {value:g} scene units, {value * scale:g} m at this scene's unit scale "
+                f"{scale:g}; for {metres:g} m set it to {metres / scale:g}",
+            )
 
     def _end(self, context, plan):
         finish(context, self._problem, plan)
@@ -69,10 +83,15 @@ class MOTION_PLANNER_OT_plan_path(ModalRun, bpy.types.Operator):
             return {'FINISHED'}
         settings = context.scene.motion_planner
         unreached = sorted({m.name for m in settings.motions} - reachable_motions(settings))
+        entered = {edge.target for edge in settings.transitions}
+        only_first = sorted({m.name for m in settings.motions} - entered - set(unreached))
         note = (
             f" (the behaviour graph is disconnected: it never reaches {', '.join(unreached)} from the start "
             f"motion \"{settings.start_motion}\")"
             if unreached
+            else f" (no transition leads into {', '.join(only_first)}, so the plan can only start with it; "
+            "add transitions into it, or press Default Graph)"
+            if only_first
             else ""
         )
         self.report({'ERROR'}, summaries.plan_text(settings.plan_summary) + note)

@@ -8,6 +8,7 @@ from bpy.props import EnumProperty, FloatProperty
 from mathutils import Vector
 
 from ..animation.clip_data import channelbag
+from ..scene.units import apply_metre_defaults, unit_scale
 
 OBSTACLES_COLLECTION_NAME = "Obstacles"
 WAYPOINTS_COLLECTION_NAME = "Waypoints"
@@ -72,7 +73,9 @@ class MOTION_PLANNER_OT_add_goal(_AddAtCursor, bpy.types.Operator):
         goal.location = (cursor.x, cursor.y, 0.0)
         context.collection.objects.link(goal)
         context.scene.motion_planner.goal = goal
-        self.report({'INFO'}, f"Added goal \"{goal.name}\"")
+        scaled = apply_metre_defaults(context.scene.motion_planner, unit_scale(context.scene))
+        note = f" ({', '.join(scaled)} set to metres in this scene's units)" if scaled else ""
+        self.report({'INFO'}, f"Added goal \"{goal.name}\"{note}")
         return {'FINISHED'}
 
 
@@ -90,6 +93,7 @@ class MOTION_PLANNER_OT_add_waypoint(_AddAtCursor, bpy.types.Operator):
             context.scene.collection.children.link(collection)
             settings.waypoints = collection
         collection = settings.waypoints
+        scaled = apply_metre_defaults(settings, unit_scale(context.scene))
         # named to sort after the ones there, as waypoints are taken in name order
         numbers = [
             int(m.group(1))
@@ -104,7 +108,8 @@ class MOTION_PLANNER_OT_add_waypoint(_AddAtCursor, bpy.types.Operator):
         cursor = context.scene.cursor.location
         waypoint.location = (cursor.x, cursor.y, 0.0)
         collection.objects.link(waypoint)
-        self.report({'INFO'}, f"Added waypoint \"{waypoint.name}\" to \"{collection.name}\"")
+        note = f" ({', '.join(scaled)} set to metres in this scene's units)" if scaled else ""
+        self.report({'INFO'}, f"Added waypoint \"{waypoint.name}\" to \"{collection.name}\"{note}")
         return {'FINISHED'}
 
 

@@ -379,6 +379,9 @@ def quality_report(context, armature, problem, segments, planned, pose, sampled=
         clips.append(clip_cache[key])
     largest_clip_step = max(c[0] for c in clips)
 
+    yaw = np.degrees(np.arctan2(world[:, 1, 0], world[:, 0, 0]))
+    root_turns = np.abs((np.diff(yaw) + 180.0) % 360.0 - 180.0)  # pair k: frames k and k + 1
+
     per_strip = []
     for n, s in enumerate(segments):
         rows = np.nonzero(index == n)[0]
@@ -397,6 +400,7 @@ def quality_report(context, armature, problem, segments, planned, pose, sampled=
                 "rotation_flips": int(flips[pairs].sum()) if len(pairs) else 0,
                 "foot_float_max_m": float(floats[rows].max()) if len(rows) else 0.0,
                 "leg_overstretch_frames": int(overstretched[rows].sum()),
+                "root_turn_max_deg": float(root_turns[pairs].max()) if len(pairs) else 0.0,
             }
         )
     total_planted = sum(int(p.sum()) for p in skate_pairs.values())
@@ -413,5 +417,6 @@ def quality_report(context, armature, problem, segments, planned, pose, sampled=
         "rotation_flips": int(flips.sum()),
         "foot_float_max_m": float(floats.max()),
         "leg_overstretch_frames": int(overstretched.sum()),
+        "root_turn_max_deg": float(root_turns.max()) if len(root_turns) else 0.0,
         "per_strip": per_strip,
     }

@@ -21,7 +21,7 @@ from .units import FORWARD_VECTORS, forward_yaw, scene_fps, unit_scale
 
 # Defaults per kind: cost of one use, playback rates, turns [min, max, step] and how they are applied.
 KIND_DEFAULTS = {
-    'IDLE': (0.6, "1", (-90.0, 90.0, 45.0), 'START'),
+    'IDLE': (0.6, "1", (-90.0, 90.0, 45.0), 'SPREAD'),  # turning on the spot over the clip, not at once
     'WALK': (1.0, "0.5 1 1.5", (-45.0, 45.0, 15.0), 'SPREAD'),
     'JOG': (1.2, "1", (-30.0, 30.0, 15.0), 'SPREAD'),
     'RUN': (1.4, "1", (-20.0, 20.0, 10.0), 'SPREAD'),
@@ -289,11 +289,16 @@ DEFAULT_EDGES = {
 }
 
 
+# A library with jumps but no jog or run jumps from a walk or from standing, and lands into either.
+STANDING_JUMP_EDGES = {
+    ('WALK', 'JUMP'): 0.2,
+    ('IDLE', 'JUMP'): 0.2,
+    ('JUMP', 'IDLE'): 0.1,
+}
+
+
 def default_graph(motions):
     """(source, target, cost) for every pair of library motions whose kinds the default graph links."""
-    return [
-        (a.name, b.name, DEFAULT_EDGES[(a.kind, b.kind)])
-        for a in motions
-        for b in motions
-        if (a.kind, b.kind) in DEFAULT_EDGES
-    ]
+    kinds = {m.kind for m in motions}
+    edges = DEFAULT_EDGES if kinds & {'JOG', 'RUN'} else DEFAULT_EDGES | STANDING_JUMP_EDGES
+    return [(a.name, b.name, edges[(a.kind, b.kind)]) for a in motions for b in motions if (a.kind, b.kind) in edges]

@@ -20,6 +20,16 @@ def test_default_graph_links_the_kinds(demo):
     assert ("idle", "jump") not in edges and ("jump", "idle") not in edges
 
 
+def test_default_graph_jumps_from_a_walk_or_standing_where_nothing_runs(demo):
+    """Without a jog or run, a jump is reached from the walk and from idle, and lands into idle too."""
+    bpy, settings = demo
+    settings.motions.remove(settings.motions.find("jog"))
+    settings.transitions.clear()
+    assert bpy.ops.motion_planner.default_graph() == {'FINISHED'}
+    edges = {(t.source, t.target) for t in settings.transitions}
+    assert {("walk", "jump"), ("idle", "jump"), ("jump", "idle"), ("jump", "walk")} <= edges
+
+
 def test_add_and_remove_transitions(demo):
     bpy, settings = demo
     count = len(settings.transitions)

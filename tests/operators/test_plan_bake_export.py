@@ -205,6 +205,7 @@ def test_scene_changing_operators_are_undoable(blender):
         ("dead end", "disconnected: no transition leads out of the start motion \"idle\""),
         ("idle only", "disconnected: from the start motion \"idle\" it reaches only idle"),
         ("unreached", "disconnected: it never reaches jog, jump from the start motion \"idle\""),
+        ("not entered", "no transition leads into jump, so the plan can only start with it"),
         ("no character", "(?i)set the character"),
         ("no goal", "(?i)set the goal"),
         ("motion without action", "has no action"),
@@ -221,12 +222,15 @@ def test_error_paths_report_and_change_nothing(demo_scene, breakage, message):
         "dead end": graph - {e for e in graph if e[0] == "idle"},
         "idle only": {("idle", "idle")},
         "unreached": {("idle", "idle"), ("idle", "walk"), ("walk", "walk")},
+        "not entered": {e for e in graph if e[1] != "jump"},
     }
     if breakage in keep:
         for i in reversed(range(len(settings.transitions))):
             if (settings.transitions[i].source, settings.transitions[i].target) not in keep[breakage]:
                 settings.transitions.remove(i)
-        if breakage == "unreached":  # walls round the goal that only a jump from a jog could clear
+        if breakage == "not entered":
+            settings.start_motion = ""
+        if breakage in ("unreached", "not entered"):  # walls round the goal that only a jump could clear
             settings.time_limit = 1.0
             for x, y, sx, sy in ((9, 4.2, 2.6, 0.2), (9, 1.8, 2.6, 0.2), (7.8, 3, 0.2, 2.6), (10.2, 3, 0.2, 2.6)):
                 box(bpy, x, y, sx, sy, height=0.3)
@@ -389,3 +393,62 @@ def test_escape_or_cancel_ends_plan_path_and_leaves_the_scene_as_it_was(demo_sce
     assert not is_running("motion_planner.plan_path")
     assert settings.last_plan == "" and "Motion Planner Preview" not in bpy.data.collections
     assert_nothing_left(context)
+
+
+@pytest.mark.parametrize("turn_mode", ['START', 'SPREAD'])
+def test_the_report_sees_the_root_snap_of_a_turn_at_once(blender, turn_mode):
+    """A goal behind the character: the plan turns on the spot first. An idle that turns at its start
+    snaps the whole character round in one frame, and root_turn_max_deg says by how much (measured
+    here from the evaluated object); spread over the idle (the default) the turn is gradual."""
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    settings = bpy.context.scene.motion_planner
+    assert settings.motions["idle"].turn_mode == 'SPREAD'  # what Add Motion gives an idle
+    settings.motions["idle"].turn_mode = turn_mode
+    armature = settings.character
+    from mathutils import Vector
+
+    forward = armature.matrix_world.to_3x3() @ Vector((0.0, -1.0, 0.0))  # the demo faces -Y
+    start = armature.matrix_world.translation
+    goal_at(bpy, start.x - 4.0 * forward.x, start.y - 4.0 * forward.y)
+    plan, report = plan_and_bake(bpy)
+    assert any(s["motion"] == "idle" and abs(s["turn"]) >= 45.0 for s in plan["segments"])
+    scene = bpy.context.scene
+    yaws = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        m = armature.matrix_world
+        yaws.append(math.degrees(math.atan2(m[1][0], m[0][0])))
+    measured = float(np.max(np.abs((np.diff(yaws) + 180.0) % 360.0 - 180.0)))
+    assert report["root_turn_max_deg"] == pytest.approx(measured, abs=0.01)
+    if turn_mode == 'START':
+        assert measured >= 44.0
+    else:
+        assert measured < 30.0
+
+
+def test_in_a_centimetre_scene_the_metre_defaults_are_kept_and_plan_path_warns_of_any_left(blender, capfd):
+    """Goal Radius and Half Width default to 0.5 and 1 scene units: 5 mm and 1 cm at a unit scale of
+    0.01. Add Goal sets them to 0.5 m and 1 m in scene units; a radius left at 0.5 units gets a warning."""
+    bpy = blender
+    scene = bpy.context.scene
+    scene.unit_settings.scale_length = 0.01
+    settings = scene.motion_planner
+    bpy.context.scene.cursor.location = (300.0, 0.0, 0.0)
+    assert bpy.ops.motion_planner.add_goal() == {'FINISHED'}
+    assert settings.goal_radius == pytest.approx(50.0) and settings.route_half_width == pytest.approx(100.0)
+    settings.goal_radius = 12.0  # the user's own value stays
+    assert bpy.ops.motion_planner.add_waypoint() == {'FINISHED'}
+    assert settings.goal_radius == pytest.approx(12.0)
+    settings.goal_radius = 0.5
+    capfd.readouterr()
+    scene.unit_settings.scale_length = 1.0
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    scene.unit_settings.scale_length = 0.01
+    try:
+        bpy.ops.motion_planner.plan_path()  # whether the demo's clips plan at this scale is not the point
+    except RuntimeError:
+        pass
+    out = "".join(capfd.readouterr())
+    assert "Goal Radius is 0.5 scene units, 0.005 m at this scene's unit scale 0.01; for 0.5 m set it to 50" in out
+    scene.unit_settings.scale_length = 1.0
