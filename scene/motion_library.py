@@ -71,12 +71,19 @@ def find_root_bone(names, parents, pose):
     return names[next(i for i in range(len(names)) if parents[i] < 0)]
 
 
-def _skips_leading_pose(joints):
-    """True when the first frame is a reference pose (a T-pose) and not part of the motion."""
+def leading_reference_frames(joints):
+    """How many first frames are a reference pose (a T-pose) and the snap out of it, not motion: the
+    frames from which the joints jump, on average, further than 1.5 times all but the take's fastest
+    twentieth of steps and five times its median step (CMU takes: frame 1; a take retargeted to another
+    skeleton eases out of it over several)."""
     if len(joints) < 4:
-        return False
-    steps = np.sqrt(np.mean(np.sum(np.diff(joints[:4], axis=0) ** 2, axis=-1), axis=-1))
-    return steps[0] > 5.0 * max(steps[1], steps[2], 1e-4) and steps[0] > 0.01
+        return 0
+    steps = np.sqrt(np.mean(np.sum(np.diff(joints, axis=0) ** 2, axis=-1), axis=-1))
+    limit = max(min(1.5 * float(np.percentile(steps, 95)), 5.0 * float(np.median(steps))), 0.01)
+    count = 0
+    while count < min(len(steps) // 10 + 1, len(steps)) and steps[count] > limit:
+        count += 1
+    return count
 
 
 def _object_matrices(armature, x, y, heading, axis, unit):
@@ -181,8 +188,8 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     unit = unit_scale(scene)
     world[..., :3, 3] *= unit  # the analysis works in metres
     joints = np.transpose(world[:, :, :3, 3], (1, 0, 2))
-    if not (frame_start or frame_end) and _skips_leading_pose(joints):
-        frames, world, joints = frames[1:], world[:, 1:], joints[1:]
+    skip = leading_reference_frames(joints) if not (frame_start or frame_end) else 0
+    frames, world, joints = frames[skip:], world[:, skip:], joints[skip:]
     root_bone = root_bone or find_root_bone(names, parents, world)
     if root_bone not in names:
         raise clips.ClipError(f"the armature has no bone \"{root_bone}\"")

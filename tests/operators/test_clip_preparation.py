@@ -224,3 +224,16 @@ def test_automatic_radius_comes_from_the_posed_body_not_the_rest_pose(blender, c
     path = tmp_path / "problem.json"
     assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
     assert json.loads(path.read_text())["character"]["radius"] == pytest.approx(item.body_radius, abs=1e-6)
+
+
+def test_the_automatic_range_leaves_out_the_reference_pose_and_the_snap_out_of_it(blender):
+    """13_11 (retargeted to a Daz skeleton) starts in a T-pose and eases out of it over five frames,
+    joints jumping 10-17 cm a frame where the jump itself moves them 1-2 cm: the range starts after."""
+    bpy = blender
+    armature, action = import_bvh(bpy, "cmu_13_11_standing_long_jump_dazskel.bvh", scale=0.01)
+    bpy.context.scene.motion_planner.character = armature
+    jump = add(bpy, action, 'JUMP')
+    first = int(round(jump.frame_start))
+    heads = bone_heads(bpy, armature, list(range(first, first + 4)))
+    steps = np.sqrt(np.mean(np.sum(np.diff(heads, axis=0) ** 2, axis=-1), axis=-1))
+    assert first >= 6 and steps.max() < 0.03
