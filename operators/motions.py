@@ -7,6 +7,7 @@ from bpy.props import EnumProperty, FloatProperty, StringProperty
 from ..motion_planner import clips
 from ..properties import MOTION_KINDS
 from ..scene.motion_library import prepare_motion
+from ..scene.units import scene_fps
 
 
 class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
@@ -51,7 +52,13 @@ class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
                 context, action, self.kind, self.frame_start, self.frame_end, self.source_fps, self.root_bone, self.name
             )
         except clips.ClipError as error:
-            self.report({'ERROR'}, f"Cannot add the motion: {error}")
+            hint = (
+                f" (Source FPS is 0, so the take was read at the scene's {scene_fps(context.scene):g} fps; "
+                "if it was recorded at another rate, CMU's at 120, set Source FPS)"
+                if self.source_fps <= 0 and any(word in str(error) for word in ("cycle", "m/s", "flight"))
+                else ""
+            )
+            self.report({'ERROR'}, f"Cannot add the motion: {error}{hint}")
             return {'CANCELLED'}
         for note in notes:
             self.report({'INFO'}, note)

@@ -13,10 +13,11 @@ from ..motion_planner import Planner, ProblemError
 from ..scene.crowds import build_crowd, clear_crowd
 from ..scene.owned import CROWD_PREVIEW_COLLECTION, PREVIEW_COLLECTION, clear_bake, remove_preview
 from ..scene.previews import draw_preview
-from ..scene.reading import SceneError, build_problem, prepare, reachable_motions
+from ..scene.reading import SceneError, bounding_box_fill, build_problem, prepare, reachable_motions
 from ..scene.routes import has_route
 from ..scene.units import lengths_at_unit_default, unit_scale
 
+LOOSE_BOX_FILL = 0.85  # a mesh covering less of its box than this (a cylinder: 79%) is worth a warning
 STEP_SECONDS = 0.05  # planning time per modal step, so the UI stays responsive
 
 
@@ -57,12 +58,27 @@ class MOTION_PLANNER_OT_plan_path(ModalRun, bpy.types.Operator):
 
     def _start(self, context):
         self._warn_unit_defaults(context)
+        self._warn_loose_boxes(context)
         try:
             _, problem = prepare(context)
             return problem, Planner(problem)
         except (SceneError, ProblemError) as error:
             self.report({'ERROR'}, f"Cannot plan: {error}")
             return None, None
+
+    def _warn_loose_boxes(self, context):
+        settings = context.scene.motion_planner
+        if settings.obstacles is None:
+            return
+        depsgraph = context.evaluated_depsgraph_get()
+        for obj in sorted((o for o in settings.obstacles.all_objects if o.type == 'MESH'), key=lambda o: o.name):
+            fill = bounding_box_fill(obj, depsgraph)
+            if fill < LOOSE_BOX_FILL:
+                self.report(
+                    {'WARNING'},
+                    f"Obstacle \"{obj.name}\" is planned as its bounding box, of which its mesh covers "
+                    f"{fill:.0%} seen from above: split it into box-like objects for a closer fit",
+                )
 
     def _warn_unit_defaults(self, context):
         settings, scale = context.scene.motion_planner, unit_scale(context.scene)

@@ -58,7 +58,10 @@ def parse_speeds(text, name):
 
 def motion_entry(item, scale):
     if item.action is None:
-        raise SceneError(f"motion \"{item.name}\" has no action: register it again with Add Motion")
+        raise SceneError(
+            f"motion \"{item.name}\" has no action (it was deleted, or unset): set its action again, or "
+            "import the take and register it with Add Motion, or remove the motion"
+        )
     if item.inplace_action is None or not item.root_json:
         raise SceneError(f"motion \"{item.name}\" was not prepared: register it again with Add Motion")
     root = json.loads(item.root_json)
@@ -110,6 +113,46 @@ def _footprint(obj, matrix, scale):
         math.degrees(math.atan2(axis_x.y, axis_x.x)),
         top * scale,
     )
+
+
+BOX_FILL_SAMPLES = 24  # per side of the top view of an obstacle's bounding box
+
+
+def bounding_box_fill(obj, depsgraph):
+    """The share of an obstacle's bounding box, seen from above, that its evaluated mesh covers: obstacles
+    are planned as their boxes, which a cylinder fills to 79% and an L-shaped wall to about half."""
+    evaluated = obj.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    try:
+        mesh.calc_loop_triangles()
+        if not len(mesh.loop_triangles) or not len(mesh.vertices):
+            return 1.0
+        co = np.empty(len(mesh.vertices) * 3)
+        mesh.vertices.foreach_get("co", co)
+        xy = co.reshape(-1, 3)[:, :2]
+        tris = np.empty(len(mesh.loop_triangles) * 3, np.int64)
+        mesh.loop_triangles.foreach_get("vertices", tris)
+        a, b, c = (xy[tris.reshape(-1, 3)[:, k]] for k in range(3))
+    finally:
+        evaluated.to_mesh_clear()
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    if np.any(hi - lo <= 1e-9):
+        return 1.0
+    u = (np.arange(BOX_FILL_SAMPLES) + 0.5) / BOX_FILL_SAMPLES
+    px, py = (g.ravel() for g in np.meshgrid(lo[0] + u * (hi[0] - lo[0]), lo[1] + u * (hi[1] - lo[1])))
+
+    def side(p, q):  # which side of edge p -> q each sample lies on, for every triangle
+        return (q[:, 0, None] - p[:, 0, None]) * (py[None] - p[:, 1, None]) - (q[:, 1, None] - p[:, 1, None]) * (
+            px[None] - p[:, 0, None]
+        )
+
+    covered = np.zeros(len(px), bool)
+    for start in range(0, len(a), 2048):
+        part = slice(start, start + 2048)
+        s1, s2, s3 = side(a[part], b[part]), side(b[part], c[part]), side(c[part], a[part])
+        inside = ((s1 >= 0) & (s2 >= 0) & (s3 >= 0)) | ((s1 <= 0) & (s2 <= 0) & (s3 <= 0))
+        covered |= inside.any(axis=0)
+    return float(covered.mean())
 
 
 def _is_animated(obj):

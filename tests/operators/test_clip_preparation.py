@@ -203,6 +203,16 @@ def test_source_fps_left_at_zero_reads_the_scene_rate_with_a_warning(blender, ch
     assert "scene's 24 fps" in capfd.readouterr().out
 
 
+def test_a_cycle_not_found_at_the_scene_rate_names_source_fps(blender, character):
+    """A 120 fps take read at a 30 fps scene's rate is four times slower: its steps are too far apart
+    for a gait cycle, and the message says where the rate comes from."""
+    bpy = blender
+    bpy.context.scene.render.fps = 30
+    _, action = character("cmu_06_01_walk.bvh")
+    with pytest.raises(RuntimeError, match="no gait cycle found.*Source FPS is 0.*30 fps.*set Source FPS"):
+        bpy.ops.motion_planner.add_motion(action=action.name, kind='WALK')
+
+
 def test_automatic_radius_comes_from_the_posed_body_not_the_rest_pose(blender, character, tmp_path):
     """The CMU rest pose is a T-pose, arms out along X: 0.8 m from the root, where the walking body
     reaches some 0.3 m."""

@@ -452,3 +452,27 @@ def test_in_a_centimetre_scene_the_metre_defaults_are_kept_and_plan_path_warns_o
     out = "".join(capfd.readouterr())
     assert "Goal Radius is 0.5 scene units, 0.005 m at this scene's unit scale 0.01; for 0.5 m set it to 50" in out
     scene.unit_settings.scale_length = 1.0
+
+
+def test_plan_path_warns_of_an_obstacle_its_bounding_box_fits_loosely(demo_scene, capfd):
+    """Obstacles are planned as their bounding boxes: an L-shaped wall (half its box) and a cylinder
+    (79%) are named, with the share, and a box is not."""
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    mesh = bpy.data.meshes.new("L")
+    corners = [(0, 0), (2, 0), (2, 0.4), (0.4, 0.4), (0.4, 2), (0, 2)]
+    mesh.from_pydata([(x, y, z) for z in (0.0, 1.0) for x, y in corners], [], [list(range(6)), list(range(6, 12))])
+    wall = bpy.data.objects.new("Lwall", mesh)
+    wall.location = (5.0, -4.0, 0.0)
+    settings.obstacles.objects.link(wall)
+    bpy.ops.mesh.primitive_cylinder_add(radius=0.5, depth=1.0, location=(2.0, -3.0, 0.5))
+    post = bpy.context.object
+    for collection in post.users_collection:
+        collection.objects.unlink(post)
+    settings.obstacles.objects.link(post)
+    capfd.readouterr()
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    out = "".join(capfd.readouterr())
+    assert f'Obstacle "{post.name}" is planned as its bounding box, of which its mesh covers 7' in out
+    assert 'Obstacle "Lwall" is planned as its bounding box, of which its mesh covers 3' in out
+    assert out.count("is planned as its bounding box") == 2  # the demo's box is not named
