@@ -5,6 +5,7 @@ import bpy
 
 from ..motion_planner import clips
 from ..scene.demo_character import setup_demo_character
+from ..scene.units import unit_scale
 
 
 class MOTION_PLANNER_OT_setup_demo_character(bpy.types.Operator):
@@ -28,6 +29,14 @@ class MOTION_PLANNER_OT_setup_demo_character(bpy.types.Operator):
                 {'ERROR'},
                 "The scene already has a motion library; remove its motions first "
                 "(or use a new scene) so that nothing of yours is replaced",
+            )
+            return {'CANCELLED'}
+        scale = unit_scale(context.scene)
+        if abs(scale - 1.0) > 1e-9:
+            self.report(
+                {'ERROR'},
+                f"The demo character is built in metres and this scene's Unit Scale is {scale:g}: try it in "
+                "a scene with Unit Scale 1 (Scene Properties > Units)",
             )
             return {'CANCELLED'}
         try:

@@ -149,3 +149,13 @@ def test_no_bone_flips_in_the_clips(demo, name):
         curves = [bag.fcurves.find(f'pose.bones["{bone.name}"].rotation_quaternion', index=i) for i in range(4)]
         q = np.array([[k.co[1] for k in c.keyframe_points] for c in curves]).T
         assert (np.sum(q[1:] * q[:-1], axis=1) > 0).all(), bone.name
+
+
+def test_a_scene_whose_unit_is_not_a_metre_gets_a_message_and_no_demo(blender):
+    bpy = blender
+    bpy.context.scene.unit_settings.scale_length = 0.01
+    objects = set(bpy.data.objects)
+    with pytest.raises(RuntimeError, match="built in metres and this scene's Unit Scale is 0.01"):
+        bpy.ops.motion_planner.setup_demo_character()
+    assert set(bpy.data.objects) == objects and not len(bpy.context.scene.motion_planner.motions)
+    bpy.context.scene.unit_settings.scale_length = 1.0
