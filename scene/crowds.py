@@ -13,9 +13,11 @@ import math
 import random
 
 import bpy
+import numpy as np
 from mathutils import Matrix, Vector
 
 from ..animation import clip_data, pose_bake
+from ..motion_planner.geometry import rect_distance
 from .owned import PRE_BAKE_KEY, ROOT_TRACK, clear_bake, pre_bake_basis, remove_crowd_preview
 from .reading import (
     SceneError,
@@ -177,15 +179,15 @@ def baked_members(settings):
 CROWD_COLLECTION = "Crowd"
 
 
-def _scatter(rng, count, centre, half, spacing, tries=4000):
+def _scatter(rng, count, centre, half, spacing, clear, tries=4000):
     """``count`` points in the square of half-size ``half`` round ``centre``, each ``spacing`` from the
-    others (rejection sampling), or None where they do not fit."""
+    others and ``clear(p)`` (rejection sampling), or None where they do not fit."""
     points = []
     for _ in range(tries):
         if len(points) == count:
             break
         p = (centre[0] + rng.uniform(-half, half), centre[1] + rng.uniform(-half, half))
-        if all(math.dist(p, q) >= spacing for q in points):
+        if all(math.dist(p, q) >= spacing for q in points) and clear(p):
             points.append(p)
     return points if len(points) == count else None
 
@@ -235,12 +237,23 @@ def add_crowd(context, count, spread, seed):
     spacing = 2.0 * radius + 0.2 / scale
     centre = tuple(scene.cursor.location)[:2]
     rng = random.Random(seed)
-    starts = _scatter(rng, count, centre, spread / 2.0, spacing)
-    goals = _scatter(rng, count, centre, spread / 2.0, spacing)
+    boxes = read_obstacles(context, settings, 0.0, scale)  # metres; a moving one where it starts
+    centres = np.array([b["center"] for b in boxes]).reshape(-1, 2)
+    halves = np.array([b["size"] for b in boxes]).reshape(-1, 2) / 2.0
+    angles = np.array([b["angle"] for b in boxes])
+
+    def clear(p):  # a member's disk (and a goal's) keeps 20 cm from every obstacle
+        gaps = rect_distance(
+            p[0] * scale, p[1] * scale, centres[:, 0], centres[:, 1], angles, halves[:, 0], halves[:, 1]
+        )
+        return bool(np.all(gaps >= radius * scale + 0.2))
+
+    starts = _scatter(rng, count, centre, spread / 2.0, spacing, clear)
+    goals = _scatter(rng, count, centre, spread / 2.0, spacing, clear)
     if starts is None or goals is None:
         raise SceneError(
-            f"{count} characters of radius {radius * scale:.2f} m do not fit in {spread:g} x {spread:g}: "
-            "make the spread larger or the count smaller"
+            f"{count} characters of radius {radius * scale:.2f} m do not fit in {spread:g} x {spread:g} "
+            "clear of each other and of the obstacles: make the spread larger or the count smaller"
         )
     collection = bpy.data.collections.new(CROWD_COLLECTION)
     scene.collection.children.link(collection)

@@ -96,6 +96,23 @@ def test_add_crowd_duplicates_the_character_with_shared_clips_and_a_goal_each(de
     assert len([o for o in first.all_objects if o.type == 'ARMATURE']) == 12
 
 
+def test_add_crowd_starts_and_goals_keep_clear_of_the_obstacles(demo):
+    """Members and goals scattered among boxes keep 20 cm between their disks and every box."""
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    for x, y in ((-2.0, -2.0), (0.0, 1.5), (2.0, -1.0), (-1.5, 2.5)):
+        bpy.context.scene.cursor.location = (x, y, 0.0)
+        assert bpy.ops.motion_planner.add_obstacle(size_x=1.5, size_y=1.5, height=1.0) == {'FINISHED'}
+    bpy.context.scene.cursor.location = (0.0, 0.0, 0.0)
+    assert bpy.ops.motion_planner.add_crowd(count=10, spread=9.0, seed=7) == {'FINISHED'}
+    members = members_of(bpy)
+    points = [tuple(m.location)[:2] for m in members] + [tuple(m.motion_planner.goal.location)[:2] for m in members]
+    for px, py in points:
+        for box in settings.obstacles.objects:
+            dx, dy = max(abs(px - box.location.x) - 0.75, 0.0), max(abs(py - box.location.y) - 0.75, 0.0)
+            assert math.hypot(dx, dy) >= settings.character_radius + 0.2 - 1e-6
+
+
 def test_add_crowd_refuses_a_count_that_does_not_fit(demo):
     bpy = demo
     objects = len(bpy.data.objects)
