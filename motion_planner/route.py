@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from . import trajectory
 from .heuristic import DistanceHeuristic
 from .problem import ProblemError
 
@@ -348,6 +349,15 @@ class Route:
                 f"the search reached the end of the corridor (half width {corridor.half_width:g} m), but no "
                 f"sequence of motions inside it {' and '.join(what) or 'ends in the goal'}; give the waypoints or "
                 "the goal more room (a larger radius or a wider corridor), or add motions that turn more sharply"
+            )
+        reach = max((trajectory.path_length(m) for m in self.problem.motions), default=0.0)
+        if along[k] >= length - corridor.half_width - self.problem.goal_radius - reach:
+            return (
+                f"no sequence of motions stays inside the corridor (half width {corridor.half_width:g} m) to its "
+                f"end: the best got {float(along[k]):.1f} m of the route's {length:.1f} m, less than the longest "
+                f"motion ({reach:.2f} m) short of it, and every motion from there runs out of the corridor's end "
+                "or past the goal; end the route a little beyond the goal, give the goal a larger radius, or add "
+                "a shorter motion (an idle, or a short step)"
             )
         return (
             f"no sequence of motions stays inside the corridor (half width {corridor.half_width:g} m) all the "

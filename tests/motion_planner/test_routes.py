@@ -302,3 +302,29 @@ def test_validate_refuses_a_route_no_plan_can_follow_naming_the_field(tmp_path, 
     assert cli.main(["validate", str(problem_path), str(plan_path)]) == cli.EXIT_USAGE
     err = capsys.readouterr().err
     assert "invalid problem: corridor:" in err and "does not contain the start" in err
+
+
+def test_a_route_ending_short_of_a_whole_step_names_the_last_motion_not_a_turn():
+    """Walks alone, 1.30 m each, along a straight corridor whose goal lies 0.65 m past the third: every
+    walk from there runs out of the corridor's end, and the message says so (not "turns tighter")."""
+    walk = [m for m in ex.demo_motions() if m["name"] == "walk"]
+    length = 3.5 * trajectory_length(walk[0])
+    data = route_problem(
+        [(0.0, 0.0), (length, 0.0)],
+        0.3,
+        motions=walk,
+        transitions=[{"from": "walk", "to": "walk", "cost": 0.0}],
+        motion="walk",
+    )
+    data["goal"]["radius"] = 0.2
+    result = plan(parse_problem(data))
+    assert result["status"] == "no_path"
+    assert "less than the longest motion" in result["message"] and "tighter" not in result["message"]
+
+
+def trajectory_length(motion_data):
+    from motion_planner import trajectory
+    from motion_planner.problem import parse_problem as parse
+
+    data = ex.problem((0, 0), (5, 0), motions=[motion_data], transitions=[], motion=motion_data["name"])
+    return trajectory.path_length(parse(data).motions[0])
