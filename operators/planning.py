@@ -12,7 +12,7 @@ from ..modal import ModalRun, crowd_being_planned
 from ..motion_planner import Planner, ProblemError
 from ..scene.crowds import build_crowd, clear_crowd
 from ..scene.owned import CROWD_PREVIEW_COLLECTION, PREVIEW_COLLECTION, clear_bake, remove_preview
-from ..scene.previews import draw_preview
+from ..scene.previews import draw_corridor_preview, draw_preview
 from ..scene.reading import SceneError, bounding_box_fill, build_problem, prepare, reachable_motions
 from ..scene.routes import has_route
 from ..scene.units import lengths_at_unit_default, unit_scale
@@ -26,6 +26,8 @@ def finish(context, problem, plan):
     settings.last_plan = json.dumps(plan)
     if plan["status"] == "found":
         draw_preview(context.scene, problem, plan)
+    elif problem is not None:
+        draw_corridor_preview(context.scene, problem)  # the corridor is often why; no path is drawn
     else:
         remove_preview(context.scene)
 

@@ -45,8 +45,7 @@ def draw_preview(scene, problem, plan):
     remove_preview(scene)
     if not plan.get("segments"):
         return None
-    collection = bpy.data.collections.new(PREVIEW_COLLECTION)
-    scene.collection.children.link(collection)
+    collection = _preview_collection(scene)
     scale = unit_scale(scene)
     motions = {m.name: (i, m) for i, m in enumerate(problem.motions)}
     materials = _preview_materials(problem.motions)
@@ -95,8 +94,28 @@ def draw_preview(scene, problem, plan):
     mesh.update()
     states = bpy.data.objects.new(f"{PREVIEW_PREFIX} States", mesh)
     collection.objects.link(states)
-    draw_corridor(collection, problem, scale, colour_material(f"{PREVIEW_PREFIX} Corridor", (0.95, 0.77, 0.06, 1)))
+    draw_corridor(collection, problem, scale, _corridor_material())
     return collection
+
+
+def draw_corridor_preview(scene, problem):
+    """The corridor alone (for a plan that failed: it is often what explains why); replaces the preview."""
+    remove_preview(scene)
+    if problem.corridor is None:
+        return None
+    collection = _preview_collection(scene)
+    draw_corridor(collection, problem, unit_scale(scene), _corridor_material())
+    return collection
+
+
+def _preview_collection(scene):
+    collection = bpy.data.collections.new(PREVIEW_COLLECTION)
+    scene.collection.children.link(collection)
+    return collection
+
+
+def _corridor_material():
+    return colour_material(f"{PREVIEW_PREFIX} Corridor", (0.95, 0.77, 0.06, 1))
 
 
 def member_colour(index):

@@ -300,3 +300,25 @@ def test_the_route_panel_draws_its_rows(demo):
     assert {"route_curve", "route_half_width", "waypoints", "waypoint_radius"} <= props
     assert ("operator", "motion_planner.add_waypoint") in record
     assert ("label", "No goal: the route's end is the goal") in record
+
+
+def test_a_plan_that_fails_keeps_the_corridor_in_the_preview_and_no_path(demo):
+    """A corridor too narrow for the character: Plan Path fails, and the preview shows the corridor
+    (often the reason), without a path; the next plan that is found replaces it."""
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    armature = settings.character
+    start = armature.matrix_world.translation
+    curve = route_curve(
+        bpy, [(start.x, start.y, 0.0), (start.x + 3.0, start.y, 0.0), (start.x + 3.0, start.y + 6.0, 0.0)], kind='POLY'
+    )
+    settings.route_curve = curve
+    settings.route_half_width = 0.05
+    with pytest.raises(RuntimeError):
+        bpy.ops.motion_planner.plan_path()
+    preview = bpy.data.collections["Motion Planner Preview"]
+    assert [o.name for o in preview.objects] == ["MP Preview Corridor"]
+    settings.route_half_width = 1.5
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    names = [o.name for o in bpy.data.collections["Motion Planner Preview"].objects]
+    assert names.count("MP Preview Corridor") == 1 and "MP Preview Path" in names
