@@ -13,6 +13,7 @@ REPORT_LINES = (  # figure, how to show it, whether it is bad at all
     ("rotation_flips", "Rotation flips {:d}", lambda v: v > 0),
     ("foot_float_max_m", "Foot float {:.3f} m", lambda v: v > 0.02),
     ("leg_overstretch_frames", "Overstretched legs {:d} frames", lambda v: v > 0),
+    ("route_offset_max_m", "Root {:.2f} m from the route at most", lambda v: False),
     ("root_turn_max_deg", "Root turn {:.0f} deg in one frame", lambda v: v > ROOT_SNAP_DEGREES),
 )
 

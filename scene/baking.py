@@ -22,6 +22,7 @@ from .owned import (
     root_action_name,
 )
 from .reading import SceneError, prepare
+from .routes import route_figures
 from .units import scene_fps, unit_scale
 
 SKATE_SPEED = 0.3  # m/s: a planted foot moving faster than this skates
@@ -159,6 +160,7 @@ def bake(context):
     try:
         wm.progress_update(1)
         report = quality_report(context, armature, problem, segments, planned, pose)
+        report |= route_figures(problem, plan, planned, scene.frame_start, scene_fps(scene))
     finally:
         wm.progress_end()
     settings.last_report = json.dumps(report)

@@ -221,3 +221,18 @@ def draw_corridor(collection, problem, scale, material):
     obj.hide_select = True
     collection.objects.link(obj)
     return obj
+
+
+def route_figures(problem, plan, planned, frame_start, fps):
+    """What the bake report says of a route: the farthest the baked root strays from the route curve
+    (m) and the frame at which each waypoint is passed (the end of the motion that reaches it)."""
+    figures = {}
+    _, px, py, _ = planned
+    if problem.corridor is not None:
+        figures["route_offset_max_m"] = float(np.max(polyline_distance(problem.corridor.points, px, py)))
+    passed = plan.get("waypoints_passed")
+    if problem.waypoints and passed:
+        segments = plan["segments"]
+        ends = [s["start_time"] for s in segments[1:]] + [plan["duration"]]
+        figures["waypoint_frames"] = [round(frame_start + ends[i] * fps, 2) for i in passed]
+    return figures

@@ -98,7 +98,9 @@ def test_a_route_curve_is_planned_previewed_baked_and_the_baked_root_stays_in_th
         roots.append(tuple(armature.matrix_world.translation)[:2])
     roots = np.array(roots)
     assert len(roots) > 200
-    assert polyline_distance(problem.corridor.points, roots[:, 0], roots[:, 1]).max() <= 1.0 + 0.01
+    offsets = polyline_distance(problem.corridor.points, roots[:, 0], roots[:, 1])
+    assert offsets.max() <= 1.0 + 0.01
+    assert report["route_offset_max_m"] == pytest.approx(offsets.max(), abs=1e-3)  # the report says how far
     assert np.hypot(*(roots[-1] - [12.0, 3.0])) <= settings.goal_radius + 0.01
 
     assert bpy.ops.motion_planner.clear() == {'FINISHED'}
@@ -183,6 +185,15 @@ def test_waypoints_are_added_at_the_cursor_taken_in_name_order_and_passed_in_ord
     record = []
     bpy.types.MOTION_PLANNER_PT_status.draw(types.SimpleNamespace(layout=_recording_layout()(bpy, record)), bpy.context)
     assert ("label", "Passed 3 waypoints in order") in record
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    frames = json.loads(settings.last_report)["waypoint_frames"]
+    assert len(frames) == 3 and frames == sorted(frames)
+    scene, armature = bpy.context.scene, settings.character
+    for frame, waypoint in zip(frames, problem.waypoints):  # the root is in each waypoint at its frame
+        whole = math.floor(frame)
+        scene.frame_set(whole, subframe=frame - whole)
+        root = armature.matrix_world.translation
+        assert math.hypot(root.x - waypoint.position[0], root.y - waypoint.position[1]) <= waypoint.radius + 1e-3
 
 
 def test_the_scene_unit_scale_is_honoured(demo, tmp_path):
