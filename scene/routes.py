@@ -74,13 +74,14 @@ def _chain(vertices, edges, name):
     return order
 
 
-def _evaluated_points(context, obj):
-    """World-space points of the evaluated curve, in scene units, in spline order."""
+def _evaluated_points(context, obj, name):
+    """World-space points of the evaluated curve, in scene units, in spline order (``name``: the user's
+    curve, for messages)."""
     depsgraph = context.evaluated_depsgraph_get()
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
     if mesh is None:  # a curve with no splines left
-        raise RouteError(f"route curve \"{obj.name}\" has no points: draw the route in it, or pick another curve")
+        raise RouteError(f"route curve \"{name}\" has no points: draw the route in it, or pick another curve")
     try:
         vertices = np.empty(len(mesh.vertices) * 3)
         mesh.vertices.foreach_get("co", vertices)
@@ -91,7 +92,7 @@ def _evaluated_points(context, obj):
         matrix = np.array(evaluated.matrix_world)
     finally:
         evaluated.to_mesh_clear()
-    order = _chain(vertices, edges.tolist(), obj.name)
+    order = _chain(vertices, edges.tolist(), name)
     world = vertices[order] @ matrix[:3, :3].T + matrix[:3, 3]
     return world[:, :2]
 
@@ -103,46 +104,37 @@ def _chord_error(coarse, fine):
 
 def curve_points(context, obj, scale):
     """The route curve as an (n, 2) polyline in metres, with at most MAX_CHORD_ERROR of chord error: the
-    curve's resolution is raised for the read (and put back) until doubling it moves the polyline by less
-    than half that (the chord error of a smooth curve quarters when its resolution doubles). A bevel or
-    extrusion is left out for the read: the route is the curve's centre line."""
+    curve's resolution is raised for the read until doubling it moves the polyline by less than half that
+    (the chord error of a smooth curve quarters when its resolution doubles). A bevel or extrusion is left
+    out for the read: the route is the curve's centre line. The read is of a temporary copy, so the user's
+    curve (also one linked from a library, which cannot be written) is never touched."""
     if obj.type != 'CURVE':
         raise RouteError(
             f"route curve \"{obj.name}\" is a {obj.type.lower()}, not a curve: pick a curve object "
             "(Bezier, NURBS or poly)"
         )
-    curve = obj.data
-    saved = {
-        key: getattr(curve, key)
-        for key in (
-            "resolution_u",
-            "render_resolution_u",
-            "bevel_depth",
-            "extrude",
-            "bevel_mode",
-            "bevel_object",
-            "taper_object",
-        )
-    }
+    curve = obj.data.copy()
+    copy = obj.copy()
+    copy.data = curve
+    context.scene.collection.objects.link(copy)
     try:
         curve.bevel_depth, curve.extrude, curve.bevel_object, curve.taper_object = 0.0, 0.0, None, None
         if curve.bevel_mode == 'OBJECT':
             curve.bevel_mode = 'ROUND'
         resolution = max(1, curve.resolution_u)
-        points = _evaluated_points(context, obj) * scale
+        points = _evaluated_points(context, copy, obj.name) * scale
         straight = all(s.type == 'POLY' for s in curve.splines)
         while not straight and resolution < MAX_RESOLUTION:
             resolution *= 2
             curve.resolution_u = resolution
-            finer = _evaluated_points(context, obj) * scale
+            finer = _evaluated_points(context, copy, obj.name) * scale
             error = _chord_error(points, finer)
             points = finer
             if error < MAX_CHORD_ERROR / 2:
                 break
     finally:
-        for key, value in saved.items():
-            if getattr(curve, key) != value:
-                setattr(curve, key, value)
+        bpy.data.objects.remove(copy)
+        bpy.data.curves.remove(curve)
     keep = np.concatenate(([True], np.hypot(*np.diff(points, axis=0).T) > 1e-6))
     points = points[keep]
     if len(points) < 2:

@@ -333,3 +333,25 @@ def test_a_plan_that_fails_keeps_the_corridor_in_the_preview_and_no_path(demo):
     assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
     names = [o.name for o in bpy.data.collections["Motion Planner Preview"].objects]
     assert names.count("MP Preview Corridor") == 1 and "MP Preview Path" in names
+
+
+def test_a_route_curve_linked_from_a_library_is_read_and_left_untouched(demo, tmp_path):
+    """A linked curve cannot be written: the read works on a copy and leaves nothing behind."""
+    bpy = demo
+    settings = bpy.context.scene.motion_planner
+    own = route_curve(bpy, name="Library Path")
+    library = tmp_path / "paths.blend"
+    bpy.data.libraries.write(str(library), {own})
+    settings.route_curve = own
+    expected = exported(bpy, tmp_path)[1].corridor.points
+    bpy.data.objects.remove(own)
+    with bpy.data.libraries.load(str(library), link=True) as (source, target):
+        target.objects = ["Library Path"]
+    (linked,) = target.objects
+    bpy.context.scene.collection.objects.link(linked)
+    assert linked.library is not None and linked.data.library is not None
+    objects, curves = set(bpy.data.objects), set(bpy.data.curves)
+    settings.route_curve = linked
+    data, problem = exported(bpy, tmp_path)
+    assert np.allclose(problem.corridor.points, expected, atol=1e-6)
+    assert set(bpy.data.objects) == objects and set(bpy.data.curves) == curves
