@@ -5,6 +5,7 @@ cleanup in ``cancel()`` when Blender ends the modal itself (a file is loaded, th
 timer, progress or status text stays behind. Other operators ask here whether a run is in progress."""
 
 PLAN_CROWD = "motion_planner.plan_crowd"  # Plan Crowd's bl_idname: Bake Crowd and Clear wait for its run
+PLAN_PATH = "motion_planner.plan_path"  # Plan Path's: Bake and Clear wait for its run
 
 _running = set()  # the bl_idnames of the modal runs in progress
 
@@ -25,6 +26,12 @@ def crowd_being_planned(cls):
     """Whether Plan Crowd runs in the background (one run at a time, no bake of a plan still coming and
     no clearing under it); the poll message says so."""
     return refuse_while_running(cls, PLAN_CROWD, "The crowd is being planned (Esc cancels it)")
+
+
+def path_being_planned(cls):
+    """Whether Plan Path runs (a bake would bake the plan it is about to replace, a clear be undone by its
+    result); the poll message says so."""
+    return refuse_while_running(cls, PLAN_PATH, "A path is being planned (Esc cancels it)")
 
 
 class ModalRun:

@@ -8,7 +8,7 @@ import bpy
 from bpy.props import BoolProperty, StringProperty
 
 from .. import summaries
-from ..modal import ModalRun, crowd_being_planned
+from ..modal import ModalRun, crowd_being_planned, path_being_planned
 from ..motion_planner import Planner, ProblemError
 from ..scene.crowds import build_crowd, clear_crowd
 from ..scene.owned import CROWD_PREVIEW_COLLECTION, PREVIEW_COLLECTION, clear_bake, remove_preview
@@ -160,7 +160,7 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
-        if crowd_being_planned(cls):  # its result would land on what was cleared
+        if crowd_being_planned(cls) or path_being_planned(cls):  # its result would land on what was cleared
             return False
         if not (
             settings.last_plan

@@ -476,3 +476,15 @@ def test_plan_path_warns_of_an_obstacle_its_bounding_box_fits_loosely(demo_scene
     assert f'Obstacle "{post.name}" is planned as its bounding box, of which its mesh covers 7' in out
     assert 'Obstacle "Lwall" is planned as its bounding box, of which its mesh covers 3' in out
     assert out.count("is planned as its bounding box") == 2  # the demo's box is not named
+
+
+def test_while_plan_path_runs_clear_refuses(demo_scene, monkeypatch):
+    """The plan under way would land on what Clear removed: Clear waits, and says why."""
+    bpy = demo_scene
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}  # something to clear
+    op, context = modal_plan_path(bpy, monkeypatch)
+    assert op.modal(context, event("TIMER")) == {'RUNNING_MODAL'}
+    with pytest.raises(RuntimeError, match=r"A path is being planned \(Esc cancels it\)"):
+        bpy.ops.motion_planner.clear()
+    end_run(op, context, "escape", "Planning cancelled; the scene is as it was")
+    assert bpy.ops.motion_planner.clear() == {'FINISHED'}
