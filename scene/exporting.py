@@ -377,8 +377,11 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
     stage = _Stage()
     try:
         staged = []
+        # FBX: the scene's take keeps the frames' own times, so the copies are keyed from frame 0 (time 0 at
+        # the first baked frame, as the character's take, which the exporter starts at 0 itself)
+        shift = everything[0] if fmt == 'FBX' else 0
         for armature, name in zip(members, names):  # (the copy borrows the member's name while exporting)
-            own_frames = frames[armature.name]
+            own_frames = [f - shift for f in frames[armature.name]]
             count = len(own_frames)  # every bake starts at the scene's start frame
             world, bases = sampled[armature.name]
             copy, meshes = _stage_character(
@@ -419,7 +422,7 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
                     setattr(scene, "frame_end", kept[2]),
                 )
             )
-            scene.frame_start, scene.frame_end = everything[0], everything[-1]
+            scene.frame_start, scene.frame_end = 0, everything[-1] - shift
             scene.name = take
             names = [take]
         _write(path, fmt, names[0], names)

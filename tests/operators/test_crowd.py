@@ -404,6 +404,16 @@ def test_the_crowd_export_has_one_animation_per_member(crossing, tmp_path):
     (objects_node,) = root.find("Objects")
     stacks = [n.properties[1].split("\x00")[0] for n in objects_node.children if n.name == "AnimationStack"]
     assert stacks == [f"{settings.crowd.name}_{scene.name}"]
+    # the take starts at time 0 on the first baked frame, as the character's FBX and the crowd's glTF do
+    ktime = 46186158000  # FBX time units per second
+    fps = scene.render.fps / scene.render.fps_base
+    times = [np.asarray(n.find("KeyTime")[0].properties[0], np.int64) for n in objects_node.find("AnimationCurve")]
+    assert min(int(t[0]) for t in times) == 0
+    span_s = (scene.frame_end - scene.frame_start) / fps
+    assert max(int(t[-1]) for t in times) == pytest.approx(span_s * ktime, rel=1e-6)
+    (stack,) = objects_node.find("AnimationStack")
+    span = {p.properties[0]: p.properties[4] for p in stack.find("Properties70")[0].find("P")}
+    assert span.get("LocalStart", 0) == 0 and span.get("ReferenceStart", 0) == 0, span
     frames = (scene.frame_start, (scene.frame_start + scene.frame_end) // 2, scene.frame_end)
     baked = {}
     for frame in frames:
@@ -414,7 +424,7 @@ def test_the_crowd_export_has_one_animation_per_member(crossing, tmp_path):
     imported = {o.name.rsplit(".", 1)[0]: o for o in set(bpy.data.objects) - before if o.type == 'ARMATURE'}
     assert sorted(imported) == sorted(m.name for m in members)
     for frame in frames:
-        scene.frame_set(frame)
+        scene.frame_set(frame - kept[1])  # the file's time 0 is the first baked frame
         for name, obj in imported.items():
             assert tuple(obj.matrix_world.translation) == pytest.approx(baked[frame][name], abs=0.001), (name, frame)
 
