@@ -39,7 +39,7 @@ class MOTION_PLANNER_OT_bake(bpy.types.Operator):
         except SceneError as error:
             self.report({'ERROR'}, f"Cannot bake: {error}")
             return {'CANCELLED'}
-        except (ValueError, KeyError, RuntimeError) as error:  # e.g. a bone renamed since Add Motion
+        except (ValueError, KeyError, RuntimeError) as error:  # a failure half way (missing bones are refused before)
             settings = context.scene.motion_planner
             if settings.character is not None:
                 clear_bake(settings.character)

@@ -15,14 +15,16 @@ import random
 import bpy
 from mathutils import Matrix, Vector
 
-from ..animation import clip_data, pose_bake
 from .owned import PRE_BAKE_KEY, ROOT_TRACK, clear_bake, pre_bake_basis, remove_crowd_preview
 from .reading import (
     SceneError,
+    bones_text,
     bounds_entry,
     character_radius,
     character_start,
     goal_entry,
+    library_bones,
+    missing_bones,
     motion_library,
     planner_settings,
     read_obstacles,
@@ -39,33 +41,15 @@ def crowd_members(settings):
     return sorted((o for o in settings.crowd.all_objects if o.type == 'ARMATURE'), key=lambda o: o.name)
 
 
-def library_bones(settings):
-    """The bones the motion library needs on a rig: every bone its clips key, the root bones and the feet."""
-    bones = set()
-    for item in settings.motions:
-        for action in (item.action, item.inplace_action):
-            if action is not None:
-                bones.update(clip_data.bone_curves(action))
-        if item.root_bone:
-            bones.add(item.root_bone)
-        bones.update(pose_bake.contacts_of(item))
-    return bones
-
-
-def missing_bones(armature, needed):
-    return sorted(needed - {b.name for b in armature.data.bones})
-
-
 def check_skeletons(members, settings):
     """Refuse a member whose rig lacks bones the library's clips animate (it could not play them)."""
     needed = library_bones(settings)
     for armature in members:
         missing = missing_bones(armature, needed)
         if missing:
-            shown = ", ".join(missing[:8]) + (f" and {len(missing) - 8} more" if len(missing) > 8 else "")
             raise SceneError(
                 f"crowd member \"{armature.name}\" does not have the motion library's skeleton: it "
-                f"lacks the bones {shown}; use a copy of the rig the motions were made on"
+                f"lacks the bones {bones_text(missing)}; use a copy of the rig the motions were made on"
             )
 
 

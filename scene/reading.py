@@ -11,7 +11,7 @@ import math
 import numpy as np
 from mathutils import Vector
 
-from ..animation import clip_data
+from ..animation import clip_data, pose_bake
 from ..motion_planner.problem import PROBLEM_FORMAT, ProblemError, parse_problem
 from ..motion_planner.route import check_route
 from .owned import pre_bake_basis
@@ -87,6 +87,47 @@ def motion_entry(item, scale):
         entry["airborne"] = [item.airborne_start, item.airborne_end]
         entry["clearance"] = item.clearance * scale  # scene units, as typed
     return entry
+
+
+def motion_bones(item):
+    """The bones a motion needs on a rig: every bone its clips key, its root bone and its feet."""
+    bones = set()
+    for action in (item.action, item.inplace_action):
+        if action is not None:
+            bones.update(clip_data.bone_curves(action))
+    if item.root_bone:
+        bones.add(item.root_bone)
+    bones.update(pose_bake.contacts_of(item))
+    return bones
+
+
+def library_bones(settings):
+    """The bones the motion library needs on a rig (every motion's :func:`motion_bones`)."""
+    return set().union(*(motion_bones(item) for item in settings.motions))
+
+
+def missing_bones(armature, needed):
+    return sorted(needed - {b.name for b in armature.data.bones})
+
+
+def bones_text(names):
+    return ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+
+
+def check_character_bones(settings):
+    """Refuse a character that lacks bones its motions animate (a bone renamed or removed since Add
+    Motion): it could not play them, and that part of it would stand in its rest pose."""
+    armature = settings.character
+    lacking = {item.name: missing_bones(armature, motion_bones(item)) for item in settings.motions}
+    lacking = {name: bones for name, bones in lacking.items() if bones}
+    if lacking:
+        motions = ", ".join(f"\"{name}\"" for name in lacking)
+        missing = sorted(set().union(*lacking.values()))
+        raise SceneError(
+            f"the character \"{armature.name}\" does not have the skeleton of motion{'s' * (len(lacking) > 1)} "
+            f"{motions}: it lacks the bones {bones_text(missing)}; rename them back on the rig, or register "
+            "motions whose clips animate the rig's bones as they are now"
+        )
 
 
 def _matrix_tilted(matrix):
@@ -290,6 +331,7 @@ def build_problem(context):
         raise SceneError("set the goal (an empty), or a route, in the Motion Planner panel")
     if not len(settings.motions):
         raise SceneError("the motion library is empty: add motions (or the demo character) first")
+    check_character_bones(settings)
     matrix, heading = character_start(context, settings)
     motions, transitions = motion_library(settings, scale)
     try:

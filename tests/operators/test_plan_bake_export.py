@@ -167,17 +167,30 @@ def test_a_rebake_from_another_frame_keys_the_same_root_and_clear_leaves_the_sta
     assert not [a.name for a in bpy.data.actions if a.name.startswith("MP Bake")]
 
 
-def test_a_bake_that_fails_half_way_leaves_no_half_bake(demo_scene):
-    """A foot bone renamed since Add Motion: the bake stops with a message and leaves no tracks of its own."""
+def test_a_bone_renamed_before_planning_is_refused_by_name_and_nothing_is_made(demo_scene):
+    """A leg bone renamed since Add Motion: its clips could not play on it (the leg would stand in its
+    rest pose all along), so Plan Path says which motions need which bones and makes nothing."""
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    settings.character.data.bones["thigh.L"].name = "L_Thigh"
+    objects = sorted(o.name for o in bpy.data.objects)
+    with pytest.raises(RuntimeError, match="skeleton of motions \"idle\", .*\"walk\".*lacks the bones thigh.L;"):
+        bpy.ops.motion_planner.plan_path()
+    assert settings.last_plan == "" and sorted(o.name for o in bpy.data.objects) == objects
+    assert "Motion Planner Preview" not in bpy.data.collections
+
+
+def test_a_bone_renamed_since_the_bake_stops_plan_path_and_bake_and_keeps_the_bake(demo_scene):
+    """A foot bone renamed after a bake: Plan Path and Bake refuse, naming it, and the bake there is stays."""
     bpy = demo_scene
     settings = bpy.context.scene.motion_planner
     plan_and_bake(bpy)
+    kept = bake_state(bpy), settings.last_plan, settings.last_report, bpy.context.scene.frame_end
     settings.character.data.bones["toe.R"].name = "toe.R.renamed"
-    with pytest.raises(RuntimeError, match="Bake failed and was removed.*register the motion again"):
-        bpy.ops.motion_planner.bake()
-    assert not [t.name for t in settings.character.animation_data.nla_tracks if t.name.startswith("MP Bake")]
-    assert not [a.name for a in bpy.data.actions if a.name.startswith("MP Bake")]
-    assert settings.last_report == ""
+    for operator in ("bake", "plan_path"):
+        with pytest.raises(RuntimeError, match="does not have the skeleton of motions .* lacks the bones toe.R;"):
+            getattr(bpy.ops.motion_planner, operator)()
+        assert (bake_state(bpy), settings.last_plan, settings.last_report, bpy.context.scene.frame_end) == kept
 
 
 def test_scene_changing_operators_are_undoable(blender):
