@@ -196,6 +196,7 @@ class MotionPlannerReportSummary(bpy.types.PropertyGroup):
 
 def _summarise_plan(settings, _context):
     summaries.fill_plan(settings.plan_summary, settings.last_plan)
+    settings.last_plan_problem = ""  # Plan Path sets it after the plan; a plan set by a script is of no known problem
 
 
 def _summarise_report(settings, _context):
@@ -373,6 +374,12 @@ class MotionPlannerSceneSettings(bpy.types.PropertyGroup):
     )
 
     last_plan: StringProperty(name="Last Plan", default="", description="The last plan as JSON", update=_summarise_plan)
+    last_plan_problem: StringProperty(
+        name="Last Plan's Problem",
+        default="",
+        description="What the last plan was planned for (scene.plan_problem), so that Bake can tell what has "
+        "changed since",
+    )
     last_report: StringProperty(
         name="Last Report", default="", description="The last bake's quality report as JSON", update=_summarise_report
     )

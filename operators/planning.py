@@ -12,6 +12,7 @@ from ..modal import ModalRun, crowd_being_planned
 from ..motion_planner import Planner, ProblemError
 from ..scene.crowds import build_crowd, clear_crowd
 from ..scene.owned import CROWD_PREVIEW_COLLECTION, PREVIEW_COLLECTION, clear_bake, remove_preview
+from ..scene.plan_problem import fingerprint
 from ..scene.previews import draw_preview
 from ..scene.reading import SceneError, build_problem, prepare, reachable_motions
 from ..scene.routes import has_route
@@ -19,9 +20,11 @@ from ..scene.routes import has_route
 STEP_SECONDS = 0.05  # planning time per modal step, so the UI stays responsive
 
 
-def finish(context, problem, plan):
+def finish(context, problem, plan, kept):
+    """Keep and draw the plan; ``kept``: the fingerprint of the problem it was made for."""
     settings = context.scene.motion_planner
     settings.last_plan = json.dumps(plan)
+    settings.last_plan_problem = kept
     if plan["status"] == "found":
         draw_preview(context.scene, problem, plan)
     else:
@@ -38,6 +41,7 @@ class MOTION_PLANNER_OT_plan_path(ModalRun, bpy.types.Operator):
     cancelled_message = "Planning cancelled; the scene is as it was"
     _planner = None
     _problem = None
+    _kept = ""
     _result = None
 
     @classmethod
@@ -56,14 +60,15 @@ class MOTION_PLANNER_OT_plan_path(ModalRun, bpy.types.Operator):
 
     def _start(self, context):
         try:
-            _, problem = prepare(context)
+            data, problem = prepare(context)
+            self._kept = fingerprint(data)
             return problem, Planner(problem)
         except (SceneError, ProblemError) as error:
             self.report({'ERROR'}, f"Cannot plan: {error}")
             return None, None
 
     def _end(self, context, plan):
-        finish(context, self._problem, plan)
+        finish(context, self._problem, plan, self._kept)
         if plan["status"] == "found":
             self.report({'INFO'}, summaries.plan_text(context.scene.motion_planner.plan_summary))
             return {'FINISHED'}

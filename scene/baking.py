@@ -21,6 +21,7 @@ from .owned import (
     pose_action_name,
     root_action_name,
 )
+from .plan_problem import changes
 from .reading import SceneError, prepare
 from .units import scene_fps, unit_scale
 
@@ -150,7 +151,14 @@ def bake(context):
     if plan.get("status") != "found" or not plan.get("segments"):
         raise SceneError(f"the last plan did not reach the goal ({plan.get('status')}): plan again")
     check_bakeable(armature)
-    _, problem = prepare(context)
+    data, problem = prepare(context)
+    if settings.last_plan_problem:
+        changed = changes(settings.last_plan_problem, data)
+        if changed:
+            raise SceneError(
+                f"the scene has changed since Plan Path ({'; '.join(changed)}): the plan no longer fits it, "
+                "press Plan Path again"
+            )
     segments = plan_segments(context, problem, plan)
     planned, pose, frame_end = bake_keys(context, armature, problem, plan, segments)
     scene.frame_end = frame_end

@@ -193,6 +193,85 @@ def test_a_bone_renamed_since_the_bake_stops_plan_path_and_bake_and_keeps_the_ba
         assert (bake_state(bpy), settings.last_plan, settings.last_report, bpy.context.scene.frame_end) == kept
 
 
+def _whole_scene(bpy):
+    """What a bake could change: the character's tracks and transform, the actions, objects, frame range."""
+    scene = bpy.context.scene
+    settings = scene.motion_planner
+    armature = settings.character
+    matrix = tuple(round(v, 6) for row in armature.matrix_basis for v in row)
+    tracks = [t.name for t in armature.animation_data.nla_tracks] if armature.animation_data else []
+    objects = sorted((o.name, tuple(round(v, 6) for v in o.location)) for o in bpy.data.objects)
+    return (
+        tracks,
+        matrix,
+        objects,
+        sorted(a.name for a in bpy.data.actions),
+        (scene.frame_start, scene.frame_end),
+        settings.last_plan,
+        settings.last_report,
+    )
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ("character moved", "the character moved 2.00 m"),
+        ("character turned", "the character turned"),
+        ("goal moved", "the goal moved 1.41 m"),
+        ("crate on the path", "obstacle \"Crate\" was added"),
+        ("obstacle moved", "obstacle \"Obstacle\" moved or changed"),
+        ("motion changed", "motion \"walk\" changed"),
+        ("graph changed", "the behaviour graph changed"),
+    ],
+)
+def test_a_bake_of_a_plan_the_scene_has_moved_on_from_is_refused_and_changes_nothing(demo_scene, change, message):
+    """Between Plan Path and Bake the user changed what the plan was made for: Bake says what, and to plan
+    again, and changes nothing; planned again, it bakes."""
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    if change == "character moved":
+        settings.character.location.x += 2.0
+    elif change == "character turned":
+        settings.character.rotation_euler.z += 0.5
+    elif change == "goal moved":
+        settings.goal.location.x -= 1.0
+        settings.goal.location.y -= 1.0
+    elif change == "crate on the path":
+        box(bpy, 2.0, 1.5, 1.2, 0.8).name = "Crate"
+    elif change == "obstacle moved":
+        settings.obstacles.objects[0].name = "Obstacle"
+        assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+        settings.obstacles.objects[0].location.y += 0.5
+    elif change == "motion changed":
+        settings.motions["walk"].speeds = "0.9"
+    else:
+        settings.transitions.remove(len(settings.transitions) - 1)
+    bpy.context.view_layer.update()
+    before = _whole_scene(bpy)
+    with pytest.raises(
+        RuntimeError, match=f"Cannot bake: the scene has changed since Plan Path \\(.*{message}.*\\).*Plan Path again"
+    ):
+        bpy.ops.motion_planner.bake()
+    assert _whole_scene(bpy) == before
+    plan_and_bake(bpy)
+
+
+def test_a_bake_made_after_a_bake_changes_nothing_of_what_the_plan_was_made_for(demo_scene):
+    """Once baked, the character is keyed by the bake: re-baking reads its start from before the bake, so
+    the plan still fits; after the goal moves, it no longer does, and the bake there is stays."""
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    plan_and_bake(bpy)
+    bpy.context.scene.frame_set(bpy.context.scene.frame_end)
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    settings.goal.location.x += 1.0
+    before = _whole_scene(bpy)
+    with pytest.raises(RuntimeError, match="the goal moved 1.00 m"):
+        bpy.ops.motion_planner.bake()
+    assert _whole_scene(bpy) == before
+
+
 def test_scene_changing_operators_are_undoable(blender):
     """Undo needs a window, which background Blender lacks: check that every operator that edits the
     scene registers an undo step."""
