@@ -110,7 +110,7 @@ def report_lines(summary):
     return [
         f"Baked {summary.strips} strips, {summary.frames} frames",
         f"Deviation {summary.deviation_m * 1000:.2f} mm",
-        f"Clearance {clearance}",
+        ("! " if summary.has_clearance and summary.clearance_m < 0 else "") + f"Clearance {clearance}",
         f"Foot skate {summary.foot_skate:.3f} (clips alone {summary.clip_skate:.3f})",
         *(line for line in summary.worst.split("\n") if line),
     ]

@@ -50,10 +50,18 @@ class MOTION_PLANNER_OT_bake(bpy.types.Operator):
                 "Motion, register the motion again",
             )
             return {'CANCELLED'}
-        text = summaries.report_text(context.scene.motion_planner.report_summary)
+        summary = context.scene.motion_planner.report_summary
+        text = summaries.report_text(summary)
         if bpy.app.background:
             print(json.dumps(report, indent=1))
-        self.report({'INFO'}, text)
+        if summary.has_clearance and summary.clearance_m < 0.0:
+            self.report(
+                {'WARNING'},
+                f"{text}; the character's disk cuts {-summary.clearance_m:.3f} m into an obstacle: check "
+                "the obstacles along the path (and Radius), then plan and bake again",
+            )
+        else:
+            self.report({'INFO'}, text)
         return {'FINISHED'}
 
 

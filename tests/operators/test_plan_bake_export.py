@@ -272,6 +272,29 @@ def test_a_bake_made_after_a_bake_changes_nothing_of_what_the_plan_was_made_for(
     assert _whole_scene(bpy) == before
 
 
+def test_a_plan_set_by_a_script_bakes_and_a_bake_into_an_obstacle_warns(demo_scene, capfd):
+    """A plan a script sets is of no known problem: it bakes as it is, and where it walks into an obstacle
+    (here a crate put on it) the bake says so as a warning, not as plain information."""
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    plan, report = plan_and_bake(bpy)
+    assert report["min_clearance_m"] > 0
+    capfd.readouterr()
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    assert "Warning" not in capfd.readouterr().out
+    segment = plan["segments"][len(plan["segments"]) // 2]
+    x, y = segment["position"]
+    box(bpy, x, y, 0.8, 0.8).name = "Crate"
+    settings.last_plan = json.dumps(plan)
+    assert settings.last_plan_problem == ""
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    assert json.loads(settings.last_report)["min_clearance_m"] < 0
+    out = capfd.readouterr().out
+    assert "Warning: Baked" in out and "cuts" in out and "into an obstacle" in out, out
+    summaries = sys.modules[f"{blender_env.module_name()}.summaries"]
+    assert "! Clearance -" in summaries.report_lines(settings.report_summary)[2]  # the panel marks it too
+
+
 def test_scene_changing_operators_are_undoable(blender):
     """Undo needs a window, which background Blender lacks: check that every operator that edits the
     scene registers an undo step."""
