@@ -7,6 +7,7 @@ import json
 import bpy
 
 from .. import summaries
+from ..modal import path_being_planned
 from ..scene.baking import bake
 from ..scene.owned import clear_bake
 from ..scene.reading import SceneError
@@ -22,6 +23,8 @@ class MOTION_PLANNER_OT_bake(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         settings = context.scene.motion_planner
+        if path_being_planned(cls):  # the plan it would bake is about to be replaced
+            return False
         if settings.character is None:
             cls.poll_message_set("Set the character first")
             return False

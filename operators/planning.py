@@ -10,8 +10,15 @@ from bpy.props import BoolProperty, StringProperty
 from .. import summaries
 from ..modal import ModalRun, crowd_being_planned, path_being_planned
 from ..motion_planner import Planner, ProblemError
+from ..scene.baking import check_bakeable
 from ..scene.crowds import build_crowd, clear_crowd
-from ..scene.owned import CROWD_PREVIEW_COLLECTION, PREVIEW_COLLECTION, clear_bake, remove_preview
+from ..scene.owned import (
+    CROWD_PREVIEW_COLLECTION,
+    PREVIEW_COLLECTION,
+    clear_bake,
+    remove_preview,
+    restore_frame_end,
+)
 from ..scene.plan_problem import fingerprint
 from ..scene.previews import draw_corridor_preview, draw_preview
 from ..scene.reading import SceneError, bounding_box_fill, build_problem, prepare, reachable_motions
@@ -65,6 +72,10 @@ class MOTION_PLANNER_OT_plan_path(ModalRun, bpy.types.Operator):
     def _start(self, context):
         self._warn_unit_defaults(context)
         self._warn_loose_boxes(context)
+        try:  # planning works, but say now what would stop the bake
+            check_bakeable(context.scene.motion_planner.character)
+        except SceneError as error:
+            self.report({'WARNING'}, f"Bake will refuse this character: {error}")
         try:
             data, problem = prepare(context)
             self._kept = fingerprint(data)
@@ -187,6 +198,7 @@ class MOTION_PLANNER_OT_clear(bpy.types.Operator):
         settings.last_plan = ""
         settings.last_report = ""
         clear_crowd(settings)
+        restore_frame_end(context.scene)
         self.report({'INFO'}, "Removed the plan preview and the bake")
         return {'FINISHED'}
 

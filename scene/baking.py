@@ -20,6 +20,7 @@ from .owned import (
     clear_bake,
     pose_action_name,
     root_action_name,
+    set_baked_frame_end,
 )
 from .plan_problem import changes
 from .reading import SceneError, prepare
@@ -162,7 +163,7 @@ def bake(context):
             )
     segments = plan_segments(context, problem, plan)
     planned, pose, frame_end = bake_keys(context, armature, problem, plan, segments)
-    scene.frame_end = frame_end
+    set_baked_frame_end(scene, frame_end)
     wm = context.window_manager
     wm.progress_begin(0, 2)  # the report steps through every frame of the evaluated scene
     try:

@@ -12,7 +12,7 @@ from ..motion_planner import crowd as core_crowd
 from ..motion_planner.problem import ProblemError
 from . import baking as single_bake
 from .crowds import build_crowd, check_members, crowd_members
-from .owned import clear_bake
+from .owned import clear_bake, set_baked_frame_end
 from .reading import SceneError
 from .units import unit_scale
 
@@ -122,7 +122,7 @@ def bake_crowd(context):
                 clear_bake(armature)
             settings.last_crowd_report = ""
             raise
-        scene.frame_end = last
+        set_baked_frame_end(scene, last)
     finally:
         wm.progress_end()
     scale = unit_scale(scene)

@@ -94,3 +94,21 @@ def pre_bake_basis(armature):
     """The character's own ``matrix_basis`` from before a bake, or None where there is no bake."""
     saved = armature.get(PRE_BAKE_KEY)
     return None if saved is None else Matrix([list(saved[i : i + 4]) for i in range(0, 16, 4)])
+
+
+PRE_BAKE_FRAME_END = "motion_planner_pre_bake_frame_end"  # the scene's own end frame, kept on the scene
+
+
+def set_baked_frame_end(scene, frame_end):
+    """Let the scene's range end where the bake does, keeping the scene's own end for Clear (the first
+    bake's: a re-bake does not take the previous bake's end for the user's)."""
+    if PRE_BAKE_FRAME_END not in scene:
+        scene[PRE_BAKE_FRAME_END] = scene.frame_end
+    scene.frame_end = frame_end
+
+
+def restore_frame_end(scene):
+    """Put back the scene's own end frame from before the first bake, once nothing is baked."""
+    if PRE_BAKE_FRAME_END in scene:
+        scene.frame_end = int(scene[PRE_BAKE_FRAME_END])
+        del scene[PRE_BAKE_FRAME_END]

@@ -161,8 +161,9 @@ def test_a_rebake_from_another_frame_keys_the_same_root_and_clear_leaves_the_sta
     assert bpy.ops.motion_planner.bake() == {'FINISHED'}
     assert np.allclose(_root_path(bpy, frames), first, atol=1e-6)
     scene.frame_set(scene.frame_end)
+    current = scene.frame_current
     assert bpy.ops.motion_planner.clear() == {'FINISHED'}
-    assert scene.frame_current == scene.frame_end  # the user's frame is kept
+    assert scene.frame_current == current  # the user's frame is kept
     assert np.allclose(np.array(armature.matrix_world), start, atol=1e-6)
     assert not [a.name for a in bpy.data.actions if a.name.startswith("MP Bake")]
 
@@ -593,13 +594,43 @@ def test_plan_path_warns_of_an_obstacle_its_bounding_box_fits_loosely(demo_scene
     assert out.count("is planned as its bounding box") == 2  # the demo's box is not named
 
 
-def test_while_plan_path_runs_clear_refuses(demo_scene, monkeypatch):
-    """The plan under way would land on what Clear removed: Clear waits, and says why."""
+def test_while_plan_path_runs_clear_and_bake_refuse(demo_scene, monkeypatch):
+    """The plan under way would land on what Clear removed, and replace the plan Bake would bake: both
+    wait, and say why."""
     bpy = demo_scene
-    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}  # something to clear
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}  # something to clear, and to bake
     op, context = modal_plan_path(bpy, monkeypatch)
     assert op.modal(context, event("TIMER")) == {'RUNNING_MODAL'}
-    with pytest.raises(RuntimeError, match=r"A path is being planned \(Esc cancels it\)"):
-        bpy.ops.motion_planner.clear()
+    for name in ("clear", "bake"):
+        with pytest.raises(RuntimeError, match=r"A path is being planned \(Esc cancels it\)"):
+            getattr(bpy.ops.motion_planner, name)()
     end_run(op, context, "escape", "Planning cancelled; the scene is as it was")
     assert bpy.ops.motion_planner.clear() == {'FINISHED'}
+
+
+def test_plan_path_says_at_once_what_would_stop_the_bake(demo_scene, capfd):
+    """A character parented to another object plans (the preview is useful), with a warning that Bake
+    will refuse it and why; Bake then refuses with the same reason."""
+    bpy = demo_scene
+    holder = bpy.data.objects.new("Holder", None)
+    bpy.context.scene.collection.objects.link(holder)
+    bpy.context.scene.motion_planner.character.parent = holder
+    capfd.readouterr()
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert 'Bake will refuse this character: the character "' in "".join(capfd.readouterr())
+    with pytest.raises(RuntimeError, match='is parented to "Holder"'):
+        bpy.ops.motion_planner.bake()
+
+
+def test_clear_puts_back_the_scenes_own_end_frame(demo_scene):
+    """Bake sets the scene's range to end with the plan; Clear restores the user's end frame, also after
+    bakes of different lengths."""
+    bpy = demo_scene
+    scene = bpy.context.scene
+    scene.frame_end = 2753
+    plan_and_bake(bpy)
+    assert scene.frame_end != 2753
+    bpy.context.scene.motion_planner.goal.location.x += 2.0
+    plan_and_bake(bpy)  # a re-bake keeps the user's end, not the first bake's
+    assert bpy.ops.motion_planner.clear() == {'FINISHED'}
+    assert scene.frame_end == 2753
