@@ -116,6 +116,18 @@ class _Stage:
             self.later(give_back)
         block.name = name
 
+    def keep_selection(self, view_layer):
+        """Put the selection and the active object back on ``close`` (after everything else)."""
+        selected = [obj for obj in view_layer.objects if obj.select_get()]
+        active = view_layer.objects.active
+
+        def give_back():
+            for obj in view_layer.objects:
+                obj.select_set(obj in selected)
+            view_layer.objects.active = active
+
+        self.later(give_back)
+
     def close(self):
         while self._undo:
             self._undo.pop()()
@@ -323,14 +335,13 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     frames = _baked_frames(armature)
 
     view_layer = context.view_layer
-    selected = [obj for obj in view_layer.objects if obj.select_get()]
-    active = view_layer.objects.active
     stage = _Stage()
+    stage.keep_selection(view_layer)
     try:
         # Unreal leaves out a node named "Armature"; with the motion on that node it must stay
         node_name = spec.armature_node if where == 'BONE' else ""
         copy, meshes = _stage_character(context, stage, armature, fmt, where, node_name, name, frames)
-        for obj in selected:
+        for obj in view_layer.objects:
             obj.select_set(False)
         for obj in [copy] + meshes:
             obj.select_set(True)
@@ -339,9 +350,6 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
     finally:
         view_layer.objects.active = None
         stage.close()
-        for obj in view_layer.objects:
-            obj.select_set(obj in selected)
-        view_layer.objects.active = active
     return path, name
 
 
@@ -372,9 +380,8 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
     take = export_formats.animation_name(settings.crowd.name, scene.name)
 
     view_layer = context.view_layer
-    selected = [obj for obj in view_layer.objects if obj.select_get()]
-    active = view_layer.objects.active
     stage = _Stage()
+    stage.keep_selection(view_layer)
     try:
         staged = []
         # FBX: the scene's take keeps the frames' own times, so the copies are keyed from frame 0 (time 0 at
@@ -408,7 +415,7 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
                 if hasattr(animation, "action_slot"):
                     animation.action_slot = clip_data.object_slot(action)
             staged += [copy] + meshes
-        for obj in selected:
+        for obj in view_layer.objects:
             obj.select_set(False)
         for obj in staged:
             obj.select_set(True)
@@ -429,7 +436,4 @@ def export_crowd(context, filepath, file_format="", target='GENERIC', root_motio
     finally:
         view_layer.objects.active = None
         stage.close()
-        for obj in view_layer.objects:
-            obj.select_set(obj in selected)
-        view_layer.objects.active = active
     return path, names, len(members)
