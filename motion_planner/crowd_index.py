@@ -84,10 +84,12 @@ class _Grid:
         self.count = self.nx * self.ny
 
     def column(self, x):
-        return np.clip(np.floor((np.asarray(x) - self.origin[0]) / self.cell).astype(np.int64), 0, self.nx - 1)
+        k = np.floor((np.asarray(x) - self.origin[0]) / self.cell).astype(np.int64)
+        return np.minimum(np.maximum(k, 0), self.nx - 1)  # np.clip's dispatch costs more than this
 
     def row(self, y):
-        return np.clip(np.floor((np.asarray(y) - self.origin[1]) / self.cell).astype(np.int64), 0, self.ny - 1)
+        k = np.floor((np.asarray(y) - self.origin[1]) / self.cell).astype(np.int64)
+        return np.minimum(np.maximum(k, 0), self.ny - 1)
 
     def cells(self, x, y):
         return self.column(x) * self.ny + self.row(y)
@@ -250,6 +252,9 @@ class CrowdIndex:
             self._arrays = dict(
                 tx=cat(self.ticks_x),
                 ty=cat(self.ticks_y),
+                # a tick's step to the next (the last of a path's ticks is never a step's start)
+                dx=np.diff(cat(self.ticks_x), append=0.0),
+                dy=np.diff(cat(self.ticks_y), append=0.0),
                 first=np.array(self.tick_first, np.int64),
                 last=np.array(self.tick_count, np.int64) - 2,
                 radius=np.array(self.path_radius),
@@ -270,11 +275,10 @@ class CrowdIndex:
         """Root positions of these paths at these times (standing after their end)."""
         a = self._ready()
         f = t / TICK
-        k = np.clip(np.floor(f).astype(np.int64), 0, a["last"][paths])
-        u = np.clip(f - k, 0.0, 1.0)
+        k = np.minimum(np.maximum(np.floor(f).astype(np.int64), 0), a["last"][paths])
+        u = np.minimum(np.maximum(f - k, 0.0), 1.0)
         j = a["first"][paths] + k
-        tx, ty = a["tx"], a["ty"]
-        return tx[j] + u * (tx[j + 1] - tx[j]), ty[j] + u * (ty[j + 1] - ty[j])
+        return a["tx"][j] + u * a["dx"][j], a["ty"][j] + u * a["dy"][j]
 
     def _bin_keys(self, t, cells):
         bins = np.minimum(np.floor(t / TIME_BIN).astype(np.int64), self.bins)  # past every path: the empty bin
@@ -498,6 +502,7 @@ class Others:
         self.max_speed = max_speed
         self.owner = owner
         self.cache = {} if cache is None else cache
+        self._reach_key, self._reach = None, None
 
     def wait_cost(self, times):
         """A lower bound of the cost left for states at these times (own clock): the plan cannot end
@@ -518,7 +523,9 @@ class Others:
         Every COARSE-th sample first, against each character listed in its cell, with the clearance grown
         by how far the two can move apart in COARSE / 2 samples (this row's sample spacing, that
         character's top speed); then the samples around a coarse one that came close, against only the
-        characters it came close to."""
+        characters it came close to, and of those only the ones far enough from the coarse sample to come
+        within reach at the most the two can close in per sample. A row padded to its table's width
+        repeats its last sample: samples that are only that padding are left out (they repeat its test)."""
         index = self.index
         # Broad phase: states with no one listed within their children's reach in the bins they span.
         t0 = self.offset + pt
@@ -528,47 +535,88 @@ class Others:
             return
         a = index._ready()
         mx, my, mtau, _ = table.moving
-        coarse = table.coarse_columns
-        own_step, clip_step, lo, hi = self._spacing(table)
+        own_step, clip_step, lo, run_end, keep, last = self._spacing(table)
         rows = table.var_row[vi]
         rate = table.var_rate[vi]
         base = planner.radius_moving
-        width = len(coarse)
-        c, sn = ca[si, None], sa[si, None]
-        kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
-        wx = (px[si, None] + c * kx - sn * ky).ravel()
-        wy = (py[si, None] + sn * kx + c * ky).ravel()
-        wt = (self.offset + pt[si, None] + mtau[rows[:, None], coarse] / rate[:, None]).ravel()
-        spread = COARSE / 2.0 * own_step[rows]  # own travel to any sample a coarse one stands for
-        seconds = COARSE / 2.0 * clip_step[rows] / rate
+        path_reach, hold_reach = self._reaches(base)
+        # One entry per coarse sample of each child (pair: which child, column: which coarse column).
+        pair, column = np.nonzero(keep[rows])
+        row = rows[pair]
+        s = si[pair]
+        at = table.coarse_columns[column]
+        kx, ky = mx[row, at], my[row, at]
+        c, sn = ca[s], sa[s]
+        wx = px[s] + c * kx - sn * ky
+        wy = py[s] + sn * kx + c * ky
+        wt = self.offset + pt[s] + mtau[row, at] / rate[pair]
+        spread = (COARSE / 2.0 * own_step[rows])[pair]  # own travel to any sample a coarse one stands for
+        seconds = (COARSE / 2.0 * clip_step[rows] / rate)[pair]
 
-        groups = []  # (pair, coarse column index, kind 0 path / 1 hold, item)
+        # Per close (coarse sample, other): the distance at the coarse sample and the fine test's reach.
+        # A sample m columns away can come at most m * ``step`` closer (own step and the other's travel
+        # per column): only those that can come within reach are tested.
+        step = own_step[rows][pair]
+        groups = []  # (coarse sample, distance squared, fine reach, step, kind 0 path / 1 hold, item)
         q, paths = index.path_candidates(wx, wy, wt, self.owner)
         if len(q):
-            pair = q // width
             ox, oy = index.positions(paths, wt[q])
-            reach = base + a["radius"][paths] + a["bend"][paths] + spread[pair] + a["speed"][paths] * seconds[pair]
-            close = (ox - wx[q]) ** 2 + (oy - wy[q]) ** 2 < reach * reach
-            groups.append((pair[close], q[close] % width, np.zeros(int(close.sum()), np.int64), paths[close]))
+            speed = a["speed"][paths]
+            reach_f = path_reach[paths]
+            reach = reach_f + spread[q] + speed * seconds[q]
+            d2 = (ox - wx[q]) ** 2 + (oy - wy[q]) ** 2
+            close = d2 < reach * reach
+            q, paths = q[close], paths[close]
+            groups.append(
+                (
+                    q,
+                    d2[close],
+                    reach_f[close],
+                    step[q] + speed[close] * (clip_step[rows] / rate)[pair[q]],
+                    np.zeros(len(q), np.int64),
+                    paths,
+                )
+            )
         q, holds = index.hold_candidates(wx, wy, self.owner)
         if len(q):
-            pair = q // width
             tq = wt[q]
+            sq = seconds[q]
             # a pose held over [from, until] may matter to a coarse sample up to ``seconds`` away
-            live = (tq >= a["hfrom"][holds] - seconds[pair]) & (tq <= a["huntil"][holds] + seconds[pair])
-            reach = base + a["hr"][holds] + spread[pair]
-            close = live & ((a["hx"][holds] - wx[q]) ** 2 + (a["hy"][holds] - wy[q]) ** 2 < reach * reach)
-            groups.append((pair[close], q[close] % width, np.ones(int(close.sum()), np.int64), holds[close]))
+            live = (tq >= a["hfrom"][holds] - sq) & (tq <= a["huntil"][holds] + sq)
+            reach_f = hold_reach[holds]
+            reach = reach_f + spread[q]
+            d2 = (a["hx"][holds] - wx[q]) ** 2 + (a["hy"][holds] - wy[q]) ** 2
+            close = live & (d2 < reach * reach)
+            q, holds = q[close], holds[close]
+            groups.append((q, d2[close], reach_f[close], step[q], np.ones(len(q), np.int64), holds))
         if not groups:
             return
-        pair, column, kind, item = (np.concatenate(v) for v in zip(*groups))
-        if not len(pair):
+        sample, d2, reach, step, kind, item = (np.concatenate(v) for v in zip(*groups))
+        if not len(sample):
             return
-        # The samples each close coarse one stands for (a contiguous run of columns).
-        n = hi[column] - lo[column]
-        k = np.repeat(np.arange(len(pair)), n)
-        fine = lo[column][k] + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
-        pair, kind, item = pair[k], kind[k], item[k]
+        # The samples each close coarse one stands for (a contiguous run of columns, padding left out),
+        # less those it proves clear: |column - centre| * step < distance - reach.
+        col, r = column[sample], row[sample]
+        centre = np.minimum(table.coarse_columns[col], last[r])  # a padded coarse sample is the last one
+        gap = np.sqrt(d2) - reach - 1e-9
+        with np.errstate(divide="ignore", invalid="ignore"):
+            least = np.where(gap <= 0.0, 0, np.where(step > 0.0, np.ceil(gap / np.where(step > 0, step, 1.0)), 99))
+        least = least.astype(np.int64)
+        lo_run, hi_run = lo[col], run_end[r, col]  # [lo_run, hi_run)
+        # columns at least ``least`` from the centre: [lo_run, centre - least] and [centre + least, hi_run)
+        # (the whole run when least is 0)
+        left_hi = np.minimum(centre - least + 1, hi_run)  # exclusive
+        left_hi = np.where(least == 0, np.minimum(centre + 1, hi_run), left_hi)
+        right_lo = np.maximum(centre + np.maximum(least, 1), lo_run)
+        n_left = np.maximum(left_hi - lo_run, 0)
+        n_right = np.maximum(hi_run - right_lo, 0)
+        starts = np.concatenate([lo_run, right_lo])
+        n = np.concatenate([n_left, n_right])
+        which = np.concatenate([np.arange(len(sample))] * 2)
+        k = np.repeat(which, n)
+        fine = np.repeat(starts, n) + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        sample, kind, item = sample[k], kind[k], item[k]
+        pair = pair[sample]
         s, row = si[pair], rows[pair]
         x, y = mx[row, fine], my[row, fine]
         c, sn = ca[s], sa[s]
@@ -579,12 +627,12 @@ class Others:
         if on_path.any():
             paths = item[on_path]
             ox, oy = index.positions(paths, ft[on_path])
-            reach = base + a["radius"][paths] + a["bend"][paths]
+            reach = path_reach[paths]
             hit[on_path] = (ox - fx[on_path]) ** 2 + (oy - fy[on_path]) ** 2 < reach * reach
         held = ~on_path
         if held.any():
             holds = item[held]
-            reach = base + a["hr"][holds]
+            reach = hold_reach[holds]
             t = ft[held]
             hit[held] = (
                 ((a["hx"][holds] - fx[held]) ** 2 + (a["hy"][holds] - fy[held]) ** 2 < reach * reach)
@@ -593,9 +641,21 @@ class Others:
             )
         valid[s[hit], vi[pair[hit]]] = False
 
+    def _reaches(self, base):
+        """The fine test's reach to each path and held pose (``base`` + their radius, + a path's bend), made
+        once per character and index size: the per-candidate sums were a good part of each query."""
+        index = self.index
+        key = ("reaches", base, len(index.path_radius), len(index.hold_radius))
+        if self._reach_key != key:
+            a = index._ready()
+            self._reach_key, self._reach = key, (base + a["radius"] + a["bend"], base + a["hr"])
+        return self._reach
+
     def _spacing(self, table):
         """Per row of a child table: the longest step between its samples (m, relative to the parent),
-        the longest in clip time (s), and for each coarse column the run of columns it stands for."""
+        the longest in clip time (s); for each coarse column the first column of the run it stands for;
+        per (row, coarse column) where that run ends (before the row's padding) and whether it holds any
+        of the row's own samples; per row its last own sample's column."""
         key = ("spacing", id(table))
         if key not in self.cache:
             mx, my, mtau, _ = table.moving
@@ -604,8 +664,12 @@ class Others:
             columns = np.arange(len(table.coarse_columns))
             lo = np.searchsorted(table.nearest_coarse, columns, side="left")
             hi = np.searchsorted(table.nearest_coarse, columns, side="right")
-            self.cache[key] = (own, clip, lo, hi, table)  # the table is kept so that its id stays its own
-        return self.cache[key][:4]
+            # a row's last own sample: the first with its last clip time (padding repeats it)
+            last = np.argmax(mtau >= mtau[:, -1:], axis=1)
+            run_end = np.minimum(hi[None, :], last[:, None] + 1)
+            keep = lo[None, :] <= last[:, None]
+            self.cache[key] = (own, clip, lo, run_end, keep, last, table)  # the table is kept: its id stays its own
+        return self.cache[key][:6]
 
     def heuristic(self, problem, blocking):
         """The distance bound for the planner: the grid's, on cells of ``HEURISTIC_CELL`` (a crowd plans
