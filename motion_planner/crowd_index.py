@@ -140,7 +140,7 @@ class _Buckets:
         if not total:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
         query = np.repeat(np.arange(len(keys)), n)
-        at = np.arange(total) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo, n)
+        at = np.arange(total) + np.repeat(lo - (np.cumsum(n) - n), n)
         return query, self.sorted_items[at]
 
 
@@ -163,6 +163,7 @@ class CrowdIndex:
         self.knots = []
         self.path_radius, self.path_bend, self.path_error, self.path_end, self.path_owner = [], [], [], [], []
         self.path_speed = []
+        self._path_owners = set()
         self.hold_x, self.hold_y, self.hold_radius, self.hold_from, self.hold_until, self.hold_owner = (
             [] for _ in range(6)
         )
@@ -196,6 +197,7 @@ class CrowdIndex:
         self.path_bend.append(error + WINDOW / 4.0 * velocity_steps(times, x, y, WINDOW + 2 * TICK))
         self.path_end.append(end)
         self.path_owner.append(owner)
+        self._path_owners.add(owner)
         self.path_speed.append(path_speed(times, x, y))
         self._add_pieces(index, times, x, y)
         # Swept box per time bin: the knots inside and the positions at the bin edges; one bin more, standing
@@ -310,7 +312,7 @@ class CrowdIndex:
         if not len(self.path_radius):
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
         q, paths = self.moving.pairs(self._bin_keys(t, self.grid.cells(x, y)))
-        if ignore >= 0 and len(q):
+        if ignore in self._path_owners and len(q):  # (a character planning has no path here yet)
             keep = self._arrays["path_owner"][paths] != ignore
             q, paths = q[keep], paths[keep]
         return q, paths
@@ -555,17 +557,38 @@ class Others:
 
         # Per close (coarse sample, other): the distance at the coarse sample and the fine test's reach.
         # A sample m columns away can come at most m * ``step`` closer (own step and the other's travel
-        # per column): only those that can come within reach are tested.
+        # per column): only those that can come within reach are tested. A coarse sample is one of the
+        # samples it stands for: where it hits, its child is out, and nothing more of that child is tested
+        # (held poses first: they are fewer, and a child they rule out needs no look at the paths).
         step = own_step[rows][pair]
+        dead = np.zeros(len(si), bool)  # children already ruled out by a coarse sample's own hit
         groups = []  # (coarse sample, distance squared, fine reach, step, kind 0 path / 1 hold, item)
-        q, paths = index.path_candidates(wx, wy, wt, self.owner)
+        q, holds = index.hold_candidates(wx, wy, self.owner)
         if len(q):
+            tq = wt[q]
+            sq = seconds[q]
+            hfrom, huntil = a["hfrom"][holds], a["huntil"][holds]
+            # a pose held over [from, until] may matter to a coarse sample up to ``seconds`` away
+            live = (tq >= hfrom - sq) & (tq <= huntil + sq)
+            reach_f = hold_reach[holds]
+            reach = reach_f + spread[q]
+            d2 = (a["hx"][holds] - wx[q]) ** 2 + (a["hy"][holds] - wy[q]) ** 2
+            close = live & (d2 < reach * reach)
+            own = close & (d2 < reach_f * reach_f) & (tq >= hfrom) & (tq <= huntil)
+            dead[pair[q[own]]] = True
+            q, holds = q[close], holds[close]
+            groups.append((q, d2[close], reach_f[close], step[q], np.ones(len(q), np.int64), holds))
+        ask = np.nonzero(~dead[pair])[0] if dead.any() else np.arange(len(wx))
+        q, paths = index.path_candidates(wx[ask], wy[ask], wt[ask], self.owner)
+        if len(q):
+            q = ask[q]
             ox, oy = index.positions(paths, wt[q])
             speed = a["speed"][paths]
             reach_f = path_reach[paths]
             reach = reach_f + spread[q] + speed * seconds[q]
             d2 = (ox - wx[q]) ** 2 + (oy - wy[q]) ** 2
             close = d2 < reach * reach
+            dead[pair[q[close & (d2 < reach_f * reach_f)]]] = True
             q, paths = q[close], paths[close]
             groups.append(
                 (
@@ -577,21 +600,12 @@ class Others:
                     paths,
                 )
             )
-        q, holds = index.hold_candidates(wx, wy, self.owner)
-        if len(q):
-            tq = wt[q]
-            sq = seconds[q]
-            # a pose held over [from, until] may matter to a coarse sample up to ``seconds`` away
-            live = (tq >= a["hfrom"][holds] - sq) & (tq <= a["huntil"][holds] + sq)
-            reach_f = hold_reach[holds]
-            reach = reach_f + spread[q]
-            d2 = (a["hx"][holds] - wx[q]) ** 2 + (a["hy"][holds] - wy[q]) ** 2
-            close = live & (d2 < reach * reach)
-            q, holds = q[close], holds[close]
-            groups.append((q, d2[close], reach_f[close], step[q], np.ones(len(q), np.int64), holds))
+        valid[si[dead], vi[dead]] = False
         if not groups:
             return
         sample, d2, reach, step, kind, item = (np.concatenate(v) for v in zip(*groups))
+        keep_on = ~dead[pair[sample]]
+        sample, d2, reach, step, kind, item = (v[keep_on] for v in (sample, d2, reach, step, kind, item))
         if not len(sample):
             return
         # The samples each close coarse one stands for (a contiguous run of columns, padding left out),
