@@ -472,9 +472,23 @@ class Planner:
         )
 
     def _clearance_grid(self):
-        """The grid of what the disk's centre cannot reach, made when first needed (easy problems never are)."""
+        """The grid of what the disk's centre cannot reach, made when first needed (easy problems never are);
+        in a bounded scene it depends only on the radius and the static obstacles, so a crowd's characters
+        share it."""
         if self._grid is None:
-            self._grid = ClearanceGrid(self.problem, [self.blocking, self.low])
+            p = self.problem
+
+            def make():
+                return ClearanceGrid(p, [self.blocking, self.low])
+
+            if self.others is None or p.bounds is None:
+                self._grid = make()
+            else:
+                scene = tuple(
+                    tuple((tuple(o.center), tuple(o.size), o.angle, o.height) for o in group.obstacles)
+                    for group in (self.blocking, self.low)
+                )
+                self._grid = self.others.shared(("clearance", p.radius, tuple(p.bounds), scene), make)
         return self._grid
 
     def _jumps_fall_short(self, state, distance):

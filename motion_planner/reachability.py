@@ -48,6 +48,7 @@ class ClearanceGrid:
         self.half_diagonal = cell / math.sqrt(2.0)
         self.groups = groups
         self.closed = [self._closed(group) for group in groups]
+        self._open_regions = None
 
     def _closed(self, group):
         closed = np.zeros((self.ny, self.nx), bool)
@@ -76,6 +77,12 @@ class ClearanceGrid:
         near = np.hypot(self.xs[gx] - px, self.ys[gy] - py) <= within
         return set(image[gy[near] * self.nx + gx[near]].tolist()) - {-1}
 
+    def open_regions(self):
+        """:meth:`components` of the first group's closed cells, made once (a grid may serve many searches)."""
+        if self._open_regions is None:
+            self._open_regions = self.components(self.closed[0])
+        return self._open_regions
+
     def components(self, closed):
         """A component label per cell of the open cells (8-connected); -1 where closed."""
         labels, rows, starts, ends = _runs(~closed)
@@ -95,7 +102,7 @@ def walled_off(problem, grid):
     grid's first group."""
     if _straight_way_clear(problem, grid.groups[0]):
         return False
-    image = grid.components(grid.closed[0])
+    image = grid.open_regions()
     near = grid.half_diagonal + 1e-9
     return not grid.labels_near(image, problem.start_position, near) & grid.labels_near(
         image, problem.goal_position, problem.goal_radius + near
