@@ -26,15 +26,28 @@ class ExportError(ValueError):
 
 
 def root_bone_of(armature, settings):
-    """The parentless bone above the motions' root bone (the hips), where the armature has one."""
+    """The parentless bone above the motions' root bone (the hips), where the armature has one; or that
+    root bone itself where it stands on the ground, not at the hips (a game rig's ``root``, which its
+    clips move and Add Motion took as their root)."""
     names = {m.root_bone for m in settings.motions if m.root_bone}
     for name in names:
         bone = armature.data.bones.get(name)
         while bone is not None and bone.parent is not None:
             bone = bone.parent
-        if bone is not None and bone.name not in names:
+        if bone is not None and (bone.name not in names or _on_the_ground(armature, bone)):
             return bone
     return None
+
+
+def _on_the_ground(armature, bone):
+    """Whether ``bone``'s rest head lies no higher than a tenth of the skeleton's height above its lowest
+    other bone head (the toes), in world space."""
+    heights = {b.name: (armature.matrix_world @ b.head_local).z for b in armature.data.bones}
+    others = [z for name, z in heights.items() if name != bone.name]
+    if not others:
+        return False
+    low, high = min(others), max(heights.values())
+    return heights[bone.name] - low <= 0.1 * (high - low)
 
 
 def has_bake(armature):

@@ -55,19 +55,33 @@ def find_feet(armature):
     return [b.name for b in leaves]
 
 
-def find_root_bone(names, parents, pose):
-    """The top-most bone that moves: the hips of a mocap skeleton (a static bone above them is skipped)."""
+def find_root_bone(names, parents, pose, feet=()):
+    """The top-most bone that moves: the hips of a mocap skeleton (a static bone above them is skipped).
+    Where the feet are known, only a bone above both feet qualifies, and where none of those moves (an
+    idle whose arms sway) the lowest of them: an arm is never the root."""
     depth = []
     for i in range(len(names)):
         d, p = 0, parents[i]
         while p >= 0:
             d, p = d + 1, parents[p]
         depth.append(d)
+    candidates = range(len(names))
+    if feet and all(f in names for f in feet):
+        above = []
+        for foot in feet:
+            chain, p = set(), names.index(foot)
+            while p >= 0:
+                chain.add(p)
+                p = parents[p]
+            above.append(chain)
+        candidates = sorted(set.intersection(*above)) or candidates
     heads = pose[:, :, :3, 3]
-    for i in sorted(range(len(names)), key=lambda i: (depth[i], i)):
+    for i in sorted(candidates, key=lambda i: (depth[i], i)):
         travel = np.ptp(heads[i], axis=0)
         if max(travel[0], travel[1]) > 0.05 or travel[2] > 0.02:
             return names[i]
+    if candidates is not range(len(names)):
+        return names[max(candidates, key=lambda i: depth[i])]
     return names[next(i for i in range(len(names)) if parents[i] < 0)]
 
 
@@ -190,13 +204,13 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     joints = np.transpose(world[:, :, :3, 3], (1, 0, 2))
     skip = leading_reference_frames(joints) if not (frame_start or frame_end) else 0
     frames, world, joints = frames[skip:], world[:, skip:], joints[skip:]
-    root_bone = root_bone or find_root_bone(names, parents, world)
+    feet = find_feet(armature)
+    root_bone = root_bone or find_root_bone(names, parents, world, feet)
     if root_bone not in names:
         raise clips.ClipError(f"the armature has no bone \"{root_bone}\"")
     root_index = names.index(root_bone)
     axis = np.asarray(FORWARD_VECTORS[settings.forward_axis])
     forward_local = rest[root_index][:3, :3].T @ axis
-    feet = find_feet(armature)
     samples = clips.ClipSamples(
         fps=fps,
         frames=frames,

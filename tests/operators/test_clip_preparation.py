@@ -247,3 +247,21 @@ def test_the_automatic_range_leaves_out_the_reference_pose_and_the_snap_out_of_i
     heads = bone_heads(bpy, armature, list(range(first, first + 4)))
     steps = np.sqrt(np.mean(np.sum(np.diff(heads, axis=0) ** 2, axis=-1), axis=-1))
     assert first >= 6 and steps.max() < 0.03
+
+
+def test_an_idle_whose_arms_sway_takes_the_lowest_bone_above_both_feet_as_its_root(blender):
+    """Root and pelvis still, the spine swaying the forearm 6 cm: the forearm is the top-most bone that
+    moves, but not above the feet; the pelvis is taken. A walk moving its root takes the root."""
+    import sys
+
+    import blender_env
+
+    library = sys.modules[f"{blender_env.module_name()}.scene.motion_library"]
+    names = ["root", "pelvis", "thigh_l", "foot_l", "thigh_r", "foot_r", "spine", "upperarm_l", "lowerarm_l"]
+    parents = [-1, 0, 1, 2, 1, 4, 1, 6, 7]
+    pose = np.tile(np.eye(4), (len(names), 20, 1, 1))
+    pose[8, :, 0, 3] = 0.06 * np.sin(np.linspace(0, 6, 20))  # the forearm sways
+    feet = ["foot_l", "foot_r"]
+    assert library.find_root_bone(names, parents, pose, feet) == "pelvis"
+    pose[0, :, 1, 3] = np.linspace(0.0, 1.2, 20)  # a walk carrying its motion on the root
+    assert library.find_root_bone(names, parents, pose, feet) == "root"

@@ -382,9 +382,11 @@ def test_empty_obstacle_collection_is_fine(blender):
 
 
 @pytest.mark.parametrize("fmt", ['GLTF', 'FBX'])
-def test_root_motion_on_the_rigs_own_root_bone(demo_scene, tmp_path, fmt):
+@pytest.mark.parametrize("motions_root", ["hips", "Base"])
+def test_root_motion_on_the_rigs_own_root_bone(demo_scene, tmp_path, fmt, motions_root):
     """A rig with a root bone above the hips keeps it: that bone carries the motion, no bone is added
-    (test_export_targets covers rigs without one, which get a "root" bone in the file)."""
+    (test_export_targets covers rigs without one, which get a "root" bone in the file). Also where the
+    motions themselves were registered on that root (a game rig whose clips move its ``root``)."""
     bpy = demo_scene
     scene = bpy.context.scene
     armature = scene.motion_planner.character
@@ -395,6 +397,8 @@ def test_root_motion_on_the_rigs_own_root_bone(demo_scene, tmp_path, fmt):
     root.head, root.tail = (0.0, 0.0, 0.0), (0.0, 0.3, 0.0)
     armature.data.edit_bones["hips"].parent = root
     bpy.ops.object.mode_set(mode='OBJECT')
+    for motion in scene.motion_planner.motions:
+        motion.root_bone = motions_root
     assert bpy.ops.motion_planner.bake() == {'FINISHED'}
     frames = list(range(scene.frame_start, scene.frame_end + 1))
     baked = []
