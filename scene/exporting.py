@@ -311,8 +311,10 @@ def _check_top_node(armature, label):
     rotation = armature.matrix_basis.to_euler('XYZ')  # the bake keeps the character unparented
     if max(abs(s - 1.0) for s in armature.matrix_basis.to_scale()) > 1e-6:
         raise ExportError(
-            f"\"{armature.name}\" is scaled; {label} expects scale 1 on the top node: "
-            "apply its scale (Ctrl+A > Scale) and bake again"
+            f"\"{armature.name}\" is scaled ({armature.matrix_basis.to_scale().x:g}); {label} expects scale 1 "
+            "on the top node, which carries the motion for it: export with Root Motion set to Bone (the "
+            "motion and the scale then go on a root bone, the top node left at scale 1), or import the "
+            "rig and its takes at scale 1. Applying the scale (Ctrl+A) would not rescale the clips' keys"
         )
     if abs(rotation.x) > 1e-6 or abs(rotation.y) > 1e-6:
         raise ExportError(

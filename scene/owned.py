@@ -14,16 +14,27 @@ CROWD_PREVIEW_PREFIX = "MP Crowd Preview"
 
 
 def remove_preview(scene):
-    """Delete the preview collection with everything in it (all of it is ours)."""
-    collection = bpy.data.collections.get(PREVIEW_COLLECTION)
+    """Delete the preview collection with everything in it and the materials only it used (all ours)."""
+    _remove_collection(PREVIEW_COLLECTION, PREVIEW_PREFIX)
+
+
+def _remove_collection(name, prefix):
+    """Delete our collection ``name``, its objects, their data and the ``prefix`` materials left unused."""
+    collection = bpy.data.collections.get(name)
     if collection is None:
         return
+    materials = set()
     for obj in list(collection.objects):
         data = obj.data
+        if data is not None:
+            materials.update(m for m in data.materials if m is not None)
         bpy.data.objects.remove(obj)
         if data is not None and data.users == 0:
             (bpy.data.curves if isinstance(data, bpy.types.Curve) else bpy.data.meshes).remove(data)
     bpy.data.collections.remove(collection)
+    for material in materials:
+        if material.users == 0 and material.name.startswith(prefix):
+            bpy.data.materials.remove(material)
 
 
 def colour_material(name, rgba):
@@ -40,21 +51,7 @@ def colour_material(name, rgba):
 
 def remove_crowd_preview():
     """Delete the crowd's preview collection with its curves and their materials (all of it is ours)."""
-    collection = bpy.data.collections.get(CROWD_PREVIEW_COLLECTION)
-    if collection is None:
-        return
-    materials = set()
-    for obj in list(collection.objects):
-        data = obj.data
-        if data is not None:
-            materials.update(m for m in data.materials if m is not None)
-        bpy.data.objects.remove(obj)
-        if data is not None and data.users == 0:
-            bpy.data.curves.remove(data)
-    bpy.data.collections.remove(collection)
-    for material in materials:
-        if material.users == 0 and material.name.startswith(CROWD_PREVIEW_PREFIX):
-            bpy.data.materials.remove(material)
+    _remove_collection(CROWD_PREVIEW_COLLECTION, CROWD_PREVIEW_PREFIX)
 
 
 BAKE_PREFIX = "MP Bake"

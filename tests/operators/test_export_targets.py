@@ -190,8 +190,12 @@ def test_bad_exports_report_and_change_nothing(baked, tmp_path):
     with pytest.raises(RuntimeError, match="does not exist"):
         bpy.ops.motion_planner.export(filepath=str(tmp_path / "nowhere" / "x.glb"), target='GODOT')
     armature.scale = (2.0, 2.0, 2.0)
-    with pytest.raises(RuntimeError, match=r"scale 1 on the top node.*apply its scale"):
+    with pytest.raises(RuntimeError, match=r"scale 1 on the top node.*Root Motion set to Bone.*not rescale"):
         bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.fbx"), target='UNITY')
+    # what the message offers works: the motion and the scale on a root bone, the top node at scale 1
+    assert bpy.ops.motion_planner.export(filepath=str(tmp_path / "bone.fbx"), target='UNITY', root_motion='BONE') == {
+        'FINISHED'
+    }
     armature.scale = (1.0, 1.0, 1.0)
     bpy.context.scene.unit_settings.scale_length = 2.0
     with pytest.raises(RuntimeError, match="set it to 1, or export FBX"):

@@ -105,6 +105,7 @@ def test_a_route_curve_is_planned_previewed_baked_and_the_baked_root_stays_in_th
 
     assert bpy.ops.motion_planner.clear() == {'FINISHED'}
     assert "MP Preview Corridor" not in bpy.data.objects
+    assert not [m.name for m in bpy.data.materials if m.name.startswith("MP Preview")]  # no orphans left
     assert "Path" in bpy.data.objects and settings.route_curve == curve
 
 
