@@ -86,16 +86,21 @@ def find_root_bone(names, parents, pose, feet=()):
 
 
 def leading_reference_frames(joints):
-    """How many first frames are a reference pose (a T-pose) and the snap out of it, not motion: the
-    frames from which the joints jump, on average, further than 1.5 times all but the take's fastest
-    twentieth of steps and five times its median step (CMU takes: frame 1; a take retargeted to another
-    skeleton eases out of it over several)."""
+    """How many first frames are a reference pose (a T-pose) and the snap out of it, not motion: a first
+    step of the joints over 1.5 times all but the take's fastest twentieth of steps (and over 1 cm), and
+    after it the steps that still ease out of it, each shorter than the one before, over five times the
+    take's median and over all but its fastest twentieth (CMU takes: frame 1; a take retargeted to another
+    skeleton eases out over several). A take that starts fast and then stands is not cut: its first step
+    is no faster than its others."""
     if len(joints) < 4:
         return 0
     steps = np.sqrt(np.mean(np.sum(np.diff(joints, axis=0) ** 2, axis=-1), axis=-1))
-    limit = max(min(1.5 * float(np.percentile(steps, 95)), 5.0 * float(np.median(steps))), 0.01)
-    count = 0
-    while count < min(len(steps) // 10 + 1, len(steps)) and steps[count] > limit:
+    fast = float(np.percentile(steps, 95))
+    if steps[0] <= max(1.5 * fast, 0.01):
+        return 0
+    easing = max(5.0 * float(np.median(steps)), fast)
+    count = 1
+    while count < min(len(steps) // 10 + 1, len(steps)) and easing < steps[count] < steps[count - 1]:
         count += 1
     return count
 

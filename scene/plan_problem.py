@@ -58,6 +58,17 @@ def _moved(old, new, who):
     return out
 
 
+def _common_span(a, b):
+    """Cut two tracks of a moving obstacle that does not loop to the times both have: it is sampled over
+    the horizon (a planner setting), so another horizon gives a longer or shorter track of the same motion."""
+    if not a or not b or a.get("cycle") or b.get("cycle"):
+        return
+    count = min(len(a["times"]), len(b["times"]))
+    for track in (a, b):
+        for key in ("times", "centers", "angles"):
+            track[key] = track[key][:count]
+
+
 def changes(saved, data):
     """What differs between the kept text ``saved`` (from :func:`fingerprint`) and the problem ``data``
     read from the scene now, in words, the character first: [] when nothing does. The planner's settings
@@ -75,6 +86,8 @@ def changes(saved, data):
     ):
         out.append("the goal's settings changed")
     obstacles = ({o["name"]: o for o in old["obstacles"]}, {o["name"]: o for o in new["obstacles"]})
+    for name in obstacles[0].keys() & obstacles[1].keys():
+        _common_span(obstacles[0][name].get("track"), obstacles[1][name].get("track"))
     out += _by_name(*obstacles, "obstacle", "moved or changed")
     out += _by_name(old["motions"], new["motions"], "motion")
     if not _same(old["transitions"], new["transitions"]):

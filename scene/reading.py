@@ -157,6 +157,7 @@ def _footprint(obj, matrix, scale):
 
 
 BOX_FILL_SAMPLES = 24  # per side of the top view of an obstacle's bounding box
+BOX_FILL_MAX_TRIANGLES = 50_000  # larger meshes are not looked at (a few hundred ms at this size)
 
 
 def bounding_box_fill(obj, depsgraph):
@@ -166,8 +167,8 @@ def bounding_box_fill(obj, depsgraph):
     mesh = evaluated.to_mesh()
     try:
         mesh.calc_loop_triangles()
-        if not len(mesh.loop_triangles) or not len(mesh.vertices):
-            return 1.0
+        if not len(mesh.loop_triangles) or not len(mesh.vertices) or len(mesh.loop_triangles) > BOX_FILL_MAX_TRIANGLES:
+            return 1.0  # nothing to see, or a scan too big to look at on every Plan Path
         co = np.empty(len(mesh.vertices) * 3)
         mesh.vertices.foreach_get("co", co)
         xy = co.reshape(-1, 3)[:, :2]
@@ -176,6 +177,9 @@ def bounding_box_fill(obj, depsgraph):
         a, b, c = (xy[tris.reshape(-1, 3)[:, k]] for k in range(3))
     finally:
         evaluated.to_mesh_clear()
+    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    keep = np.abs(area) > 1e-12  # a triangle seen edge-on covers nothing (and would pass every sign test)
+    a, b, c = a[keep], b[keep], c[keep]
     lo, hi = xy.min(axis=0), xy.max(axis=0)
     if np.any(hi - lo <= 1e-9):
         return 1.0
@@ -193,6 +197,8 @@ def bounding_box_fill(obj, depsgraph):
         s1, s2, s3 = side(a[part], b[part]), side(b[part], c[part]), side(c[part], a[part])
         inside = ((s1 >= 0) & (s2 >= 0) & (s3 >= 0)) | ((s1 <= 0) & (s2 <= 0) & (s3 <= 0))
         covered |= inside.any(axis=0)
+        if covered.all():
+            break
     return float(covered.mean())
 
 

@@ -265,3 +265,21 @@ def test_an_idle_whose_arms_sway_takes_the_lowest_bone_above_both_feet_as_its_ro
     assert library.find_root_bone(names, parents, pose, feet) == "pelvis"
     pose[0, :, 1, 3] = np.linspace(0.0, 1.2, 20)  # a walk carrying its motion on the root
     assert library.find_root_bone(names, parents, pose, feet) == "root"
+
+
+def test_a_take_that_starts_fast_and_then_stands_keeps_its_first_frames(blender):
+    """Three seconds of motion, then standing: its fast first steps are its motion, not a reference pose
+    (they are no faster than its other moving steps), so the automatic range keeps them."""
+    import sys
+
+    import blender_env
+
+    library = sys.modules[f"{blender_env.module_name()}.scene.motion_library"]
+    rng = np.random.default_rng(1)
+    joints = np.zeros((100, 20, 3))
+    joints[:30, :, 0] = np.arange(30)[:, None] * 0.1
+    joints[30:, :, 0] = 2.9
+    joints[30:] += rng.normal(0.0, 0.0005, (70, 20, 3))
+    assert library.leading_reference_frames(joints) == 0
+    joints[0] += 0.5  # a reference pose before it
+    assert library.leading_reference_frames(joints) == 1

@@ -258,6 +258,24 @@ def test_a_bake_of_a_plan_the_scene_has_moved_on_from_is_refused_and_changes_not
     plan_and_bake(bpy)
 
 
+def test_a_plan_still_bakes_after_only_the_horizon_changed_with_a_moving_obstacle(demo_scene):
+    """A keyed obstacle that does not loop is read over the horizon: another horizon reads more or less of
+    the same motion, which is no change of the scene."""
+    bpy = demo_scene
+    settings = bpy.context.scene.motion_planner
+    cart = box(bpy, 6.0, -4.0, 0.8, 0.8)
+    cart.keyframe_insert("location", frame=1)
+    cart.location.x = 9.0
+    cart.keyframe_insert("location", frame=2000)
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    settings.horizon = 30.0
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    cart.location.y = -3.0  # a change of the track itself is still seen
+    cart.keyframe_insert("location", frame=2000)
+    with pytest.raises(RuntimeError, match=f'obstacle "{cart.name}" moved or changed'):
+        bpy.ops.motion_planner.bake()
+
+
 def test_a_bake_made_after_a_bake_changes_nothing_of_what_the_plan_was_made_for(demo_scene):
     """Once baked, the character is keyed by the bake: re-baking reads its start from before the bake, so
     the plan still fits; after the goal moves, it no longer does, and the bake there is stays."""
