@@ -17,6 +17,7 @@ from ..animation import clip_data, export_formats
 from ..properties import EXPORT_TARGETS
 from .crowds import baked_members
 from .owned import ROOT_TRACK
+from .reading import SceneError, check_character_bones
 
 ADDED_ROOT = "root"
 
@@ -343,6 +344,10 @@ def export_character(context, filepath, file_format="", target='GENERIC', root_m
         raise ExportError("set the character first")
     if not has_bake(armature):
         raise ExportError("nothing is baked yet: press Bake to Timeline first")
+    try:  # a bone renamed since the bake is keyed under its old name: it would stand still in the file
+        check_character_bones(settings)
+    except SceneError as error:
+        raise ExportError(f"{error}; then bake again") from None
     if target != 'GENERIC' and where == 'OBJECT':
         _check_top_node(armature, label)
     path = _file_to_write(context, filepath, fmt)

@@ -212,6 +212,19 @@ def test_bad_exports_report_and_change_nothing(baked, tmp_path):
     assert not (tmp_path / "x.fbx").exists() and not (tmp_path / "x.glb").exists()
 
 
+def test_export_refuses_a_bake_whose_rig_has_lost_a_bone_since(baked, tmp_path):
+    """A bone renamed after the bake is keyed under its old name and would stand still in the file: Export
+    names it and writes nothing; named back, the export goes through."""
+    bpy, _, _ = baked
+    bone = bpy.context.scene.motion_planner.character.data.bones["thigh.L"]
+    bone.name = "Thigh_L"
+    with pytest.raises(RuntimeError, match=r"lacks the bones thigh\.L.*then bake again"):
+        bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.glb"), target='GENERIC')
+    assert not (tmp_path / "x.glb").exists()
+    bone.name = "thigh.L"
+    assert bpy.ops.motion_planner.export(filepath=str(tmp_path / "x.glb"), target='GENERIC') == {'FINISHED'}
+
+
 def test_the_target_chooses_the_format_an_override_moves_the_root_motion_and_the_name_is_the_users(baked, tmp_path):
     bpy, _, _ = baked
     settings = bpy.context.scene.motion_planner
