@@ -65,23 +65,23 @@ def find_root_bone(names, parents, pose, feet=()):
         while p >= 0:
             d, p = d + 1, parents[p]
         depth.append(d)
-    candidates = range(len(names))
+    above_feet = []
     if feet and all(f in names for f in feet):
-        above = []
+        chains = []
         for foot in feet:
             chain, p = set(), names.index(foot)
             while p >= 0:
                 chain.add(p)
                 p = parents[p]
-            above.append(chain)
-        candidates = sorted(set.intersection(*above)) or candidates
+            chains.append(chain)
+        above_feet = sorted(set.intersection(*chains))
     heads = pose[:, :, :3, 3]
-    for i in sorted(candidates, key=lambda i: (depth[i], i)):
+    for i in sorted(above_feet or range(len(names)), key=lambda i: (depth[i], i)):
         travel = np.ptp(heads[i], axis=0)
         if max(travel[0], travel[1]) > 0.05 or travel[2] > 0.02:
             return names[i]
-    if candidates is not range(len(names)):
-        return names[max(candidates, key=lambda i: depth[i])]
+    if above_feet:
+        return names[max(above_feet, key=lambda i: depth[i])]
     return names[next(i for i in range(len(names)) if parents[i] < 0)]
 
 

@@ -265,6 +265,10 @@ def test_an_idle_whose_arms_sway_takes_the_lowest_bone_above_both_feet_as_its_ro
     assert library.find_root_bone(names, parents, pose, feet) == "pelvis"
     pose[0, :, 1, 3] = np.linspace(0.0, 1.2, 20)  # a walk carrying its motion on the root
     assert library.find_root_bone(names, parents, pose, feet) == "root"
+    pose[0, :, 1, 3] = 0.0
+    assert library.find_root_bone(names, parents, pose) == "lowerarm_l"  # feet unknown: the old rule
+    still = np.tile(np.eye(4), (len(names), 20, 1, 1))
+    assert library.find_root_bone(names, parents, still) == "root"  # nothing moves: the parentless bone
 
 
 def test_a_take_that_starts_fast_and_then_stands_keeps_its_first_frames(blender):
