@@ -44,6 +44,23 @@ def _box_mesh(name, size_x, size_y, height):
     return mesh
 
 
+def _empty_at_cursor(context, name, display, size, collection):
+    """A new empty on the ground under the 3D cursor, linked into ``collection``."""
+    empty = bpy.data.objects.new(name, None)
+    empty.empty_display_type, empty.empty_display_size = display, size
+    cursor = context.scene.cursor.location
+    empty.location = (cursor.x, cursor.y, 0.0)
+    collection.objects.link(empty)
+    return empty
+
+
+def _metre_defaults_note(context):
+    """Set the lengths still at their scene-unit default to metres (see scene.units); what to add to the
+    operator's report about it."""
+    scaled = apply_metre_defaults(context.scene.motion_planner, unit_scale(context.scene))
+    return f" ({', '.join(scaled)} set to metres in this scene's units)" if scaled else ""
+
+
 class _AddAtCursor:
     """Adding objects needs a scene in Object Mode."""
 
@@ -66,16 +83,9 @@ class MOTION_PLANNER_OT_add_goal(_AddAtCursor, bpy.types.Operator):
     bl_options = {'REGISTER', 'UNDO'}
 
     def execute(self, context):
-        goal = bpy.data.objects.new("Goal", None)
-        goal.empty_display_type = 'SINGLE_ARROW'
-        goal.empty_display_size = 0.5
-        cursor = context.scene.cursor.location
-        goal.location = (cursor.x, cursor.y, 0.0)
-        context.collection.objects.link(goal)
+        goal = _empty_at_cursor(context, "Goal", 'SINGLE_ARROW', 0.5, context.collection)
         context.scene.motion_planner.goal = goal
-        scaled = apply_metre_defaults(context.scene.motion_planner, unit_scale(context.scene))
-        note = f" ({', '.join(scaled)} set to metres in this scene's units)" if scaled else ""
-        self.report({'INFO'}, f"Added goal \"{goal.name}\"{note}")
+        self.report({'INFO'}, f"Added goal \"{goal.name}\"{_metre_defaults_note(context)}")
         return {'FINISHED'}
 
 
@@ -93,7 +103,7 @@ class MOTION_PLANNER_OT_add_waypoint(_AddAtCursor, bpy.types.Operator):
             context.scene.collection.children.link(collection)
             settings.waypoints = collection
         collection = settings.waypoints
-        scaled = apply_metre_defaults(settings, unit_scale(context.scene))
+        note = _metre_defaults_note(context)  # before the radius is read for the empty's size
         # named to sort after the ones there, as waypoints are taken in name order
         numbers = [
             int(m.group(1))
@@ -102,13 +112,9 @@ class MOTION_PLANNER_OT_add_waypoint(_AddAtCursor, bpy.types.Operator):
             for m in [re.search(r"(\d+)\D*$", o.name)]
             if m
         ]
-        waypoint = bpy.data.objects.new(f"Waypoint {max(numbers, default=0) + 1:03d}", None)
-        waypoint.empty_display_type = 'SPHERE'  # as big as the radius it is passed within
-        waypoint.empty_display_size = settings.goal_radius
-        cursor = context.scene.cursor.location
-        waypoint.location = (cursor.x, cursor.y, 0.0)
-        collection.objects.link(waypoint)
-        note = f" ({', '.join(scaled)} set to metres in this scene's units)" if scaled else ""
+        name = f"Waypoint {max(numbers, default=0) + 1:03d}"
+        # drawn as big as the radius it is passed within
+        waypoint = _empty_at_cursor(context, name, 'SPHERE', settings.goal_radius, collection)
         self.report({'INFO'}, f"Added waypoint \"{waypoint.name}\" to \"{collection.name}\"{note}")
         return {'FINISHED'}
 
