@@ -155,6 +155,19 @@ def rect_signed_distance(px, py, cx, cy, angle_deg, hx, hy):
     return outside + np.minimum(np.maximum(qx, qy), 0.0)
 
 
+def buried_in(obstacles, x, y, reach, radius):
+    """The index of the first static obstacle (of problem obstacles) that every disk of ``radius`` centred
+    within ``reach`` of (x, y) overlaps, or None: a goal or waypoint there can never be met."""
+    for i, obstacle in enumerate(obstacles):
+        if obstacle.track is not None:
+            continue
+        half_x, half_y = obstacle.size[0] / 2, obstacle.size[1] / 2
+        sd = rect_signed_distance(x, y, obstacle.center[0], obstacle.center[1], obstacle.angle, half_x, half_y)
+        if sd + reach < radius:
+            return i
+    return None
+
+
 def disk_outside_bounds(px, py, radius, bounds):
     """How far a disk pokes out of [xmin, ymin, xmax, ymax] (<= 0 when inside)."""
     xmin, ymin, xmax, ymax = bounds

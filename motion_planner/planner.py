@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 
 from . import trajectory
-from .geometry import ObstacleSet, disk_outside_bounds, rect_distance, rect_signed_distance, rects_hit
+from .geometry import ObstacleSet, buried_in, disk_outside_bounds, rect_distance, rects_hit
 from .heuristic import CoverageCost, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
@@ -434,25 +434,13 @@ class Planner:
                 )
         if p.bounds is not None and disk_outside_bounds(x, y, p.radius, p.bounds) > 0:
             raise ProblemError("character.position", "the character's disk is not inside the bounds at the start")
-        gx, gy = p.goal_position
-        for i, obstacle in enumerate(p.obstacles):
-            if obstacle.track is not None:
-                continue
-            sd = rect_signed_distance(
-                gx,
-                gy,
-                obstacle.center[0],
-                obstacle.center[1],
-                obstacle.angle,
-                obstacle.size[0] / 2,
-                obstacle.size[1] / 2,
+        i = buried_in(p.obstacles, *p.goal_position, p.goal_radius, p.radius)
+        if i is not None:
+            raise ProblemError(
+                "goal.position",
+                f"the goal lies inside obstacle \"{p.obstacles[i].name}\" "
+                f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal",
             )
-            if sd + p.goal_radius < p.radius:
-                raise ProblemError(
-                    "goal.position",
-                    f"the goal lies inside obstacle \"{obstacle.name}\" "
-                    f"(obstacles[{i}]): no pose in the goal disk is clear of it; move the goal",
-                )
 
     def _walled_off_message(self, start=None):
         p = self.problem

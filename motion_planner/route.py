@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from . import trajectory
+from .geometry import buried_in
 from .heuristic import DistanceHeuristic
 from .problem import ProblemError
 
@@ -133,30 +134,17 @@ class CorridorGrid:
 def check_route(problem):
     """Route input no plan can satisfy, as a :class:`ProblemError` naming the field: a waypoint inside an
     obstacle, a corridor that does not hold the start, a waypoint or the goal out of the corridor's reach."""
-    from .geometry import rect_signed_distance
-
     corridor = problem.corridor
     for i, waypoint in enumerate(problem.waypoints):
-        label = f"waypoint \"{waypoint.name}\"" if waypoint.name else "the waypoint"
-        for j, obstacle in enumerate(problem.obstacles):
-            if obstacle.track is not None:
-                continue
-            sd = rect_signed_distance(
-                waypoint.position[0],
-                waypoint.position[1],
-                obstacle.center[0],
-                obstacle.center[1],
-                obstacle.angle,
-                obstacle.size[0] / 2,
-                obstacle.size[1] / 2,
+        j = buried_in(problem.obstacles, *waypoint.position, waypoint.radius, problem.radius)
+        if j is not None:
+            label = f"waypoint \"{waypoint.name}\"" if waypoint.name else "the waypoint"
+            raise ProblemError(
+                f"waypoints[{i}].position",
+                f"{label} lies inside obstacle \"{problem.obstacles[j].name}\" "
+                f"(obstacles[{j}]): no pose within its radius is clear of it; move the waypoint "
+                "or the obstacle",
             )
-            if sd + waypoint.radius < problem.radius:
-                raise ProblemError(
-                    f"waypoints[{i}].position",
-                    f"{label} lies inside obstacle \"{obstacle.name}\" "
-                    f"(obstacles[{j}]): no pose within its radius is clear of it; move the waypoint "
-                    "or the obstacle",
-                )
     if corridor is None:
         return
     hw = corridor.half_width
