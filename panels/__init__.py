@@ -7,8 +7,7 @@ from .. import summaries
 from ..scene.reading import character_radius
 from ..scene.units import unit_scale
 from . import crowd
-
-PANEL_CATEGORY = "Motion Planner"
+from .sidebar import SidebarPanel
 
 
 def _active_in(context, collection, kind):
@@ -17,12 +16,6 @@ def _active_in(context, collection, kind):
     if obj is not None and obj.type == kind and collection is not None and obj.name in collection.all_objects:
         return obj
     return None
-
-
-class _MotionPlannerPanel:
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = PANEL_CATEGORY
 
 
 class MOTION_PLANNER_UL_motions(bpy.types.UIList):
@@ -43,7 +36,7 @@ class MOTION_PLANNER_UL_transitions(bpy.types.UIList):
         row.prop(item, "cost", text="")
 
 
-class MOTION_PLANNER_PT_main(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_main(SidebarPanel, bpy.types.Panel):
     bl_label = "Motion Planner"
 
     def draw(self, context):
@@ -69,7 +62,7 @@ class MOTION_PLANNER_PT_main(_MotionPlannerPanel, bpy.types.Panel):
             layout.operator("motion_planner.setup_demo_character", icon='ARMATURE_DATA')
 
 
-class MOTION_PLANNER_PT_character(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_character(SidebarPanel, bpy.types.Panel):
     bl_label = "Character"
     bl_parent_id = "MOTION_PLANNER_PT_main"
 
@@ -87,7 +80,7 @@ class MOTION_PLANNER_PT_character(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop_search(settings, "start_motion", settings, "motions")
 
 
-class MOTION_PLANNER_PT_goal(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_goal(SidebarPanel, bpy.types.Panel):
     bl_label = "Goal"
     bl_parent_id = "MOTION_PLANNER_PT_main"
 
@@ -104,7 +97,7 @@ class MOTION_PLANNER_PT_goal(_MotionPlannerPanel, bpy.types.Panel):
         layout.prop(settings, "goal_end_at_rest")
 
 
-class MOTION_PLANNER_PT_route(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_route(SidebarPanel, bpy.types.Panel):
     bl_label = "Route"
     bl_parent_id = "MOTION_PLANNER_PT_main"
     bl_options = {'DEFAULT_CLOSED'}
@@ -128,7 +121,7 @@ class MOTION_PLANNER_PT_route(_MotionPlannerPanel, bpy.types.Panel):
             layout.label(text="No goal: the route's end is the goal", icon='INFO')
 
 
-class MOTION_PLANNER_PT_obstacles(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_obstacles(SidebarPanel, bpy.types.Panel):
     bl_label = "Obstacles"
     bl_parent_id = "MOTION_PLANNER_PT_main"
 
@@ -146,7 +139,7 @@ class MOTION_PLANNER_PT_obstacles(_MotionPlannerPanel, bpy.types.Panel):
             box.operator("motion_planner.make_pingpong", icon='ARROW_LEFTRIGHT')
 
 
-class MOTION_PLANNER_PT_motions(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_motions(SidebarPanel, bpy.types.Panel):
     bl_label = "Motions"
     bl_parent_id = "MOTION_PLANNER_PT_main"
 
@@ -190,7 +183,7 @@ class MOTION_PLANNER_PT_motions(_MotionPlannerPanel, bpy.types.Panel):
         info.label(text=f"Body radius: {item.body_radius:.2f} m")
 
 
-class MOTION_PLANNER_PT_graph(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_graph(SidebarPanel, bpy.types.Panel):
     bl_label = "Behaviour Graph"
     bl_parent_id = "MOTION_PLANNER_PT_main"
     bl_options = {'DEFAULT_CLOSED'}
@@ -208,7 +201,7 @@ class MOTION_PLANNER_PT_graph(_MotionPlannerPanel, bpy.types.Panel):
         layout.operator("motion_planner.default_graph", icon='NODETREE')
 
 
-class MOTION_PLANNER_PT_settings(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_settings(SidebarPanel, bpy.types.Panel):
     bl_label = "Planner Settings"
     bl_parent_id = "MOTION_PLANNER_PT_main"
     bl_options = {'DEFAULT_CLOSED'}
@@ -230,7 +223,7 @@ class MOTION_PLANNER_PT_settings(_MotionPlannerPanel, bpy.types.Panel):
         layout.operator("motion_planner.export_problem", icon='FILE_TEXT')
 
 
-class MOTION_PLANNER_PT_status(_MotionPlannerPanel, bpy.types.Panel):
+class MOTION_PLANNER_PT_status(SidebarPanel, bpy.types.Panel):
     bl_label = "Status"
     bl_parent_id = "MOTION_PLANNER_PT_main"
 

@@ -6,6 +6,7 @@ import bpy
 
 from ..scene.crowds import crowd_members
 from ..summaries import wrap as _wrap
+from .sidebar import SidebarPanel
 
 
 class MOTION_PLANNER_UL_crowd(bpy.types.UIList):
@@ -34,10 +35,7 @@ def active_member(settings):
     return None
 
 
-class MOTION_PLANNER_PT_crowd(bpy.types.Panel):
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Motion Planner"
+class MOTION_PLANNER_PT_crowd(SidebarPanel, bpy.types.Panel):
     bl_label = "Crowd"
     bl_parent_id = "MOTION_PLANNER_PT_main"
     bl_options = {'DEFAULT_CLOSED'}
