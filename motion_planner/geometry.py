@@ -125,6 +125,61 @@ class ObstacleSet:
         return mid, float(np.max(np.hypot(*(centers - mid).T))) + self.bounding_radius[index]
 
 
+class TrackTable:
+    """Every moving obstacle's track in one set of arrays, so that the poses of many obstacles at many
+    times come from one search: the same piecewise-linear poses as :meth:`ObstacleSet.poses_at`."""
+
+    def __init__(self, moving: ObstacleSet):
+        times, xs, ys, angles, first, last, start = [], [], [], [], [], [], [0]
+        for obstacle in moving.obstacles:
+            track = obstacle.track
+            t, c, a = track.times, track.centers, track.angles
+            if len(t) == 1:  # one pose: a piece of any length that stays there
+                t, c, a = np.append(t, t[0] + 1.0), np.vstack([c, c]), np.append(a, a)
+            times.append(t)
+            xs.append(c[:, 0])
+            ys.append(c[:, 1])
+            angles.append(a)
+            first.append(t[0])
+            last.append(t[-1])
+            start.append(start[-1] + len(t))
+        self.times = np.concatenate(times)
+        self.values = np.stack([np.concatenate(xs), np.concatenate(ys), np.concatenate(angles)])
+        self.first, self.last = np.array(first), np.array(last)
+        self.start = np.array(start[:-1])
+        self.end = np.array(start[1:]) - 1  # the last knot of each track
+        self.cycle = np.array([o.track.cycle for o in moving.obstacles], bool)
+        self.period = np.where(self.cycle, self.last - self.first, np.inf)
+        # Knot keys that sort by track, then time: each track's times shifted past the one before.
+        span = self.last - self.first + 1.0
+        self.offset = np.concatenate([[0.0], np.cumsum(span)[:-1]]) - self.first
+        self.keys = self.times + np.repeat(self.offset, self.end - self.start + 1)
+
+    def poses(self, index, times):
+        """Centre x, y and the cos and sin of the angle of obstacles ``index`` at ``times`` (broadcast)."""
+        t, knot = self._pieces(np.asarray(index), np.asarray(times, float))
+        t0, t1 = self.times[knot], self.times[knot + 1]
+        v0, v1 = self.values[:, knot], self.values[:, knot + 1]
+        x, y, angle = (v1 - v0) / (t1 - t0) * (t - t0) + v0
+        a = np.radians(angle)
+        return x, y, np.cos(a), np.sin(a)
+
+    def centres(self, index, times):
+        """Centre x, y of obstacles ``index`` at ``times`` (broadcast)."""
+        t, knot = self._pieces(np.asarray(index), np.asarray(times, float))
+        t0, t1 = self.times[knot], self.times[knot + 1]
+        v0, v1 = self.values[:2, knot], self.values[:2, knot + 1]
+        return (v1 - v0) / (t1 - t0) * (t - t0) + v0
+
+    def _pieces(self, index, times):
+        """The track time of each query and the knot that starts its piece."""
+        first, last = self.first[index], self.last[index]
+        t = np.where(self.cycle[index], first + np.mod(times - first, self.period[index]), times)
+        t = np.minimum(np.maximum(t, first), last)  # before and after a track that does not cycle: its ends
+        knot = np.searchsorted(self.keys, t + self.offset[index], side="right") - 1
+        return t, np.minimum(np.maximum(knot, self.start[index]), self.end[index] - 1)
+
+
 def rect_excess(px, py, cx, cy, cos, sin, hx, hy):
     """How far points stick out past a rectangle's half sizes along its local axes (negative inside)."""
     dx, dy = px - cx, py - cy

@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 
 from . import trajectory
-from .geometry import ObstacleSet, buried_in, disk_outside_bounds, rect_distance, rects_hit
+from .geometry import ObstacleSet, TrackTable, buried_in, disk_outside_bounds, rect_distance, rect_excess, rects_hit
 from .heuristic import CoverageCost, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
@@ -152,6 +152,7 @@ class ChildTable:
         self.var_row = np.array([r for r, _ in variants])
         self.var_rate = np.array([rate for _, rate in variants])
         self.var_duration = np.array([motions[rows[r][0]].duration / rate for r, rate in variants])
+        self.longest_duration = float(self.var_duration.max())
         self.var_end_x, self.var_end_y = self.end_x[self.var_row], self.end_y[self.var_row]
         self.var_end_heading = self.end_heading[self.var_row]
         self.var_motion, self.var_turn = self.motion[self.var_row], self.turn[self.var_row]
@@ -272,7 +273,21 @@ class Planner:
         self.radius_moving = p.radius + collision_margin(p.radius, obstacle_speed)
         bends = np.array([self.moving.track_bend(i, self.moving_step) for i in range(len(self.moving))])
         self.coarse_clearance = self.radius_moving + bends + COARSE / 2 * relative_step(obstacle_speed)
-        self.moving_circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
+        circles = [self.moving.swept_circle(i) for i in range(len(self.moving))]
+        self.moving_circles = (
+            np.array([c for c, _ in circles], float).reshape(-1, 2),
+            np.array([reach for _, reach in circles], float),
+        )
+        self.tracks = TrackTable(self.moving) if len(self.moving) else None
+        self.moving_speed = np.array([self._speed_bound(i) for i in range(len(self.moving))], float)
+
+    def _speed_bound(self, index):
+        """How fast any point of moving obstacle ``index`` goes; unbounded for a cycle that jumps back."""
+        track = self.moving.obstacles[index].track
+        closed = np.allclose(track.centers[0], track.centers[-1]) and np.isclose(
+            track.angles[0] % 360, track.angles[-1] % 360
+        )
+        return self.moving.max_speed(index) if closed or not track.cycle else np.inf
 
     def _set_up_behaviour_graph(self):
         """Per motion (index; -1 before the first) the motions that may follow it and at what cost."""
@@ -552,12 +567,6 @@ class Planner:
         distances = np.asarray(distances, float)
         late = times + (distances - self.longest_step) / max(self.fastest_speed, 1e-12) > self.settings.horizon
         return late & (distances > 0)
-
-    def _moving_pose(self, index, times):
-        """Centre x, y and the cos and sin of the angle of a moving obstacle at these times."""
-        cx, cy, angle = self.moving.poses_at(index, times)
-        a = np.radians(angle)
-        return cx, cy, np.cos(a), np.sin(a)
 
     def _near_bounds(self, x, y, reach):
         """Whether any of these points lies within ``reach`` of the bounds' edge."""
@@ -910,47 +919,81 @@ class Planner:
 
     def _reject_moving_hits(self, batch, table, valid):
         """Every sample lies within COARSE/2 sample steps (relative to the obstacle) of its nearest coarse
-        one: per obstacle, only the samples whose coarse one comes close are tested."""
-        if not self.moving_circles:
+        one: for each (state, variant, obstacle) whose swept circles meet, only the samples whose coarse
+        one comes close are tested. All obstacles at once: one pass per stage, not one per obstacle."""
+        if not len(self.moving):
             return
-        moving, r = self.moving, self.radius_plan
+        moving = self.moving
         px, py, pt, ca, sa = batch.px, batch.py, batch.pt, batch.ca, batch.sa
         mx, my, mtau, mair = table.moving
-        for i, (center, reach) in enumerate(self.moving_circles):
-            near = np.hypot(center[0] - px, center[1] - py) <= table.reach + r + reach
-            si, vi = np.nonzero(valid & near[:, None])
-            if not len(si):
-                continue
-            coarse = table.coarse_columns
-            rows = table.var_row[vi]
-            c, sn = ca[si, None], sa[si, None]
-            kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
-            close = rects_hit(
-                px[si, None] + c * kx - sn * ky,
-                py[si, None] + sn * kx + c * ky,
-                *self._moving_pose(i, pt[si, None] + mtau[rows[:, None], coarse] / table.var_rate[vi][:, None]),
-                moving.half[i, 0],
-                moving.half[i, 1],
-                self.coarse_clearance[i],
-            )
-            pair, column = np.nonzero(close[:, table.nearest_coarse])
-            if not len(pair):
-                continue
-            s, row = si[pair], rows[pair]
-            x, y = mx[row, column], my[row, column]
-            c, sn = ca[s], sa[s]
-            times = pt[s] + mtau[row, column] / table.var_rate[vi[pair]]
-            hit = rects_hit(
-                px[s] + c * x - sn * y,
-                py[s] + sn * x + c * y,
-                *self._moving_pose(i, times),
-                moving.half[i, 0],
-                moving.half[i, 1],
-                self.radius_moving + moving.track_bend(i, self.moving_step, times),
-            )
-            if table.any_airborne:
-                hit &= ~(mair[row, column] & table.jump_moving[row, i])
-            valid[s[hit], vi[pair[hit]]] = False
+        tracks, speed, size = self.tracks, self.moving_speed, moving.bounding_radius
+        # (state, obstacle): the obstacle's swept circle, and where it can be while the longest child plays
+        centre, reach = self.moving_circles
+        far = table.reach + self.coarse_clearance
+        near = np.hypot(centre[:, 0] - px[:, None], centre[:, 1] - py[:, None]) <= far + reach
+        ps, pi = np.nonzero(near)
+        if not len(ps):
+            return
+        longest = table.longest_duration
+        ox, oy = tracks.centres(pi, pt[ps] + longest / 2)
+        keep = np.hypot(ox - px[ps], oy - py[ps]) <= far[pi] + size[pi] + speed[pi] * longest / 2
+        ps, pi = ps[keep], pi[keep]
+        pair, vi = np.nonzero(valid[ps])
+        if not len(pair):
+            return
+        si, oi = ps[pair], pi[pair]
+        # (state, variant, obstacle): the child's circle against where the obstacle can be while it plays
+        duration, row = table.var_duration[vi], table.var_row[vi]
+        ox, oy = tracks.centres(oi, pt[si] + duration / 2)
+        keep = np.hypot(batch.cx[si, row] - ox, batch.cy[si, row] - oy) <= (
+            table.circle_r[row] + self.coarse_clearance[oi] + size[oi] + speed[oi] * duration / 2
+        )
+        si, oi, vi = si[keep], oi[keep], vi[keep]
+        coarse = table.coarse_columns
+        rows = table.var_row[vi]
+        rate = table.var_rate[vi]
+        c, sn = ca[si, None], sa[si, None]
+        kx, ky = mx[rows[:, None], coarse], my[rows[:, None], coarse]
+        qx, qy = rect_excess(
+            px[si, None] + c * kx - sn * ky,
+            py[si, None] + sn * kx + c * ky,
+            *self.tracks.poses(oi[:, None], pt[si, None] + mtau[rows[:, None], coarse] / rate[:, None]),
+            moving.half[oi, 0, None],
+            moving.half[oi, 1, None],
+        )
+        np.maximum(qx, 0.0, out=qx)
+        np.maximum(qy, 0.0, out=qy)
+        squared = qx * qx + qy * qy
+        # A coarse sample nearer than the radius itself hits whatever the track's bend: no finer look needed.
+        hit = squared < self.radius_moving**2
+        if table.any_airborne:
+            hit &= ~(mair[rows[:, None], coarse] & table.jump_moving[rows, oi][:, None])
+        hit = hit.any(axis=1)
+        valid[si[hit], vi[hit]] = False
+        close = squared < self.coarse_clearance[oi, None] ** 2
+        close &= valid[si, vi][:, None]
+        triple, column = np.nonzero(close[:, table.nearest_coarse])
+        if not len(triple):
+            return
+        s, row, o = si[triple], rows[triple], oi[triple]
+        x, y = mx[row, column], my[row, column]
+        c, sn = ca[s], sa[s]
+        times = pt[s] + mtau[row, column] / rate[triple]
+        clearance = np.full(len(triple), self.radius_moving)
+        for i in np.unique(o):
+            mine = o == i
+            clearance[mine] += moving.track_bend(i, self.moving_step, times[mine])
+        hit = rects_hit(
+            px[s] + c * x - sn * y,
+            py[s] + sn * x + c * y,
+            *self.tracks.poses(o, times),
+            moving.half[o, 0],
+            moving.half[o, 1],
+            clearance,
+        )
+        if table.any_airborne:
+            hit &= ~(mair[row, column] & table.jump_moving[row, o])
+        valid[s[hit], vi[triple[hit]]] = False
 
     def _children(self, batch, table, valid):
         """The valid (state, variant) pairs as child states: their poses, costs, waypoints passed and

@@ -8,6 +8,7 @@ import pytest
 
 from motion_planner.geometry import (
     ObstacleSet,
+    TrackTable,
     disk_outside_bounds,
     rect_distance,
     rect_excess,
@@ -202,6 +203,27 @@ def corner_paths(group, index, times):
     return np.stack(
         [x[:, None] + c * local[:, 0] - s * local[:, 1], y[:, None] + s * local[:, 0] + c * local[:, 1]], axis=-1
     )
+
+
+@pytest.mark.parametrize("seed", [31, 32])
+def test_track_table_poses_are_those_of_each_obstacle(seed):
+    """One search over all tracks gives each obstacle's own pose: held ends, cycles, a one-sample track."""
+    group, rng = random_moving_set(seed)
+    group = ObstacleSet([*group.obstacles, moving(track([2.0], [[1.0, -1.0]], [30.0], False), name="parked")])
+    table = TrackTable(group)
+    index = rng.integers(0, len(group), 5000)
+    times = rng.uniform(-10, 20, 5000)
+    times[:40] = group.obstacles[0].track.times[rng.integers(0, len(group.obstacles[0].track.times), 40)]
+    index[:40] = 0  # exactly on knots
+    x, y, c, s = table.poses(index, times)
+    cx, cy = table.centres(index[:, None], times[:, None])
+    for i in range(len(group)):
+        mine = index == i
+        ex, ey, angle = (np.broadcast_to(v, mine.sum()) for v in group.poses_at(i, times[mine]))
+        assert np.allclose(x[mine], ex, atol=1e-9) and np.allclose(y[mine], ey, atol=1e-9)
+        assert np.allclose(c[mine], np.cos(np.radians(angle)), atol=1e-9)
+        assert np.allclose(s[mine], np.sin(np.radians(angle)), atol=1e-9)
+        assert np.allclose(cx[mine, 0], ex, atol=1e-9) and np.allclose(cy[mine, 0], ey, atol=1e-9)
 
 
 @pytest.mark.parametrize("seed", [21, 22, 23])
