@@ -112,7 +112,7 @@ class BakedPose:
             rows = np.nonzero(index == n)[0]
             k0, k1 = int(rows[0]), int(rows[-1])
             s = segments[n]
-            times = np.arange(k0 - 1, k1 + 2) / fps  # a frame either side: for blending into and out of it
+            times = t[k0] + np.arange(-1, k1 - k0 + 2) / fps  # a frame either side: for blending into and out of it
             frames = self.action_frames(n, times)
             # past the plan's end the last pose; before a delayed start (a crowd member's) the first
             frames[1:-1] = np.clip(frames[1:-1], s.item.frame_start, s.item.frame_end)

@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 
 from ..animation import clip_data, foot_lock, pose_bake
-from ..motion_planner import trajectory
+from ..motion_planner import clips, trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
 from .owned import (
     BAKE_PREFIX,
@@ -30,6 +30,10 @@ from .units import scene_fps, unit_scale
 SKATE_SPEED = 0.3  # m/s: a planted foot moving faster than this skates
 FLIP_DEGREES = 90.0  # a bone turning further than this from one frame to the next flips
 STRAIGHT = 0.999  # a leg whose hip and ankle are this share of its length apart is straight
+POP_RATIO = 1.2  # a joint stepping further than this times the clips' own largest step pops
+FLOAT_M = 0.02  # a planted foot this far above where its clip has it floats
+PHASE_WINDOW_S = 1.0  # the frames either side of a transition that choosing a cycle's phase looks at (at least)
+PHASE_MARGIN_S = 0.5  # baked round them too, so that how a window's bake begins and ends is not judged
 
 
 class Segment:
@@ -43,6 +47,7 @@ class Segment:
         self.start = frame0 + self.start_time * fps  # scene frames
         self.end = self.start + self.duration * fps
         self.scale = fps / (item.source_fps * self.speed)  # scene frames per action frame
+        self.phase = 0.0  # action frames into its cycle from which the segment plays it (see loop_phases)
 
     def pose_at(self, t):
         tau = np.clip((np.asarray(t, float) - self.start_time) * self.speed, 0.0, self.motion.duration)
@@ -51,7 +56,22 @@ class Segment:
         ), tau
 
     def action_frame(self, t):
-        return self.item.frame_start + (np.asarray(t, float) - self.start_time) * self.speed * self.item.source_fps
+        frame = self.item.frame_start + (np.asarray(t, float) - self.start_time) * self.speed * self.item.source_fps
+        if not self.phase:
+            return frame
+        start, period = self.item.frame_start, self.item.frame_end - self.item.frame_start
+        return start + np.mod(frame - start + self.phase, period)
+
+    def pieces(self):
+        """[(first scene frame, action frame start, action frame end)]: the segment's one strip, or two where
+        it plays its cycle from ``phase`` on and wraps round to the cycle's start."""
+        start, end = self.item.frame_start, self.item.frame_end
+        if not self.phase:
+            return [(self.start, start, end)]
+        wrap = self.start + (end - start - self.phase) * self.scale
+        if wrap >= self.end - 1e-6:
+            return [(self.start, start + self.phase, start + self.phase + (self.end - self.start) / self.scale)]
+        return [(self.start, start + self.phase, end), (wrap, start, start + (self.end - wrap) / self.scale)]
 
 
 def _segments(context, problem, plan):
@@ -103,6 +123,116 @@ def _write_root_motion(context, armature, segments, frame0, frame_end, scale, st
     strip.action_frame_start, strip.action_frame_end = frame0, frame_end
     strip.frame_start_ui = frame0
     return action, (frames, x, y, heading)
+
+
+class Bake:
+    """What one character's pose bake is made of; :meth:`pose` bakes it (or a window of its frames) with the
+    segments' phases as they are."""
+
+    def __init__(self, armature, segments, index, t, world, fps, blend_frames, unit, feet, lock):
+        self.armature, self.segments, self.index, self.t, self.world = armature, segments, index, t, world
+        self.fps, self.blend_frames, self.unit, self.feet, self.lock = fps, blend_frames, unit, feet, lock
+
+    def pose(self, rows=None):
+        rows = slice(None) if rows is None else rows
+        pose = pose_bake.BakedPose(
+            self.armature, self.segments, self.index[rows], self.t[rows], self.fps, self.blend_frames, self.unit
+        )
+        if self.lock:
+            pose.lock_feet(self.world[rows], self.feet)
+        return pose
+
+
+def loop_chains(segments):
+    """[(first, last)]: the runs of segments playing one gait cycle back to back that meet another motion
+    (before or after them)."""
+    chains, n = [], 0
+    while n < len(segments):
+        m = n
+        while m + 1 < len(segments) and segments[m + 1].item.name == segments[n].item.name:
+            m += 1
+        if segments[n].item.kind in clips.CYCLIC_KINDS and (n > 0 or m + 1 < len(segments)):
+            chains.append((n, m))
+        n = m + 1
+    return chains
+
+
+def _widened(mask, frames):
+    """``mask`` grown by ``frames`` either side."""
+    out = mask.copy()
+    for k in range(1, frames + 1):
+        out[k:] |= mask[:-k]
+        out[:-k] |= mask[k:]
+    return out
+
+
+def defects(bake, pose, rows, judged, reference):
+    """(count, largest joint step over ``reference``) of what a viewer would see go wrong in the frames
+    ``rows[judged]`` of ``pose``, a bake of the frames ``rows`` (consecutive): skating planted-foot pairs,
+    floating and overstretched foot frames, and joint steps over POP_RATIO times ``reference`` (m: the
+    clips' own largest step)."""
+    world = bake.world[rows]
+    pairs = judged[:-1] & judged[1:]
+    steps = _joint_steps(pose.pose[:, :, :3, 3])[pairs] * pose.size * pose.unit
+    count = int((steps > POP_RATIO * reference).sum())
+    playing = pose.playing_masks(bake.feet)
+    ones = np.ones((len(world), 1))
+    for foot in bake.feet:
+        i = pose.names.index(foot)
+        shown = np.einsum("fij,fj->fi", world, np.c_[pose.pose[i][:, :3, 3], ones])[:, :3] * pose.unit
+        clip = np.einsum("fij,fj->fi", world, np.c_[pose.raw[i][:, :3, 3], ones])[:, :3] * pose.unit
+        speed = np.hypot(*np.diff(shown[:, :2], axis=0).T) * bake.fps
+        count += int((pairs & contact_interior(playing[foot]) & (speed > SKATE_SPEED)).sum())
+        count += int((judged & contact_inside(playing[foot]) & (shown[:, 2] - clip[:, 2] > FLOAT_M)).sum())
+        chain = foot_lock.leg_chain(bake.armature, foot)
+        if chain is not None:
+            count += int((judged & _overstretched(pose.pose, pose.raw, pose.names, pose.names, chain)).sum())
+    return count, float(steps.max() / reference) if len(steps) else 0.0
+
+
+def loop_phases(bake):
+    """Bake the pose; where a gait cycle meets another motion and the transition shows :func:`defects`,
+    play the cycle from the phase (in steps of a scene frame) that shows the fewest, then the smallest
+    largest step, measured on a bake of the frames round its transitions. A cycle loops, so every segment
+    of the run plays it from that phase on and wraps round; the root, on its own track, follows the plan
+    whatever the pose. Returns the final BakedPose."""
+    segments = bake.segments
+    steps = {}
+    for s in segments:  # the clips' own largest joint step, as the report's pose pop has it
+        key = (s.item.name, s.speed)
+        if key not in steps:
+            steps[key] = _clip_step(bake.armature, s, bake.fps, bake.unit)
+    reference = max(steps.values())
+    pose, stale = bake.pose(), False
+    everything = np.arange(len(bake.t))
+    for first, last in loop_chains(segments) if reference > 0 and bake.lock else []:
+        chain = segments[first : last + 1]
+        reach = max(PHASE_WINDOW_S, chain[0].duration, chain[-1].duration)
+        joints = ([chain[0].start_time] if first > 0 else []) + (
+            [segments[last + 1].start_time] if last + 1 < len(segments) else []
+        )
+        near = np.zeros(len(bake.t), bool)  # the frames judged
+        for joint in joints:
+            near |= np.abs(bake.t - joint) <= reach
+        if stale:
+            pose, stale = bake.pose(), False
+        if defects(bake, pose, everything, near, reference)[0] == 0:
+            continue
+        rows = np.nonzero(_widened(near, int(round(PHASE_MARGIN_S * bake.fps))))[0]  # a margin baked round them
+        item = chain[0].item
+        step = chain[0].speed * item.source_fps / bake.fps  # action frames per scene frame
+        best_phase, best = 0.0, None
+        for phase in np.arange(0.0, item.frame_end - item.frame_start - step / 2, step):
+            for s in chain:
+                s.phase = float(phase)
+            count, largest = defects(bake, bake.pose(rows), rows, near[rows], reference)
+            score = (count, largest if phase else -math.inf)  # the plan's own phase unless another has fewer
+            if best is None or score < best:
+                best_phase, best = float(phase), score
+        for s in chain:
+            s.phase = best_phase
+        stale = best_phase != 0.0
+    return bake.pose() if stale else pose
 
 
 def check_bakeable(armature):
@@ -193,23 +323,27 @@ def bake_keys(context, armature, problem, plan, segments):
         track = animation.nla_tracks.new()
         track.name = name
         tracks.append(track)
-    for i, s in enumerate(segments):  # the plan's cuts, for reading it in the NLA editor; the pose track shows
-        strip = clip_data.new_strip(
-            tracks[i % 2], f"{BAKE_PREFIX} {i:03d} {s.item.name}", s.item.inplace_action, s.start
-        )
-        strip.scale = 1.0
-        strip.repeat = 1.0
-        strip.action_frame_start, strip.action_frame_end = s.item.frame_start, s.item.frame_end
-        strip.scale = s.scale
-        strip.frame_start_ui = s.start
     _, planned = _write_root_motion(context, armature, segments, frame0, frame_end, scale, problem.start_heading)
     frames, x, y, heading = planned
     t = (frames - frame0) / fps
     index = playing_segments(segments, t)
     world = pose_bake.object_matrices(armature, x / scale, y / scale, np.radians(heading - problem.start_heading))
-    pose = pose_bake.BakedPose(armature, segments, index, t, fps, settings.crossfade_frames, scale)
-    if settings.lock_feet:
-        pose.lock_feet(world, sorted({foot for s in segments for foot in pose_bake.contacts_of(s.item)}))
+    feet = sorted({foot for s in segments for foot in pose_bake.contacts_of(s.item)})
+    bake = Bake(armature, segments, index, t, world, fps, settings.crossfade_frames, scale, feet, settings.lock_feet)
+    pose = loop_phases(bake)
+    for i, s in enumerate(segments):  # the plan's cuts, for reading it in the NLA editor; the pose track shows
+        for j, (first, action_start, action_end) in enumerate(s.pieces()):
+            strip = clip_data.new_strip(  # a wrapped piece made where its track is free, then moved to its start
+                tracks[i % 2],
+                f"{BAKE_PREFIX} {i:03d}{' wrapped' if j else ''} {s.item.name}",
+                s.item.inplace_action,
+                math.ceil(first) if j else first,
+            )
+            strip.scale = 1.0
+            strip.repeat = 1.0
+            strip.action_frame_start, strip.action_frame_end = action_start, action_end
+            strip.scale = s.scale
+            strip.frame_start_ui = first
     action = pose.write(pose_action_name(armature), frames)
     track = animation.nla_tracks.new()
     track.name = POSE_TRACK
@@ -289,6 +423,18 @@ def _overstretched(shown, clip, names, clip_names, chain):
     baked, length = reach(shown, names)
     own, _ = reach(clip, clip_names)
     return (baked >= STRAIGHT * length) & (own < STRAIGHT * length)
+
+
+def _clip_step(armature, s, fps, scale):
+    """The largest joint step (m) of the segment's in-place clip played on its own over its range at the
+    segment's rate."""
+    step = s.speed * s.item.source_fps / fps  # action frames per scene frame
+    frames = np.arange(s.item.frame_start, s.item.frame_end + 1e-6, step)
+    if len(frames) < 2:
+        return 0.0
+    size = max(abs(v) for v in armature.matrix_world.to_scale())
+    _, _, _, inplace = clip_data.armature_pose(armature, s.item.inplace_action, frames)
+    return float(_joint_steps(inplace[:, :, :3, 3]).max()) * scale * size
 
 
 def _clip_alone(armature, s, fps, scale):

@@ -252,6 +252,41 @@ def test_what_a_viewer_sees_of_the_bake(blender, tmp_path, name):
     assert added < 0.02
 
 
+def test_a_run_cycle_is_left_at_a_phase_the_walk_can_meet(blender):
+    """Subject 9's run cycle, cut where the plan cuts it, ends as a foot lands and meets the walk take with
+    its feet 36 and 88 cm from the walk's. The bake plays the run's segments from a later phase of the
+    cycle, each as two strips back to back (the cycle from that phase to its end, then from its start on),
+    so the strips say what each frame plays; the plan and the root are as they were."""
+    bpy = blender
+    set_up(bpy, "cmu_09")
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    settings = bpy.context.scene.motion_planner
+    plan = json.loads(settings.last_plan)
+    run = settings.motions["run"]
+    tracks = [t for t in settings.character.animation_data.nla_tracks if t.name in ("MP Bake A", "MP Bake B")]
+    strips = sorted((s for t in tracks for s in t.strips), key=lambda s: s.frame_start)
+    runs = [s for s in strips if s.action == run.inplace_action]
+    assert [s["motion"] for s in plan["segments"]] == ["run"] * 4 + ["walk"]
+    assert len(runs) == 8
+    phase = runs[0].action_frame_start - run.frame_start
+    assert 0 < phase < run.frame_end - run.frame_start
+    fps = bpy.context.scene.render.fps
+    for segment, piece, wrapped in zip(plan["segments"], runs[0::2], runs[1::2]):
+        start = bpy.context.scene.frame_start + segment["start_time"] * fps
+        assert piece.frame_start == pytest.approx(start, abs=1e-4)
+        assert (piece.action_frame_start, piece.action_frame_end) == pytest.approx(
+            (run.frame_start + phase, run.frame_end)
+        )
+        assert wrapped.frame_start == pytest.approx(piece.frame_end, abs=1e-4)
+        assert (wrapped.action_frame_start, wrapped.action_frame_end) == pytest.approx(
+            (run.frame_start, run.frame_start + phase), abs=1e-3
+        )
+        assert wrapped.scale == pytest.approx(piece.scale)
+    report = json.loads(settings.last_report)
+    assert report["plan_deviation_max_m"] < 0.001 and report["strips"] == len(plan["segments"])
+
+
 @pytest.mark.parametrize("fps, fps_base", [(24, 1.0), (25, 1.0), (30, 1.001), (60, 1.0)])
 def test_every_frame_is_posed_at_any_frame_rate(blender, fps, fps_base):
     """The demo's clips are keyed at 30 fps; the bake ends at the plan's end and holds its last pose."""
