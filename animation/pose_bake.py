@@ -178,14 +178,16 @@ class BakedPose:
             masks[foot] = mask
         return masks
 
-    def _planted_in(self, n, foot, rows):
-        return planted(
-            contacts_of(self.segments[n].item).get(foot, np.zeros((0, 2))), self.action_frames(n, self.t[rows])
-        )
+    def _planted_in(self, n, foot, rows=None, times=None):
+        """Whether segment ``n``'s clip has ``foot`` planted at the frames ``rows`` (or at ``times``)."""
+        times = self.t[rows] if times is None else times
+        return planted(contacts_of(self.segments[n].item).get(foot, np.zeros((0, 2))), self.action_frames(n, times))
 
     def planted_masks(self, feet):
-        """{foot: (F,) bool}: the playing clip has the foot planted, but while a transition blends only if
-        where it starts the clip blended out of has that foot where the new one does (else it must move)."""
+        """{foot: (F,) bool}: the playing clip has the foot planted, but while a transition blends a contact
+        the clip blended out of has where it starts runs on only if that clip has the foot where the new
+        one does (else it must move); a foot the old clip has off the ground is held where the new one
+        plants it."""
         masks = self.playing_masks(feet)
         for n in set(self.target[self.target >= 0].tolist()):
             rows = self.target == n
@@ -199,7 +201,11 @@ class BakedPose:
             )
             for foot, mask in masks.items():
                 i = names.index(foot)
-                if np.linalg.norm(new[i, 0, :3, 3] - old[i, 0, :3, 3]) * self.size * self.unit > CONTACT_MATCH_M:
+                carried = self._planted_in(m, foot, times=joined)[0]
+                if (
+                    carried
+                    and np.linalg.norm(new[i, 0, :3, 3] - old[i, 0, :3, 3]) * self.size * self.unit > CONTACT_MATCH_M
+                ):
                     mask[rows] = False
         return masks
 

@@ -7,9 +7,11 @@ above where its clip has it, no leg is pulled straight, planted feet skate no mo
 The clips alone are played by Blender itself from the bake's own strips; the report must agree.
 """
 
+import importlib
 import json
 import math
 
+import blender_env
 import numpy as np
 import pytest
 from exports import reimport
@@ -24,9 +26,7 @@ pytestmark = pytest.mark.blender
 CMU_FPS = 120.0005
 SCENES = ["open_field", "obstacle_in_front", "hurdles", "moving_carts", "sliding_gate"]
 # where the targets are not met, measured, and why (see the README)
-KNOWN_SKATE_MISSES = {
-    "cmu_09": "run -> walk meets the walk take mid-stride, its feet 36 and 88 cm from where the run has them",
-}
+KNOWN_SKATE_MISSES: dict[str, str] = {}
 
 
 def _goal(bpy, x, y, radius=0.5):
@@ -268,7 +268,7 @@ def test_a_run_cycle_is_left_at_a_phase_the_walk_can_meet(blender):
     strips = sorted((s for t in tracks for s in t.strips), key=lambda s: s.frame_start)
     runs = [s for s in strips if s.action == run.inplace_action]
     assert [s["motion"] for s in plan["segments"]] == ["run"] * 4 + ["walk"]
-    assert len(runs) == 8
+    assert len(runs) == 8 and len(strips) == 9
     phase = runs[0].action_frame_start - run.frame_start
     assert 0 < phase < run.frame_end - run.frame_start
     fps = bpy.context.scene.render.fps
@@ -283,8 +283,39 @@ def test_a_run_cycle_is_left_at_a_phase_the_walk_can_meet(blender):
             (run.frame_start, run.frame_start + phase), abs=1e-3
         )
         assert wrapped.scale == pytest.approx(piece.scale)
+    walk = strips[-1]
+    assert walk.action_frame_start == settings.motions["walk"].frame_start
     report = json.loads(settings.last_report)
     assert report["plan_deviation_max_m"] < 0.001 and report["strips"] == len(plan["segments"])
+
+
+def test_a_foot_landing_while_a_transition_blends_is_held_where_it_lands(blender):
+    """Where subject 9's run, cut where the plan cuts it, meets the walk, the run has its right foot in the
+    air and the walk lands it three frames on, 88 cm from where the run has it: the lock holds it from its
+    touch-down (else it slides on while the blend eases it over). Its left foot the run has planted 36 cm
+    from the walk's stance: that contact does not run on into the walk's, the foot must move."""
+    bpy = blender
+    set_up(bpy, "cmu_09")
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    package = blender_env.module_name()
+    baking = importlib.import_module(f"{package}.scene.baking")
+    pose_bake = importlib.import_module(f"{package}.animation.pose_bake")
+    context = bpy.context
+    settings = context.scene.motion_planner
+    plan = json.loads(settings.last_plan)
+    _, problem = baking.prepare(context)
+    segments = baking.plan_segments(context, problem, plan)  # each from the cycle's first frame
+    fps = context.scene.render.fps
+    t = np.arange(math.ceil(plan["duration"] * fps) + 1) / fps
+    index = baking.playing_segments(segments, t)
+    pose = pose_bake.BakedPose(settings.character, segments, index, t, fps, settings.crossfade_frames)
+    feet = ["LeftToeBase", "RightToeBase"]
+    held, planted = pose.planted_masks(feet), pose.playing_masks(feet)
+    blend = pose.target == len(segments) - 1
+    assert blend.sum() == settings.crossfade_frames
+    assert planted["RightToeBase"][blend].sum() >= 2 and not planted["RightToeBase"][np.nonzero(blend)[0][0]]
+    assert np.array_equal(held["RightToeBase"][blend], planted["RightToeBase"][blend])
+    assert planted["LeftToeBase"][blend].sum() >= 4 and not held["LeftToeBase"][blend].any()
 
 
 @pytest.mark.parametrize("fps, fps_base", [(24, 1.0), (25, 1.0), (30, 1.001), (60, 1.0)])
