@@ -113,8 +113,10 @@ class BakedPose:
             k0, k1 = int(rows[0]), int(rows[-1])
             s = segments[n]
             times = t[k0] + np.arange(-1, k1 - k0 + 2) / fps  # a frame either side: for blending into and out of it
+            # past the plan's end the last pose; before a delayed start (a crowd member's) the first (also of a
+            # cycle played from a phase, whose action frames wrap round)
+            times[1:-1] = np.clip(times[1:-1], s.start_time, s.start_time + s.duration)
             frames = self.action_frames(n, times)
-            # past the plan's end the last pose; before a delayed start (a crowd member's) the first
             frames[1:-1] = np.clip(frames[1:-1], s.item.frame_start, s.item.frame_end)
             names, parents, rest, ext = clip_data.bone_bases(armature, s.item.inplace_action, frames)
             if basis is None:

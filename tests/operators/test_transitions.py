@@ -318,6 +318,37 @@ def test_a_foot_landing_while_a_transition_blends_is_held_where_it_lands(blender
     assert planted["LeftToeBase"][blend].sum() >= 4 and not held["LeftToeBase"][blend].any()
 
 
+def test_a_cycle_played_from_a_phase_stands_in_its_first_pose_before_a_delayed_start(blender):
+    """A crowd member may start late: before its first segment it shows that segment's first pose, also
+    where the segment plays its cycle from a phase (whose action frames wrap round), and the frames from
+    the start on play the cycle from that phase."""
+    bpy = blender
+    set_up(bpy, "cmu_09")
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    package = blender_env.module_name()
+    baking = importlib.import_module(f"{package}.scene.baking")
+    pose_bake = importlib.import_module(f"{package}.animation.pose_bake")
+    context = bpy.context
+    settings = context.scene.motion_planner
+    plan = json.loads(settings.last_plan)
+    _, problem = baking.prepare(context)
+    segments = baking.plan_segments(context, problem, plan)
+    delay, fps = 0.5, context.scene.render.fps
+    for s in segments:
+        s.start_time += delay
+        s.phase = 30.0 if s.item.name == "run" else 0.0
+    t = np.arange(math.ceil((plan["duration"] + delay) * fps) + 1) / fps
+    index = baking.playing_segments(segments, t)
+    pose = pose_bake.BakedPose(settings.character, segments, index, t, fps, settings.crossfade_frames)
+    first = int(round(delay * fps))
+    assert np.allclose(pose.basis[:, :first], pose.basis[:, first : first + 1], atol=1e-6)
+    run = segments[0].item
+    _, _, _, alone = importlib.import_module(f"{package}.animation.clip_data").armature_pose(
+        settings.character, run.inplace_action, [run.frame_start + 30.0, run.frame_start + 30.0 + run.source_fps / fps]
+    )
+    assert np.allclose(pose.pose[:, first : first + 2], alone, atol=1e-5)
+
+
 @pytest.mark.parametrize("fps, fps_base", [(24, 1.0), (25, 1.0), (30, 1.001), (60, 1.0)])
 def test_every_frame_is_posed_at_any_frame_rate(blender, fps, fps_base):
     """The demo's clips are keyed at 30 fps; the bake ends at the plan's end and holds its last pose."""
