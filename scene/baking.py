@@ -195,7 +195,8 @@ def loop_phases(bake):
     play the cycle from the phase (in steps of a scene frame) that shows the fewest, then the smallest
     largest step, measured on a bake of the frames round its transitions. A cycle loops, so every segment
     of the run plays it from that phase on and wraps round; the root, on its own track, follows the plan
-    whatever the pose. Returns the final BakedPose."""
+    whatever the pose. Without foot locking the clips play as the plan cuts them. Returns the final
+    BakedPose."""
     segments = bake.segments
     steps = {}
     for s in segments:  # the clips' own largest joint step, as the report's pose pop has it
