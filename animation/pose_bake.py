@@ -112,9 +112,11 @@ class BakedPose:
             rows = np.nonzero(index == n)[0]
             k0, k1 = int(rows[0]), int(rows[-1])
             s = segments[n]
-            times = np.arange(k0 - 1, k1 + 2) / fps  # a frame either side: for blending into and out of it
+            times = t[k0] + np.arange(-1, k1 - k0 + 2) / fps  # a frame either side: for blending into and out of it
+            # past the plan's end the last pose; before a delayed start (a crowd member's) the first (also of a
+            # cycle played from a phase, whose action frames wrap round)
+            times[1:-1] = np.clip(times[1:-1], s.start_time, s.start_time + s.duration)
             frames = self.action_frames(n, times)
-            # past the plan's end the last pose; before a delayed start (a crowd member's) the first
             frames[1:-1] = np.clip(frames[1:-1], s.item.frame_start, s.item.frame_end)
             names, parents, rest, ext = clip_data.bone_bases(armature, s.item.inplace_action, frames)
             if basis is None:
@@ -178,14 +180,16 @@ class BakedPose:
             masks[foot] = mask
         return masks
 
-    def _planted_in(self, n, foot, rows):
-        return planted(
-            contacts_of(self.segments[n].item).get(foot, np.zeros((0, 2))), self.action_frames(n, self.t[rows])
-        )
+    def _planted_in(self, n, foot, rows=None, times=None):
+        """Whether segment ``n``'s clip has ``foot`` planted at the frames ``rows`` (or at ``times``)."""
+        times = self.t[rows] if times is None else times
+        return planted(contacts_of(self.segments[n].item).get(foot, np.zeros((0, 2))), self.action_frames(n, times))
 
     def planted_masks(self, feet):
-        """{foot: (F,) bool}: the playing clip has the foot planted, but while a transition blends only if
-        where it starts the clip blended out of has that foot where the new one does (else it must move)."""
+        """{foot: (F,) bool}: the playing clip has the foot planted, but while a transition blends a contact
+        the clip blended out of has where it starts runs on only if that clip has the foot where the new
+        one does (else it must move); a foot the old clip has off the ground is held where the new one
+        plants it."""
         masks = self.playing_masks(feet)
         for n in set(self.target[self.target >= 0].tolist()):
             rows = self.target == n
@@ -199,7 +203,11 @@ class BakedPose:
             )
             for foot, mask in masks.items():
                 i = names.index(foot)
-                if np.linalg.norm(new[i, 0, :3, 3] - old[i, 0, :3, 3]) * self.size * self.unit > CONTACT_MATCH_M:
+                carried = self._planted_in(m, foot, times=joined)[0]
+                if (
+                    carried
+                    and np.linalg.norm(new[i, 0, :3, 3] - old[i, 0, :3, 3]) * self.size * self.unit > CONTACT_MATCH_M
+                ):
                     mask[rows] = False
         return masks
 
