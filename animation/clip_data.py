@@ -113,27 +113,40 @@ def bone_bases(armature, action, frames):
     rest = np.array([np.array(b.matrix_local) for b in bones])
     curves = bone_curves(action)
     frames = np.asarray(frames, float)
-    basis = np.empty((len(bones), len(frames), 4, 4))
+    count = len(frames)
+    location = np.zeros((len(bones), count, 3))
+    scale = np.ones((len(bones), count, 3))
+    rotation = np.empty((len(bones), count, 3, 3))
+    quaternions, quaternion_bones = [], []  # converted together: one array operation for all such bones
+    eulers = {}  # {rotation mode: ([angles], [bones])}, likewise
     for i, bone in enumerate(bones):
-        pose_bone = armature.pose.bones[bone.name]
+        mode = armature.pose.bones[bone.name].rotation_mode
         channels = curves.get(bone.name, {})
-        location = _evaluate(channels, "location", 3, (0.0, 0.0, 0.0), frames)
-        if bone.use_connect:
-            location[:] = 0.0  # Blender ignores a connected bone's location
-        scale = _evaluate(channels, "scale", 3, (1.0, 1.0, 1.0), frames)
-        mode = pose_bone.rotation_mode
+        if not bone.use_connect:  # Blender ignores a connected bone's location
+            location[i] = _evaluate(channels, "location", 3, (0.0, 0.0, 0.0), frames)
+        scale[i] = _evaluate(channels, "scale", 3, (1.0, 1.0, 1.0), frames)
         if mode == 'QUATERNION':
-            rotation = skeleton.quaternion_to_matrix(
-                _evaluate(channels, "rotation_quaternion", 4, (1.0, 0.0, 0.0, 0.0), frames)
-            )
+            quaternions.append(_evaluate(channels, "rotation_quaternion", 4, (1.0, 0.0, 0.0, 0.0), frames))
+            quaternion_bones.append(i)
         elif mode == 'AXIS_ANGLE':
             aa = _evaluate(channels, "rotation_axis_angle", 4, (0.0, 0.0, 1.0, 0.0), frames)
             half = aa[:, 0] / 2.0
             axis = aa[:, 1:] / np.maximum(np.linalg.norm(aa[:, 1:], axis=1, keepdims=True), 1e-12)
-            rotation = skeleton.quaternion_to_matrix(np.c_[np.cos(half), axis * np.sin(half)[:, None]])
+            quaternions.append(np.c_[np.cos(half), axis * np.sin(half)[:, None]])
+            quaternion_bones.append(i)
         else:
-            rotation = skeleton.euler_to_matrix(_evaluate(channels, "rotation_euler", 3, (0.0, 0.0, 0.0), frames), mode)
-        basis[i] = skeleton.compose(location, rotation, scale)
+            rotation[i] = skeleton.euler_to_matrix(
+                _evaluate(channels, "rotation_euler", 3, (0.0, 0.0, 0.0), frames), mode
+            )
+    if quaternion_bones:
+        rotation[quaternion_bones] = skeleton.quaternion_to_matrix(np.concatenate(quaternions)).reshape(
+            len(quaternion_bones), count, 3, 3
+        )
+    for mode, (angles, indices) in eulers.items():
+        rotation[indices] = skeleton.euler_to_matrix(np.concatenate(angles), mode).reshape(len(indices), count, 3, 3)
+    basis = skeleton.compose(location.reshape(-1, 3), rotation.reshape(-1, 3, 3), scale.reshape(-1, 3)).reshape(
+        len(bones), count, 4, 4
+    )
     return names, parents, rest, basis
 
 

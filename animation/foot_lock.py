@@ -28,62 +28,78 @@ def leg_chain(armature, toe):
     return tuple(b.name for b in reversed(chain))
 
 
+def _norm(v):
+    return np.sqrt(np.einsum("...i,...i->...", v, v))
+
+
+def _dot(a, b):
+    return np.einsum("...i,...i->...", a, b)
+
+
 def _rotate_onto(matrix, new_head, new_tail):
-    """``matrix`` turned by the smallest rotation taking its Y axis onto new_tail - new_head, moved there."""
-    old_y = matrix[:3, 1] / np.linalg.norm(matrix[:3, 1])
-    new_y = (new_tail - new_head) / np.linalg.norm(new_tail - new_head)
+    """``matrix`` turned by the smallest rotation taking its Y axis onto new_tail - new_head, moved there
+    (all arrays of frames: (F, 4, 4), (F, 3), (F, 3))."""
+    old_y = matrix[:, :3, 1] / _norm(matrix[:, :3, 1])[:, None]
+    new_y = (new_tail - new_head) / _norm(new_tail - new_head)[:, None]
     axis = np.cross(old_y, new_y)
-    s, c = np.linalg.norm(axis), float(np.dot(old_y, new_y))
-    if s < 1e-9:
-        rotation = np.eye(3)
-    else:
-        k = axis / s
-        kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        rotation = np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+    s, c = _norm(axis), _dot(old_y, new_y)
+    k = axis / np.where(s < 1e-9, 1.0, s)[:, None]
+    kx = np.zeros((len(k), 3, 3))
+    kx[:, 0, 1], kx[:, 0, 2], kx[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    kx[:, 1, 0], kx[:, 2, 0], kx[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    rotation = np.eye(3) + s[:, None, None] * kx + (1 - c)[:, None, None] * (kx @ kx)
+    rotation[s < 1e-9] = np.eye(3)
     out = matrix.copy()
-    out[:3, :3] = rotation @ matrix[:3, :3]
-    out[:3, 3] = new_head
+    out[:, :3, :3] = rotation @ matrix[:, :3, :3]
+    out[:, :3, 3] = new_head
     return out
 
 
 def soft_reach(dist, length):
     """How far the ankle goes for a target ``dist`` from the hip: the target itself up to 98% of the
-    leg's length, then ever slower towards the full length, which it never reaches.
+    leg's length, then ever slower towards the full length, which it never reaches (numbers or arrays).
 
     Past SOFT_TAIL the exponential's gap to full length would round away (at about 1.7 leg lengths
     ``1 - exp(-x)`` is 1 and the leg straight), so the gap then shrinks as 1/x from where the exponential
     left it, matching its value and slope; the last float below the length bounds what remains."""
+    dist, length = np.asarray(dist, float), np.asarray(length, float)
     soft_start = length * (1.0 - SOFT_REACH)
-    if dist <= soft_start:
-        return dist
-    x = (dist - soft_start) / (length * SOFT_REACH)
-    gap = math.exp(-x) if x <= SOFT_TAIL else math.exp(-SOFT_TAIL) / (1.0 + x - SOFT_TAIL)
-    return min(soft_start + length * SOFT_REACH * (1.0 - gap), math.nextafter(length, 0.0))
+    x = np.maximum(dist - soft_start, 0.0) / (length * SOFT_REACH)
+    gap = np.where(x <= SOFT_TAIL, np.exp(-np.minimum(x, SOFT_TAIL)), math.exp(-SOFT_TAIL) / (1.0 + x - SOFT_TAIL))
+    soft = np.minimum(soft_start + length * SOFT_REACH * (1.0 - gap), np.nextafter(length, 0.0))
+    out = np.where(dist <= soft_start, dist, soft)
+    return float(out) if out.ndim == 0 else out
 
 
-def solve_leg(thigh, shin, foot, ankle_target):
+def solve_legs(thigh, shin, foot, ankle_target):
     """New (thigh, shin, foot) armature-space matrices putting the ankle at ``ankle_target`` (or as near
-    as soft IK lets it)."""
-    hip, knee, ankle = thigh[:3, 3], shin[:3, 3], foot[:3, 3]
-    upper, lower = np.linalg.norm(knee - hip), np.linalg.norm(ankle - knee)
+    as soft IK lets it), for arrays of frames: (F, 4, 4) each and (F, 3)."""
+    hip, knee, ankle = thigh[:, :3, 3], shin[:, :3, 3], foot[:, :3, 3]
+    upper, lower = _norm(knee - hip), _norm(ankle - knee)
     d = ankle_target - hip
-    target = np.linalg.norm(d)
-    dist = max(soft_reach(target, upper + lower), abs(upper - lower) + 1e-6)  # never straight
-    along = d / max(target, 1e-9)
-    line = (ankle - hip) / max(np.linalg.norm(ankle - hip), 1e-9)
-    pole = (knee - hip) - np.dot(knee - hip, line) * line  # keep the way the knee points
-    pole = pole - np.dot(pole, along) * along
-    if np.linalg.norm(pole) < 1e-9:
-        pole = np.cross(along, [1.0, 0.0, 0.0])
-    pole /= np.linalg.norm(pole)
+    target = _norm(d)
+    dist = np.maximum(soft_reach(target, upper + lower), np.abs(upper - lower) + 1e-6)  # never straight
+    along = d / np.maximum(target, 1e-9)[:, None]
+    line = (ankle - hip) / np.maximum(_norm(ankle - hip), 1e-9)[:, None]
+    pole = (knee - hip) - _dot(knee - hip, line)[:, None] * line  # keep the way the knee points
+    pole = pole - _dot(pole, along)[:, None] * along
+    flat = _norm(pole) < 1e-9
+    pole[flat] = np.cross(along[flat], [1.0, 0.0, 0.0])
+    pole /= _norm(pole)[:, None]
     a = (upper**2 - lower**2 + dist**2) / (2 * dist)
-    new_knee = hip + along * a + pole * math.sqrt(max(upper**2 - a**2, 0.0))
-    new_ankle = hip + along * dist
+    new_knee = hip + along * a[:, None] + pole * np.sqrt(np.maximum(upper**2 - a**2, 0.0))[:, None]
+    new_ankle = hip + along * dist[:, None]
     new_thigh = _rotate_onto(thigh, hip, new_knee)
     new_shin = _rotate_onto(shin, new_knee, new_ankle)
     new_foot = foot.copy()
-    new_foot[:3, 3] = new_ankle
+    new_foot[:, :3, 3] = new_ankle
     return new_thigh, new_shin, new_foot
+
+
+def solve_leg(thigh, shin, foot, ankle_target):
+    """:func:`solve_legs` for one frame: (4, 4) matrices and a 3-vector."""
+    solved = solve_legs(thigh[None], shin[None], foot[None], np.asarray(ankle_target, float)[None])
+    return tuple(m[0] for m in solved)
 
 
 def _runs(mask):
@@ -122,23 +138,24 @@ def hold(world, toe, toe_clip, leg, mask, grounded):
             ease[:] = 1.0
         delta[start:end, 2] = delta[start:end, 2] * (1 - ease) + (clip[start:end, 2] - shown[start:end, 2]) * ease
     new = {name: matrices.copy() for name, matrices in leg.items()}
-    for f in np.nonzero(np.abs(delta).sum(axis=1) > 1e-7)[0]:
-        hip, knee, ankle = leg["thigh"][f][:3, 3], leg["shin"][f][:3, 3], leg["foot"][f][:3, 3]
-        length = np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee)
-        move = np.linalg.inv(world[f])[:3, :3] @ delta[f]
-        # where the clip's own leg is nearly straight the lock gives way rather than pull it straighter
-        reach = max(np.linalg.norm(ankle - hip), length * (1.0 - SOFT_REACH))
-        move *= _within(ankle - hip, move, reach)
-        new["thigh"][f], new["shin"][f], new["foot"][f] = solve_leg(
-            leg["thigh"][f], leg["shin"][f], leg["foot"][f], ankle + move
-        )
+    f = np.nonzero(np.abs(delta).sum(axis=1) > 1e-7)[0]
+    if not len(f):
+        return new
+    hip, knee, ankle = leg["thigh"][f, :3, 3], leg["shin"][f, :3, 3], leg["foot"][f, :3, 3]
+    length = _norm(knee - hip) + _norm(ankle - knee)
+    move = np.einsum("fij,fj->fi", np.linalg.inv(world[f])[:, :3, :3], delta[f])
+    # where the clip's own leg is nearly straight the lock gives way rather than pull it straighter
+    reach = np.maximum(_norm(ankle - hip), length * (1.0 - SOFT_REACH))
+    move *= _within(ankle - hip, move, reach)[:, None]
+    new["thigh"][f], new["shin"][f], new["foot"][f] = solve_legs(
+        leg["thigh"][f], leg["shin"][f], leg["foot"][f], ankle + move
+    )
     return new
 
 
 def _within(start, move, reach):
-    """The largest share (0-1) of ``move`` that keeps ``start + share * move`` within ``reach`` of the origin
-    (``start`` itself is within it)."""
-    if np.linalg.norm(start + move) <= reach:
-        return 1.0
-    a, b, c = np.dot(move, move), 2.0 * np.dot(start, move), np.dot(start, start) - reach**2
-    return float(np.clip((-b + math.sqrt(max(b * b - 4 * a * c, 0.0))) / (2 * a), 0.0, 1.0))
+    """The largest share (0-1) of each ``move`` that keeps ``start + share * move`` within ``reach`` of the
+    origin (``start`` itself is within it); arrays of frames: (F, 3), (F, 3), (F,)."""
+    a, b, c = _dot(move, move), 2.0 * _dot(start, move), _dot(start, start) - reach**2
+    root = (-b + np.sqrt(np.maximum(b * b - 4 * a * c, 0.0))) / (2 * np.where(a > 0, a, 1.0))
+    return np.where(_norm(start + move) <= reach, 1.0, np.clip(root, 0.0, 1.0))
