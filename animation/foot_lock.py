@@ -11,21 +11,28 @@ import math
 
 import numpy as np
 
-RAMP_FRAMES = 3  # frames before touch-down and after lift-off over which a foot eases in and out
+RAMP_FRAMES = 3  # frames before touch-down and after lift-off over which a foot eases in and out ...
+RAMP_SECONDS = 0.125  # ... at 24 fps: the same time at any frame rate (ramp_frames)
 SOFT_REACH = 0.02  # the last 2% of a leg's length is approached softly (soft IK)
 SOFT_TAIL = 10.0  # in SOFT_REACH lengths past the soft start: where the exponential hands over to a 1/x tail
 
 
-def leg_chain(armature, toe):
-    """(thigh, shin, foot, toe) bone names for a contact bone, or None if it has no such chain."""
-    bone = armature.data.bones.get(toe)
+def leg_chain(armature, contact):
+    """(thigh, shin, foot, contact) bone names for a contact bone, or None if fewer than three bones lie
+    above it. The contact is a toe below the foot, or the foot itself on a rig without toe bones (then
+    it is named twice): whichever makes thigh and shin the two long bones of the leg (a rig's hip or
+    buttock bone above the thigh, or its toe below the foot, is short)."""
+    bone = armature.data.bones.get(contact)
     chain = [bone]
     while bone is not None and len(chain) < 4:
         bone = bone.parent
         chain.append(bone)
     if any(b is None for b in chain):
         return None
-    return tuple(b.name for b in reversed(chain))
+    toe, foot, shin, thigh = chain
+    if min(foot.length, shin.length) > min(shin.length, thigh.length):  # the contact is the foot
+        return shin.name, foot.name, toe.name, toe.name
+    return thigh.name, shin.name, foot.name, toe.name
 
 
 def _norm(v):
@@ -71,14 +78,19 @@ def soft_reach(dist, length):
     return float(out) if out.ndim == 0 else out
 
 
-def solve_legs(thigh, shin, foot, ankle_target):
+def solve_legs(thigh, shin, foot, ankle_target, clip_reach=None):
     """New (thigh, shin, foot) armature-space matrices putting the ankle at ``ankle_target`` (or as near
-    as soft IK lets it), for arrays of frames: (F, 4, 4) each and (F, 3)."""
+    as soft IK lets it), for arrays of frames: (F, 4, 4) each and (F, 3). ``clip_reach`` (F,): how far
+    the clip alone has the ankle from the hip (by default, as far as these matrices have it)."""
     hip, knee, ankle = thigh[:, :3, 3], shin[:, :3, 3], foot[:, :3, 3]
     upper, lower = _norm(knee - hip), _norm(ankle - knee)
     d = ankle_target - hip
     target = _norm(d)
-    dist = np.maximum(soft_reach(target, upper + lower), np.abs(upper - lower) + 1e-6)  # never straight
+    # Never straight; but where the clip has the leg straighter than soft IK would, no more bent than the
+    # clip (a straight leg has no knee direction to bend along: the knee would swing out sideways).
+    own = _norm(ankle - hip) if clip_reach is None else clip_reach
+    reach = np.where(own > soft_reach(own, upper + lower), np.minimum(target, own), soft_reach(target, upper + lower))
+    dist = np.maximum(reach, np.abs(upper - lower) + 1e-6)
     along = d / np.maximum(target, 1e-9)[:, None]
     line = (ankle - hip) / np.maximum(_norm(ankle - hip), 1e-9)[:, None]
     pole = (knee - hip) - _dot(knee - hip, line)[:, None] * line  # keep the way the knee points
@@ -107,13 +119,19 @@ def _runs(mask):
     return list(zip(edges[0::2], edges[1::2]))
 
 
-def hold(world, toe, toe_clip, leg, mask, grounded):
+def ramp_frames(fps):
+    """How many frames the ease into and out of a hold takes at ``fps``."""
+    return max(1, round(RAMP_SECONDS * fps))
+
+
+def hold(world, toe, toe_clip, leg, mask, grounded, ramp=RAMP_FRAMES, clip_leg=None):
     """Hold the toe still through each run of ``mask`` (where it is mid-contact, at the clip's height),
     and keep it at the clip's height wherever the clip has it planted (``grounded``) but it is not held.
 
     world: (F, 4, 4) the object's matrices; toe, toe_clip: (F, 4, 4) the toe bone's armature-space
     matrices as displayed and in the playing clip alone; leg: {'thigh', 'shin', 'foot': (F, 4, 4)}.
-    Returns the new leg matrices.
+    clip_leg: the leg's matrices in the playing clip alone (by default ``leg``): the IK bends a leg the
+    clip has straight no more than the clip does. Returns the new leg matrices.
     """
     count = len(mask)
     ones = np.ones((count, 1))
@@ -124,8 +142,8 @@ def hold(world, toe, toe_clip, leg, mask, grounded):
         # held where the foot is mid-contact, under the body: at lift-off a leg may already be at full stretch
         delta[start:end, :2] = shown[(start + end - 1) // 2, :2] - shown[start:end, :2]
         delta[start:end, 2] = clip[start:end, 2] - shown[start:end, 2]
-        for r in range(1, RAMP_FRAMES + 1):
-            ease = 1.0 - r / (RAMP_FRAMES + 1)
+        for r in range(1, ramp + 1):
+            ease = 1.0 - r / (ramp + 1)
             if start - r >= 0 and not mask[start - r]:
                 delta[start - r] += delta[start] * ease
             if end - 1 + r < count and not mask[end - 1 + r]:
@@ -133,7 +151,7 @@ def hold(world, toe, toe_clip, leg, mask, grounded):
     # on the clip's ground wherever it has the foot planted, also while it must move across a transition
     # (eased in there: the foot may come from anywhere)
     for start, end in _runs(grounded & ~mask):
-        ease = np.minimum(1.0, np.arange(1, end - start + 1) / (RAMP_FRAMES + 1))
+        ease = np.minimum(1.0, np.arange(1, end - start + 1) / (ramp + 1))
         if start == 0 or mask[start - 1]:
             ease[:] = 1.0
         delta[start:end, 2] = delta[start:end, 2] * (1 - ease) + (clip[start:end, 2] - shown[start:end, 2]) * ease
@@ -147,8 +165,13 @@ def hold(world, toe, toe_clip, leg, mask, grounded):
     # where the clip's own leg is nearly straight the lock gives way rather than pull it straighter
     reach = np.maximum(_norm(ankle - hip), length * (1.0 - SOFT_REACH))
     move *= _within(ankle - hip, move, reach)[:, None]
+    clip = leg if clip_leg is None else clip_leg
     new["thigh"][f], new["shin"][f], new["foot"][f] = solve_legs(
-        leg["thigh"][f], leg["shin"][f], leg["foot"][f], ankle + move
+        leg["thigh"][f],
+        leg["shin"][f],
+        leg["foot"][f],
+        ankle + move,
+        _norm(clip["foot"][f, :3, 3] - clip["thigh"][f, :3, 3]),
     )
     return new
 

@@ -100,6 +100,7 @@ class BakedPose:
     def __init__(self, armature, segments, index, t, fps, blend_frames, unit=1.0):
         self.armature, self.segments, self.index, self.t = armature, segments, index, t
         self.unit = unit  # metres per scene unit
+        self.fps = fps
         self.size = max(abs(v) for v in armature.matrix_world.to_scale())
         self.blend_frames = blend_frames
         count = len(t)
@@ -222,7 +223,9 @@ class BakedPose:
             thigh, shin, foot, _ = (index[name] for name in chain)
             toe_i = index[toe]
             legs = {k: self.pose[i] for k, i in (("thigh", thigh), ("shin", shin), ("foot", foot))}
-            new = foot_lock.hold(world, self.pose[toe_i], self.raw[toe_i], legs, mask, grounded[toe])
+            clip_legs = {k: self.raw[i] for k, i in (("thigh", thigh), ("shin", shin), ("foot", foot))}
+            ramp = foot_lock.ramp_frames(self.fps)
+            new = foot_lock.hold(world, self.pose[toe_i], self.raw[toe_i], legs, mask, grounded[toe], ramp, clip_legs)
             for name, i in (("thigh", thigh), ("shin", shin), ("foot", foot)):
                 self.pose[i] = new[name]
             for i in (thigh, shin, foot):  # the toe is carried by the foot: its basis stays

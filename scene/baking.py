@@ -34,6 +34,7 @@ POP_RATIO = 1.2  # a joint stepping further than this times the clips' own large
 FLOAT_M = 0.02  # a planted foot this far above where its clip has it floats
 PHASE_WINDOW_S = 1.0  # the frames either side of a transition that choosing a cycle's phase looks at (at least)
 PHASE_MARGIN_S = 0.5  # baked round them too, so that how a window's bake begins and ends is not judged
+PHASE_STEPS = 24  # at most this many phases of a cycle are tried
 
 
 class Segment:
@@ -167,14 +168,15 @@ def _widened(mask, frames):
 
 
 def defects(bake, pose, rows, judged, reference):
-    """(count, largest joint step over ``reference``) of what a viewer would see go wrong in the frames
-    ``rows[judged]`` of ``pose``, a bake of the frames ``rows`` (consecutive): skating planted-foot pairs,
-    floating and overstretched foot frames, and joint steps over POP_RATIO times ``reference`` (m: the
-    clips' own largest step)."""
+    """(joint steps over POP_RATIO times ``reference``, other defects, largest joint step over
+    ``reference``) of what a viewer would see go wrong in the frames ``rows[judged]`` of ``pose``, a bake
+    of the frames ``rows`` (consecutive); the other defects are skating planted-foot pairs and floating
+    and overstretched foot frames (``reference``, m: the clips' own largest step)."""
     world = bake.world[rows]
     pairs = judged[:-1] & judged[1:]
     steps = _joint_steps(pose.pose[:, :, :3, 3])[pairs] * pose.size * pose.unit
-    count = int((steps > POP_RATIO * reference).sum())
+    pops = int((steps > POP_RATIO * reference).sum())
+    count = 0
     playing = pose.playing_masks(bake.feet)
     ones = np.ones((len(world), 1))
     for foot in bake.feet:
@@ -187,16 +189,30 @@ def defects(bake, pose, rows, judged, reference):
         chain = foot_lock.leg_chain(bake.armature, foot)
         if chain is not None:
             count += int((judged & _overstretched(pose.pose, pose.raw, pose.names, pose.names, chain)).sum())
-    return count, float(steps.max() / reference) if len(steps) else 0.0
+    return pops, count, float(steps.max() / reference) if len(steps) else 0.0
+
+
+def _wraps(bake, chain):
+    """(F,) the frames, a blend either side, where a segment of ``chain`` played from its phase wraps round
+    from its cycle's end to its start (no transition blends there: the cycle's own seam shows)."""
+    out = np.zeros(len(bake.t), bool)
+    for s in chain:
+        pieces = s.pieces()
+        if len(pieces) > 1:
+            wrap = s.start_time + (pieces[1][0] - s.start) / bake.fps
+            out |= np.abs(bake.t - wrap) <= (bake.blend_frames + 2) / bake.fps
+    return out
 
 
 def loop_phases(bake):
     """Bake the pose; where a gait cycle meets another motion and the transition shows :func:`defects`,
-    play the cycle from the phase (in steps of a scene frame) that shows the fewest, then the smallest
-    largest step, measured on a bake of the frames round its transitions. A cycle loops, so every segment
-    of the run plays it from that phase on and wraps round; the root, on its own track, follows the plan
-    whatever the pose. Without foot locking the clips play as the plan cuts them. Returns the final
-    BakedPose."""
+    play the cycle from the phase (in steps of a scene frame, at most PHASE_STEPS of them) that shows the
+    fewest pops, then the fewest other defects, then the smallest largest step, measured on a bake of
+    the frames round its transitions and its wraps. A cycle loops, so every segment of the run plays it
+    from that phase on and wraps round inside, unblended: where the cycle's end pose is far from its
+    start pose, that wrap pops, and the phase loses to one that does not. The root, on its own track,
+    follows the plan whatever the pose. Without foot locking the clips play as the plan cuts them.
+    Returns the final BakedPose."""
     segments = bake.segments
     steps = {}
     for s in segments:  # the clips' own largest joint step, as the report's pose pop has it
@@ -206,6 +222,7 @@ def loop_phases(bake):
     reference = max(steps.values())
     pose, stale = bake.pose(), False
     everything = np.arange(len(bake.t))
+    margin = int(round(PHASE_MARGIN_S * bake.fps))
     for first, last in loop_chains(segments) if reference > 0 and bake.lock else []:
         chain = segments[first : last + 1]
         reach = max(PHASE_WINDOW_S, chain[0].duration, chain[-1].duration)
@@ -217,17 +234,21 @@ def loop_phases(bake):
             near |= np.abs(bake.t - joint) <= reach
         if stale:
             pose, stale = bake.pose(), False
-        if defects(bake, pose, everything, near, reference)[0] == 0:
+        pops, count, _ = defects(bake, pose, everything, near, reference)
+        if pops + count == 0:
             continue
-        rows = np.nonzero(_widened(near, int(round(PHASE_MARGIN_S * bake.fps))))[0]  # a margin baked round them
         item = chain[0].item
         step = chain[0].speed * item.source_fps / bake.fps  # action frames per scene frame
+        period = item.frame_end - item.frame_start
+        step *= max(1, math.ceil(period / step / PHASE_STEPS))
         best_phase, best = 0.0, None
-        for phase in np.arange(0.0, item.frame_end - item.frame_start - step / 2, step):
+        for phase in np.arange(0.0, period - step / 2, step):
             for s in chain:
                 s.phase = float(phase)
-            count, largest = defects(bake, bake.pose(rows), rows, near[rows], reference)
-            score = (count, largest if phase else -math.inf)  # the plan's own phase unless another has fewer
+            judged = near | _wraps(bake, chain)
+            rows = np.nonzero(_widened(judged, margin))[0]  # a margin baked round them
+            pops, count, largest = defects(bake, bake.pose(rows), rows, judged[rows], reference)
+            score = (pops, count, largest if phase else -math.inf)  # the plan's own phase unless another is better
             if best is None or score < best:
                 best_phase, best = float(phase), score
         for s in chain:
@@ -500,10 +521,9 @@ def quality_report(context, armature, problem, segments, planned, pose, sampled=
 
     steps = _joint_steps(shown[:, :, :3, 3]) * to_metres  # pair k: frames k and k + 1
     raw_order = [pose.names.index(n) for n in names]
-    flips = (
-        (_turn_degrees(_unit_rotations(shown)) > FLIP_DEGREES)
-        & ~(_turn_degrees(_unit_rotations(pose.raw[raw_order])) > FLIP_DEGREES)
-    ).sum(axis=0)
+    # a flip the clip itself has is not the bake's; across a cut the clips' poses are not one clip's turn
+    own = (_turn_degrees(_unit_rotations(pose.raw[raw_order])) > FLIP_DEGREES) & (index[:-1] == index[1:])
+    flips = ((_turn_degrees(_unit_rotations(shown)) > FLIP_DEGREES) & ~own).sum(axis=0)
     clip_raw_z = {
         foot: np.einsum("fij,fj->fi", world, np.c_[pose.raw[pose.names.index(foot)][:, :3, 3], np.ones(len(frames))])[
             :, 2

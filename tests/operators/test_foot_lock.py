@@ -48,9 +48,11 @@ def pose_matrices(armature):
 
 
 def test_leg_chain_is_thigh_shin_foot_toe_or_none(leg):
+    """A toe contact hangs below the foot; a foot contact (a rig without toes: Daz's lFoot under lShin,
+    lThigh and a short lButtock) is the foot itself, the two long bones above it thigh and shin."""
     _, foot_lock, armature = leg
     assert foot_lock.leg_chain(armature, "toe") == ("thigh", "shin", "foot", "toe")
-    assert foot_lock.leg_chain(armature, "foot") == ("hips", "thigh", "shin", "foot")
+    assert foot_lock.leg_chain(armature, "foot") == ("thigh", "shin", "foot", "foot")
     assert foot_lock.leg_chain(armature, "tail_tip") is None  # only two bones above it
     assert foot_lock.leg_chain(armature, "no such bone") is None
 
@@ -154,6 +156,31 @@ def test_solve_leg_targets_out_of_reach_stop_short_of_a_straight_leg(leg):
         # on the way to the target, and the knee off the hip-ankle line
         assert np.allclose(np.cross(foot[:3, 3] - hip, target - hip), 0.0, atol=1e-9)
         assert np.linalg.norm(np.cross(shin[:3, 3] - hip, foot[:3, 3] - hip)) > 0
+
+
+def _bone_matrix(head, tail):
+    """An armature-space bone matrix at ``head`` whose Y axis runs to ``tail``."""
+    y = (tail - head) / np.linalg.norm(tail - head)
+    x = np.cross(y, [0.0, 0.0, 1.0]) if abs(y[2]) < 0.9 else np.cross(y, [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, np.cross(x, y), head
+    return m
+
+
+def test_solve_leg_bends_a_leg_the_clip_has_straight_no_more_than_the_clip(leg):
+    """A clip's leg all but straight (its knee 0.1 mm off the line: no knee direction to speak of) with the
+    ankle moved 6 mm: the knee stays where the clip has it, not swung out by the never-straight rule."""
+    _, foot_lock, _ = leg
+    hip, knee, ankle = np.zeros(3), np.array([0.0, 1e-4, -0.45]), np.array([0.0, 0.0, -0.9])
+    thigh, shin, foot = _bone_matrix(hip, knee), _bone_matrix(knee, ankle), _bone_matrix(ankle, ankle + [0, 0.1, 0])
+    for move in ([0.006, 0.0, 0.0], [0.0, 0.0, -0.006], [0.0, 0.004, -0.002]):  # none nearer the hip
+        new_thigh, new_shin, new_foot = foot_lock.solve_leg(thigh, shin, foot, ankle + np.array(move))
+        assert np.linalg.norm(new_shin[:3, 3] - knee) < 0.007, move  # as far as the ankle moved, not 5 cm
+        assert np.linalg.norm(new_foot[:3, 3] - hip) <= np.linalg.norm(ankle - hip) + 1e-12, "no straighter"
+    # lifting the foot must bend the knee: the way the clip's points, however slightly
+    _, new_shin, _ = foot_lock.solve_leg(thigh, shin, foot, ankle + np.array([0.0, 0.0, 0.01]))
+    assert new_shin[1, 3] > 0.05 and abs(new_shin[0, 3]) < 1e-9
 
 
 def test_blender_evaluates_the_solved_leg_where_solve_leg_puts_it(leg):

@@ -252,6 +252,39 @@ def test_what_a_viewer_sees_of_the_bake(blender, tmp_path, name):
     assert added < 0.02
 
 
+def test_the_report_counts_the_flips_of_a_hard_cut(blender, tmp_path):
+    """Blend Frames 0 on subject 9: the run -> walk cut turns a foot and a hand over 90 degrees in one
+    frame, which neither clip does; the report counts them as the evaluated scene shows them."""
+    bpy = blender
+    set_up(bpy, "cmu_09")
+    bpy.context.scene.render.fps = 24
+    bpy.context.scene.motion_planner.crossfade_frames = 0
+    path = tmp_path / "problem.json"
+    assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    report = json.loads(bpy.context.scene.motion_planner.last_report)
+    got = measure(bpy, parse_problem(json.loads(path.read_text())))
+    assert got["rotation_flips"] > 0
+    assert report["rotation_flips"] == got["rotation_flips"]
+
+
+def test_a_cycle_played_from_a_phase_does_not_pop_where_it_wraps_round(blender, tmp_path):
+    """Subject 9's walk (frames 2-180) is no closed loop: its feet end 11-13 cm from where they start. A
+    phase plays that seam unblended inside a segment, so the phase search judges the wraps too (at 24 fps
+    with Blend Frames 12 a chosen phase used to pop 28.7 cm there, pose pop 1.50)."""
+    bpy = blender
+    set_up(bpy, "cmu_09")
+    bpy.context.scene.render.fps = 24
+    bpy.context.scene.motion_planner.crossfade_frames = 12
+    path = tmp_path / "problem.json"
+    assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    got = measure(bpy, parse_problem(json.loads(path.read_text())))
+    assert got["pose_pop_ratio"] <= 1.2
+
+
 def test_a_run_cycle_is_left_at_a_phase_the_walk_can_meet(blender):
     """Subject 9's run cycle, cut where the plan cuts it, ends as a foot lands and meets the walk take with
     its feet 36 and 88 cm from the walk's. The bake plays the run's segments from a later phase of the
