@@ -8,14 +8,26 @@ operator or a script, its update fills a typed summary once, so that no redraw p
 import json
 
 ROOT_SNAP_DEGREES = 30.0  # a turn of the whole character this large between two frames reads as a snap
+POP_LIMIT = 1.2  # a joint stepping further than this times the clips' own largest step pops
 REPORT_LINES = (  # figure, how to show it, whether it is bad at all
-    ("pose_pop_ratio", "Pose pop {:.2f}x the clips' own", lambda v: v > 1.2),
+    ("pose_pop_ratio", "Pose pop {:.2f}x the clips' own", lambda v: v > POP_LIMIT),
     ("rotation_flips", "Rotation flips {:d}", lambda v: v > 0),
     ("foot_float_max_m", "Foot float {:.3f} m", lambda v: v > 0.02),
     ("leg_overstretch_frames", "Overstretched legs {:d} frames", lambda v: v > 0),
     ("route_offset_max_m", "Root {:.2f} m from the route at most", lambda v: False),
     ("root_turn_max_deg", "Root turn {:.0f} deg in one frame", lambda v: v > ROOT_SNAP_DEGREES),
 )
+
+
+BLEND_SECONDS = 0.15  # shorter blends pop: a foot covers its clips' offset (often 20-40 cm) in too few frames
+
+
+def blend_hint(frames, fps):
+    """What to say of Blend Frames too short in time at this frame rate (it counts frames), or None."""
+    if frames <= 0 or fps <= 0 or frames / fps >= BLEND_SECONDS:
+        return None
+    better = max(frames + 1, round(0.25 * fps))
+    return f"Blend Frames {frames} is {frames / fps:.2f} s at {fps:g} fps; transitions blend better over {better}"
 
 
 def _parsed(text):

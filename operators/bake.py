@@ -11,6 +11,7 @@ from ..modal import path_being_planned
 from ..scene.baking import bake
 from ..scene.owned import clear_bake
 from ..scene.reading import SceneError
+from ..scene.units import scene_fps
 
 
 class MOTION_PLANNER_OT_bake(bpy.types.Operator):
@@ -64,7 +65,11 @@ class MOTION_PLANNER_OT_bake(bpy.types.Operator):
                 "the obstacles along the path (and Radius), then plan and bake again",
             )
         else:
-            self.report({'INFO'}, text)
+            hint = summaries.blend_hint(context.scene.motion_planner.crossfade_frames, scene_fps(context.scene))
+            if hint and report.get("pose_pop_ratio", 0.0) > summaries.POP_LIMIT:
+                self.report({'WARNING'}, f"{text}; poses pop ({report['pose_pop_ratio']:.2f}x the clips' own): {hint}")
+            else:
+                self.report({'INFO'}, text)
         return {'FINISHED'}
 
 

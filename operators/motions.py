@@ -48,7 +48,7 @@ class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
         if action is None and settings.character.animation_data is not None:
             action = settings.character.animation_data.action
         try:
-            item, notes = prepare_motion(
+            item, notes, warnings = prepare_motion(
                 context, action, self.kind, self.frame_start, self.frame_end, self.source_fps, self.root_bone, self.name
             )
         except clips.ClipError as error:
@@ -62,6 +62,8 @@ class MOTION_PLANNER_OT_add_motion(bpy.types.Operator):
             return {'CANCELLED'}
         for note in notes:
             self.report({'INFO'}, note)
+        for warning in warnings:
+            self.report({'WARNING'}, warning)
         if self.source_fps <= 0:
             self.report(
                 {'WARNING'},

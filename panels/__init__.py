@@ -5,7 +5,7 @@ import bpy
 
 from .. import summaries
 from ..scene.reading import character_radius
-from ..scene.units import unit_scale
+from ..scene.units import scene_fps, unit_scale
 from . import crowd
 from .sidebar import SidebarPanel
 
@@ -220,6 +220,9 @@ class MOTION_PLANNER_PT_settings(SidebarPanel, bpy.types.Panel):
             "lock_feet",
         ):
             layout.prop(settings, name)
+            hint = summaries.blend_hint(settings.crossfade_frames, scene_fps(context.scene))
+            if name == "crossfade_frames" and hint:
+                layout.label(text=hint, icon='INFO')
         layout.operator("motion_planner.export_problem", icon='FILE_TEXT')
 
 

@@ -11,6 +11,7 @@ import numpy as np
 from ..animation import clip_data, foot_lock, pose_bake
 from ..motion_planner import clips, trajectory
 from ..motion_planner.geometry import ObstacleSet, rect_distance
+from ..summaries import POP_LIMIT
 from .owned import (
     BAKE_PREFIX,
     POSE_TRACK,
@@ -30,7 +31,6 @@ from .units import scene_fps, unit_scale
 SKATE_SPEED = 0.3  # m/s: a planted foot moving faster than this skates
 FLIP_DEGREES = 90.0  # a bone turning further than this from one frame to the next flips
 STRAIGHT = 0.999  # a leg whose hip and ankle are this share of its length apart is straight
-POP_RATIO = 1.2  # a joint stepping further than this times the clips' own largest step pops
 FLOAT_M = 0.02  # a planted foot this far above where its clip has it floats
 PHASE_WINDOW_S = 1.0  # the frames either side of a transition that choosing a cycle's phase looks at (at least)
 PHASE_MARGIN_S = 0.5  # baked round them too, so that how a window's bake begins and ends is not judged
@@ -73,6 +73,11 @@ class Segment:
         if wrap >= self.end - 1e-6:
             return [(self.start, start + self.phase, start + self.phase + (self.end - self.start) / self.scale)]
         return [(self.start, start + self.phase, end), (wrap, start, start + (self.end - wrap) / self.scale)]
+
+    def shortest_piece(self):
+        """Scene frames of the shortest of :meth:`pieces`."""
+        firsts = [first for first, _, _ in self.pieces()] + [self.end]
+        return min(b - a for a, b in zip(firsts, firsts[1:]))
 
 
 def _segments(context, problem, plan):
@@ -168,14 +173,14 @@ def _widened(mask, frames):
 
 
 def defects(bake, pose, rows, judged, reference):
-    """(joint steps over POP_RATIO times ``reference``, other defects, largest joint step over
+    """(joint steps over POP_LIMIT times ``reference``, other defects, largest joint step over
     ``reference``) of what a viewer would see go wrong in the frames ``rows[judged]`` of ``pose``, a bake
     of the frames ``rows`` (consecutive); the other defects are skating planted-foot pairs and floating
     and overstretched foot frames (``reference``, m: the clips' own largest step)."""
     world = bake.world[rows]
     pairs = judged[:-1] & judged[1:]
     steps = _joint_steps(pose.pose[:, :, :3, 3])[pairs] * pose.size * pose.unit
-    pops = int((steps > POP_RATIO * reference).sum())
+    pops = int((steps > POP_LIMIT * reference).sum())
     count = 0
     playing = pose.playing_masks(bake.feet)
     ones = np.ones((len(world), 1))
@@ -245,6 +250,8 @@ def loop_phases(bake):
         for phase in np.arange(0.0, period - step / 2, step):
             for s in chain:
                 s.phase = float(phase)
+            if any(s.shortest_piece() < 1.0 for s in chain):
+                continue  # a strip of less than a frame, for the NLA editor to show and a script to read
             judged = near | _wraps(bake, chain)
             rows = np.nonzero(_widened(judged, margin))[0]  # a margin baked round them
             pops, count, largest = defects(bake, bake.pose(rows), rows, judged[rows], reference)

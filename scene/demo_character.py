@@ -126,7 +126,7 @@ def setup_demo_character(context):
         action, first = _write_action(armature, f"{DEMO_ACTION_PREFIX}{name}", times, frames)
         join = {"walk": demo_rig.WALK_JOIN, "jog": demo_rig.JOG_JOIN}.get(name, 0.0)
         start = first + round(join * demo_rig.FPS)  # where the clips meet in like poses
-        item, _ = prepare_motion(
+        item, _, _ = prepare_motion(
             context,
             action,
             kind,

@@ -15,7 +15,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from ..animation import clip_data
+from ..animation import clip_data, foot_lock
 from ..motion_planner import clips
 from .units import FORWARD_VECTORS, forward_yaw, scene_fps, unit_scale
 
@@ -236,6 +236,8 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     if kind in ('WALK', 'JOG', 'RUN', 'JUMP'):
         _check_scale(samples, root_path, clip.start, clip.end, action.name, kind, SPEED_RANGE[0])
 
+    warnings = _doubts(armature, action, kind, root_path[clip.start : clip.end + 1], fps)
+
     # All checks passed: from here on the scene is changed.
     inplace = action.copy()
     inplace.name = _unique_name(bpy.data.actions.keys(), f"{action.name}_inplace")
@@ -284,7 +286,53 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     if animation is not None and animation.action == action:
         animation.action = None  # an active action would override the NLA strips of the bake
         clip.notes.append(f"unassigned \"{action.name}\" from \"{armature.name}\" so it will not override the bake")
-    return item, clip.notes
+    return item, clip.notes, warnings
+
+
+IDLE_SPEED = 0.3  # m/s: an idle whose root travels faster than this is no standing take
+PROPORTION_TOLERANCE = 0.05  # legs this much longer or shorter than the character's: another body
+
+
+def _leg_length(armature):
+    """Mean hip-to-ankle distance of the armature's legs in its rest pose (m of its world scale), or 0."""
+    lengths = []
+    for contact in find_feet(armature):
+        chain = foot_lock.leg_chain(armature, contact)
+        if chain is not None:
+            bones = armature.data.bones
+            lengths.append((bones[chain[2]].head_local - bones[chain[0]].head_local).length)
+    size = max(abs(v) for v in armature.matrix_world.to_scale())
+    return float(np.mean(lengths)) * size if lengths else 0.0
+
+
+def _doubts(armature, action, kind, root, fps):
+    """What may be wrong with a take the checks let through, as warnings: an idle that travels, and a
+    take made on a skeleton of other proportions (an armature other than the character that plays it,
+    such as the BVH importer's, whose legs differ in length: the steps will not fit this body)."""
+    warnings = []
+    seconds = (len(root) - 1) / fps
+    if kind == 'IDLE' and seconds > 0:
+        speed = float(np.linalg.norm(root[-1, :2] - root[0, :2]) / seconds)
+        if speed > IDLE_SPEED:
+            warnings.append(
+                f"\"{action.name}\" travels {speed:.2f} m/s over its range: an idle should stand (the planner "
+                "turns on the spot with it); choose a standing stretch, or register it as a walk"
+            )
+    legs = _leg_length(armature)
+    for other in bpy.data.objects:
+        animation = other.animation_data
+        if other == armature or other.type != 'ARMATURE' or animation is None or animation.action != action:
+            continue
+        theirs = _leg_length(other)
+        ratio = theirs / legs if legs and theirs else 1.0
+        if abs(ratio - 1.0) > PROPORTION_TOLERANCE:
+            warnings.append(
+                f"\"{action.name}\" plays on \"{other.name}\", whose legs are {abs(ratio - 1.0) * 100:.0f}% "
+                f"{'longer' if ratio > 1 else 'shorter'} than \"{armature.name}\"'s: its steps will not fit "
+                f"this body and its feet will slide; make \"{other.name}\" the character, or retarget the take"
+            )
+        break
+    return warnings
 
 
 # Which kinds may follow which in the one-click default graph, with the transition's cost.

@@ -287,3 +287,28 @@ def test_a_take_that_starts_fast_and_then_stands_keeps_its_first_frames(blender)
     assert library.leading_reference_frames(joints) == 0
     joints[0] += 0.5  # a reference pose before it
     assert library.leading_reference_frames(joints) == 1
+
+
+def test_an_idle_that_travels_is_added_with_a_warning(blender, character, capfd):
+    """Subject 7's take only walks: its first frames, registered as an idle, travel 1.2 m/s."""
+    bpy = blender
+    _, action = character("cmu_07_06_walk.bvh")
+    capfd.readouterr()
+    add(bpy, action, 'IDLE', frame_start=2, frame_end=60)
+    out = capfd.readouterr().out
+    assert "an idle should stand" in out and "travels 1.2" in out
+
+
+def test_a_take_made_on_a_body_of_other_proportions_is_added_with_a_warning(blender, character, capfd):
+    """Subject 7's walk on subject 9's rig (the same bone names): its steps do not fit; subject 9's own
+    walk, imported on an armature of its own, does."""
+    bpy = blender
+    character("cmu_09_11_run.bvh")
+    walk_7, action_7 = character("cmu_07_06_walk.bvh")
+    _, action_9 = character("cmu_09_12_navigate_walk_uturn.bvh")
+    capfd.readouterr()
+    add(bpy, action_9, 'WALK', frame_start=2, frame_end=180)
+    assert "will not fit" not in capfd.readouterr().out
+    add(bpy, action_7, 'WALK')
+    out = capfd.readouterr().out
+    assert f"plays on \"{walk_7.name}\", whose legs are 6% shorter" in out and "will not fit this body" in out

@@ -285,6 +285,28 @@ def test_a_cycle_played_from_a_phase_does_not_pop_where_it_wraps_round(blender, 
     assert got["pose_pop_ratio"] <= 1.2
 
 
+def test_a_bake_that_pops_at_a_high_frame_rate_says_blend_frames_are_too_short(blender, capfd):
+    """At 60 fps the default Blend Frames (6) blend subject 9's run and walk over 0.1 s: the bake pops,
+    and Bake's warning names the setting and a length that blends (which then does)."""
+    bpy = blender
+    set_up(bpy, "cmu_09")
+    bpy.context.scene.render.fps = 60
+    settings = bpy.context.scene.motion_planner
+    start = settings.character.matrix_world.translation
+    settings.goal.location = (start.x - 6.0, start.y + 6.0, 0.0)  # behind, round a box: walk, run, walk
+    box = settings.obstacles.objects[0]
+    box.location.xy = (start.x - 2.0, start.y + 2.0)
+    box.scale.xy = (1.5, 1.5)
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    capfd.readouterr()
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    assert json.loads(settings.last_report)["pose_pop_ratio"] > 1.2
+    assert "Blend Frames 6 is 0.10 s at 60 fps; transitions blend better over 15" in capfd.readouterr().out
+    settings.crossfade_frames = 15
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    assert json.loads(settings.last_report)["pose_pop_ratio"] <= 1.2
+
+
 def test_a_run_cycle_is_left_at_a_phase_the_walk_can_meet(blender):
     """Subject 9's run cycle, cut where the plan cuts it, ends as a foot lands and meets the walk take with
     its feet 36 and 88 cm from the walk's. The bake plays the run's segments from a later phase of the

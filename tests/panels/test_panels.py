@@ -239,3 +239,16 @@ def test_the_crowd_section_shows_the_last_plan_and_bake(blender):
     assert any(label.startswith("Found: 3 of 3 found in") for label in labels)
     assert "Baked 3 characters" in labels
     assert f"Closest two: {report['min_separation_m']:.3f} m apart" in labels
+
+
+def test_the_settings_say_when_blend_frames_are_too_short_for_the_frame_rate(blender):
+    """Blend Frames counts frames: the default 6 is 0.25 s at 24 fps but 0.1 s at 60, where blends pop."""
+    bpy = blender
+    settings, render = bpy.context.scene.motion_planner, bpy.context.scene.render
+    render.fps, render.fps_base, settings.crossfade_frames = 24, 1.0, 6
+    assert not any(r[1].startswith("Blend Frames") for r in draw_all(bpy) if r[0] == "label")
+    render.fps = 60
+    hints = [r[1] for r in draw_all(bpy) if r[0] == "label" and r[1].startswith("Blend Frames")]
+    assert hints == ["Blend Frames 6 is 0.10 s at 60 fps; transitions blend better over 15"]
+    settings.crossfade_frames = 15
+    assert not any(r[1].startswith("Blend Frames") for r in draw_all(bpy) if r[0] == "label")
