@@ -207,7 +207,8 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
     unit = unit_scale(scene)
     world[..., :3, 3] *= unit  # the analysis works in metres
     joints = np.transpose(world[:, :, :3, 3], (1, 0, 2))
-    skip = leading_reference_frames(joints) if not (frame_start or frame_end) else 0
+    reference = leading_reference_frames(joints)
+    skip = reference if not (frame_start or frame_end) else 0
     frames, world, joints = frames[skip:], world[:, skip:], joints[skip:]
     feet = find_feet(armature)
     root_bone = root_bone or find_root_bone(names, parents, world, feet)
@@ -237,6 +238,12 @@ def prepare_motion(context, action, kind, frame_start=0.0, frame_end=0.0, source
         _check_scale(samples, root_path, clip.start, clip.end, action.name, kind, SPEED_RANGE[0])
 
     warnings = _doubts(armature, action, kind, root_path[clip.start : clip.end + 1], fps)
+    if reference and (frame_start or frame_end) and frame_start < first + reference:
+        warnings.append(
+            f"frames {first:g}-{first + reference - 1:g} of \"{action.name}\" are its reference pose and the "
+            f"snap out of it, not motion: start the range at {first + reference:g} or later (the bake would "
+            "show the snap, and the report measure every pop against it)"
+        )
 
     # All checks passed: from here on the scene is changed.
     inplace = action.copy()

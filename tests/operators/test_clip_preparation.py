@@ -249,6 +249,19 @@ def test_the_automatic_range_leaves_out_the_reference_pose_and_the_snap_out_of_i
     assert first >= 6 and steps.max() < 0.03
 
 
+def test_a_range_that_starts_in_the_reference_pose_is_added_with_a_warning(blender, capfd):
+    """PROVENANCE's standing range of 13_11, 2-95, begins in the ease out of its T-pose."""
+    bpy = blender
+    armature, action = import_bvh(bpy, "cmu_13_11_standing_long_jump_dazskel.bvh", scale=0.01)
+    bpy.context.scene.motion_planner.character = armature
+    capfd.readouterr()
+    add(bpy, action, 'IDLE', frame_start=2, frame_end=95)
+    out = capfd.readouterr().out
+    assert "are its reference pose and the snap out of it" in out and "start the range at" in out
+    add(bpy, action, 'IDLE', frame_start=12, frame_end=95)
+    assert "reference pose" not in capfd.readouterr().out
+
+
 def test_an_idle_whose_arms_sway_takes_the_lowest_bone_above_both_feet_as_its_root(blender):
     """Root and pelvis still, the spine swaying the forearm 6 cm: the forearm is the top-most bone that
     moves, but not above the feet; the pelvis is taken. A walk moving its root takes the root."""
