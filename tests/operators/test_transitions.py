@@ -252,19 +252,25 @@ def test_what_a_viewer_sees_of_the_bake(blender, tmp_path, name):
     assert added < 0.02
 
 
-def test_the_report_counts_the_flips_of_a_hard_cut(blender, tmp_path):
-    """Blend Frames 0 on subject 9: the run -> walk cut turns a foot and a hand over 90 degrees in one
-    frame, which neither clip does; the report counts them as the evaluated scene shows them."""
-    bpy = blender
+def _baked_subject_9_at_24_fps(bpy, tmp_path, blend_frames):
+    """Subject 9 planned and baked in a 24 fps scene: (the report, what :func:`measure` sees)."""
     set_up(bpy, "cmu_09")
     bpy.context.scene.render.fps = 24
-    bpy.context.scene.motion_planner.crossfade_frames = 0
+    bpy.context.scene.motion_planner.crossfade_frames = blend_frames
     path = tmp_path / "problem.json"
     assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
     assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
     assert bpy.ops.motion_planner.bake() == {'FINISHED'}
-    report = json.loads(bpy.context.scene.motion_planner.last_report)
-    got = measure(bpy, parse_problem(json.loads(path.read_text())))
+    return json.loads(bpy.context.scene.motion_planner.last_report), measure(
+        bpy, parse_problem(json.loads(path.read_text()))
+    )
+
+
+def test_the_report_counts_the_flips_of_a_hard_cut(blender, tmp_path):
+    """Blend Frames 0 on subject 9: the run -> walk cut turns a foot and a hand over 90 degrees in one
+    frame, which neither clip does; the report counts them as the evaluated scene shows them."""
+    bpy = blender
+    report, got = _baked_subject_9_at_24_fps(bpy, tmp_path, blend_frames=0)
     assert got["rotation_flips"] > 0
     assert report["rotation_flips"] == got["rotation_flips"]
 
@@ -274,14 +280,7 @@ def test_a_cycle_played_from_a_phase_does_not_pop_where_it_wraps_round(blender, 
     phase plays that seam unblended inside a segment, so the phase search judges the wraps too (at 24 fps
     with Blend Frames 12 a chosen phase used to pop 28.7 cm there, pose pop 1.50)."""
     bpy = blender
-    set_up(bpy, "cmu_09")
-    bpy.context.scene.render.fps = 24
-    bpy.context.scene.motion_planner.crossfade_frames = 12
-    path = tmp_path / "problem.json"
-    assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
-    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
-    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
-    got = measure(bpy, parse_problem(json.loads(path.read_text())))
+    _, got = _baked_subject_9_at_24_fps(bpy, tmp_path, blend_frames=12)
     assert got["pose_pop_ratio"] <= 1.2
 
 
@@ -344,23 +343,28 @@ def test_a_run_cycle_is_left_at_a_phase_the_walk_can_meet(blender):
     assert report["plan_deviation_max_m"] < 0.001 and report["strips"] == len(plan["segments"])
 
 
+def _planned_subject_9(bpy):
+    """Subject 9 planned: (the bake and pose-bake modules as Blender loaded them, the scene's settings, the
+    plan, its segments each from the cycle's first frame)."""
+    set_up(bpy, "cmu_09")
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    package = blender_env.module_name()
+    baking = importlib.import_module(f"{package}.scene.baking")
+    pose_bake = importlib.import_module(f"{package}.animation.pose_bake")
+    settings = bpy.context.scene.motion_planner
+    plan = json.loads(settings.last_plan)
+    _, problem = baking.prepare(bpy.context)
+    return baking, pose_bake, settings, plan, baking.plan_segments(bpy.context, problem, plan)
+
+
 def test_a_foot_landing_while_a_transition_blends_is_held_where_it_lands(blender):
     """Where subject 9's run, cut where the plan cuts it, meets the walk, the run has its right foot in the
     air and the walk lands it three frames on, 88 cm from where the run has it: the lock holds it from its
     touch-down (else it slides on while the blend eases it over). Its left foot the run has planted 36 cm
     from the walk's stance: that contact does not run on into the walk's, the foot must move."""
     bpy = blender
-    set_up(bpy, "cmu_09")
-    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
-    package = blender_env.module_name()
-    baking = importlib.import_module(f"{package}.scene.baking")
-    pose_bake = importlib.import_module(f"{package}.animation.pose_bake")
-    context = bpy.context
-    settings = context.scene.motion_planner
-    plan = json.loads(settings.last_plan)
-    _, problem = baking.prepare(context)
-    segments = baking.plan_segments(context, problem, plan)  # each from the cycle's first frame
-    fps = context.scene.render.fps
+    baking, pose_bake, settings, plan, segments = _planned_subject_9(bpy)
+    fps = bpy.context.scene.render.fps
     t = np.arange(math.ceil(plan["duration"] * fps) + 1) / fps
     index = baking.playing_segments(segments, t)
     pose = pose_bake.BakedPose(settings.character, segments, index, t, fps, settings.crossfade_frames)
@@ -378,17 +382,8 @@ def test_a_cycle_played_from_a_phase_stands_in_its_first_pose_before_a_delayed_s
     where the segment plays its cycle from a phase (whose action frames wrap round), and the frames from
     the start on play the cycle from that phase."""
     bpy = blender
-    set_up(bpy, "cmu_09")
-    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
-    package = blender_env.module_name()
-    baking = importlib.import_module(f"{package}.scene.baking")
-    pose_bake = importlib.import_module(f"{package}.animation.pose_bake")
-    context = bpy.context
-    settings = context.scene.motion_planner
-    plan = json.loads(settings.last_plan)
-    _, problem = baking.prepare(context)
-    segments = baking.plan_segments(context, problem, plan)
-    delay, fps = 0.5, context.scene.render.fps
+    baking, pose_bake, settings, plan, segments = _planned_subject_9(bpy)
+    delay, fps = 0.5, bpy.context.scene.render.fps
     for s in segments:
         s.start_time += delay
         s.phase = 30.0 if s.item.name == "run" else 0.0
@@ -398,7 +393,7 @@ def test_a_cycle_played_from_a_phase_stands_in_its_first_pose_before_a_delayed_s
     first = int(round(delay * fps))
     assert np.allclose(pose.basis[:, :first], pose.basis[:, first : first + 1], atol=1e-6)
     run = segments[0].item
-    _, _, _, alone = importlib.import_module(f"{package}.animation.clip_data").armature_pose(
+    _, _, _, alone = importlib.import_module(f"{blender_env.module_name()}.animation.clip_data").armature_pose(
         settings.character, run.inplace_action, [run.frame_start + 30.0, run.frame_start + 30.0 + run.source_fps / fps]
     )
     assert np.allclose(pose.pose[:, first : first + 2], alone, atol=1e-5)
