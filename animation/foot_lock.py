@@ -124,15 +124,11 @@ def ramp_frames(fps):
     return max(1, round(RAMP_SECONDS * fps))
 
 
-def hold(world, toe, toe_clip, leg, mask, grounded, ramp=RAMP_FRAMES, clip_leg=None):
-    """Hold the toe still through each run of ``mask`` (where it is mid-contact, at the clip's height),
-    and keep it at the clip's height wherever the clip has it planted (``grounded``) but it is not held.
-
-    world: (F, 4, 4) the object's matrices; toe, toe_clip: (F, 4, 4) the toe bone's armature-space
-    matrices as displayed and in the playing clip alone; leg: {'thigh', 'shin', 'foot': (F, 4, 4)}.
-    clip_leg: the leg's matrices in the playing clip alone (by default ``leg``): the IK bends a leg the
-    clip has straight no more than the clip does. Returns the new leg matrices.
-    """
+def hold_offsets(world, toe, toe_clip, mask, grounded, ramp=RAMP_FRAMES):
+    """(F, 3) world-space moves of the toe that hold it still through each run of ``mask`` (where it is
+    mid-contact, at the clip's height) and keep it at the clip's height wherever the clip has it planted
+    (``grounded``) but it is not held. world: (F, 4, 4) the object's matrices; toe, toe_clip: (F, 4, 4)
+    the toe bone's armature-space matrices as displayed and in the playing clip alone."""
     count = len(mask)
     ones = np.ones((count, 1))
     shown = np.einsum("fij,fj->fi", world, np.c_[toe[:, :3, 3], ones])[:, :3]
@@ -155,16 +151,25 @@ def hold(world, toe, toe_clip, leg, mask, grounded, ramp=RAMP_FRAMES, clip_leg=N
         if start == 0 or mask[start - 1]:
             ease[:] = 1.0
         delta[start:end, 2] = delta[start:end, 2] * (1 - ease) + (clip[start:end, 2] - shown[start:end, 2]) * ease
+    return delta
+
+
+def hold(world, toe, toe_clip, leg, mask, grounded, ramp=RAMP_FRAMES, clip_leg=None):
+    """Hold the toe as :func:`hold_offsets` says, moving the ankle with two-bone IK on the leg.
+
+    leg: {'thigh', 'shin', 'foot': (F, 4, 4)} armature-space matrices as displayed; clip_leg: the same in
+    the playing clip alone (by default ``leg``): the IK bends a leg the clip has straight no more than
+    the clip does. Returns the new leg matrices.
+    """
+    delta = hold_offsets(world, toe, toe_clip, mask, grounded, ramp)
     new = {name: matrices.copy() for name, matrices in leg.items()}
     f = np.nonzero(np.abs(delta).sum(axis=1) > 1e-7)[0]
     if not len(f):
         return new
-    hip, knee, ankle = leg["thigh"][f, :3, 3], leg["shin"][f, :3, 3], leg["foot"][f, :3, 3]
-    length = _norm(knee - hip) + _norm(ankle - knee)
+    hip, ankle = leg["thigh"][f, :3, 3], leg["foot"][f, :3, 3]
     move = np.einsum("fij,fj->fi", np.linalg.inv(world[f])[:, :3, :3], delta[f])
     # where the clip's own leg is nearly straight the lock gives way rather than pull it straighter
-    reach = np.maximum(_norm(ankle - hip), length * (1.0 - SOFT_REACH))
-    move *= _within(ankle - hip, move, reach)[:, None]
+    move *= _within(ankle - hip, move, leg_reach(leg, f))[:, None]
     clip = leg if clip_leg is None else clip_leg
     new["thigh"][f], new["shin"][f], new["foot"][f] = solve_legs(
         leg["thigh"][f],
@@ -174,6 +179,23 @@ def hold(world, toe, toe_clip, leg, mask, grounded, ramp=RAMP_FRAMES, clip_leg=N
         _norm(clip["foot"][f, :3, 3] - clip["thigh"][f, :3, 3]),
     )
     return new
+
+
+def leg_reach(leg, frames=slice(None)):
+    """(F,) how far from the hip the lock may put the ankle: as far as the leg has it, or the soft start."""
+    hip, knee, ankle = leg["thigh"][frames, :3, 3], leg["shin"][frames, :3, 3], leg["foot"][frames, :3, 3]
+    length = _norm(knee - hip) + _norm(ankle - knee)
+    return np.maximum(_norm(ankle - hip), length * (1.0 - SOFT_REACH))
+
+
+def hip_drop(hip, targets, reach, down):
+    """(F,) how far the hips must come down (along the unit ``down``, (3,) or (F, 3), armature space) for the ankle
+    ``targets`` (F, 3) to lie within ``reach`` (F,) of the ``hip`` (F, 3): 0 where they do, and where
+    no drop brings them within reach (too far to the side: the lock gives way there)."""
+    v = targets - hip
+    along = _dot(v, down)
+    room = along**2 - _dot(v, v) + reach**2
+    return np.where(room >= 0.0, np.maximum(along - np.sqrt(np.maximum(room, 0.0)), 0.0), 0.0)
 
 
 def _within(start, move, reach):

@@ -14,10 +14,12 @@ import bpy
 import numpy as np
 from mathutils import Euler, Matrix
 
-from ..motion_planner import skeleton
+from ..motion_planner import clips, skeleton
 from . import clip_data, foot_lock
 
 CONTACT_MATCH_M = 0.15  # a contact runs on through a transition where both clips have the foot this close
+MAX_HIP_DROP = 0.05  # of a leg's length: the most the hips come down for feet held beyond reach ...
+HIP_DROP_SPEED = 0.15  # ... and the fastest, m/s
 
 
 def rotation_vectors(rotations):
@@ -63,6 +65,24 @@ def decay(x0, v0, length, steps):
     u = np.minimum(np.asarray(steps, float) / length, 1.0)[None, :, None]
     h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
     return x0[:, None] * h00 + v0[:, None] * length * h10
+
+
+def _eased(values, ramp):
+    """``values`` (F,) held at their largest within ``ramp`` frames, then averaged over as many either
+    side: never below the values, and eased in and out over the ramp."""
+    padded = np.pad(values, ramp, mode="edge")
+    held = np.max(np.lib.stride_tricks.sliding_window_view(padded, 2 * ramp + 1), axis=1)
+    return np.convolve(np.pad(held, ramp, mode="edge"), np.ones(2 * ramp + 1) / (2 * ramp + 1), mode="valid")
+
+
+def _rate_limited(values, step):
+    """``values`` (F,) raised where needed so that they change by at most ``step`` between frames."""
+    out = values.copy()
+    for k in range(1, len(out)):
+        out[k] = max(out[k], out[k - 1] - step)
+    for k in range(len(out) - 2, -1, -1):
+        out[k] = max(out[k], out[k + 1] - step)
+    return out
 
 
 def _split(basis):
@@ -213,24 +233,83 @@ class BakedPose:
         return masks
 
     def lock_feet(self, world, feet):
-        """Hold planted feet (two-bone IK on the legs), changing the displayed pose and basis."""
+        """Hold planted feet (two-bone IK on the legs), changing the displayed pose and basis. Where a
+        standing take (an idle, a turn) turns the body on the spot over straight legs and a held foot lies
+        beyond its leg's reach, the hips come down first, eased over the hold's ramp, no faster than
+        HIP_DROP_SPEED and never more than MAX_HIP_DROP of a leg."""
         index = {name: i for i, name in enumerate(self.names)}
         masks, grounded = self.planted_masks(feet), self.playing_masks(feet)
+        ramp = foot_lock.ramp_frames(self.fps)
+        legs = {}  # contact -> (its (thigh, shin, foot) indices, its hold offsets)
         for toe, mask in masks.items():
             chain = foot_lock.leg_chain(self.armature, toe)
-            if chain is None:
-                continue
-            thigh, shin, foot, _ = (index[name] for name in chain)
+            if chain is not None:
+                bones = tuple(index[name] for name in chain[:3])
+                offsets = foot_lock.hold_offsets(
+                    world, self.pose[index[toe]], self.raw[index[toe]], mask, grounded[toe], ramp
+                )
+                legs[toe] = (bones, offsets)
+        self._lower_hips(world, legs, ramp)
+        for toe, (bones, _) in legs.items():
+            thigh, shin, foot = bones
             toe_i = index[toe]
-            legs = {k: self.pose[i] for k, i in (("thigh", thigh), ("shin", shin), ("foot", foot))}
-            clip_legs = {k: self.raw[i] for k, i in (("thigh", thigh), ("shin", shin), ("foot", foot))}
-            ramp = foot_lock.ramp_frames(self.fps)
-            new = foot_lock.hold(world, self.pose[toe_i], self.raw[toe_i], legs, mask, grounded[toe], ramp, clip_legs)
-            for name, i in (("thigh", thigh), ("shin", shin), ("foot", foot)):
+            leg = {k: self.pose[i] for k, i in zip(("thigh", "shin", "foot"), bones)}
+            clip_leg = {k: self.raw[i] for k, i in zip(("thigh", "shin", "foot"), bones)}
+            new = foot_lock.hold(
+                world, self.pose[toe_i], self.raw[toe_i], leg, masks[toe], grounded[toe], ramp, clip_leg
+            )
+            for name, i in zip(("thigh", "shin", "foot"), bones):
                 self.pose[i] = new[name]
-            for i in (thigh, shin, foot):  # the toe is carried by the foot: its basis stays
+            for i in bones:  # the toe is carried by the foot: its basis stays
                 self._rebase(i)
-        for i in range(len(self.names)):  # children of the legs' bones follow their new parents
+        self._carry_children()
+
+    def _lower_hips(self, world, legs, ramp):
+        """Bring the bone the legs hang from down as far as the held feet need (see :meth:`lock_feet`)."""
+        if not legs:
+            return
+        thighs = [bones[0] for bones, _ in legs.values()]
+        hips = self._common_ancestor(thighs)
+        if hips is None:
+            return
+        down = np.linalg.inv(world[:, :3, :3]) @ np.array([0.0, 0.0, -1.0])  # (F, 3) the world's down
+        down /= np.linalg.norm(down, axis=1, keepdims=True)
+        drop = np.zeros(len(self.t))
+        longest = 0.0
+        for (thigh, shin, foot), offsets in legs.values():
+            leg = {"thigh": self.pose[thigh], "shin": self.pose[shin], "foot": self.pose[foot]}
+            move = np.einsum("fij,fj->fi", np.linalg.inv(world)[:, :3, :3], offsets)
+            hip, ankle = leg["thigh"][:, :3, 3], leg["foot"][:, :3, 3]
+            need = foot_lock.hip_drop(hip, ankle + move, foot_lock.leg_reach(leg), down)
+            drop = np.maximum(drop, need)
+            knee = leg["shin"][:, :3, 3]
+            length = np.linalg.norm(knee - hip, axis=1) + np.linalg.norm(ankle - knee, axis=1)
+            longest = max(longest, float(np.max(length)))
+        standing = np.array([self.segments[n].item.kind in clips.STANDING_KINDS for n in self.index])
+        drop *= standing  # a gait's legs reach on their own; a turn on the spot over straight legs cannot
+        if not drop.any():
+            return
+        drop = np.minimum(drop, MAX_HIP_DROP * longest)
+        drop = _rate_limited(_eased(drop, ramp), HIP_DROP_SPEED / (self.size * self.unit * self.fps))
+        self.pose[hips][:, :3, 3] += drop[:, None] * down
+        self._rebase(hips)
+        self._carry_children()
+
+    def _common_ancestor(self, bones):
+        """The nearest bone above all of ``bones``, or None."""
+
+        def chain(i):
+            out = []
+            while self.parents[i] >= 0:
+                i = self.parents[i]
+                out.append(i)
+            return out
+
+        above = [chain(b) for b in bones]
+        return next((i for i in above[0] if all(i in others for others in above[1:])), None)
+
+    def _carry_children(self):
+        for i in range(len(self.names)):  # children of moved bones follow their new parents
             p = self.parents[i]
             if p >= 0:
                 carried = self.pose[p] @ (np.linalg.inv(self.rest[p]) @ self.rest[i])

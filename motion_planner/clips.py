@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 CYCLIC_KINDS = ("WALK", "JOG", "RUN")
+STANDING_KINDS = ("IDLE", "TURN")  # takes that stand, turning on the spot at most
 CONTACT_MIN_HOLD_S = 0.05
 LIFT_OFF_M = 0.04  # a foot this far above its standing height is off the ground
 MIN_TRAVEL_SPEED = 0.15  # m/s: slower than this, a locomotion clip has no root motion

@@ -304,3 +304,17 @@ def test_hold_gives_way_rather_than_pull_the_leg_past_98_percent(leg):
     assert np.allclose(reach, 0.98 * length, atol=1e-9)
     down = new["foot"][:, :3, 3] - ankle
     assert np.allclose(down[:, :2], 0.0, atol=1e-12) and (down[:, 2] < -0.02).all()
+
+
+def test_hip_drop_brings_a_held_ankle_within_reach_or_gives_way(leg):
+    """A target 2 cm beyond reach straight below: the hips come down 2 cm; beside the hip: nothing to
+    gain by coming down, so none; within reach: none."""
+    _, foot_lock, _ = leg
+    down = np.array([0.0, 0.0, -1.0])
+    hip = np.zeros((4, 3))
+    targets = np.array([[0.0, 0.0, -0.92], [0.1, 0.0, -0.9], [0.95, 0.0, 0.0], [0.0, 0.0, -0.5]])
+    reach = np.full(4, 0.9)
+    drop = foot_lock.hip_drop(hip, targets, reach, down)
+    assert drop[0] == pytest.approx(0.02)
+    assert np.linalg.norm(targets[1] - (hip[1] + drop[1] * down)) == pytest.approx(0.9)  # just within reach
+    assert drop[2] == 0.0 and drop[3] == 0.0

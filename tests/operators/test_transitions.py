@@ -306,6 +306,29 @@ def test_a_bake_that_pops_at_a_high_frame_rate_says_blend_frames_are_too_short(b
     assert json.loads(settings.last_report)["pose_pop_ratio"] <= 1.2
 
 
+def test_an_idle_turning_on_the_spot_keeps_its_planted_feet(blender, tmp_path):
+    """01_01 with the goal to the side: its idle turns the body 90 degrees over legs the take has all but
+    straight, so the feet held where they stand lie beyond the legs' reach; the hips come down a little
+    for them instead of the feet sliding 0.5-1 m/s (skate 0.033 over the take's 0)."""
+    bpy = blender
+    set_up(bpy, "cmu_01_01")
+    bpy.context.scene.render.fps = 24
+    settings = bpy.context.scene.motion_planner
+    start = settings.character.matrix_world.translation
+    settings.goal.location = (start.x + 1.9, start.y, 0.0)
+    path = tmp_path / "problem.json"
+    assert bpy.ops.motion_planner.export_problem(filepath=str(path)) == {'FINISHED'}
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    plan = json.loads(settings.last_plan)
+    assert any(s["motion"] == "idle" and abs(s["turn"]) >= 45 for s in plan["segments"])
+    assert bpy.ops.motion_planner.bake() == {'FINISHED'}
+    report = json.loads(settings.last_report)
+    got = measure(bpy, parse_problem(json.loads(path.read_text())))
+    assert report["foot_skate_ratio"] == pytest.approx(got["foot_skate_ratio"], abs=1e-6)
+    assert got["foot_skate_ratio"] - report["clip_skate_ratio"] < 0.02
+    assert got["pose_pop_ratio"] <= 1.2 and got["foot_float_max_m"] <= 0.02
+
+
 def test_a_run_cycle_is_left_at_a_phase_the_walk_can_meet(blender):
     """Subject 9's run cycle, cut where the plan cuts it, ends as a foot lands and meets the walk take with
     its feet 36 and 88 cm from the walk's. The bake plays the run's segments from a later phase of the
