@@ -279,15 +279,71 @@ class Planner:
             np.array([reach for _, reach in circles], float),
         )
         self.tracks = TrackTable(self.moving) if len(self.moving) else None
-        self.moving_speed = np.array([self._speed_bound(i) for i in range(len(self.moving))], float)
+        self.moving_speed = np.array([self.moving.max_speed(i) for i in range(len(self.moving))], float)
+        self._set_up_wraps()
 
-    def _speed_bound(self, index):
-        """How fast any point of moving obstacle ``index`` goes; unbounded for a cycle that jumps back."""
-        track = self.moving.obstacles[index].track
-        closed = np.allclose(track.centers[0], track.centers[-1]) and np.isclose(
-            track.angles[0] % 360, track.angles[-1] % 360
+    def _set_up_wraps(self):
+        """Cyclic tracks whose last sample is not their first jump back once a period (the format says
+        they should not; a Cycles modifier on keys that do not close makes them). Between two samples
+        across that jump the obstacle is anywhere: a child playing across one skips the broad phase and
+        the coarse filter for that obstacle, and a sample
+        within a sample spacing of a jump is also tested against the poses on both sides of it. Away from
+        the jumps, the obstacle moves no faster than its pieces say."""
+        m = self.moving
+        tracks = [m.obstacles[i].track for i in range(len(m))]
+        self.jumps = np.array(
+            [
+                t.cycle
+                and not (np.allclose(t.centers[0], t.centers[-1]) and np.isclose(t.angles[0] % 360, t.angles[-1] % 360))
+                for t in tracks
+            ],
+            bool,
         )
-        return self.moving.max_speed(index) if closed or not track.cycle else np.inf
+        self.wrap_t0 = np.array([t.times[0] for t in tracks], float)
+        self.wrap_period = np.array([t.times[-1] - t.times[0] if t.cycle else np.inf for t in tracks], float)
+        self.wrap_sides = np.array(  # (obstacles, first / last sample, centre x, y and cos, sin of the angle)
+            [
+                [
+                    [
+                        t.centers[k, 0],
+                        t.centers[k, 1],
+                        math.cos(math.radians(t.angles[k])),
+                        math.sin(math.radians(t.angles[k])),
+                    ]
+                    for k in (0, -1)
+                ]
+                for t in tracks
+            ],
+            float,
+        ).reshape(-1, 2, 4)
+        self.wrap_margin = np.array([m.max_speed(i) * self.moving_step for i in range(len(m))], float)
+
+    def _across_a_jump(self, index, t0, t1):
+        """Whether obstacles ``index`` jump back (within a sample spacing) between times t0 and t1."""
+        if not self.jumps.any():
+            return np.zeros(np.shape(index), bool)
+        w0, period, step = self.wrap_t0[index], self.wrap_period[index], self.moving_step
+        before = np.floor((t0 - step - w0) / period)
+        return self.jumps[index] & (np.floor((t1 + step - w0) / period) > before)
+
+    def _near_a_jump(self, index, times):
+        """Which of these times (of obstacles ``index``) lie within a sample spacing of a jump back."""
+        phase = np.mod(times - self.wrap_t0[index], self.wrap_period[index])
+        return self.jumps[index] & ((phase < self.moving_step) | (self.wrap_period[index] - phase < self.moving_step))
+
+    def _hits_across_jumps(self, x, y, index, times, clearance):
+        """Hits of these samples against the poses either side of a jump back they lie near."""
+        hit = np.zeros(len(x), bool)
+        near = np.nonzero(self._near_a_jump(index, times))[0]
+        if not len(near):
+            return hit
+        i = index[near]
+        half = self.moving.half[i]
+        reach = clearance[near] + self.wrap_margin[i]
+        for side in (0, 1):
+            cx, cy, cos, sin = self.wrap_sides[:, side][i].T
+            hit[near] |= rects_hit(x[near], y[near], cx, cy, cos, sin, half[:, 0], half[:, 1], reach)
+        return hit
 
     def _set_up_behaviour_graph(self):
         """Per motion (index; -1 before the first) the motions that may follow it and at what cost."""
@@ -937,6 +993,7 @@ class Planner:
         longest = table.longest_duration
         ox, oy = tracks.centres(pi, pt[ps] + longest / 2)
         keep = np.hypot(ox - px[ps], oy - py[ps]) <= far[pi] + size[pi] + speed[pi] * longest / 2
+        keep |= self._across_a_jump(pi, pt[ps], pt[ps] + longest)
         ps, pi = ps[keep], pi[keep]
         pair, vi = np.nonzero(valid[ps])
         if not len(pair):
@@ -948,7 +1005,9 @@ class Planner:
         keep = np.hypot(batch.cx[si, row] - ox, batch.cy[si, row] - oy) <= (
             table.circle_r[row] + self.coarse_clearance[oi] + size[oi] + speed[oi] * duration / 2
         )
-        si, oi, vi = si[keep], oi[keep], vi[keep]
+        jumping = self._across_a_jump(oi, pt[si], pt[si] + duration)
+        keep |= jumping
+        si, oi, vi, jumping = si[keep], oi[keep], vi[keep], jumping[keep]
         coarse = table.coarse_columns
         rows = table.var_row[vi]
         rate = table.var_rate[vi]
@@ -971,6 +1030,7 @@ class Planner:
         hit = hit.any(axis=1)
         valid[si[hit], vi[hit]] = False
         close = squared < self.coarse_clearance[oi, None] ** 2
+        close |= jumping[:, None]  # between samples across a jump the coarse bound does not hold
         close &= valid[si, vi][:, None]
         triple, column = np.nonzero(close[:, table.nearest_coarse])
         if not len(triple):
@@ -983,14 +1043,10 @@ class Planner:
         for i in np.unique(o):
             mine = o == i
             clearance[mine] += moving.track_bend(i, self.moving_step, times[mine])
-        hit = rects_hit(
-            px[s] + c * x - sn * y,
-            py[s] + sn * x + c * y,
-            *self.tracks.poses(o, times),
-            moving.half[o, 0],
-            moving.half[o, 1],
-            clearance,
-        )
+        wx, wy = px[s] + c * x - sn * y, py[s] + sn * x + c * y
+        hit = rects_hit(wx, wy, *self.tracks.poses(o, times), moving.half[o, 0], moving.half[o, 1], clearance)
+        if self.jumps.any():
+            hit |= self._hits_across_jumps(wx, wy, o, times, clearance)
         if table.any_airborne:
             hit &= ~(mair[row, column] & table.jump_moving[row, o])
         valid[s[hit], vi[triple[hit]]] = False

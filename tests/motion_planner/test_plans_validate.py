@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from paths import REPO_ROOT
 
 from motion_planner import fuzz, trajectory
 from motion_planner.examples import _root, box, problem
@@ -190,3 +191,34 @@ def test_no_state_on_a_found_plan_is_estimated_dearer_than_the_rest_of_the_plan(
             assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9
             state = int(states.parent[state])
     assert checked >= 10
+
+
+def test_carts_whose_cycle_jumps_back_to_its_start_are_avoided():
+    """Cyclic tracks that do not close: each cart starts on the way, slides 3-6 m off it, and is back on
+    it at once, every period (a Cycles modifier on keys that do not meet makes such a track). Between
+    two samples across the jump the cart is anywhere; plans must keep clear of it all the same (the
+    planner used to hand out 13 plans of these 60 that the checker refuses)."""
+    base = json.loads((REPO_ROOT / "motion_planner" / "benchmarks" / "05_carts.json").read_text())
+    rng = np.random.default_rng(5)
+    found = 0
+    for _ in range(20):
+        data = json.loads(json.dumps(base))
+        for obstacle in data["obstacles"]:
+            if "track" in obstacle:
+                cx = obstacle["center"][0]
+                period = rng.uniform(1.5, 6.0)
+                rng.uniform(0, period)  # (the draw that made the cases the planner once got wrong)
+                start = [cx + rng.uniform(-1, 1), 0.0]
+                obstacle["track"] = {
+                    "times": [0.0, period],
+                    "centers": [start, [cx, 6.0]],
+                    "angles": [0.0, 0.0],
+                    "cycle": True,
+                }
+                obstacle["center"] = [cx, 3.0]
+        p = parse_problem(data)
+        result = plan(p)
+        if result["status"] == "found":
+            found += 1
+            assert check_plan(p, result) == []
+    assert found >= 16
