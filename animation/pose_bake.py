@@ -270,8 +270,8 @@ class BakedPose:
             return
         thighs = [bones[0] for bones, _ in legs.values()]
         hips = self._common_ancestor(thighs)
-        if hips is None:
-            return
+        if hips is None or self.armature.data.bones[self.names[hips]].use_connect:
+            return  # (Blender ignores a connected bone's location)
         down = np.linalg.inv(world[:, :3, :3]) @ np.array([0.0, 0.0, -1.0])  # (F, 3) the world's down
         down /= np.linalg.norm(down, axis=1, keepdims=True)
         drop = np.zeros(len(self.t))

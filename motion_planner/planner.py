@@ -28,6 +28,7 @@ MOVING_STEP_M = 0.15  # ... and no farther than the fastest obstacle moves in th
 NUMERIC_MARGIN = 5e-4  # m
 BEND_TOLERANCE = 2e-4  # m: root paths may bend this far off the chord between two samples (it is in the margin)
 COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only where those come close
+JUMP_TOLERANCE = 1e-5  # m (and degrees): a cycle ending this near its start closes (well inside the margins)
 BATCH = 256  # at most this many states are expanded in one pass (64 where obstacles move: denser samples);
 BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
 WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is asked whether walls close it
@@ -294,7 +295,10 @@ class Planner:
         self.jumps = np.array(
             [
                 t.cycle
-                and not (np.allclose(t.centers[0], t.centers[-1]) and np.isclose(t.angles[0] % 360, t.angles[-1] % 360))
+                and not (
+                    np.allclose(t.centers[0], t.centers[-1], rtol=0.0, atol=JUMP_TOLERANCE)
+                    and np.isclose(t.angles[0] % 360, t.angles[-1] % 360, rtol=0.0, atol=JUMP_TOLERANCE)
+                )
                 for t in tracks
             ],
             bool,

@@ -140,6 +140,10 @@ class Bake:
         self.fps, self.blend_frames, self.unit, self.feet, self.lock = fps, blend_frames, unit, feet, lock
 
     def pose(self, rows=None):
+        """The BakedPose of every frame, or of the consecutive frames ``rows`` (it reads times as a frame
+        apart: a window with a hole would be posed at the wrong times after it)."""
+        if rows is not None and np.any(np.diff(rows) != 1):
+            raise ValueError("a pose bake takes consecutive frames")
         rows = slice(None) if rows is None else rows
         pose = pose_bake.BakedPose(
             self.armature, self.segments, self.index[rows], self.t[rows], self.fps, self.blend_frames, self.unit
@@ -253,7 +257,8 @@ def loop_phases(bake):
             if any(s.shortest_piece() < 1.0 for s in chain):
                 continue  # a strip of less than a frame, for the NLA editor to show and a script to read
             judged = near | _wraps(bake, chain)
-            rows = np.nonzero(_widened(judged, margin))[0]  # a margin baked round them
+            window = np.nonzero(_widened(judged, margin))[0]  # a margin baked round them, and what lies between:
+            rows = np.arange(window[0], window[-1] + 1)  # a bake of consecutive frames
             pops, count, largest = defects(bake, bake.pose(rows), rows, judged[rows], reference)
             score = (pops, count, largest if phase else -math.inf)  # the plan's own phase unless another is better
             if best is None or score < best:
