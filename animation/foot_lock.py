@@ -154,14 +154,15 @@ def hold_offsets(world, toe, toe_clip, mask, grounded, ramp=RAMP_FRAMES):
     return delta
 
 
-def hold(world, toe, toe_clip, leg, mask, grounded, ramp=RAMP_FRAMES, clip_leg=None):
-    """Hold the toe as :func:`hold_offsets` says, moving the ankle with two-bone IK on the leg.
+def hold(world, toe, toe_clip, leg, mask, grounded, ramp=RAMP_FRAMES, clip_leg=None, offsets=None):
+    """Hold the toe as :func:`hold_offsets` says (or ``offsets``, where they are known), moving the ankle
+    with two-bone IK on the leg.
 
     leg: {'thigh', 'shin', 'foot': (F, 4, 4)} armature-space matrices as displayed; clip_leg: the same in
     the playing clip alone (by default ``leg``): the IK bends a leg the clip has straight no more than
     the clip does. Returns the new leg matrices.
     """
-    delta = hold_offsets(world, toe, toe_clip, mask, grounded, ramp)
+    delta = hold_offsets(world, toe, toe_clip, mask, grounded, ramp) if offsets is None else offsets
     new = {name: matrices.copy() for name, matrices in leg.items()}
     f = np.nonzero(np.abs(delta).sum(axis=1) > 1e-7)[0]
     if not len(f):

@@ -249,14 +249,22 @@ class BakedPose:
                     world, self.pose[index[toe]], self.raw[index[toe]], mask, grounded[toe], ramp
                 )
                 legs[toe] = (bones, offsets)
-        self._lower_hips(world, legs, ramp)
-        for toe, (bones, _) in legs.items():
+        lowered = self._lower_hips(world, legs, ramp)
+        for toe, (bones, offsets) in legs.items():
             thigh, shin, foot = bones
             toe_i = index[toe]
             leg = {k: self.pose[i] for k, i in zip(("thigh", "shin", "foot"), bones)}
             clip_leg = {k: self.raw[i] for k, i in zip(("thigh", "shin", "foot"), bones)}
             new = foot_lock.hold(
-                world, self.pose[toe_i], self.raw[toe_i], leg, masks[toe], grounded[toe], ramp, clip_leg
+                world,
+                self.pose[toe_i],
+                self.raw[toe_i],
+                leg,
+                masks[toe],
+                grounded[toe],
+                ramp,
+                clip_leg,
+                offsets=None if lowered else offsets,  # the toes have moved with the hips: hold them anew
             )
             for name, i in zip(("thigh", "shin", "foot"), bones):
                 self.pose[i] = new[name]
@@ -265,35 +273,38 @@ class BakedPose:
         self._carry_children()
 
     def _lower_hips(self, world, legs, ramp):
-        """Bring the bone the legs hang from down as far as the held feet need (see :meth:`lock_feet`)."""
-        if not legs:
-            return
+        """Bring the bone the legs hang from down as far as the held feet need (see :meth:`lock_feet`);
+        whether it moved."""
+        standing = np.array([self.segments[n].item.kind in clips.STANDING_KINDS for n in self.index])
+        if not legs or not standing.any():
+            return False
         thighs = [bones[0] for bones, _ in legs.values()]
         hips = self._common_ancestor(thighs)
         if hips is None or self.armature.data.bones[self.names[hips]].use_connect:
-            return  # (Blender ignores a connected bone's location)
-        down = np.linalg.inv(world[:, :3, :3]) @ np.array([0.0, 0.0, -1.0])  # (F, 3) the world's down
+            return False  # (Blender ignores a connected bone's location)
+        to_local = np.linalg.inv(world[:, :3, :3])
+        down = to_local @ np.array([0.0, 0.0, -1.0])  # (F, 3) the world's down
         down /= np.linalg.norm(down, axis=1, keepdims=True)
         drop = np.zeros(len(self.t))
         longest = 0.0
         for (thigh, shin, foot), offsets in legs.values():
             leg = {"thigh": self.pose[thigh], "shin": self.pose[shin], "foot": self.pose[foot]}
-            move = np.einsum("fij,fj->fi", np.linalg.inv(world)[:, :3, :3], offsets)
+            move = np.einsum("fij,fj->fi", to_local, offsets)
             hip, ankle = leg["thigh"][:, :3, 3], leg["foot"][:, :3, 3]
             need = foot_lock.hip_drop(hip, ankle + move, foot_lock.leg_reach(leg), down)
             drop = np.maximum(drop, need)
             knee = leg["shin"][:, :3, 3]
             length = np.linalg.norm(knee - hip, axis=1) + np.linalg.norm(ankle - knee, axis=1)
             longest = max(longest, float(np.max(length)))
-        standing = np.array([self.segments[n].item.kind in clips.STANDING_KINDS for n in self.index])
         drop *= standing  # a gait's legs reach on their own; a turn on the spot over straight legs cannot
         if not drop.any():
-            return
+            return False
         drop = np.minimum(drop, MAX_HIP_DROP * longest)
         drop = _rate_limited(_eased(drop, ramp), HIP_DROP_SPEED / (self.size * self.unit * self.fps))
         self.pose[hips][:, :3, 3] += drop[:, None] * down
         self._rebase(hips)
         self._carry_children()
+        return True
 
     def _common_ancestor(self, bones):
         """The nearest bone above all of ``bones``, or None."""
