@@ -287,9 +287,9 @@ class Planner:
         """Cyclic tracks whose last sample is not their first jump back once a period (the format says
         they should not; a Cycles modifier on keys that do not close makes them). Between two samples
         across that jump the obstacle is anywhere: a child playing across one skips the broad phase and
-        the coarse filter for that obstacle, and a sample
-        within a sample spacing of a jump is also tested against the poses on both sides of it. Away from
-        the jumps, the obstacle moves no faster than its pieces say."""
+        the coarse filter for that obstacle, and a sample within a sample spacing of a jump is also tested
+        against the poses on both sides of it. Away from the jumps, the obstacle moves no faster than its
+        pieces say."""
         m = self.moving
         tracks = [m.obstacles[i].track for i in range(len(m))]
         self.jumps = np.array(
@@ -307,20 +307,11 @@ class Planner:
         self.wrap_period = np.array([t.times[-1] - t.times[0] if t.cycle else np.inf for t in tracks], float)
         self.wrap_sides = np.array(  # (obstacles, first / last sample, centre x, y and cos, sin of the angle)
             [
-                [
-                    [
-                        t.centers[k, 0],
-                        t.centers[k, 1],
-                        math.cos(math.radians(t.angles[k])),
-                        math.sin(math.radians(t.angles[k])),
-                    ]
-                    for k in (0, -1)
-                ]
+                np.c_[t.centers[[0, -1]], np.cos(np.radians(t.angles[[0, -1]])), np.sin(np.radians(t.angles[[0, -1]]))]
                 for t in tracks
             ],
             float,
         ).reshape(-1, 2, 4)
-        self.wrap_margin = np.array([m.max_speed(i) * self.moving_step for i in range(len(m))], float)
 
     def _across_a_jump(self, index, t0, t1):
         """Whether obstacles ``index`` jump back (within a sample spacing) between times t0 and t1."""
@@ -343,7 +334,7 @@ class Planner:
             return hit
         i = index[near]
         half = self.moving.half[i]
-        reach = clearance[near] + self.wrap_margin[i]
+        reach = clearance[near] + self.moving_speed[i] * self.moving_step  # how far it goes in a spacing
         for side in (0, 1):
             cx, cy, cos, sin = self.wrap_sides[:, side][i].T
             hit[near] |= rects_hit(x[near], y[near], cx, cy, cos, sin, half[:, 0], half[:, 1], reach)
