@@ -9,7 +9,7 @@ import json
 import sys
 import time
 
-from . import crowd
+from . import crowd, crowd_workers
 from .planner import Planner, invalid_plan
 from .problem import ProblemError, load_problem
 from .route import check_route
@@ -45,7 +45,7 @@ def _read_crowd(path: str) -> dict | None:
 
 def _plan_crowd(args: argparse.Namespace, data: dict) -> int:
     try:
-        status, line = crowd.cli_plan(data, args.output, _write_json)
+        status, line = crowd.cli_plan(data, args.output, _write_json, workers=args.workers)
     except OSError as error:
         print(f"error: cannot write {error.filename}: {error.strerror}", file=sys.stderr)
         return EXIT_USAGE
@@ -53,6 +53,16 @@ def _plan_crowd(args: argparse.Namespace, data: dict) -> int:
         line += " (no SVG for crowds)"
     print(line, file=sys.stderr)
     return EXIT_FOUND if status == "found" else EXIT_INVALID if status == "invalid_problem" else EXIT_NOT_FOUND
+
+
+def _workers(text: str) -> int:
+    try:
+        count = int(text)
+    except ValueError:
+        count = -1
+    if count < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number of processes, 0 or more (got {text!r})")
+    return count or crowd_workers.default_workers()
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -157,6 +167,14 @@ def main(argv: list[str] | None = None) -> int:
     plan.add_argument("-o", "--output", required=True, help="where to write the motion-planner-plan/1 JSON")
     plan.add_argument("--svg", help="also draw the problem and plan as SVG")
     plan.add_argument("--explored", action="store_true", help="draw every generated state in the SVG")
+    plan.add_argument(
+        "--workers",
+        type=_workers,
+        default="1",
+        metavar="N",
+        help="crowds: plan characters ahead on N processes (0: one per core, at most 8); "
+        "default 1, one process, the same plans every run",
+    )
     check = commands.add_parser("validate", help="check a plan against its problem")
     check.add_argument("problem")
     check.add_argument("plan")

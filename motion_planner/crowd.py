@@ -16,27 +16,23 @@ single-character problem (its motions, playback rates times its ``speed_scale``,
 tracks shifted onto its clock), which the plain checker accepts its plan against.
 """
 
-import copy
 import dataclasses
 import math
 import time
 
 import numpy as np
 
-from . import trajectory
-from .crowd_index import CrowdIndex, Others, root_knots
+from . import crowd_workers, trajectory
+from .crowd_round import SAMPLE_STEP, knots, plan_round, shifted
 from .geometry import ObstacleSet
-from .planner import COARSE, PLAN_FORMAT, Planner, collision_margin, relative_step
+from .planner import COARSE, collision_margin, relative_step
 from .problem import PROBLEM_FORMAT, ProblemError, Track, _number, parse_problem
 from .validate import check_plan
 
 CROWD_FORMAT = "motion-planner-crowd/1"
 CROWD_PLAN_FORMAT = "motion-planner-crowd-plan/1"
 CONTACT_TOLERANCE = 0.01  # m: a checker accepts pairs no closer than the sum of the radii minus this
-SAMPLE_STEP = 1.0 / 60.0  # s on the shared clock
 MAX_ROUNDS = 4
-START_GRACE = 2.0  # s
-GHOST_MARGIN = 0.05  # m
 WAY_MARGIN = 0.0  # m: a point this near another's straight way (beyond the radii) lies on it
 ORDER_SIGN = 1  # ties: the shorter way first (doorway swaps: fewer stuck behind the first through)
 CHARACTER_KEYS = ("position", "heading", "radius", "motion")
@@ -212,40 +208,7 @@ def character_plan(crowd_plan, index, *, shared_clock=False):
     start_time or later, for a bake on the scene's timeline)."""
     entry = crowd_plan["characters"][index]
     shift = 0.0 if shared_clock else -float(entry.get("start_time", 0.0))
-    return _shifted(entry, shift)
-
-
-def _shifted(entry, shift):
-    plan = {key: copy.deepcopy(value) for key, value in entry.items() if key not in ("name", "start_time")}
-    plan["format"] = PLAN_FORMAT
-    for segment in plan.get("segments") or []:
-        segment["start_time"] = float(segment["start_time"]) + shift
-    if plan.get("end"):
-        plan["end"]["time"] = float(plan["end"]["time"]) + shift
-        plan["duration"] = plan["end"]["time"]
-    return plan
-
-
-def _entry(character, result):
-    """A single plan (own clock) as the crowd plan's entry (shared clock)."""
-    entry = {"name": character.name}
-    entry.update(_shifted(result, character.start_time))
-    del entry["format"]
-    entry["start_time"] = character.start_time
-    if entry.get("end") is None:
-        entry["end"] = {
-            "time": character.start_time,
-            "position": list(character.problem.start_position),
-            "heading": character.problem.start_heading,
-        }
-        entry["duration"] = character.start_time
-    return entry
-
-
-def knots(character, entry):
-    """(times, x, y) of a crowd plan entry's root path on the shared clock."""
-    segments = entry.get("segments") or []
-    return root_knots(character.problem, segments, clock_offset=0.0)
+    return shifted(entry, shift)
 
 
 # --- planning ----------------------------------------------------------------------------------
@@ -303,133 +266,6 @@ def initial_order(crowd):
     return sorted(range(n), key=lambda i: (score[i], ORDER_SIGN * length[i], i))
 
 
-def _trajectory_clear(index, character, entry, speed, owner):
-    """Whether a plan made in an earlier round still keeps clear of everything in ``index``: its path
-    sampled at the knots and every 1/60 s with the planner's clearance, and its end where it stands."""
-    t, x, y = knots(character, entry)
-    dense = np.union1d(t, np.arange(0.0, t[-1], SAMPLE_STEP))
-    xs, ys = np.interp(dense, t, x), np.interp(dense, t, y)
-    clearance = character.radius + collision_margin(character.radius, speed)
-    if index.near(xs, ys, dense, clearance, ignore=owner).any():
-        return False
-    return bool(index.clear_from([x[-1]], [y[-1]], [t[-1]], character.radius + 1e-3, ignore=owner)[0])
-
-
-def _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clock):
-    """Plan every character in ``order``, reusing ``previous`` entries that are still clear."""
-    index = CrowdIndex(box, reach)
-    cache = crowd.__dict__.setdefault("_planner_cache", {})
-    # Those not planned yet stand at their start until their start_time, and are given START_GRACE more
-    # to get away (a character planned later could not leave a start that others pass right after it),
-    # held GHOST_MARGIN wider than they are: planned later, they keep the planner's margins and the
-    # others' bends from those who passed them, and must not find themselves boxed in at the start.
-    ghosts = {
-        c.index: index.add_hold(
-            c.index, *c.problem.start_position, c.radius + GHOST_MARGIN, 0.0, c.start_time + START_GRACE
-        )
-        for c in crowd.characters
-    }
-    entries, seconds, cancelled = {}, {}, False
-    for done, i in enumerate(order, start=1):
-        character = crowd.characters[i]
-        started = time.perf_counter()
-        entry = previous.get(i)
-        if entry is not None and entry["status"] == "found" and _trajectory_clear(index, character, entry, speed, i):
-            entry = copy.deepcopy(entry)
-        elif cancelled:
-            entry = _entry(character, _not_planned(character, "cancelled", "planning was cancelled"))
-        else:
-            p = character.problem
-            free = index.free_from(*p.goal_position, p.goal_radius, p.radius + 1e-3, ignore=i)
-            if math.isinf(free):
-                taken = _goal_taker(crowd, index, character)
-                result = _not_planned(
-                    character,
-                    "no_path",
-                    f"its goal is taken for good by {taken} standing there (planned earlier); it waits at its start",
-                )
-            else:
-                others = Others(
-                    index,
-                    character.start_time,
-                    speed,
-                    owner=i,
-                    cache=cache,
-                    goal_free=free,
-                    cost_per_second=_cost_per_second(p),
-                )
-                result = Planner(_free_goal(index, character), cancel=cancel, others=others).run()
-            entry = _entry(character, result)
-            cancelled = result["status"] == "cancelled"
-        t, x, y = knots(character, entry)
-        index.add_path(i, t, x, y, character.radius)
-        index.end_hold(ghosts[i], character.start_time)  # its path says where it is from now on
-        entries[i] = entry
-        seconds[i] = time.perf_counter() - started
-        entry.setdefault("stats", {})["seconds"] = seconds[i]
-        if progress is not None:
-            progress(done, len(order), character.name)
-    return entries, cancelled
-
-
-def _free_goal(index, character, least=0.05):
-    """The character's problem with its goal disk narrowed, where others stand in part of it for ever,
-    to the widest disk inside it that none of them touches (a plan ending there ends in the goal)."""
-    p = character.problem
-    gx, gy = p.goal_position
-    held = [
-        (x, y, r)
-        for owner, x, y, r, until in zip(
-            index.hold_owner, index.hold_x, index.hold_y, index.hold_radius, index.hold_until
-        )
-        if owner != character.index and math.isinf(until) and math.hypot(x - gx, y - gy) < p.goal_radius + r + p.radius
-    ]
-    if not held:
-        return p
-    k = np.linspace(-p.goal_radius, p.goal_radius, 21)
-    cx, cy = (v.ravel() for v in np.meshgrid(gx + k, gy + k))
-    room = p.goal_radius - np.hypot(cx - gx, cy - gy)  # stays inside the goal
-    for x, y, r in held:
-        room = np.minimum(room, np.hypot(cx - x, cy - y) - r - p.radius - 1e-3)  # keeps clear of the one standing
-    best = int(np.argmax(room))
-    if room[best] < least:
-        return p
-    return dataclasses.replace(p, goal_position=(float(cx[best]), float(cy[best])), goal_radius=float(room[best]))
-
-
-def _cost_per_second(problem):
-    """The least any motion costs per second of playback (at its fastest rate)."""
-    tw = problem.settings.time_weight
-    return min((m.cost + tw * m.duration / max(m.speeds)) / (m.duration / max(m.speeds)) for m in problem.motions)
-
-
-def _goal_taker(crowd, index, character):
-    """The name of a character standing for ever where this one's goal is."""
-    p = character.problem
-    for owner, x, y, r, until in zip(index.hold_owner, index.hold_x, index.hold_y, index.hold_radius, index.hold_until):
-        if (
-            owner != character.index
-            and math.isinf(until)
-            and math.hypot(x - p.goal_position[0], y - p.goal_position[1]) < p.goal_radius + r + p.radius
-        ):
-            return f"\"{crowd.characters[owner].name}\""
-    return "others"
-
-
-def _not_planned(character, status, message):
-    p = character.problem
-    return {
-        "format": PLAN_FORMAT,
-        "status": status,
-        "message": message,
-        "cost": 0.0,
-        "duration": 0.0,
-        "segments": [],
-        "end": {"time": 0.0, "position": list(p.start_position), "heading": p.start_heading},
-        "stats": {"expansions": 0, "generated": 0, "seconds": 0.0},
-    }
-
-
 def _touching(crowd, entries):
     plan = {"characters": [entries[i] for i in range(len(crowd))]}
     return bool(closest_pairs(crowd, plan, within=-CONTACT_TOLERANCE))
@@ -440,7 +276,7 @@ def _score(entries):
     return (found, -sum(e["cost"] for e in entries.values() if e["status"] == "found"))
 
 
-def plan_crowd(data, *, progress=None, cancel=None):
+def plan_crowd(data, *, progress=None, cancel=None, workers=1):
     """Plan a decoded crowd to a ``motion-planner-crowd-plan/1`` dict; bad input gives invalid_problem.
 
     ``progress(done, total, name)`` is called after each character; ``cancel()`` returning True stops."""
@@ -456,19 +292,35 @@ def plan_crowd(data, *, progress=None, cancel=None):
             "characters": [],
             "stats": {"seconds": time.perf_counter() - clock, "order": []},
         }
-    return plan_parsed(crowd, progress=progress, cancel=cancel, clock=clock)
+    return plan_parsed(crowd, progress=progress, cancel=cancel, clock=clock, workers=workers)
 
 
-def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROUNDS, order=None):
+def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROUNDS, order=None, workers=1):
+    """``workers`` > 1 plans characters ahead on that many processes (``crowd_workers``)."""
     clock = time.perf_counter() if clock is None else clock
     fastest, carts = _speed_bound(crowd)
     speed = fastest  # other characters: the planner takes the faster of this and the carts itself
     box = _box(crowd)
     reach = _reach(crowd, max(fastest, carts))
     order = list(order) if order is not None else initial_order(crowd)
-    best, previous, tried = None, {}, []
+    pool = None
+    if workers > 1 and len(crowd) >= crowd_workers.MIN_CHARACTERS:
+        pool = crowd_workers.WorkerPool(crowd, min(workers, len(crowd)), speed, box, reach)
+    try:
+        return _plan_rounds(crowd, order, speed, box, reach, progress, cancel, clock, rounds, pool)
+    finally:
+        if pool is not None:
+            pool.close()
+
+
+def _plan_rounds(crowd, order, speed, box, reach, progress, cancel, clock, rounds, pool):
+    best, previous, tried, replanned = None, {}, [], 0
     while True:
-        entries, cancelled = _plan_round(crowd, order, previous, speed, box, reach, progress, cancel, clock)
+        if pool is not None and pool.size:
+            entries, cancelled = pool.plan_round(crowd, order, previous, speed, box, reach, progress, cancel)
+            replanned += pool.replanned
+        else:
+            entries, cancelled = plan_round(crowd, order, previous, speed, box, reach, progress, cancel)
         tried.append(order)
         failed = [i for i in order if entries[i]["status"] != "found"]
         # A failed character that could not stop anywhere clear stands at its start for ever, which those
@@ -507,6 +359,8 @@ def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROU
             "seconds": time.perf_counter() - clock,
             "order": [crowd.characters[i].name for i in best_order],
             "rounds": len(tried),
+            "workers": max(1, pool.size) if pool is not None else 1,
+            "replanned": replanned,
             "character_seconds": {e["name"]: e["stats"]["seconds"] for e in characters},
         },
     }
@@ -641,9 +495,9 @@ def validate_crowd(crowd_data, plan):
 # --- command line (cli.py dispatches here on the file's format) -------------------------------
 
 
-def cli_plan(data, output, write_json):
+def cli_plan(data, output, write_json, workers=1):
     """``plan CROWD.json -o OUT.json``: (exit status name, one line for stderr)."""
-    result = plan_crowd(data)
+    result = plan_crowd(data, workers=workers)
     write_json(output, result)
     status = result["status"]
     if status == "found":

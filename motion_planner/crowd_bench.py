@@ -2,7 +2,7 @@
 
 The issue's scenarios, drawn afresh from the seed: a 40 x 40 m plaza with 30 boxes and 100 (and 200)
 characters from the edges to random goals on the far side, a swap of 10 + 10 through a 1.5 m door, and
-two groups of 10 crossing. Each is planned once (one process, one core) and checked by
+two groups of 10 crossing. Each is planned once (one process, one core, unless ``--workers``) and checked by
 :func:`motion_planner.crowd.validate_crowd` (every character against the single-character checker,
 every pair every 1/60 s); the table gives found, contacts, the least separation and the time, and
 below it the order used and each character's seconds. Numbers, not tests: nothing here asserts a time.
@@ -33,6 +33,9 @@ def options(parser):
     group.add_argument("--crowds", action="store_true", help="run the crowd scenarios")
     group.add_argument("--scenario", action="append", choices=sorted(SCENARIOS), help="only this one (repeatable)")
     group.add_argument("--crowd-seeds", type=int, default=1, metavar="K", help="seeds per scenario, from --seed on")
+    group.add_argument(
+        "--workers", type=int, default=1, metavar="N", help="plan each crowd on N processes (default 1: one core)"
+    )
 
 
 def _percentiles(values):
@@ -42,10 +45,10 @@ def _percentiles(values):
     return "/".join(f"{v:.3f}" for v in p)
 
 
-def run_scenario(name, seed):
+def run_scenario(name, seed, workers=1):
     data = SCENARIOS[name](seed)
     clock = time.perf_counter()
-    result = plan_crowd(data)
+    result = plan_crowd(data, workers=workers)
     seconds = time.perf_counter() - clock
     crowd = parse_crowd(data)
     errors = validate_crowd(data, result)
@@ -62,6 +65,8 @@ def run_scenario(name, seed):
         "errors": errors[:5],
         "min_separation_m": min_separation(crowd, result),
         "rounds": result["stats"].get("rounds"),
+        "workers": result["stats"].get("workers", 1),
+        "replanned": result["stats"].get("replanned", 0),
         "order": result["stats"]["order"],
         "character_seconds": each,
     }
@@ -78,7 +83,7 @@ def main(args):
     print("-" * len(header))
     for name in names:
         for seed in range(args.seed, args.seed + args.crowd_seeds):
-            row = run_scenario(name, seed)
+            row = run_scenario(name, seed, args.workers)
             rows.append(row)
             each = list(row["character_seconds"].values())
             print(
@@ -87,6 +92,8 @@ def main(args):
                 f"{row['seconds']:>8.2f} {_percentiles(each):>20}",
                 flush=True,
             )
+            if row["workers"] > 1:
+                print(f"  workers: {row['workers']}, plans made ahead and planned again: {row['replanned']}")
             print(f"  order: {' '.join(row['order'])}")
             print("  seconds: " + " ".join(f"{n}={s:.3f}" for n, s in row["character_seconds"].items()))
             for error in row["errors"]:

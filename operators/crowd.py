@@ -8,6 +8,7 @@ armature exactly as Bake to Timeline bakes the character.
 
 import json
 import threading
+import time
 
 import bpy
 from bpy.props import FloatProperty, IntProperty
@@ -92,6 +93,7 @@ class _CrowdRun:
         self.plan_crowd = core_crowd.plan_crowd
         self.data = data
         self.done, self.total, self.name = 0, len(data["characters"]), ""
+        self.since = time.monotonic()  # when the last character was done
         self.cancelled = False
         self.result = None
         self.error = None
@@ -99,6 +101,14 @@ class _CrowdRun:
 
     def _progress(self, done, total, name):
         self.done, self.total, self.name = done, total, name
+        self.since = time.monotonic()
+
+    def status(self):
+        """The status bar's text: how far, and how long the character being planned has taken."""
+        text = f"Planning the crowd: {self.done} of {self.total} characters"
+        text += f", last {self.name}" if self.name else ""
+        waited = time.monotonic() - self.since
+        return text + (f"; the next for {waited:.0f} s" if waited >= 1.0 and self.done < self.total else "")
 
     def _run(self):
         try:
@@ -205,9 +215,7 @@ class MOTION_PLANNER_OT_plan_crowd(ModalRun, bpy.types.Operator):
         run = self._run
         if not run.thread.is_alive():
             return None
-        return run.done, f"Planning the crowd: {run.done} of {run.total} characters" + (
-            f", last {run.name}" if run.name else ""
-        )
+        return run.done, run.status()
 
     def _finish(self, context):
         run = self._run

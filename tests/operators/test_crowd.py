@@ -494,6 +494,9 @@ def test_the_modal_plan_crowd_shows_progress_then_keeps_the_plan(crossing, tmp_p
     assert op.modal(context, other) == {'PASS_THROUGH'}
     assert op.modal(context, timer) == {'RUNNING_MODAL'}
     assert context.workspace.status[-1].startswith("Planning the crowd: 1 of 4 characters, last ")
+    run.since -= 5.0  # a long search for the next member shows how long it has taken
+    assert op.modal(context, timer) == {'RUNNING_MODAL'}
+    assert context.workspace.status[-1].endswith("; the next for 5 s (Esc to cancel)")
     assert ("progress", 1) in context.window_manager.calls and settings.last_crowd_plan == ""
     # one run at a time, and no bake of a plan that is still coming
     assert not bpy.ops.motion_planner.plan_crowd.poll() and not bpy.ops.motion_planner.bake_crowd.poll()
