@@ -69,14 +69,14 @@ class RoundIndex:
     held GHOST_MARGIN wider than they are: planned later, they keep the planner's margins and the
     others' bends from those who passed them, and must not find themselves boxed in at the start."""
 
-    def __init__(self, crowd, box, reach):
+    def __init__(self, crowd, box, reach, ghosts=True):
         self.crowd = crowd
         self.index = CrowdIndex(box, reach)
         self.ghosts = {
             c.index: self.index.add_hold(
                 c.index, *c.problem.start_position, c.radius + GHOST_MARGIN, 0.0, c.start_time + START_GRACE
             )
-            for c in crowd.characters
+            for c in (crowd.characters if ghosts else ())
         }
 
     def commit(self, i, entry):
@@ -89,7 +89,8 @@ class RoundIndex:
     def passed_on(self, i):
         """Character ``i`` is planned (its path may not be known here): its start pose ends at its
         start_time, as it does once the path is in."""
-        self.index.end_hold(self.ghosts[i], self.crowd.characters[i].start_time)
+        if i in self.ghosts:
+            self.index.end_hold(self.ghosts[i], self.crowd.characters[i].start_time)
 
     def reusable(self, i, entry, speed):
         """Whether ``entry``, a plan for ``i`` made against less than this index holds, may be kept."""

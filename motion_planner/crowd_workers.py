@@ -224,7 +224,7 @@ class WorkerPool:
         for worker in self.workers:
             worker.known, worker.busy = 0, None
             worker.send(("round",))
-        work = _Round(self, crowd, order, previous, speed, RoundIndex(crowd, box, reach), cancel)
+        work = _Round(self, crowd, order, previous, speed, (box, reach), cancel)
         entries = work.run(progress)
         self.replanned = work.replanned
         return entries, work.cancelled
@@ -237,8 +237,9 @@ class _Round:
     plan ahead is still running when its turn comes, this process plans it too, knowing everything, and
     takes whichever comes first and holds."""
 
-    def __init__(self, pool, crowd, order, previous, speed, state, cancel):
-        self.pool, self.crowd, self.order, self.speed, self.state = pool, crowd, order, speed, state
+    def __init__(self, pool, crowd, order, previous, speed, space, cancel):
+        self.pool, self.crowd, self.order, self.speed, self.space = pool, crowd, order, speed, space
+        self.state = RoundIndex(crowd, *space)
         self.previous, self.user_cancel = previous, cancel
         self.window = pool.window or WINDOW_PER_WORKER * max(1, pool.size)
         self.committed = []  # the entries kept, by position
@@ -301,8 +302,16 @@ class _Round:
         self.dispatch()
 
     def holds(self, h, entry):
-        """Whether a plan made ahead for position h may be kept now that those before it are in."""
-        return self.knowledge(h) == h or self.state.reusable(self.order[h], entry, self.speed)
+        """Whether a plan made ahead for position h may be kept now that those before it are in: it was
+        planned against everything but the paths of the positions between its worker's knowledge and h,
+        so it is tested against those alone."""
+        c = self.knowledge(h)
+        if c == h:
+            return True
+        between = RoundIndex(self.crowd, *self.space, ghosts=False)
+        for j in range(c, h):
+            between.commit(self.order[j], self.committed[j])
+        return between.reusable(self.order[h], entry, self.speed)
 
     def here(self, h, racing):
         """Position h planned on this process against everything before it; ``racing``: a worker still
