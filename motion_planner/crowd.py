@@ -314,13 +314,14 @@ def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROU
 
 
 def _plan_rounds(crowd, order, speed, box, reach, progress, cancel, clock, rounds, pool):
-    best, previous, tried, replanned = None, {}, [], 0
+    best, previous, tried, replanned, last = None, {}, [], 0, False
     while True:
+        defer = len(tried) + 1 < rounds and not last  # another round may follow
         if pool is not None and pool.size:
-            entries, cancelled = pool.plan_round(crowd, order, previous, speed, box, reach, progress, cancel)
+            entries, cancelled = pool.plan_round(crowd, order, previous, speed, box, reach, progress, cancel, defer)
             replanned += pool.replanned
         else:
-            entries, cancelled = plan_round(crowd, order, previous, speed, box, reach, progress, cancel)
+            entries, cancelled = plan_round(crowd, order, previous, speed, box, reach, progress, cancel, defer)
         tried.append(order)
         failed = [i for i in order if entries[i]["status"] != "found"]
         # A failed character that could not stop anywhere clear stands at its start for ever, which those
@@ -330,8 +331,12 @@ def _plan_rounds(crowd, order, speed, box, reach, progress, cancel, clock, round
         if best is None or score > best[0]:
             best = (score, entries, order)
         order = failed + [i for i in order if i not in failed]
-        if cancelled or not failed or order in tried or len(tried) >= rounds + (not clean):
+        if cancelled or not failed:
             break
+        if order in tried or len(tried) >= rounds + (not clean):
+            if not (defer and any(entries[i]["stats"].get("deferred") for i in failed)):
+                break
+            last = True  # searches were put off: one more round, with none put off
         previous = entries
     (clean, *_), best, best_order = best
     characters = [best[i] for i in range(len(crowd))]

@@ -29,7 +29,7 @@ import threading
 import time
 import traceback
 
-from .crowd_round import RoundIndex, cancelled_entry, kept, plan_character
+from .crowd_round import RoundIndex, cancelled_entry, defer_after, kept, plan_character
 
 PACKAGE = __package__  # "motion_planner", or the extension's "bl_ext.<repository>.<id>.motion_planner"
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # where the package is found
@@ -121,13 +121,13 @@ def serve(parent_package):
         elif kind == "round":
             state = RoundIndex(crowd, box, reach)
         elif kind == "plan":
-            _, round_number, position, i, commits, passed = message
+            _, round_number, position, i, commits, passed, defer = message
             for j, entry in commits:
                 state.commit(j, entry)
             for j in passed:
                 state.passed_on(j)
             try:
-                entry = plan_character(crowd, state.index, i, speed, cancelled.is_set)
+                entry = plan_character(crowd, state.index, i, speed, cancelled.is_set, defer)
             except Exception:  # this process plans it again, and shows the bug there
                 _send(out, ("error", round_number, position, traceback.format_exc()))
             else:
@@ -218,13 +218,13 @@ class WorkerPool:
     def __exit__(self, *exc):
         self.close()
 
-    def plan_round(self, crowd, order, previous, speed, box, reach, progress=None, cancel=None):
+    def plan_round(self, crowd, order, previous, speed, box, reach, progress=None, cancel=None, defer=False):
         """What ``crowd_round.plan_round`` answers, with the characters next in the order planned ahead."""
         self.round += 1
         for worker in self.workers:
             worker.known, worker.busy = 0, None
             worker.send(("round",))
-        work = _Round(self, crowd, order, previous, speed, (box, reach), cancel)
+        work = _Round(self, crowd, order, previous, speed, (box, reach), cancel, defer)
         entries = work.run(progress)
         self.replanned = work.replanned
         return entries, work.cancelled
@@ -237,7 +237,7 @@ class _Round:
     plan ahead is still running when its turn comes, this process plans it too, knowing everything, and
     takes whichever comes first and holds."""
 
-    def __init__(self, pool, crowd, order, previous, speed, space, cancel):
+    def __init__(self, pool, crowd, order, previous, speed, space, cancel, defer):
         self.pool, self.crowd, self.order, self.speed, self.space = pool, crowd, order, speed, space
         self.state = RoundIndex(crowd, *space)
         self.previous, self.user_cancel = previous, cancel
@@ -249,6 +249,12 @@ class _Round:
         self.waiting = collections.deque(m for m in range(len(order)) if m not in self.reused)
         self.cancelled = False
         self.replanned = 0  # plans made ahead and not kept
+        self.defer = defer
+
+    def defer_after(self):
+        if not self.defer:
+            return None
+        return defer_after([e["stats"]["expansions"] for e in self.committed if e["status"] == "found"])
 
     def knowledge(self, m):
         """How many positions before m the worker planning it is told the plans of."""
@@ -264,7 +270,7 @@ class _Round:
             c = self.knowledge(m)
             commits = [(self.order[j], self.committed[j]) for j in range(worker.known, c)]
             worker.known, worker.busy = c, m
-            worker.send(("plan", self.pool.round, m, self.order[m], commits, self.order[c:m]))
+            worker.send(("plan", self.pool.round, m, self.order[m], commits, self.order[c:m], self.defer_after()))
 
     def poll_cancel(self):
         if not self.cancelled and self.user_cancel is not None and self.user_cancel():
@@ -331,7 +337,7 @@ class _Round:
                 self.replanned += 1
             return self.poll_cancel()
 
-        entry = plan_character(self.crowd, self.state.index, self.order[h], self.speed, stop)
+        entry = plan_character(self.crowd, self.state.index, self.order[h], self.speed, stop, self.defer_after())
         return won if won is not None else entry
 
     def head(self, h):
