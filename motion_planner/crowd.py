@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from . import crowd_workers, trajectory
-from .crowd_round import SAMPLE_STEP, knots, plan_round, shifted
+from .crowd_round import SAMPLE_STEP, deferred_message, knots, plan_round, shifted
 from .geometry import ObstacleSet
 from .planner import COARSE, collision_margin, relative_step
 from .problem import PROBLEM_FORMAT, ProblemError, Track, _number, parse_problem
@@ -340,6 +340,9 @@ def _plan_rounds(crowd, order, speed, box, reach, progress, cancel, clock, round
         previous = entries
     (clean, *_), best, best_order = best
     characters = [best[i] for i in range(len(crowd))]
+    for entry in characters:
+        if entry["stats"].get("deferred"):  # no later round came out better
+            entry["message"] = deferred_message(entry["stats"]["deferred"], kept=True)
     statuses = [e["status"] for e in characters]
     found = statuses.count("found")
     if "cancelled" in statuses:

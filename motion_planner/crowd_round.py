@@ -111,10 +111,15 @@ def defer_after(expansions):
     return max(DEFER_LEAST, int(DEFER_FACTOR * float(np.median(expansions))))
 
 
+def deferred_message(expansions, kept=False):
+    then = "the round kept (it found the most) did not plan it" if kept else "it plans first in the next round"
+    return f"its search was put off after {expansions} expansions, {DEFER_FACTOR} times its round's median: {then}"
+
+
 def plan_character(crowd, index, i, speed, cancel=None, defer=None):
     """Character ``i``'s entry, planned against the paths and poses in ``index`` (its ``stats.seconds``
     the time it took); ``defer``: the expansions after which its search is put off to the next round
-    (status ``budget``, ``stats.deferred``)."""
+    (status ``budget``, ``stats.deferred`` the expansions)."""
     started = time.perf_counter()
     character = crowd.characters[i]
     p = character.problem
@@ -142,11 +147,8 @@ def plan_character(crowd, index, i, speed, cancel=None, defer=None):
             problem = dataclasses.replace(problem, settings=dataclasses.replace(problem.settings, max_expansions=defer))
         result = Planner(problem, cancel=cancel, others=others).run()
         if defer is not None and result["status"] == "budget" and result["stats"]["expansions"] >= defer:
-            result["message"] = (
-                f"put off after {defer} expansions, {DEFER_FACTOR} times this round's median search: "
-                "it plans first in the next round"
-            )
-            result["stats"]["deferred"] = True
+            result["message"] = deferred_message(defer)
+            result["stats"]["deferred"] = defer
     entry = _entry(character, result)
     entry.setdefault("stats", {})["seconds"] = time.perf_counter() - started
     return entry

@@ -4,12 +4,12 @@ planned ahead on worker processes while the ones before them are still being pla
 Character m in the order is planned on a worker against the plans of those up to m - P (P workers), with
 the ones between known to be planned but not where they go (their start poses end at their start_time,
 as they do once their paths are in). That is less than the one-process planner would plan it against:
-the plan is kept only where, once every character before it is in, it keeps clear of them all and can
-still stand for ever where it ends (the test that keeps a plan from an earlier round); otherwise it is
+the plan is kept only where, once every character before it is in, it reached its goal, keeps clear of
+them all and can still stand for ever where it ends (the test that keeps a plan from an earlier round); otherwise it is
 planned again, here, against them all. A kept plan is thus as clear of the others as the one-process
 planner makes it, and within the same weight of the cheapest: the cheapest against fewer obstacles costs
-no more. What a worker plans depends only on the order and the plans before it, never on which worker
-ran first, so the same crowd and worker count give the same plans.
+no more. Which plans are kept can differ from run to run (a race, a time limit): one process gives
+the same plans every run.
 
 Workers are plain ``python -c`` subprocesses of ``sys.executable`` (inside Blender, its Python) speaking
 pickled messages over their stdin and stdout; a worker that cannot start or dies leaves its characters to
@@ -96,12 +96,16 @@ def serve(parent_package):
     unpickler = _unpickler_from(parent_package)
     inbox = queue.Queue()
     cancelled = threading.Event()
+    abandoned = set()  # (round, position) the parent planned itself meanwhile
 
     def read():
         while True:
             message = _receive(sys.stdin.buffer, unpickler)
             if message is not None and message[0] == "cancel":
                 cancelled.set()
+                continue
+            if message is not None and message[0] == "abandon":
+                abandoned.add(message[1:])
                 continue
             inbox.put(message)
             if message is None:
@@ -126,8 +130,11 @@ def serve(parent_package):
                 state.commit(j, entry)
             for j in passed:
                 state.passed_on(j)
+            task = (round_number, position)
             try:
-                entry = plan_character(crowd, state.index, i, speed, cancelled.is_set, defer)
+                entry = plan_character(
+                    crowd, state.index, i, speed, lambda task=task: cancelled.is_set() or task in abandoned, defer
+                )
             except Exception:  # this process plans it again, and shows the bug there
                 _send(out, ("error", round_number, position, traceback.format_exc()))
             else:
@@ -173,19 +180,23 @@ class WorkerPool:
         self.round = 0
         environment = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
         payload = ("crowd", dataclasses.replace(crowd), speed, box, reach)  # without its planner cache
-        for number in range(count):
-            try:
-                process = subprocess.Popen(
-                    [sys.executable, "-c", BOOT, ROOT, PACKAGE],
-                    stdin=subprocess.PIPE,
-                    stdout=subprocess.PIPE,
-                    env=environment,
-                )
-            except OSError:
-                break
-            worker = _Worker(number, process, self.inbox)
-            worker.send(payload)
-            self.workers.append(worker)
+        try:
+            for number in range(count):
+                try:
+                    process = subprocess.Popen(
+                        [sys.executable, "-c", BOOT, ROOT, PACKAGE],
+                        stdin=subprocess.PIPE,
+                        stdout=subprocess.PIPE,
+                        env=environment,
+                    )
+                except OSError:
+                    break
+                worker = _Worker(number, process, self.inbox)
+                self.workers.append(worker)
+                worker.send(payload)
+        except BaseException:
+            self.close()
+            raise
 
     @property
     def size(self):
@@ -197,6 +208,7 @@ class WorkerPool:
 
     def close(self):
         for worker in self.workers:
+            worker.send(("cancel",))  # a search still running ends at once
             worker.send(("stop",))
         deadline = time.monotonic() + 2.0
         for worker in self.workers:
@@ -250,11 +262,16 @@ class _Round:
         self.cancelled = False
         self.replanned = 0  # plans made ahead and not kept
         self.defer = defer
+        self.searches = []  # expansions of this round's searches that found a plan (not of plans reused)
 
     def defer_after(self):
-        if not self.defer:
-            return None
-        return defer_after([e["stats"]["expansions"] for e in self.committed if e["status"] == "found"])
+        return defer_after(self.searches) if self.defer else None
+
+    def abandon(self, positions):
+        """Tell the workers still planning these positions that their plans are no longer wanted."""
+        for worker in self.pool.workers:
+            if worker.busy in positions:
+                worker.send(("abandon", self.pool.round, worker.busy))
 
     def knowledge(self, m):
         """How many positions before m the worker planning it is told the plans of."""
@@ -314,6 +331,8 @@ class _Round:
         c = self.knowledge(h)
         if c == h:
             return True
+        if entry["status"] != "found":  # its search may have ended on a limit this process would not meet
+            return False
         between = RoundIndex(self.crowd, *self.space, ghosts=False)
         for j in range(c, h):
             between.commit(self.order[j], self.committed[j])
@@ -338,17 +357,24 @@ class _Round:
             return self.poll_cancel()
 
         entry = plan_character(self.crowd, self.state.index, self.order[h], self.speed, stop, self.defer_after())
-        return won if won is not None else entry
+        if won is not None:
+            return won
+        if racing:  # this process came first
+            self.abandon({h})
+        return entry
 
     def head(self, h):
-        """The entry kept for position h, once every position before it is in."""
+        """The entry kept for position h, once every position before it is in, and whether a search of
+        this round made it."""
         i, started = self.order[h], time.perf_counter()
         character = self.crowd.characters[i]
         if h in self.reused:
             entry = self.previous[i]
             if self.state.reusable(i, entry, self.speed):
-                return kept(entry, started)
-            return kept(cancelled_entry(character), started) if self.cancelled else self.here(h, False)
+                return kept(entry, started), False
+            if self.cancelled:
+                return kept(cancelled_entry(character), started), False
+            return self.here(h, False), True
         race_at = started + RACE_AFTER
         while h not in self.results and h not in self.lost and not self.poll_cancel():
             in_flight = h not in self.waiting and any(w.alive for w in self.pool.workers)
@@ -357,22 +383,24 @@ class _Round:
             self.take(CANCEL_POLL)
             self.dispatch()
         if self.cancelled:
-            return kept(cancelled_entry(character), started)
+            return kept(cancelled_entry(character), started), False
         if h in self.results:
             entry = self.results.pop(h)
             if self.holds(h, entry):
-                return entry
+                return entry, True
             self.replanned += 1
-            return self.here(h, False)
+            return self.here(h, False), True
         racing = h not in self.waiting and h not in self.lost
         if h in self.waiting:
             self.waiting.remove(h)
-        return self.here(h, racing)
+        return self.here(h, racing), True
 
     def run(self, progress):
         entries = {}
         for h, i in enumerate(self.order):
-            entry = self.head(h)
+            entry, searched = self.head(h)
+            if searched and entry["status"] == "found":
+                self.searches.append(entry["stats"]["expansions"])
             self.cancelled = self.cancelled or entry["status"] == "cancelled"
             self.state.commit(i, entry)
             entries[i] = entry
@@ -380,6 +408,8 @@ class _Round:
             self.drain()
             if progress is not None:
                 progress(h + 1, len(self.order), self.crowd.characters[i].name)
+        self.abandon(set(range(len(self.order))))  # plans ahead still running lost their races
         while any(w.busy is not None and w.alive for w in self.pool.workers):  # nothing left running
             self.take(CANCEL_POLL)
+            self.poll_cancel()
         return entries

@@ -6,6 +6,7 @@ import math
 import pickle
 import subprocess
 import sys
+import time
 
 from paths import REPO_ROOT
 
@@ -104,3 +105,27 @@ def test_workers_zero_means_one_per_core_at_most_eight(monkeypatch):
     assert crowd_workers.default_workers() == 3
     monkeypatch.setattr(crowd_workers.os, "cpu_count", lambda: 64)
     assert crowd_workers.default_workers() == 8
+
+
+SLOW_WORKER = (
+    "import sys, time; sys.path.insert(0, sys.argv[1]); import motion_planner.crowd_workers as w\n"
+    "plan = w.plan_character\n"
+    "def slow(crowd, index, i, speed, stop, *rest):\n"
+    "    entry = plan(crowd, index, i, speed, stop, *rest)\n"
+    "    began = time.monotonic()\n"
+    "    while i == 3 and not stop() and time.monotonic() - began < 60:  # a search that runs long\n"
+    "        time.sleep(0.01)\n"
+    "    return entry\n"
+    "w.plan_character = slow\n"
+    "w.serve(sys.argv[2])\n"
+)
+
+
+def test_a_plan_ahead_that_lost_its_race_is_abandoned_not_waited_for(monkeypatch):
+    monkeypatch.setattr(crowd_workers, "BOOT", SLOW_WORKER)
+    monkeypatch.setattr(crowd_workers, "RACE_AFTER", 0.05)
+    data = cs.crossing(5, per_side=4)
+    began = time.monotonic()
+    result = plan_crowd(data, workers=2)
+    assert_valid(data, result)
+    assert time.monotonic() - began < 30  # the worker's 60 s search was called off
