@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from . import crowd_workers, trajectory
-from .crowd_round import SAMPLE_STEP, deferred_message, knots, plan_round, shifted
+from .crowd_round import SAMPLE_STEP, knots, plan_round, shifted
 from .geometry import ObstacleSet
 from .planner import COARSE, collision_margin, relative_step
 from .problem import PROBLEM_FORMAT, ProblemError, Track, _number, parse_problem
@@ -314,14 +314,13 @@ def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROU
 
 
 def _plan_rounds(crowd, order, speed, box, reach, progress, cancel, clock, rounds, pool):
-    best, previous, tried, replanned, last = None, {}, [], 0, False
+    best, previous, tried, replanned = None, {}, [], 0
     while True:
-        defer = len(tried) + 1 < rounds and not last  # another round may follow
         if pool is not None and pool.size:
-            entries, cancelled = pool.plan_round(crowd, order, previous, speed, box, reach, progress, cancel, defer)
+            entries, cancelled = pool.plan_round(crowd, order, previous, speed, box, reach, progress, cancel)
             replanned += pool.replanned
         else:
-            entries, cancelled = plan_round(crowd, order, previous, speed, box, reach, progress, cancel, defer)
+            entries, cancelled = plan_round(crowd, order, previous, speed, box, reach, progress, cancel)
         tried.append(order)
         failed = [i for i in order if entries[i]["status"] != "found"]
         # A failed character that could not stop anywhere clear stands at its start for ever, which those
@@ -331,18 +330,11 @@ def _plan_rounds(crowd, order, speed, box, reach, progress, cancel, clock, round
         if best is None or score > best[0]:
             best = (score, entries, order)
         order = failed + [i for i in order if i not in failed]
-        if cancelled or not failed:
+        if cancelled or not failed or order in tried or len(tried) >= rounds + (not clean):
             break
-        if order in tried or len(tried) >= rounds + (not clean):
-            if not (defer and any(entries[i]["stats"].get("deferred") for i in failed)):
-                break
-            last = True  # searches were put off: one more round, with none put off
         previous = entries
     (clean, *_), best, best_order = best
     characters = [best[i] for i in range(len(crowd))]
-    for entry in characters:
-        if entry["stats"].get("deferred"):  # no later round came out better
-            entry["message"] = deferred_message(entry["stats"]["deferred"], kept=True)
     statuses = [e["status"] for e in characters]
     found = statuses.count("found")
     if "cancelled" in statuses:

@@ -15,9 +15,6 @@ from .planner import PLAN_FORMAT, Planner, collision_margin
 SAMPLE_STEP = 1.0 / 60.0  # s on the shared clock
 START_GRACE = 2.0  # s
 GHOST_MARGIN = 0.05  # m
-DEFER_FACTOR = 50  # a search this many times the round's median expansions is put off to the next round
-DEFER_LEAST = 50_000  # expansions: never put off sooner
-DEFER_SAMPLES = 8  # searches of the round that found a plan before any is put off
 
 
 def shifted(entry, shift):
@@ -101,25 +98,9 @@ class RoundIndex:
         return entry["status"] != "cancelled" and _trajectory_clear(self.index, character, entry, speed, i)
 
 
-def defer_after(expansions):
-    """How many expansions a character's search may take in a round that another follows, given the
-    expansions of the searches that found a plan in it so far (None: no limit yet). A search that runs
-    far beyond the round's usual is most often stuck behind those planned before it: planned first in
-    the next round instead, it is found at once, where its own limit would have been spent in vain."""
-    if len(expansions) < DEFER_SAMPLES:
-        return None
-    return max(DEFER_LEAST, int(DEFER_FACTOR * float(np.median(expansions))))
-
-
-def deferred_message(expansions, kept=False):
-    then = "the round kept (it found the most) did not plan it" if kept else "it plans first in the next round"
-    return f"its search was put off after {expansions} expansions, {DEFER_FACTOR} times its round's median: {then}"
-
-
-def plan_character(crowd, index, i, speed, cancel=None, defer=None):
+def plan_character(crowd, index, i, speed, cancel=None):
     """Character ``i``'s entry, planned against the paths and poses in ``index`` (its ``stats.seconds``
-    the time it took); ``defer``: the expansions after which its search is put off to the next round
-    (status ``budget``, ``stats.deferred`` the expansions)."""
+    the time it took)."""
     started = time.perf_counter()
     character = crowd.characters[i]
     p = character.problem
@@ -141,14 +122,7 @@ def plan_character(crowd, index, i, speed, cancel=None, defer=None):
             goal_free=free,
             cost_per_second=_cost_per_second(p),
         )
-        problem = _free_goal(index, character)
-        defer = defer if defer is not None and defer < problem.settings.max_expansions else None
-        if defer is not None:
-            problem = dataclasses.replace(problem, settings=dataclasses.replace(problem.settings, max_expansions=defer))
-        result = Planner(problem, cancel=cancel, others=others).run()
-        if defer is not None and result["status"] == "budget" and result["stats"]["expansions"] >= defer:
-            result["message"] = deferred_message(defer)
-            result["stats"]["deferred"] = defer
+        result = Planner(_free_goal(index, character), cancel=cancel, others=others).run()
     entry = _entry(character, result)
     entry.setdefault("stats", {})["seconds"] = time.perf_counter() - started
     return entry
@@ -165,11 +139,10 @@ def cancelled_entry(character):
     return _entry(character, _not_planned(character, "cancelled", "planning was cancelled"))
 
 
-def plan_round(crowd, order, previous, speed, box, reach, progress, cancel, defer=False):
-    """Plan every character in ``order``, reusing ``previous`` entries that are still clear; ``defer``:
-    another round follows, to which searches far beyond this round's usual are put off."""
+def plan_round(crowd, order, previous, speed, box, reach, progress, cancel):
+    """Plan every character in ``order``, reusing ``previous`` entries that are still clear."""
     state = RoundIndex(crowd, box, reach)
-    entries, cancelled, searches = {}, False, []
+    entries, cancelled = {}, False
     for done, i in enumerate(order, start=1):
         started = time.perf_counter()
         entry = previous.get(i)
@@ -178,10 +151,8 @@ def plan_round(crowd, order, previous, speed, box, reach, progress, cancel, defe
         elif cancelled:
             entry = kept(cancelled_entry(crowd.characters[i]), started)
         else:
-            entry = plan_character(crowd, state.index, i, speed, cancel, defer_after(searches) if defer else None)
+            entry = plan_character(crowd, state.index, i, speed, cancel)
             cancelled = entry["status"] == "cancelled"
-            if entry["status"] == "found":
-                searches.append(entry["stats"]["expansions"])
         state.commit(i, entry)
         entries[i] = entry
         if progress is not None:

@@ -29,7 +29,7 @@ import threading
 import time
 import traceback
 
-from .crowd_round import RoundIndex, cancelled_entry, defer_after, kept, plan_character
+from .crowd_round import RoundIndex, cancelled_entry, kept, plan_character
 
 PACKAGE = __package__  # "motion_planner", or the extension's "bl_ext.<repository>.<id>.motion_planner"
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # where the package is found
@@ -125,16 +125,18 @@ def serve(parent_package):
         elif kind == "round":
             state = RoundIndex(crowd, box, reach)
         elif kind == "plan":
-            _, round_number, position, i, commits, passed, defer = message
+            _, round_number, position, i, commits, passed = message
             for j, entry in commits:
                 state.commit(j, entry)
             for j in passed:
                 state.passed_on(j)
             task = (round_number, position)
+
+            def stop(task=task):
+                return cancelled.is_set() or task in abandoned
+
             try:
-                entry = plan_character(
-                    crowd, state.index, i, speed, lambda task=task: cancelled.is_set() or task in abandoned, defer
-                )
+                entry = plan_character(crowd, state.index, i, speed, stop)
             except Exception:  # this process plans it again, and shows the bug there
                 _send(out, ("error", round_number, position, traceback.format_exc()))
             else:
@@ -230,13 +232,13 @@ class WorkerPool:
     def __exit__(self, *exc):
         self.close()
 
-    def plan_round(self, crowd, order, previous, speed, box, reach, progress=None, cancel=None, defer=False):
+    def plan_round(self, crowd, order, previous, speed, box, reach, progress=None, cancel=None):
         """What ``crowd_round.plan_round`` answers, with the characters next in the order planned ahead."""
         self.round += 1
         for worker in self.workers:
             worker.known, worker.busy = 0, None
             worker.send(("round",))
-        work = _Round(self, crowd, order, previous, speed, (box, reach), cancel, defer)
+        work = _Round(self, crowd, order, previous, speed, (box, reach), cancel)
         entries = work.run(progress)
         self.replanned = work.replanned
         return entries, work.cancelled
@@ -249,7 +251,7 @@ class _Round:
     plan ahead is still running when its turn comes, this process plans it too, knowing everything, and
     takes whichever comes first and holds."""
 
-    def __init__(self, pool, crowd, order, previous, speed, space, cancel, defer):
+    def __init__(self, pool, crowd, order, previous, speed, space, cancel):
         self.pool, self.crowd, self.order, self.speed, self.space = pool, crowd, order, speed, space
         self.state = RoundIndex(crowd, *space)
         self.previous, self.user_cancel = previous, cancel
@@ -261,11 +263,6 @@ class _Round:
         self.waiting = collections.deque(m for m in range(len(order)) if m not in self.reused)
         self.cancelled = False
         self.replanned = 0  # plans made ahead and not kept
-        self.defer = defer
-        self.searches = []  # expansions of this round's searches that found a plan (not of plans reused)
-
-    def defer_after(self):
-        return defer_after(self.searches) if self.defer else None
 
     def abandon(self, positions):
         """Tell the workers still planning these positions that their plans are no longer wanted."""
@@ -287,7 +284,7 @@ class _Round:
             c = self.knowledge(m)
             commits = [(self.order[j], self.committed[j]) for j in range(worker.known, c)]
             worker.known, worker.busy = c, m
-            worker.send(("plan", self.pool.round, m, self.order[m], commits, self.order[c:m], self.defer_after()))
+            worker.send(("plan", self.pool.round, m, self.order[m], commits, self.order[c:m]))
 
     def poll_cancel(self):
         if not self.cancelled and self.user_cancel is not None and self.user_cancel():
@@ -356,7 +353,7 @@ class _Round:
                 self.replanned += 1
             return self.poll_cancel()
 
-        entry = plan_character(self.crowd, self.state.index, self.order[h], self.speed, stop, self.defer_after())
+        entry = plan_character(self.crowd, self.state.index, self.order[h], self.speed, stop)
         if won is not None:
             return won
         if racing:  # this process came first
@@ -364,17 +361,16 @@ class _Round:
         return entry
 
     def head(self, h):
-        """The entry kept for position h, once every position before it is in, and whether a search of
-        this round made it."""
+        """The entry kept for position h, once every position before it is in."""
         i, started = self.order[h], time.perf_counter()
         character = self.crowd.characters[i]
         if h in self.reused:
             entry = self.previous[i]
             if self.state.reusable(i, entry, self.speed):
-                return kept(entry, started), False
+                return kept(entry, started)
             if self.cancelled:
-                return kept(cancelled_entry(character), started), False
-            return self.here(h, False), True
+                return kept(cancelled_entry(character), started)
+            return self.here(h, False)
         race_at = started + RACE_AFTER
         while h not in self.results and h not in self.lost and not self.poll_cancel():
             in_flight = h not in self.waiting and any(w.alive for w in self.pool.workers)
@@ -383,24 +379,22 @@ class _Round:
             self.take(CANCEL_POLL)
             self.dispatch()
         if self.cancelled:
-            return kept(cancelled_entry(character), started), False
+            return kept(cancelled_entry(character), started)
         if h in self.results:
             entry = self.results.pop(h)
             if self.holds(h, entry):
-                return entry, True
+                return entry
             self.replanned += 1
-            return self.here(h, False), True
+            return self.here(h, False)
         racing = h not in self.waiting and h not in self.lost
         if h in self.waiting:
             self.waiting.remove(h)
-        return self.here(h, racing), True
+        return self.here(h, racing)
 
     def run(self, progress):
         entries = {}
         for h, i in enumerate(self.order):
-            entry, searched = self.head(h)
-            if searched and entry["status"] == "found":
-                self.searches.append(entry["stats"]["expansions"])
+            entry = self.head(h)
             self.cancelled = self.cancelled or entry["status"] == "cancelled"
             self.state.commit(i, entry)
             entries[i] = entry

@@ -390,31 +390,3 @@ def test_cli_plans_and_validates_crowds_with_the_exit_codes_of_problems(tmp_path
     result = run_cli("plan", crowd_file, "-o", out)
     assert result.returncode == 3 and result.stderr.startswith("partial:"), result.stderr
     assert run_cli("validate", crowd_file, out).returncode == 0
-
-
-# --- searches put off to the next round ------------------------------------------------------------
-
-
-def test_the_expansions_after_which_a_search_is_put_off():
-    from motion_planner.crowd_round import DEFER_FACTOR, DEFER_LEAST, DEFER_SAMPLES, defer_after
-
-    assert defer_after([100] * (DEFER_SAMPLES - 1)) is None  # too few searches to know the usual
-    assert defer_after([100] * DEFER_SAMPLES) == DEFER_LEAST
-    assert defer_after([10 * DEFER_LEAST] * DEFER_SAMPLES) == DEFER_FACTOR * 10 * DEFER_LEAST
-
-
-def test_searches_put_off_are_planned_first_in_the_next_round_and_never_in_the_last(monkeypatch):
-    from motion_planner import crowd_round
-
-    # every search beyond the least so far is put off while another round may follow
-    monkeypatch.setattr(crowd_round, "DEFER_SAMPLES", 1)
-    monkeypatch.setattr(crowd_round, "DEFER_LEAST", 1)
-    monkeypatch.setattr(crowd_round, "DEFER_FACTOR", 1)
-    data = cs.crossing(5, per_side=4)
-    result = plan_parsed(parse_crowd(data))
-    assert_valid(data, result)
-    assert result["stats"]["rounds"] > 1  # some were put off, and planned again
-    assert not any(e["stats"].get("deferred") for e in result["characters"])
-    once = plan_parsed(parse_crowd(data), rounds=1)  # the only round is the last: nothing is put off
-    assert_valid(data, once)
-    assert once["stats"]["rounds"] == 1
