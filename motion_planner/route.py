@@ -226,7 +226,13 @@ class RouteHeuristic:
         for k in np.unique(passed[passed < self.count]).tolist():
             at = np.nonzero(passed == k)[0]
             px, py = xs[at], ys[at]
-            via = np.hypot(px[:, None] - self.sx[k], py[:, None] - self.sy[k]) + self.rest[k]
+            via = np.subtract.outer(px, self.sx[k])  # the distance to each sample, then the tour on: in place
+            via *= via
+            dy = np.subtract.outer(py, self.sy[k])
+            dy *= dy
+            via += dy
+            np.sqrt(via, out=via)
+            via += self.rest[k]
             tour = np.maximum(via.min(axis=1) - 2.0 * self.delta[k], 0.0)
             inside = np.hypot(px - self.centre[k, 0], py - self.centre[k, 1]) <= self.radius[k]
             if inside.any():  # the disk may be visited where the point stands
