@@ -16,6 +16,7 @@ import numpy as np
 
 from . import crowd_scenes
 from .crowd import min_separation, parse_crowd, plan_crowd, validate_crowd
+from .crowd_workers import default_workers
 
 # The scenarios' planner settings: weighted A* (plans within 2x the cheapest per character) and the
 # format's default limits per character.
@@ -34,7 +35,11 @@ def options(parser):
     group.add_argument("--scenario", action="append", choices=sorted(SCENARIOS), help="only this one (repeatable)")
     group.add_argument("--crowd-seeds", type=int, default=1, metavar="K", help="seeds per scenario, from --seed on")
     group.add_argument(
-        "--workers", type=int, default=1, metavar="N", help="plan each crowd on N processes (default 1: one core)"
+        "--workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="plan each crowd on N processes (0: one per core; default 1: one core)",
     )
 
 
@@ -83,7 +88,7 @@ def main(args):
     print("-" * len(header))
     for name in names:
         for seed in range(args.seed, args.seed + args.crowd_seeds):
-            row = run_scenario(name, seed, args.workers)
+            row = run_scenario(name, seed, args.workers or default_workers())
             rows.append(row)
             each = list(row["character_seconds"].values())
             print(
