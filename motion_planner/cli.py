@@ -9,7 +9,7 @@ import json
 import sys
 import time
 
-from . import crowd, crowd_workers
+from . import crowd
 from .planner import Planner, invalid_plan
 from .problem import ProblemError, load_problem
 from .route import check_route
@@ -62,7 +62,7 @@ def _workers(text: str) -> int:
         count = -1
     if count < 0:
         raise argparse.ArgumentTypeError(f"expected a whole number of processes, 0 or more (got {text!r})")
-    return count or crowd_workers.default_workers()
+    return count
 
 
 def _plan(args: argparse.Namespace) -> int:

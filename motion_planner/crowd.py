@@ -296,8 +296,10 @@ def plan_crowd(data, *, progress=None, cancel=None, workers=1):
 
 
 def plan_parsed(crowd, *, progress=None, cancel=None, clock=None, rounds=MAX_ROUNDS, order=None, workers=1):
-    """``workers`` > 1 plans characters ahead on that many processes (``crowd_workers``)."""
+    """``workers`` > 1 plans characters ahead on that many processes (``crowd_workers``); 0, on one per
+    core."""
     clock = time.perf_counter() if clock is None else clock
+    workers = workers or crowd_workers.default_workers()
     fastest, carts = _speed_bound(crowd)
     speed = fastest  # other characters: the planner takes the faster of this and the carts itself
     box = _box(crowd)

@@ -16,7 +16,6 @@ import numpy as np
 
 from . import crowd_scenes
 from .crowd import min_separation, parse_crowd, plan_crowd, validate_crowd
-from .crowd_workers import default_workers
 
 # The scenarios' planner settings: weighted A* (plans within 2x the cheapest per character) and the
 # format's default limits per character.
@@ -88,7 +87,7 @@ def main(args):
     print("-" * len(header))
     for name in names:
         for seed in range(args.seed, args.seed + args.crowd_seeds):
-            row = run_scenario(name, seed, args.workers or default_workers())
+            row = run_scenario(name, seed, args.workers)
             rows.append(row)
             each = list(row["character_seconds"].values())
             print(

@@ -147,8 +147,7 @@ def serve(parent_package):
 
 
 class _Worker:
-    def __init__(self, number, process, inbox):
-        self.number = number
+    def __init__(self, process, inbox):
         self.process = process
         self.known = 0  # positions of the order whose plans it has been sent this round
         self.busy = None  # the position it is planning
@@ -175,15 +174,14 @@ class _Worker:
 class WorkerPool:
     """``count`` worker processes that hold the crowd; :meth:`plan_round` plans one round on them."""
 
-    def __init__(self, crowd, count, speed, box, reach, window=None):
-        self.window = window
+    def __init__(self, crowd, count, speed, box, reach):
         self.inbox = queue.Queue()
         self.workers = []
         self.round = 0
         environment = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
         payload = ("crowd", dataclasses.replace(crowd), speed, box, reach)  # without its planner cache
         try:
-            for number in range(count):
+            for _ in range(count):
                 try:
                     process = subprocess.Popen(
                         [sys.executable, "-c", BOOT, ROOT, PACKAGE],
@@ -193,7 +191,7 @@ class WorkerPool:
                     )
                 except OSError:
                     break
-                worker = _Worker(number, process, self.inbox)
+                worker = _Worker(process, self.inbox)
                 self.workers.append(worker)
                 worker.send(payload)
         except BaseException:
@@ -255,7 +253,7 @@ class _Round:
         self.pool, self.crowd, self.order, self.speed, self.space = pool, crowd, order, speed, space
         self.state = RoundIndex(crowd, *space)
         self.previous, self.user_cancel = previous, cancel
-        self.window = pool.window or WINDOW_PER_WORKER * max(1, pool.size)
+        self.window = WINDOW_PER_WORKER * max(1, pool.size)
         self.committed = []  # the entries kept, by position
         self.results = {}  # position -> entry planned ahead
         self.lost = set()  # positions a worker could not plan

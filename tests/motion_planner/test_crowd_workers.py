@@ -105,6 +105,9 @@ def test_workers_zero_means_one_per_core_at_most_eight(monkeypatch):
     assert crowd_workers.default_workers() == 3
     monkeypatch.setattr(crowd_workers.os, "cpu_count", lambda: 64)
     assert crowd_workers.default_workers() == 8
+    monkeypatch.setattr(crowd_workers.os, "cpu_count", lambda: 2)
+    data = head_on()
+    assert plan_crowd(data, workers=0)["stats"]["workers"] == 2
 
 
 SLOW_WORKER = (
