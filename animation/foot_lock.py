@@ -182,11 +182,16 @@ def hold(world, toe, toe_clip, leg, mask, grounded, ramp=RAMP_FRAMES, clip_leg=N
     return new
 
 
+def leg_length(leg, frames=slice(None)):
+    """(F,) hip to knee plus knee to ankle."""
+    hip, knee, ankle = leg["thigh"][frames, :3, 3], leg["shin"][frames, :3, 3], leg["foot"][frames, :3, 3]
+    return _norm(knee - hip) + _norm(ankle - knee)
+
+
 def leg_reach(leg, frames=slice(None)):
     """(F,) how far from the hip the lock may put the ankle: as far as the leg has it, or the soft start."""
-    hip, knee, ankle = leg["thigh"][frames, :3, 3], leg["shin"][frames, :3, 3], leg["foot"][frames, :3, 3]
-    length = _norm(knee - hip) + _norm(ankle - knee)
-    return np.maximum(_norm(ankle - hip), length * (1.0 - SOFT_REACH))
+    ankle_from_hip = leg["foot"][frames, :3, 3] - leg["thigh"][frames, :3, 3]
+    return np.maximum(_norm(ankle_from_hip), leg_length(leg, frames) * (1.0 - SOFT_REACH))
 
 
 def hip_drop(hip, targets, reach, down):

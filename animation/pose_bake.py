@@ -293,9 +293,7 @@ class BakedPose:
             hip, ankle = leg["thigh"][:, :3, 3], leg["foot"][:, :3, 3]
             need = foot_lock.hip_drop(hip, ankle + move, foot_lock.leg_reach(leg), down)
             drop = np.maximum(drop, need)
-            knee = leg["shin"][:, :3, 3]
-            length = np.linalg.norm(knee - hip, axis=1) + np.linalg.norm(ankle - knee, axis=1)
-            longest = max(longest, float(np.max(length)))
+            longest = max(longest, float(np.max(foot_lock.leg_length(leg))))
         drop *= standing  # a gait's legs reach on their own; a turn on the spot over straight legs cannot
         if not drop.any():
             return False
