@@ -26,6 +26,7 @@ TIME_BIN = 0.5  # s
 CELL = 2.0  # m
 TICK = 1.0 / 60.0  # s: paths are kept as their positions at these ticks
 HEURISTIC_CELL = 0.4  # m
+GOAL_CLOCK_SPACING = 0.1  # m
 WINDOW = 1.0 / 30.0  # s: the planner's real-time sample spacing is at most this (planner.SAMPLE_STEP_S)
 
 
@@ -391,16 +392,22 @@ class CrowdIndex:
         ``goal_radius``) keeps ``clearance`` + the others' radii from everyone for ever (inf: never).
 
         On grid points ``spacing`` apart over the disk, with the clearance less half a diagonal (every
-        centre lies that close to a grid point), the last time someone comes that close is at least the
-        start of the nearest path piece that does; the least over the grid points bounds the truth."""
-        a = self._ready()
+        centre lies that close to a grid point), the last time someone comes that close to a grid point
+        (``free_times``) bounds it for every centre near it; the least over the grid points bounds the
+        truth."""
         half = spacing / math.sqrt(2.0)
         k = np.arange(-math.ceil((goal_radius + half) / spacing), math.ceil((goal_radius + half) / spacing) + 1)
         gx, gy = np.meshgrid(x + k * spacing, y + k * spacing)
         inside = np.hypot(gx - x, gy - y) <= goal_radius + half
-        px, py = gx[inside], gy[inside]
+        latest = self.free_times(gx[inside], gy[inside], clearance - half, ignore)
+        return float(latest.min()) if len(latest) else 0.0
+
+    def free_times(self, px, py, clearance, ignore=-1):
+        """For each point, the last time anyone comes within ``clearance`` + their radius of it (inf:
+        someone stands there for ever; 0: no one does), less a microsecond for rounding."""
+        a = self._ready()
+        px, py = np.asarray(px, float), np.asarray(py, float)
         latest = np.zeros(len(px))
-        clearance = clearance - half
         cells = self.grid.cells(px, py)
         if len(self.hold_radius):
             q, holds = self.holding.pairs(cells)
@@ -414,12 +421,9 @@ class CrowdIndex:
             q, pieces = s["buckets"].pairs(cells)
             keep = s["owner"][pieces] != ignore
             q, pieces = q[keep], pieces[keep]
-            ax, ay, dx, dy = s["ax"][pieces], s["ay"][pieces], s["dx"][pieces], s["dy"][pieces]
-            u = np.clip(((px[q] - ax) * dx + (py[q] - ay) * dy) / s["span"][pieces], 0.0, 1.0)
-            reach = clearance + s["radius"][pieces]
-            close = (ax + u * dx - px[q]) ** 2 + (ay + u * dy - py[q]) ** 2 < reach * reach
-            np.maximum.at(latest, q[close], s["t0"][pieces[close]])
-        return float(latest.min()) if len(latest) else 0.0
+            last = _last_within(s, px[q], py[q], pieces, clearance + s["radius"][pieces])
+            np.maximum.at(latest, q, last)
+        return latest
 
     def _segments(self):
         """Every path's pieces between knots, as arrays with a cell index (for :meth:`clear_from`)."""
@@ -459,6 +463,58 @@ class CrowdIndex:
         )
 
 
+def _last_within(s, x, y, pieces, reach):
+    """The last time each piece (of ``CrowdIndex._segments`` ``s``) comes within ``reach`` of its point,
+    0 where it never does: on a piece the root moves at one velocity, so it is within reach over one
+    interval, between the roots u of |a + u d - p| = reach; a piece standing still is, to its end."""
+    ex, ey = s["ax"][pieces] - x, s["ay"][pieces] - y
+    dx, dy = s["dx"][pieces], s["dy"][pieces]
+    qa = dx * dx + dy * dy
+    qb = dx * ex + dy * ey
+    disc = qb * qb - qa * (ex * ex + ey * ey - reach * reach)
+    moving = qa > 1e-18
+    root = np.sqrt(np.maximum(disc, 0.0))
+    safe = np.where(moving, qa, 1.0)
+    enter = np.where(moving, (-qb - root) / safe, 0.0)
+    leave = np.where(moving, (-qb + root) / safe, 1.0)
+    inside = np.where(moving, (disc > 0.0) & (leave > 0.0) & (enter < 1.0), ex * ex + ey * ey < reach * reach)
+    t0, t1 = s["t0"][pieces], s["t1"][pieces]
+    return np.where(inside, t0 + np.clip(leave, 0.0, 1.0) * (t1 - t0) - 1e-6, 0.0)
+
+
+class GoalClock:
+    """When each part of a crowd character's goal disk is clear for ever, on a grid: a plan may end in a
+    grid cell only once all four of its corners are clear, so the least of the cells' times bounds the
+    end time exactly for the goal the search tests (``Others.wait_cost``). A bound taken over every point
+    instead is set by slivers: a passer-by who crosses the goal late but misses its rim by a cm leaves a
+    bound far below the time any motion can end there, and the search then plays out every way of
+    passing the time in between."""
+
+    def __init__(self, index, problem, owner, spacing=GOAL_CLOCK_SPACING):
+        gx, gy = problem.goal_position
+        radius = problem.goal_radius
+        self.centre, self.radius, self.spacing = (gx, gy), radius, spacing
+        self.cells = 2 * math.ceil(radius / spacing)
+        self.origin = (gx - self.cells / 2 * spacing, gy - self.cells / 2 * spacing)
+        k = np.arange(self.cells + 1) * spacing
+        px, py = np.meshgrid(self.origin[0] + k, self.origin[1] + k, indexing="ij")
+        corners = index.free_times(px.ravel(), py.ravel(), problem.radius + 1e-3, owner).reshape(px.shape)
+        self.times = np.maximum.reduce([corners[:-1, :-1], corners[1:, :-1], corners[:-1, 1:], corners[1:, 1:]])
+        # the cells the disk reaches into: their nearest point to the centre lies in it
+        lo_x, lo_y = px[:-1, :-1], py[:-1, :-1]
+        nx = np.clip(gx, lo_x, lo_x + spacing) - gx
+        ny = np.clip(gy, lo_y, lo_y + spacing) - gy
+        self.earliest = float(self.times[np.hypot(nx, ny) <= radius].min())
+
+    def allows(self, x, y, t):
+        """Whether a plan may end at (x, y) at shared time t, as far as the grid says."""
+        x, y, t = (np.asarray(v, float) for v in (x, y, t))
+        inside = np.hypot(x - self.centre[0], y - self.centre[1]) <= self.radius
+        i = np.clip(np.floor((x - self.origin[0]) / self.spacing).astype(np.int64), 0, self.cells - 1)
+        j = np.clip(np.floor((y - self.origin[1]) / self.spacing).astype(np.int64), 0, self.cells - 1)
+        return ~inside | (t >= self.times[i, j])
+
+
 class GridHeuristic(DistanceHeuristic):
     """The grid distance bound with each bucket of the backward search expanded toward all 16
     neighbours in one pass (a crowd makes one per character: the per-neighbour loop was most of it)."""
@@ -496,8 +552,13 @@ class Others:
     ``max_speed``: the fastest any other character's root moves (for the planner's sample spacing).
     """
 
-    def __init__(self, index, offset, max_speed, owner=-1, cache=None, goal_free=0.0, cost_per_second=0.0):
-        self.goal_free = goal_free
+    def __init__(
+        self, index, offset, max_speed, owner=-1, cache=None, goal_free=0.0, cost_per_second=0.0, goal_clock=None
+    ):
+        """``goal_free``: a bound of when the goal is clear somewhere for ever; ``goal_clock`` (a
+        GoalClock), which gates where in the goal a plan may end, may raise it to its earliest time."""
+        self.goal_clock = goal_clock
+        self.goal_free = max(goal_free, goal_clock.earliest) if goal_clock is not None else goal_free
         self.cost_per_second = cost_per_second
         self.index = index
         self.offset = offset
@@ -694,9 +755,11 @@ class Others:
 
     def can_stay(self, planner, x, y, t):
         """Whether the character may end there at t (on its own clock) and stand for ever."""
-        return self.index.clear_from(
-            x, y, self.offset + np.asarray(t, float), planner.problem.radius + 1e-3, ignore=self.owner
-        )
+        t = self.offset + np.asarray(t, float)
+        ok = self.index.clear_from(x, y, t, planner.problem.radius + 1e-3, ignore=self.owner)
+        if self.goal_clock is not None:
+            ok &= self.goal_clock.allows(x, y, t)
+        return ok
 
     def last_standable(self, planner, state):
         """``state``, or its latest ancestor where the character can stop and stand for ever (a partial

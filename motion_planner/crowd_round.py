@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from .crowd_index import CrowdIndex, Others, root_knots
+from .crowd_index import CrowdIndex, GoalClock, Others, root_knots
 from .planner import PLAN_FORMAT, Planner, collision_margin
 
 SAMPLE_STEP = 1.0 / 60.0  # s on the shared clock
@@ -113,6 +113,8 @@ def plan_character(crowd, index, i, speed, cancel=None):
             f"its goal is taken for good by {taken} standing there (planned earlier); it waits at its start",
         )
     else:
+        problem = _free_goal(index, character)
+        clock = GoalClock(index, problem, i)
         others = Others(
             index,
             character.start_time,
@@ -121,8 +123,9 @@ def plan_character(crowd, index, i, speed, cancel=None):
             cache=crowd.__dict__.setdefault("_planner_cache", {}),
             goal_free=free,
             cost_per_second=_cost_per_second(p),
+            goal_clock=clock if math.isfinite(clock.earliest) else None,
         )
-        result = Planner(_free_goal(index, character), cancel=cancel, others=others).run()
+        result = Planner(problem, cancel=cancel, others=others).run()
     entry = _entry(character, result)
     entry.setdefault("stats", {})["seconds"] = time.perf_counter() - started
     return entry

@@ -22,7 +22,8 @@ from motion_planner.crowd import (
     plan_parsed,
     validate_crowd,
 )
-from motion_planner.crowd_index import CrowdIndex, root_knots
+from motion_planner.crowd_index import CrowdIndex, GoalClock, root_knots
+from motion_planner.crowd_round import _cost_per_second
 from motion_planner.fuzz import random_crowd
 from motion_planner.problem import ProblemError
 from motion_planner.validate import check_plan
@@ -344,6 +345,78 @@ def test_index_never_misses_what_brute_force_finds():
             px, py = np.interp(ts, times, xy[:, 0]), np.interp(ts, times, xy[:, 1])
             future |= bool((np.hypot(px - x[i], py - y[i]) < clearance + radius).any())
         assert not (future and stay[i])
+
+
+def test_free_times_are_the_last_time_anyone_comes_close():
+    rng = np.random.default_rng(11)
+    index = CrowdIndex((-6, -6, 6, 6), reach=1.5)
+    paths = []
+    for owner in range(12):
+        times = np.cumsum(np.concatenate([[0.0], rng.uniform(0.1, 1.5, 12)]))
+        xy = np.cumsum(rng.normal(0, 0.6, (13, 2)), axis=0) + rng.uniform(-3, 3, 2)
+        xy[4] = xy[3]  # a stop: still within reach to its end
+        index.add_path(owner, times, xy[:, 0], xy[:, 1], 0.3)
+        paths.append((times, xy))
+    x, y = rng.uniform(-4, 4, (2, 300))
+    clearance = 0.35
+    got = index.free_times(x, y, clearance)
+    step = 2e-4
+    for k in range(len(x)):
+        last = 0.0
+        for times, xy in paths:
+            ts = np.arange(0.0, times[-1], step)
+            close = np.hypot(np.interp(ts, times, xy[:, 0]) - x[k], np.interp(ts, times, xy[:, 1]) - y[k]) < 0.65
+            if close.any():
+                last = max(last, ts[close][-1])
+            if np.hypot(*(xy[-1] - (x[k], y[k]))) < 0.65:
+                last = np.inf  # it ends there: standing for ever
+        assert last - 2e-6 <= got[k] <= last + step, (k, last, got[k])  # (less a microsecond, as said)
+    assert np.isfinite(got).sum() > 50 and (got[np.isfinite(got)] > 0).sum() > 20
+
+
+def test_a_goal_clock_sees_past_a_rim_that_a_passer_by_leaves_clear():
+    # B walks up through A's goal (centre (4, 0), radius 0.5) 0.15 m left of its centre: 0.3 + 0.3 m
+    # apart from B, a rim 5 cm wide on the right stays clear all along, where no motion of A's ends
+    index = CrowdIndex((-2, -8, 8, 8), reach=1.5)
+    times = np.concatenate([[0.0], np.linspace(1.0, 11.0, 101)])  # knots as dense as a plan's
+    index.add_path(1, times, np.full(102, 3.85), np.concatenate([[-7.0], np.linspace(-7.0, 7.0, 101)]), 0.3)
+    crowd = parse_crowd(sliver_crossing())
+    clock = GoalClock(index, crowd.characters[0].problem, owner=0)
+    assert index.free_from(4.0, 0.0, 0.5, 0.301, ignore=0) < 1.0  # the rim: clear all along
+    assert 5.0 < clock.earliest < 7.0  # B reaches the disk at 5.6 s and leaves it by 6.9 s
+    rng = np.random.default_rng(3)
+    px, py = rng.uniform(3.4, 4.6, 4000), rng.uniform(-0.6, 0.6, 4000)
+    pt = rng.uniform(0.0, 9.0, 4000)
+    inside = np.hypot(px - 4.0, py) <= 0.5
+    ends = inside & clock.allows(px, py, pt) & index.clear_from(px, py, pt, 0.301, ignore=0)
+    assert ends.any() and (pt[ends] >= clock.earliest).all()  # no end before the bound
+    assert clock.allows(px[inside], py[inside], np.full(inside.sum(), 7.0)).all()  # and all once B is gone
+
+
+def test_a_character_whose_goal_others_cross_late_ends_after_them():
+    data = sliver_crossing()
+    result = plan_parsed(parse_crowd(data), order=[1, 0], rounds=1)
+    assert_valid(data, result)
+    crowd = parse_crowd(data)
+    index = CrowdIndex((-2, -8, 8, 8), reach=1.5)
+    index.add_path(1, *root_knots(crowd.characters[1].problem, result["characters"][1]["segments"], 0.0), 0.3)
+    a = crowd.characters[0].problem
+    earliest = GoalClock(index, a, 0).earliest
+    assert result["characters"][0]["end"]["time"] >= earliest > 4.0
+    # the search knew from the start that it could not end before then (A's clock starts at 0)
+    assert result["characters"][0]["stats"]["heuristic_start"] >= _cost_per_second(a) * earliest - 1e-6
+
+
+def sliver_crossing():
+    """B walks up through A's goal 0.15 m left of its centre, as in the test above."""
+    return cs.crowd(
+        [
+            cs.character("A", (2.5, 0), (4, 0)),
+            cs.character("B", (3.85, -7), (3.85, 7), heading=90, start_time=1.0),
+        ],
+        bounds=[-2, -8, 8, 8],
+        settings={"time_limit": 10.0, "weight": 2.0},
+    )
 
 
 # --- command line ---------------------------------------------------------------------------------
