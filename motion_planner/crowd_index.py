@@ -504,7 +504,7 @@ class GoalClock:
         lo_x, lo_y = px[:-1, :-1], py[:-1, :-1]
         nx = np.clip(gx, lo_x, lo_x + spacing) - gx
         ny = np.clip(gy, lo_y, lo_y + spacing) - gy
-        self.earliest = float(self.times[np.hypot(nx, ny) <= radius].min())
+        self.earliest = float(self.times[np.hypot(nx, ny) <= radius + 1e-9].min())  # (a point on the rim rounds)
 
     def allows(self, x, y, t):
         """Whether a plan may end at (x, y) at shared time t, as far as the grid says."""
@@ -639,9 +639,15 @@ class Others:
             dead[pair[q[own]]] = True
             q, holds = q[close], holds[close]
             groups.append((q, d2[close], reach_f[close], step[q], np.ones(len(q), np.int64), holds))
-        ask = np.nonzero(~dead[pair])[0] if dead.any() else np.arange(len(wx))
-        q, paths = index.path_candidates(wx[ask], wy[ask], wt[ask], self.owner)
-        if len(q):
+        # Paths: each child's last coarse sample first (the farthest from its parent, which is clear, it is
+        # the likeliest to hit), then the other coarse samples of the children still alive.
+        last_of_child = np.ones(len(pair), bool)
+        last_of_child[:-1] = pair[1:] != pair[:-1]
+        for chosen in (last_of_child, ~last_of_child):
+            ask = np.nonzero(chosen & ~dead[pair])[0]
+            q, paths = index.path_candidates(wx[ask], wy[ask], wt[ask], self.owner)
+            if not len(q):
+                continue
             q = ask[q]
             ox, oy = index.positions(paths, wt[q])
             speed = a["speed"][paths]

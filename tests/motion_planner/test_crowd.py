@@ -5,6 +5,7 @@ import copy
 import json
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -22,7 +23,7 @@ from motion_planner.crowd import (
     plan_parsed,
     validate_crowd,
 )
-from motion_planner.crowd_index import CrowdIndex, GoalClock, root_knots
+from motion_planner.crowd_index import CrowdIndex, GoalClock, Others, root_knots
 from motion_planner.crowd_round import _cost_per_second
 from motion_planner.fuzz import random_crowd
 from motion_planner.problem import ProblemError
@@ -391,6 +392,20 @@ def test_a_goal_clock_sees_past_a_rim_that_a_passer_by_leaves_clear():
     ends = inside & clock.allows(px, py, pt) & index.clear_from(px, py, pt, 0.301, ignore=0)
     assert ends.any() and (pt[ends] >= clock.earliest).all()  # no end before the bound
     assert clock.allows(px[inside], py[inside], np.full(inside.sum(), 7.0)).all()  # and all once B is gone
+    # a cell waits for the last of its four corners
+    ci, cj = np.meshgrid(np.arange(clock.cells), np.arange(clock.cells), indexing="ij")
+    corners = [
+        index.free_times(clock.origin[0] + (ci + di).ravel() * 0.1, clock.origin[1] + (cj + dj).ravel() * 0.1, 0.301, 0)
+        for di in (0, 1)
+        for dj in (0, 1)
+    ]
+    assert np.allclose(clock.times.ravel(), np.max(corners, axis=0))
+    # the planner's stand-for-ever test (on its own clock, from 0.5 s) refuses the clear rim before then
+    others = Others(index, 0.5, 2.0, owner=0, goal_clock=clock)
+    planner = types.SimpleNamespace(problem=crowd.characters[0].problem)
+    assert index.clear_from([4.47], [0.0], [3.5], 0.301, ignore=0)[0]
+    assert not others.can_stay(planner, [4.47], [0.0], [3.0])[0]
+    assert others.can_stay(planner, [4.47], [0.0], [6.5])[0]  # and takes it once B is gone (7 s shared)
 
 
 def test_a_character_whose_goal_others_cross_late_ends_after_them():
@@ -403,15 +418,15 @@ def test_a_character_whose_goal_others_cross_late_ends_after_them():
     a = crowd.characters[0].problem
     earliest = GoalClock(index, a, 0).earliest
     assert result["characters"][0]["end"]["time"] >= earliest > 4.0
-    # the search knew from the start that it could not end before then (A's clock starts at 0)
-    assert result["characters"][0]["stats"]["heuristic_start"] >= _cost_per_second(a) * earliest - 1e-6
+    # the search knew from the start that it could not end before then (A's own clock starts at 0.5 s)
+    assert result["characters"][0]["stats"]["heuristic_start"] >= _cost_per_second(a) * (earliest - 0.5) - 1e-6
 
 
 def sliver_crossing():
     """B walks up through A's goal 0.15 m left of its centre, as in the test above."""
     return cs.crowd(
         [
-            cs.character("A", (2.5, 0), (4, 0)),
+            cs.character("A", (2.5, 0), (4, 0), start_time=0.5),
             cs.character("B", (3.85, -7), (3.85, 7), heading=90, start_time=1.0),
         ],
         bounds=[-2, -8, 8, 8],
