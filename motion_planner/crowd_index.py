@@ -27,6 +27,7 @@ CELL = 2.0  # m
 TICK = 1.0 / 60.0  # s: paths are kept as their positions at these ticks
 HEURISTIC_CELL = 0.4  # m
 GOAL_CLOCK_SPACING = 0.1  # m
+BROAD_RECHECK, BROAD_CROWDED = 32, 0.97  # calls, share: Others.exclude skips its broad phase in a crowd
 WINDOW = 1.0 / 30.0  # s: the planner's real-time sample spacing is at most this (planner.SAMPLE_STEP_S)
 
 
@@ -566,6 +567,7 @@ class Others:
         self.owner = owner
         self.cache = {} if cache is None else cache
         self._reach_key, self._reach = None, None
+        self._broad_calls, self._crowded_share = 0, 0.0  # (a moving average over the broad phase's calls)
 
     def wait_cost(self, times):
         """A lower bound of the cost left for states at these times (own clock): the plan cannot end
@@ -592,7 +594,13 @@ class Others:
         index = self.index
         # Broad phase: states with no one listed within their children's reach in the bins they span.
         t0 = self.offset + pt
-        crowded = index.anyone_near(px, py, table.reach, t0, t0 + float(table.var_duration.max()))
+        self._broad_calls += 1
+        if self._broad_calls % BROAD_RECHECK == 0 or self._crowded_share < BROAD_CROWDED:
+            crowded = index.anyone_near(px, py, table.reach, t0, t0 + float(table.var_duration.max()))
+            if len(px):
+                self._crowded_share = 0.9 * self._crowded_share + 0.1 * float(crowded.mean())
+        else:  # nearly every state has been crowded of late: the broad phase spares none (and changes no answer)
+            crowded = np.ones(len(px), bool)
         si, vi = np.nonzero(valid & crowded[:, None])
         if not len(si):
             return

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from paths import REPO_ROOT
 
+from motion_planner import crowd_index
 from motion_planner import crowd_scenes as cs
 from motion_planner import examples as ex
 from motion_planner.crowd import (
@@ -346,6 +347,17 @@ def test_index_never_misses_what_brute_force_finds():
             px, py = np.interp(ts, times, xy[:, 0]), np.interp(ts, times, xy[:, 1])
             future |= bool((np.hypot(px - x[i], py - y[i]) < clearance + radius).any())
         assert not (future and stay[i])
+
+
+def test_skipping_the_broad_phase_in_a_crowd_changes_no_plan(monkeypatch):
+    data = cs.doorway(5, per_side=3, door=1.5, settings={"time_limit": 10.0, "weight": 2.0})
+
+    def plans(crowded_share):
+        monkeypatch.setattr(crowd_index, "BROAD_CROWDED", crowded_share)
+        result = plan_crowd(data)
+        return [(e["status"], e["segments"], e["stats"]["expansions"]) for e in result["characters"]]
+
+    assert plans(0.0) == plans(2.0)  # skipped on all calls but every 32nd, against never
 
 
 def test_free_times_are_the_last_time_anyone_comes_close():
