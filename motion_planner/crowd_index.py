@@ -501,11 +501,13 @@ class GoalClock:
         px, py = np.meshgrid(self.origin[0] + k, self.origin[1] + k, indexing="ij")
         corners = index.free_times(px.ravel(), py.ravel(), problem.radius + 1e-3, owner).reshape(px.shape)
         self.times = np.maximum.reduce([corners[:-1, :-1], corners[1:, :-1], corners[:-1, 1:], corners[1:, 1:]])
-        # the cells the disk reaches into: their nearest point to the centre lies in it
+        # the cells the disk reaches into (their nearest point to the centre lies in it, by more than
+        # rounding: a cell that only touches the rim is left out, and no plan ends in a cell left out)
         lo_x, lo_y = px[:-1, :-1], py[:-1, :-1]
         nx = np.clip(gx, lo_x, lo_x + spacing) - gx
         ny = np.clip(gy, lo_y, lo_y + spacing) - gy
-        self.earliest = float(self.times[np.hypot(nx, ny) <= radius + 1e-9].min())  # (a point on the rim rounds)
+        self.times[np.hypot(nx, ny) > radius - 1e-9] = np.inf
+        self.earliest = float(self.times.min())
 
     def allows(self, x, y, t):
         """Whether a plan may end at (x, y) at shared time t, as far as the grid says."""

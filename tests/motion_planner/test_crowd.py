@@ -411,7 +411,8 @@ def test_a_goal_clock_sees_past_a_rim_that_a_passer_by_leaves_clear():
         for di in (0, 1)
         for dj in (0, 1)
     ]
-    assert np.allclose(clock.times.ravel(), np.max(corners, axis=0))
+    counted = np.isfinite(clock.times.ravel())  # the cells the disk reaches into: 88 of the 10 x 10
+    assert counted.sum() == 88 and np.allclose(clock.times.ravel()[counted], np.max(corners, axis=0)[counted])
     # the planner's stand-for-ever test (on its own clock, from 0.5 s) refuses the clear rim before then
     others = Others(index, 0.5, 2.0, owner=0, goal_clock=clock)
     planner = types.SimpleNamespace(problem=crowd.characters[0].problem)
