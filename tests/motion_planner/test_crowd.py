@@ -314,13 +314,19 @@ def test_random_small_crowds_found_plans_validate(index):
 # --- the index ------------------------------------------------------------------------------------
 
 
+def random_walk(rng, knots, seconds, step, spread):
+    """A path of ``knots`` random steps (``seconds`` apart, from a range; ``step`` m), starting within
+    ``spread`` m of the origin: its knot times and positions."""
+    times = np.cumsum(np.concatenate([[0.0], rng.uniform(*seconds, knots)]))
+    return times, np.cumsum(rng.normal(0, step, (knots + 1, 2)), axis=0) + rng.uniform(-spread, spread, 2)
+
+
 def test_index_never_misses_what_brute_force_finds():
     rng = np.random.default_rng(5)
     index = CrowdIndex((-10, -10, 10, 10), reach=1.5)
     paths = []
     for owner in range(30):
-        times = np.cumsum(np.concatenate([[0.0], rng.uniform(0.05, 0.4, 40)]))
-        xy = np.cumsum(rng.normal(0, 0.3, (41, 2)), axis=0) + rng.uniform(-8, 8, 2)
+        times, xy = random_walk(rng, 40, (0.05, 0.4), 0.3, 8)
         radius = float(rng.uniform(0.2, 0.4))
         index.add_path(owner, times, xy[:, 0], xy[:, 1], radius)
         paths.append((times, xy, radius))
@@ -365,8 +371,7 @@ def test_free_times_are_the_last_time_anyone_comes_close():
     index = CrowdIndex((-6, -6, 6, 6), reach=1.5)
     paths = []
     for owner in range(12):
-        times = np.cumsum(np.concatenate([[0.0], rng.uniform(0.1, 1.5, 12)]))
-        xy = np.cumsum(rng.normal(0, 0.6, (13, 2)), axis=0) + rng.uniform(-3, 3, 2)
+        times, xy = random_walk(rng, 12, (0.1, 1.5), 0.6, 3)
         xy[4] = xy[3]  # a stop: still within reach to its end
         index.add_path(owner, times, xy[:, 0], xy[:, 1], 0.3)
         paths.append((times, xy))
