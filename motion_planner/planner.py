@@ -6,6 +6,8 @@ character is there. States keep their exact pose; a lattice (position cell, head
 time bin where obstacles move) only decides which of two states reaching the same cell survives.
 """
 
+import copy
+import dataclasses
 import heapq
 import math
 import time
@@ -33,6 +35,12 @@ BATCH = 256  # at most this many states are expanded in one pass (64 where obsta
 BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
 WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is asked whether walls close it
 BATCH_F_WINDOW = 0.01  # a batch holds states whose f is within this of the least; plans cost at most this more
+# A search still running after SCOUT_AFTER of its time or expansion limit lets a scout, the same search at
+# SCOUT_WEIGHT times its weight, look for any plan with up to SCOUT_SHARE of them; the search then goes on
+# below that plan's cost, and answers with that plan (and how far from the cheapest it may be) at its limit.
+SCOUT_AFTER = 0.2
+SCOUT_SHARE = 0.3
+SCOUT_WEIGHT = 1.5
 
 
 def relative_step(max_obstacle_speed):
@@ -225,6 +233,7 @@ class Planner:
     """
 
     batch_size = BATCH
+    scouts = True  # whether a search near its limits sends a scout (see SCOUT_AFTER)
 
     def __init__(
         self,
@@ -427,9 +436,15 @@ class Planner:
         self.lattice = Lattice()
         self.open: list[tuple[float, float, float, int]] = []  # (f, -g, distance to goal, state)
         self.expansions = 0
+        self.scout_expansions = 0  # counted apart: the batches grow with this search's own
         self.generated = 0
         self.result: dict | None = None
         self.closest = (math.inf, 0)
+        self._scout: Planner | None = None
+        self.scouted = False
+        self.incumbent: dict | None = None  # the scout's plan
+        self._incumbent_of: Planner = self
+        self.upper = math.inf  # its cost: nothing as dear is queued
         self.res_p = s.position_resolution
         self.res_h = s.heading_resolution
         self.res_t = s.time_resolution
@@ -806,12 +821,17 @@ class Planner:
         """
         if self.result is not None:
             return self.result
+        if self._scout is not None:
+            return self._step_scout(max_expansions)
         s = self.settings
         deadline = self._clock + s.time_limit
         done = 0
         while done < max_expansions:
             if not self.open:
-                self.result = self._finish("no_path", self.closest[1], self._exhausted_message())
+                if self.incumbent is not None:  # nothing cheaper than the scout's plan is left
+                    self.result = self._scout_plan(None)
+                else:
+                    self.result = self._finish("no_path", self.closest[1], self._exhausted_message())
                 return self.result
             if not self._walls_checked and self.expansions >= WALLS_CHECKED_AFTER:
                 self._walls_checked = True
@@ -821,12 +841,14 @@ class Planner:
             batch_size = max(1, min(self.batch_size, self.expansions // BATCH_GROWTH))
             if self.dynamic:
                 batch_size = min(batch_size, BATCH // 4)
-            room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
+            room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions - self.scout_expansions)
             f0, popped = self.open[0][0], list[int]()
             while self.open and len(popped) < room and self.open[0][0] <= f0 + BATCH_F_WINDOW:
                 popped.append(heapq.heappop(self.open)[-1])
             ids = np.array(popped, np.int64)
             ids = ids[self.holders(ids)]  # the others lost their cell to a cheaper state after they were queued
+            if self.incumbent is not None:
+                ids = ids[self.states.g[ids] + self.states.estimate[ids] < self.upper - 1e-9]
             goal = self._goals(ids)
             if goal.any():
                 self.result = self._finish("found", int(ids[np.argmax(goal)]), None)
@@ -841,33 +863,101 @@ class Planner:
                     self.expand(ids[motions == motion], self.tables[motion])
             self.expansions += len(ids)
             done += len(ids)
-            if self.expansions >= s.max_expansions:
-                self.result = self._finish(
-                    "budget",
-                    self.closest[1],
-                    f"stopped after {s.max_expansions} expansions "
-                    "(settings.max_expansions); raise it, or raise the weight",
-                )
+            if self.expansions + self.scout_expansions >= s.max_expansions:
+                self.result = self._out_of_budget(f"{s.max_expansions} expansions (settings.max_expansions)")
                 return self.result
             if time.perf_counter() > deadline:
-                self.result = self._finish(
-                    "budget",
-                    self.closest[1],
-                    f"stopped after the time limit of "
-                    f"{s.time_limit:g} s (settings.time_limit); raise it, or raise the weight",
-                )
+                self.result = self._out_of_budget(f"the time limit of {s.time_limit:g} s (settings.time_limit)")
                 return self.result
             if self.cancel is not None and self.cancel():
                 self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
                 return self.result
+            if self._scout_due():
+                self._send_scout()
+                return self._step_scout(max_expansions - done)
         if self.progress is not None:
             self.progress(self.status())
         return self.result
 
+    def _out_of_budget(self, limit):
+        if self.incumbent is not None:
+            return self._scout_plan(limit)
+        return self._finish("budget", self.closest[1], f"stopped after {limit}; raise it, or raise the weight")
+
+    # --- the scout: a plan to fall back on where the search nears its limits ------------------------
+
+    def _scout_due(self):
+        if not self.scouts or self.scouted or self.others is not None:
+            return False
+        s = self.settings
+        elapsed = time.perf_counter() - self._clock
+        return elapsed >= SCOUT_AFTER * s.time_limit or self.expansions >= SCOUT_AFTER * s.max_expansions
+
+    def _send_scout(self):
+        """The same search at a higher weight, sharing every table made in the set-up, from the start."""
+        self.scouted = True
+        s = self.settings
+        scout = copy.copy(self)
+        scout.scouts = False
+        scout.progress = None
+        scout.settings = dataclasses.replace(
+            s,
+            weight=s.weight * SCOUT_WEIGHT,
+            time_limit=SCOUT_SHARE * s.time_limit,
+            max_expansions=max(1, int(SCOUT_SHARE * s.max_expansions)),
+        )
+        scout._clock = time.perf_counter()
+        scout._set_up_search()
+        scout._start()
+        self._scout = scout
+
+    def _step_scout(self, max_expansions):
+        scout = self._scout
+        assert scout is not None
+        result = scout.step(max(1, max_expansions))
+        if result is None:
+            if self.progress is not None:
+                self.progress(self.status())
+            return None
+        self._scout = None
+        self.scout_expansions += scout.expansions
+        self.generated += scout.generated
+        if result["status"] == "cancelled":
+            self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
+            return self.result
+        if result["status"] == "found":
+            self.incumbent, self._incumbent_of = result, scout
+            self.upper = float(result["cost"])
+        return None
+
+    def _scout_plan(self, limit):
+        """The scout's plan as the answer: where the search ran out at ``limit`` (with how much dearer than
+        the cheapest it may be), or where the search ruled out every cheaper plan (``limit`` None)."""
+        plan = copy.deepcopy(self.incumbent)
+        assert plan is not None
+        cost = float(plan["cost"])
+        bound = 1.0 if limit is None else self._bound(cost)
+        self.states, self.final_state = self._incumbent_of.states, self._incumbent_of.final_state  # the plan's own
+        plan["stats"].update(
+            expansions=self.expansions + self.scout_expansions,
+            generated=self.generated,
+            seconds=time.perf_counter() - self._clock,
+            heuristic_start=self.h_start,
+            bound=bound,
+            scout_weight=self._incumbent_of.settings.weight,
+        )
+        if limit is not None:
+            plan["message"] += (
+                f"; the search for a cheaper plan stopped at {limit}, with this one at most "
+                f"{100.0 * (bound - 1.0):.2f}% dearer than the cheapest (stats.bound): raise the limit to search on"
+            )
+        return plan
+
     def status(self) -> dict:
         """Progress of a running search, for a status bar."""
+        scouting = self._scout.expansions if self._scout is not None else 0
         return {
-            "expansions": self.expansions,
+            "expansions": self.expansions + self.scout_expansions + scouting,
             "generated": self.generated,
             "open": len(self.open),
             "seconds": time.perf_counter() - self._clock,
@@ -1090,7 +1180,7 @@ class Planner:
         first[1:] = codes[order[1:]] != codes[order[:-1]]
         pick = np.sort(order[first])
         slots = self.lattice.slots(codes[pick])
-        better = fs[pick] < self.lattice.best_f[slots] - 1e-12
+        better = fs[pick] < np.minimum(self.lattice.best_f[slots] - 1e-12, self.upper - 1e-9)
         pick, slots = pick[better], slots[better]
         if not len(pick):
             return
@@ -1177,7 +1267,7 @@ class Planner:
                 chain.append(int(st.parent[chain[-1]]))
             passed = self.route.passed_list(st.passed[chain[::-1]])
         stats = {
-            "expansions": self.expansions,
+            "expansions": self.expansions + self.scout_expansions,
             "generated": self.generated,
             "seconds": seconds,
             "heuristic_start": self.h_start if hasattr(self, "h_start") else None,
@@ -1204,8 +1294,13 @@ class Planner:
     def _bound(self, cost):
         """How far from the cheapest plan on this lattice a found plan may be, as a factor: every plan
         the search has not ruled out passes a queued state, whose g + h bounds its cost from below."""
-        queued = np.fromiter((item[-1] for item in self.open), np.int64, len(self.open))
-        lower = min(cost, float(np.min(self.states.g[queued] + self.states.estimate[queued]))) if len(queued) else cost
+        if not self.open:
+            return 1.0
+        if self.settings.weight == 1.0:  # the queue's head holds the least g + h
+            lower = min(cost, self.open[0][0])
+        else:
+            queued = np.fromiter((item[-1] for item in self.open), np.int64, len(self.open))
+            lower = min(cost, float(np.min(self.states.g[queued] + self.states.estimate[queued])))
         return cost / lower if lower > 0 else 1.0
 
 

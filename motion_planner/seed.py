@@ -25,6 +25,7 @@ class SeedPlanner(Planner):
     duplicate test and expansion; the planner's queue, limits and plan output."""
 
     batch_size = 1  # the original expanded one state at a time
+    scouts = False  # the baseline searches as it always did
 
     def __init__(self, problem, **kwargs):
         self.best = {}

@@ -1,0 +1,92 @@
+"""A search near its limits sends a scout: a plan to answer with where the search runs out, never a
+different answer where the search ends on its own."""
+
+import pytest
+
+from motion_planner import examples as ex
+from motion_planner.planner import BATCH_F_WINDOW, SCOUT_AFTER, SCOUT_WEIGHT, Planner
+from motion_planner.problem import parse_problem
+from motion_planner.seed import SeedPlanner
+from motion_planner.validate import check_plan
+
+# The demo library on a 40 m diagonal: A* takes some 3 200 expansions, weight 1.5 a few hundred.
+FIELD = ((0, 0), (40, 12))
+
+
+def _field(max_expansions):
+    return parse_problem(ex.problem(*FIELD, settings={"max_expansions": max_expansions, "time_limit": 600}))
+
+
+class NoScout(Planner):
+    scouts = False
+
+
+def test_a_search_out_of_expansions_answers_with_the_scouts_plan_and_its_bound():
+    problem = _field(2000)
+    alone = NoScout(problem).run()
+    assert alone["status"] == "budget"
+
+    result = Planner(problem).run()
+    assert result["status"] == "found", result["message"]
+    assert check_plan(problem, result) == []
+    stats = result["stats"]
+    assert stats["scout_weight"] == SCOUT_WEIGHT
+    assert stats["expansions"] == 2000
+    assert "settings.max_expansions" in result["message"] and "stats.bound" in result["message"]
+    cheapest = NoScout(_field(10**6)).run()
+    assert cheapest["status"] == "found"
+    # the bound is what the search has proved: the cheapest plan costs at least the plan over the bound
+    assert result["cost"] / stats["bound"] <= cheapest["cost"] + 1e-9
+    assert result["cost"] >= cheapest["cost"] - BATCH_F_WINDOW - 1e-9
+
+
+def test_a_search_that_ends_on_its_own_after_a_scout_answers_as_it_would_alone():
+    problem = _field(10_000)
+    alone = NoScout(problem).run()
+    assert alone["stats"]["expansions"] > SCOUT_AFTER * 10_000, "the scout must be sent for this test"
+    result = Planner(problem).run()
+    assert result["status"] == alone["status"] == "found"
+    assert result["cost"] == pytest.approx(alone["cost"], abs=BATCH_F_WINDOW)
+    assert result["stats"]["bound"] == pytest.approx(1.0, abs=BATCH_F_WINDOW / result["cost"])
+    assert check_plan(problem, result) == []
+
+
+def test_where_nothing_cheaper_is_left_the_scouts_plan_is_the_answer_with_bound_one():
+    # on an 80 m diagonal weight 1.5 finds the cheapest plan: the search then rules out all the rest
+    problem = parse_problem(ex.problem((0, 0), (80, 24), settings={"max_expansions": 5000, "time_limit": 600}))
+    alone = NoScout(problem).run()
+    assert alone["stats"]["expansions"] > SCOUT_AFTER * 5000, "the scout must be sent for this test"
+    result = Planner(problem).run()
+    assert result["status"] == "found"
+    assert result["stats"]["bound"] == 1.0 and "scout_weight" in result["stats"]
+    assert result["message"].startswith("reached the goal in") and "stopped" not in result["message"]
+    assert result["cost"] == pytest.approx(alone["cost"], abs=BATCH_F_WINDOW)
+
+
+def test_a_scout_without_a_plan_leaves_the_budget_answer_as_it_was():
+    problem = parse_problem(ex.problem((0, 0), (30, 10), [ex.box("a", 10, 3, 2, 2)], settings={"max_expansions": 25}))
+    assert Planner(problem).run()["status"] == "budget"
+
+
+def test_progress_counts_the_scouts_expansions_and_cancel_stops_it():
+    problem = _field(2000)
+    seen = []
+    planner = Planner(problem, progress=seen.append)
+    while planner.step(50) is None and planner._scout is None:
+        pass
+    assert planner._scout is not None
+    before = seen[-1]["expansions"]
+    planner.step(50)
+    assert seen[-1]["expansions"] > before
+
+    cancelling = []
+    planner = Planner(problem, cancel=lambda: bool(cancelling))
+    while planner.step(50) is None and planner._scout is None:
+        pass
+    cancelling.append(True)
+    result = planner.step(50)
+    assert result is not None and result["status"] == "cancelled"
+
+
+def test_seed_mode_never_scouts():
+    assert SeedPlanner.scouts is False
