@@ -10,6 +10,7 @@ import copy
 import dataclasses
 import heapq
 import math
+import struct
 import time
 from collections.abc import Callable
 
@@ -35,6 +36,12 @@ BATCH = 256  # at most this many states are expanded in one pass (64 where obsta
 BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
 WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is asked whether walls close it
 BATCH_F_WINDOW = 0.01  # a batch holds states whose f is within this of the least; plans cost at most this more
+# The queue holds one integer per state, which orders as the tuple (f, -g, distance to the goal, id) would,
+# and compares several times faster: the bits of f, of -g and of the distance (non-negative doubles order as
+# their bits do; -g as the largest int64 less g's), then the id, 64 bits each.
+KEY_FIELD = 64
+NEGATE = (1 << 63) - 1
+ID_MASK = (1 << KEY_FIELD) - 1
 # A search still running after SCOUT_AFTER of its time or expansion limit lets a scout, the same search at
 # SCOUT_WEIGHT times its weight, look for any plan with up to SCOUT_SHARE of them; the search then goes on
 # below that plan's cost, and answers with that plan (and how far from the cheapest it may be) at its limit.
@@ -434,7 +441,7 @@ class Planner:
         s = self.settings
         self.states = States()
         self.lattice = Lattice()
-        self.open: list[tuple[float, float, float, int]] = []  # (f, -g, distance to goal, state)
+        self.open: list[int] = []  # queue keys (see F_BITS)
         self.expansions = 0
         self.scout_expansions = 0  # counted apart: the batches grow with this search's own
         self.generated = 0
@@ -669,7 +676,7 @@ class Planner:
         (Children are queued in :meth:`_expand` with the same key.)
         """
         g = float(self.states.g[state])
-        heapq.heappush(self.open, (g + self.settings.weight * h, -g, distance, state))
+        heapq.heappush(self.open, _queue_keys([g + self.settings.weight * h], [g], [distance], [state])[0])
 
     def _set_up_codes(self):
         """The numbering of lattice cells: (position cell, heading bin, motion, time bin) as one integer.
@@ -842,9 +849,10 @@ class Planner:
             if self.dynamic:
                 batch_size = min(batch_size, BATCH // 4)
             room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions - self.scout_expansions)
-            f0, popped = self.open[0][0], list[int]()
-            while self.open and len(popped) < room and self.open[0][0] <= f0 + BATCH_F_WINDOW:
-                popped.append(heapq.heappop(self.open)[-1])
+            last = (_bits(_key_f(self.open[0]) + BATCH_F_WINDOW) + 1) << 3 * KEY_FIELD  # f up to the window
+            popped, open_, pop = list[int](), self.open, heapq.heappop
+            while open_ and len(popped) < room and open_[0] < last:
+                popped.append(pop(open_) & ID_MASK)
             ids = np.array(popped, np.int64)
             ids = ids[self.holders(ids)]  # the others lost their cell to a cheaper state after they were queued
             if self.incumbent is not None:
@@ -1208,13 +1216,8 @@ class Planner:
             self.closest = (float(to_goal[nearest]), int(ids[nearest]))
         g = child.gs[pick]
         open_, push = self.open, heapq.heappush
-        for item in zip(
-            (g + self.settings.weight * child.bounds[pick]).tolist(),
-            (-g).tolist(),
-            child.distances[pick].tolist(),
-            ids.tolist(),
-        ):
-            push(open_, item)
+        for key in _queue_keys(g + self.settings.weight * child.bounds[pick], g, child.distances[pick], ids):
+            push(open_, key)
 
     def add_child(self, parent, *, x, y, h, t, motion, g, turn, speed, estimate, distance):
         """Make and queue one child of ``parent`` with f = g + ``estimate`` (for a subclass's
@@ -1224,7 +1227,7 @@ class Planner:
         to_goal = math.hypot(x - self.problem.goal_position[0], y - self.problem.goal_position[1])
         if to_goal < self.closest[0]:
             self.closest = (to_goal, child)
-        heapq.heappush(self.open, (g + estimate, -g, distance, child))
+        heapq.heappush(self.open, _queue_keys([g + estimate], [g], [distance], [child])[0])
         return child
 
     # --- result ----------------------------------------------------------------------------------
@@ -1297,11 +1300,31 @@ class Planner:
         if not self.open:
             return 1.0
         if self.settings.weight == 1.0:  # the queue's head holds the least g + h
-            lower = min(cost, self.open[0][0])
+            lower = min(cost, _key_f(self.open[0]))
         else:
-            queued = np.fromiter((item[-1] for item in self.open), np.int64, len(self.open))
+            queued = np.fromiter((key & ID_MASK for key in self.open), np.int64, len(self.open))
             lower = min(cost, float(np.min(self.states.g[queued] + self.states.estimate[queued])))
         return cost / lower if lower > 0 else 1.0
+
+
+def _queue_keys(f, g, distance, ids):
+    """The queue's keys (see KEY_FIELD) for states with these f, g, distances to the goal and ids."""
+    fields = np.empty((len(ids), 4), ">i8")  # big-endian: each row's 32 bytes are its key
+    fields[:, 0] = (np.asarray(f, float) + 0.0).view(np.int64)  # + 0.0: no -0.0
+    fields[:, 1] = NEGATE - (np.asarray(g, float) + 0.0).view(np.int64)
+    fields[:, 2] = (np.asarray(distance, float) + 0.0).view(np.int64)
+    fields[:, 3] = ids
+    raw, size, from_bytes = fields.tobytes(), fields.shape[1] * 8, int.from_bytes
+    return [from_bytes(raw[i : i + size], "big") for i in range(0, len(raw), size)]
+
+
+def _bits(value):
+    return struct.unpack("<q", struct.pack("<d", value + 0.0))[0]
+
+
+def _key_f(key):
+    """The f a queue key holds."""
+    return struct.unpack("<d", struct.pack("<q", key >> 3 * KEY_FIELD))[0]
 
 
 def invalid_plan(error: ProblemError, seconds: float = 0.0) -> dict:
