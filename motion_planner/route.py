@@ -188,6 +188,9 @@ class RouteHeuristic:
     """
 
     TOUR_SAMPLES = 48
+    CONE_CELL = 0.1  # m
+    TILE = 16  # nodes a side
+    MAX_CONE_NODES = 2_000_000  # 16 MB; beyond, the samples answer
 
     def __init__(self, problem, base, blocking, grid):
         self.base = base
@@ -204,8 +207,10 @@ class RouteHeuristic:
         self.sx = self.centre[:, 0, None] + self.radius[:, None] * np.cos(angles)
         self.sy = self.centre[:, 1, None] + self.radius[:, None] * np.sin(angles)
         self.rest = np.zeros((self.count, self.TOUR_SAMPLES))  # tour on from each sample of disk k (k passed)
+        self.cone = None
         for k in reversed(range(self.count)):
             self.rest[k] = self._tour(self.sx[k], self.sy[k], np.full(self.TOUR_SAMPLES, k + 1))
+        self._set_up_cone_grid(problem, grid)
         finite = self.rest[np.isfinite(self.rest)]
         longest = float(finite.max()) + 2 * float(self.radius.max()) if len(finite) else 0.0
         if grid is not None:
@@ -220,26 +225,103 @@ class RouteHeuristic:
             d = np.maximum(d, self.field.lower_bounds(xs, ys))
         return np.maximum(d, 0.0)
 
+    def _cones(self, k, px, py):
+        """The best tour over disk k's samples from each point: the least of (distance to a sample + the
+        tour on from it), before the 2 ``delta`` that makes it a bound."""
+        via = np.subtract.outer(px, self.sx[k])  # the distance to each sample, then the tour on: in place
+        via *= via
+        dy = np.subtract.outer(py, self.sy[k])
+        dy *= dy
+        via += dy
+        np.sqrt(via, out=via)
+        via += self.rest[k]
+        return via.min(axis=1)
+
+    def _set_up_cone_grid(self, problem, grid):
+        """Where :meth:`_cones` is asked most (a waypoint search asks it of every child), a grid of its
+        values, one layer per disk, each tile of TILE x TILE cells worked out when first asked."""
+        self.cone = None
+        if not self.count:
+            return
+        if grid is not None:
+            lo, hi = grid.extent(margin=self.CONE_CELL)
+        else:
+            points = np.vstack([self.centre, [problem.start_position, problem.goal_position]])
+            lo, hi = points.min(axis=0) - 5.0, points.max(axis=0) + 5.0
+        tiles = np.ceil((hi - lo) / (self.CONE_CELL * self.TILE)).astype(int)
+        if self.count * int(np.prod(tiles + 1)) * self.TILE**2 > self.MAX_CONE_NODES:
+            return
+        self.cone_origin = lo
+        self.tiles_across = int(tiles[0])
+        self.cone = np.full((self.count, tiles[1] * self.TILE + 1, tiles[0] * self.TILE + 1), np.nan)
+
+    def _fill_tiles(self, k, tiles):
+        """Work out the nodes of these tiles of layer k (row * tiles across + column; a tile's cells have
+        their four corners in it)."""
+        t = self.TILE
+        rows, cols = np.divmod(tiles, self.tiles_across)
+        local = np.arange(t + 1)
+        node_r = np.repeat(rows[:, None] * t + local, t + 1, axis=1).ravel()
+        node_c = np.tile(cols[:, None] * t + local, (1, t + 1)).ravel()
+        x = self.cone_origin[0] + node_c * self.CONE_CELL
+        y = self.cone_origin[1] + node_r * self.CONE_CELL
+        self.cone[k, node_r, node_c] = self._cones(k, x, y)
+
+    def _cones_from_grid(self, ks, px, py):
+        """A lower bound of :meth:`_cones` from the grid, for each point and its disk (nan where a point
+        lies off the grid): the least tour over the samples is 1-Lipschitz, so each corner of the point's
+        cell, less the distance to it, bounds it from below, and the best of the four counts."""
+        out = np.full(len(px), np.nan)
+        _, ny, nx = self.cone.shape
+        fx = (px - self.cone_origin[0]) * (1.0 / self.CONE_CELL)
+        fy = (py - self.cone_origin[1]) * (1.0 / self.CONE_CELL)
+        c0, r0 = np.floor(fx).astype(np.int64), np.floor(fy).astype(np.int64)
+        on = (c0 >= 0) & (r0 >= 0) & (c0 < nx - 1) & (r0 < ny - 1)
+        if not on.all():
+            ks, c0, r0, fx, fy = ks[on], c0[on], r0[on], fx[on], fy[on]
+        flat = self.cone.reshape(-1)
+        index = (ks * ny + r0) * nx + c0
+
+        def corners():
+            return flat[index], flat[index + 1], flat[index + nx], flat[index + nx + 1]
+
+        v = corners()
+        unknown = np.isnan(v[0]) | np.isnan(v[1]) | np.isnan(v[2]) | np.isnan(v[3])
+        if unknown.any():
+            t = self.TILE
+            tiles = (ks[unknown] * ny + r0[unknown] // t) * self.tiles_across + c0[unknown] // t
+            for k in np.unique(ks[unknown]).tolist():
+                mine = tiles[ks[unknown] == k] - k * ny * self.tiles_across
+                self._fill_tiles(k, np.unique(mine))
+            v = corners()
+        ex, ey = fx - c0, fy - r0
+        wx, wy = 1.0 - ex, 1.0 - ey
+        ex, ey, wx, wy = ex * ex, ey * ey, wx * wx, wy * wy
+        cell = self.CONE_CELL
+        best = v[0] - cell * np.sqrt(ex + ey)
+        np.maximum(best, v[1] - cell * np.sqrt(wx + ey), out=best)
+        np.maximum(best, v[2] - cell * np.sqrt(ex + wy), out=best)
+        np.maximum(best, v[3] - cell * np.sqrt(wx + wy), out=best)
+        out[on] = best
+        return out
+
     def _tour(self, xs, ys, passed):
         """Lower bounds of the tour from each point through the disks from ``passed`` on to the goal."""
         out = self._to_goal(xs, ys)
-        for k in np.unique(passed[passed < self.count]).tolist():
-            at = np.nonzero(passed == k)[0]
-            px, py = xs[at], ys[at]
-            via = np.subtract.outer(px, self.sx[k])  # the distance to each sample, then the tour on: in place
-            via *= via
-            dy = np.subtract.outer(py, self.sy[k])
-            dy *= dy
-            via += dy
-            np.sqrt(via, out=via)
-            via += self.rest[k]
-            tour = np.maximum(via.min(axis=1) - 2.0 * self.delta[k], 0.0)
-            inside = np.hypot(px - self.centre[k, 0], py - self.centre[k, 1]) <= self.radius[k]
-            if inside.any():  # the disk may be visited where the point stands
-                tour[inside] = np.minimum(
-                    tour[inside], self._tour(px[inside], py[inside], np.full(inside.sum(), k + 1))
-                )
-            out[at] = np.maximum(out[at], tour)
+        at = np.nonzero(passed < self.count)[0]
+        if not len(at):
+            return out
+        ks, px, py = passed[at], xs[at], ys[at]
+        best = self._cones_from_grid(ks, px, py) if self.cone is not None else np.full(len(at), np.nan)
+        off = np.isnan(best)
+        for k in np.unique(ks[off]).tolist():
+            these = np.nonzero(off & (ks == k))[0]
+            best[these] = self._cones(k, px[these], py[these])
+        tour = np.maximum(best - 2.0 * self.delta[ks], 0.0)
+        inside = np.hypot(px - self.centre[ks, 0], py - self.centre[ks, 1]) <= self.radius[ks]
+        if inside.any():  # the disk may be visited where the point stands
+            tour[inside] = np.minimum(tour[inside], self._tour(px[inside], py[inside], ks[inside] + 1))
+        out[at] = np.maximum(out[at], tour)
         return out
 
     def lower_bounds(self, xs, ys, passed=None):

@@ -161,6 +161,33 @@ def test_the_heuristic_is_admissible_along_plans_with_waypoints():
             state = int(states.parent[state])
 
 
+@pytest.mark.parametrize("corridor", [False, True])
+def test_the_tour_bound_from_its_grid_stays_below_the_exact_one_and_close_to_it(corridor):
+    """The grid of tour bounds (worked out a tile at a time) answers for every point on it with at most
+    what the samples themselves give, and within a few centimetres of it; off the grid, the samples."""
+    data = ten_waypoints(6)
+    if corridor:
+        points = [[0, 0]] + [w["position"] for w in data["waypoints"]] + [[64, 0]]
+        data["corridor"] = {"points": points, "half_width": 3.0}
+    heuristic = Planner(parse_problem(data)).heuristic
+    assert heuristic.cone is not None
+    rng = np.random.default_rng(7)
+    xs, ys = rng.uniform(-10, 75, 4000), rng.uniform(-10, 10, 4000)
+    for k in (0, 4, 9):
+        ks = np.full(len(xs), k)
+        grid = heuristic._cones_from_grid(ks, xs, ys)
+        exact = heuristic._cones(k, xs, ys)
+        on = ~np.isnan(grid)
+        assert 0.2 < on.mean() < 1.0, "some points on the grid and some off it"
+        assert np.all(grid[on] <= exact[on] + 1e-9)
+        assert np.all(grid[on] >= exact[on] - heuristic.CONE_CELL / math.sqrt(2.0) - 1e-9)
+        assert np.mean(exact[on] - grid[on]) < 0.02
+        both = heuristic.lower_bounds(xs, ys, ks)
+        heuristic_without = copy.copy(heuristic)
+        heuristic_without.cone = None
+        assert np.all(both <= heuristic_without.lower_bounds(xs, ys, ks) + 1e-9)
+
+
 def test_a_waypoint_the_goal_lies_beyond_is_not_skipped():
     """The straight way to the goal misses the waypoint off to the side: the plan detours through it."""
     data = ex.problem((0, 0), (12, 0))
