@@ -40,6 +40,7 @@ BATCH_F_WINDOW = 0.01  # a batch holds states whose f is within this of the leas
 # and compares several times faster: the bits of f, of -g and of the distance (non-negative doubles order as
 # their bits do; -g as the largest int64 less g's), then the id, 64 bits each.
 KEY_FIELD = 64
+NEAR_SHARE = 0.005  # states with f more than this share (and the batch window) above the least wait in arrays
 NEGATE = (1 << 63) - 1
 ID_MASK = (1 << KEY_FIELD) - 1
 # A search still running after SCOUT_AFTER of its time or expansion limit lets a scout, the same search at
@@ -441,7 +442,10 @@ class Planner:
         s = self.settings
         self.states = States()
         self.lattice = Lattice()
-        self.open: list[int] = []  # queue keys (see F_BITS)
+        self.open: list[int] = []  # queue keys (see KEY_FIELD) of states with f below self._near ...
+        self._far: list[tuple[np.ndarray, ...]] = []  # ... the rest as arrays (f, g, distance, id), unsorted
+        self._far_count = 0
+        self._near = math.inf
         self.expansions = 0
         self.scout_expansions = 0  # counted apart: the batches grow with this search's own
         self.generated = 0
@@ -676,7 +680,39 @@ class Planner:
         (Children are queued in :meth:`_expand` with the same key.)
         """
         g = float(self.states.g[state])
-        heapq.heappush(self.open, _queue_keys([g + self.settings.weight * h], [g], [distance], [state])[0])
+        self._queue(np.array([g + self.settings.weight * h]), np.array([g]), np.array([distance]), np.array([state]))
+
+    def _queue(self, f, g, distance, ids):
+        """Queue states: those with f below ``_near`` in the heap, the rest in the far arrays, which cost
+        next to nothing to add to (most of them are never expanded) and enter the heap once it nears them."""
+        far = f >= self._near
+        if far.any():
+            self._far.append((f[far], g[far], distance[far], ids[far]))
+            self._far_count += int(far.sum())
+            near = ~far
+            f, g, distance, ids = f[near], g[near], distance[near], ids[near]
+        open_, push = self.open, heapq.heappush
+        for key in _queue_keys(f, g, distance, ids):
+            push(open_, key)
+
+    def _bring_near(self):
+        """Move the far states whose f comes within NEAR_SHARE of the least into the heap."""
+        f, g, distance, ids = (np.concatenate(parts) for parts in zip(*self._far))
+        least = float(f.min())
+        if self.open:
+            least = min(least, _key_f(self.open[0]))
+        self._near = least + BATCH_F_WINDOW + NEAR_SHARE * max(abs(least), 1.0)
+        near = f < self._near
+        keys = _queue_keys(f[near], g[near], distance[near], ids[near])
+        if len(keys) > len(self.open):
+            self.open.extend(keys)
+            heapq.heapify(self.open)
+        else:
+            for key in keys:
+                heapq.heappush(self.open, key)
+        far = ~near
+        self._far = [(f[far], g[far], distance[far], ids[far])] if far.any() else []
+        self._far_count = int(far.sum())
 
     def _set_up_codes(self):
         """The numbering of lattice cells: (position cell, heading bin, motion, time bin) as one integer.
@@ -834,6 +870,10 @@ class Planner:
         deadline = self._clock + s.time_limit
         done = 0
         while done < max_expansions:
+            if self._far_count and (not self.open or _key_f(self.open[0]) + BATCH_F_WINDOW >= self._near):
+                self._bring_near()
+            elif not math.isfinite(self._near) and self.open:
+                self._near = _key_f(self.open[0]) + BATCH_F_WINDOW + NEAR_SHARE * max(_key_f(self.open[0]), 1.0)
             if not self.open:
                 if self.incumbent is not None:  # nothing cheaper than the scout's plan is left
                     self.result = self._scout_plan(None)
@@ -967,7 +1007,7 @@ class Planner:
         return {
             "expansions": self.expansions + self.scout_expansions + scouting,
             "generated": self.generated,
-            "open": len(self.open),
+            "open": len(self.open) + self._far_count,
             "seconds": time.perf_counter() - self._clock,
             "closest_m": self.closest[0],
         }
@@ -1215,9 +1255,7 @@ class Planner:
         if to_goal[nearest] < self.closest[0]:
             self.closest = (float(to_goal[nearest]), int(ids[nearest]))
         g = child.gs[pick]
-        open_, push = self.open, heapq.heappush
-        for key in _queue_keys(g + self.settings.weight * child.bounds[pick], g, child.distances[pick], ids):
-            push(open_, key)
+        self._queue(g + self.settings.weight * child.bounds[pick], g, child.distances[pick], ids)
 
     def add_child(self, parent, *, x, y, h, t, motion, g, turn, speed, estimate, distance):
         """Make and queue one child of ``parent`` with f = g + ``estimate`` (for a subclass's
@@ -1227,7 +1265,7 @@ class Planner:
         to_goal = math.hypot(x - self.problem.goal_position[0], y - self.problem.goal_position[1])
         if to_goal < self.closest[0]:
             self.closest = (to_goal, child)
-        heapq.heappush(self.open, _queue_keys([g + estimate], [g], [distance], [child])[0])
+        self._queue(np.array([g + estimate]), np.array([g]), np.array([distance]), np.array([child]))
         return child
 
     # --- result ----------------------------------------------------------------------------------
@@ -1297,12 +1335,14 @@ class Planner:
     def _bound(self, cost):
         """How far from the cheapest plan on this lattice a found plan may be, as a factor: every plan
         the search has not ruled out passes a queued state, whose g + h bounds its cost from below."""
-        if not self.open:
+        if not self.open and not self._far_count:
             return 1.0
-        if self.settings.weight == 1.0:  # the queue's head holds the least g + h
-            lower = min(cost, _key_f(self.open[0]))
+        if self.settings.weight == 1.0:  # the heap's head holds the least g + h, or else the far arrays
+            heads = [_key_f(self.open[0])] if self.open else []
+            lower = min([cost, *heads, *(float(part[0].min()) for part in self._far)])
         else:
             queued = np.fromiter((key & ID_MASK for key in self.open), np.int64, len(self.open))
+            queued = np.concatenate([queued, *(part[3] for part in self._far)]).astype(np.int64)
             lower = min(cost, float(np.min(self.states.g[queued] + self.states.estimate[queued])))
         return cost / lower if lower > 0 else 1.0
 
