@@ -187,7 +187,7 @@ class RouteHeuristic:
     bounds every tour from below (a disk holding the query point may also be passed where it stands).
     """
 
-    TOUR_SAMPLES = 48
+    TOUR_SAMPLES = 96
     CONE_CELL = 0.1  # m
     TILE = 16  # nodes a side
     MAX_CONE_NODES = 2_000_000  # 16 MB; beyond, the samples answer
