@@ -142,6 +142,23 @@ def test_the_status_shows_how_close_a_weighted_plan_is_to_the_cheapest(blender):
     assert f"Within {100 * (bound - 1):.1f}% of the cheapest plan" in labels
 
 
+def test_a_plan_the_scout_found_before_the_limit_is_kept_and_its_bound_shown(blender, capfd):
+    bpy = blender
+    assert bpy.ops.motion_planner.setup_demo_character() == {'FINISHED'}
+    bpy.context.scene.cursor.location = (40, 12, 0)
+    bpy.ops.motion_planner.add_goal()
+    settings = bpy.context.scene.motion_planner
+    settings.max_expansions = 2000  # too few to prove the cheapest plan, enough for the scout to find one
+    assert bpy.ops.motion_planner.plan_path() == {'FINISHED'}
+    plan = json.loads(settings.last_plan)
+    assert plan["status"] == "found" and "scout_weight" in plan["stats"]
+    assert "Warning: found: reached the goal" in capfd.readouterr().out  # not proved within the weight
+    assert "settings.max_expansions" in plan["message"]
+    bound = plan["stats"]["bound"]
+    labels = [r[1] for r in draw_all(bpy) if r[0] == "label"]
+    assert bound > 1.0005 and f"Within {100 * (bound - 1):.1f}% of the cheapest plan" in labels
+
+
 @pytest.mark.parametrize(
     "operator, message",
     [
