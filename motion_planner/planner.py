@@ -447,7 +447,7 @@ class Planner:
         self._far_count = 0
         self._near = math.inf
         self.expansions = 0
-        self.scout_expansions = 0  # counted apart: the batches grow with this search's own
+        self.scout_expansions = 0  # apart: the batches grow with the search's own, and max_expansions holds them
         self.generated = 0
         self.result: dict | None = None
         self.closest = (math.inf, 0)
@@ -874,11 +874,13 @@ class Planner:
                 self._bring_near()
             elif not math.isfinite(self._near) and self.open:
                 self._near = _key_f(self.open[0]) + BATCH_F_WINDOW + NEAR_SHARE * max(_key_f(self.open[0]), 1.0)
+            if self.incumbent is not None and (not self.open or _key_f(self.open[0]) >= self.upper - 1e-9):
+                # nothing left that is cheaper than the scout's plan, or (weighted) that the weight's bound
+                # would have the search find before it: the queue's least g + w h bounds w x the optimum
+                self.result = self._scout_plan(None)
+                return self.result
             if not self.open:
-                if self.incumbent is not None:  # nothing cheaper than the scout's plan is left
-                    self.result = self._scout_plan(None)
-                else:
-                    self.result = self._finish("no_path", self.closest[1], self._exhausted_message())
+                self.result = self._finish("no_path", self.closest[1], self._exhausted_message())
                 return self.result
             if not self._walls_checked and self.expansions >= WALLS_CHECKED_AFTER:
                 self._walls_checked = True
@@ -888,7 +890,7 @@ class Planner:
             batch_size = max(1, min(self.batch_size, self.expansions // BATCH_GROWTH))
             if self.dynamic:
                 batch_size = min(batch_size, BATCH // 4)
-            room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions - self.scout_expansions)
+            room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
             last = (_bits(_key_f(self.open[0]) + BATCH_F_WINDOW) + 1) << 3 * KEY_FIELD  # f up to the window
             popped, open_, pop = list[int](), self.open, heapq.heappop
             while open_ and len(popped) < room and open_[0] < last:
@@ -911,7 +913,7 @@ class Planner:
                     self.expand(ids[motions == motion], self.tables[motion])
             self.expansions += len(ids)
             done += len(ids)
-            if self.expansions + self.scout_expansions >= s.max_expansions:
+            if self.expansions >= s.max_expansions:
                 self.result = self._out_of_budget(f"{s.max_expansions} expansions (settings.max_expansions)")
                 return self.result
             if time.perf_counter() > deadline:
@@ -984,7 +986,7 @@ class Planner:
         plan = copy.deepcopy(self.incumbent)
         assert plan is not None
         cost = float(plan["cost"])
-        bound = 1.0 if limit is None else self._bound(cost)
+        bound = self._bound(cost)
         self.states, self.final_state = self._incumbent_of.states, self._incumbent_of.final_state  # the plan's own
         plan["stats"].update(
             expansions=self.expansions + self.scout_expansions,

@@ -180,7 +180,7 @@ def test_the_tour_bound_from_its_grid_stays_below_the_exact_one_and_close_to_it(
         on = ~np.isnan(grid)
         assert 0.2 < on.mean() < 1.0, "some points on the grid and some off it"
         assert np.all(grid[on] <= exact[on] + 1e-9)
-        assert np.all(grid[on] >= exact[on] - heuristic.CONE_CELL / math.sqrt(2.0) - 1e-9)
+        assert np.all(grid[on] >= exact[on] - heuristic.CONE_CELL * math.sqrt(2.0) - 1e-9)  # 2 x a half diagonal
         assert np.mean(exact[on] - grid[on]) < 0.02
         both = heuristic.lower_bounds(xs, ys, ks)
         heuristic_without = copy.copy(heuristic)

@@ -4,8 +4,9 @@ different answer where the search ends on its own."""
 import pytest
 
 from motion_planner import examples as ex
+from motion_planner.bench import suite_files
 from motion_planner.planner import BATCH_F_WINDOW, SCOUT_AFTER, SCOUT_WEIGHT, Planner
-from motion_planner.problem import parse_problem
+from motion_planner.problem import load_problem, parse_problem
 from motion_planner.seed import SeedPlanner
 from motion_planner.validate import check_plan
 
@@ -31,13 +32,13 @@ def test_a_search_out_of_expansions_answers_with_the_scouts_plan_and_its_bound()
     assert check_plan(problem, result) == []
     stats = result["stats"]
     assert stats["scout_weight"] == SCOUT_WEIGHT
-    assert stats["expansions"] == 2000
+    assert stats["expansions"] > 2000, "the scout's expansions come on top of the search's max_expansions"
     assert "settings.max_expansions" in result["message"] and "stats.bound" in result["message"]
     cheapest = NoScout(_field(10**6)).run()
     assert cheapest["status"] == "found"
     # the bound is what the search has proved: the cheapest plan costs at least the plan over the bound
     assert result["cost"] / stats["bound"] <= cheapest["cost"] + 1e-9
-    assert result["cost"] >= cheapest["cost"] - BATCH_F_WINDOW - 1e-9
+    assert cheapest["cost"] - BATCH_F_WINDOW - 1e-9 <= result["cost"] <= SCOUT_WEIGHT * cheapest["cost"]
 
 
 def test_a_search_that_ends_on_its_own_after_a_scout_answers_as_it_would_alone():
@@ -65,7 +66,50 @@ def test_where_nothing_cheaper_is_left_the_scouts_plan_is_the_answer_with_bound_
 
 def test_a_scout_without_a_plan_leaves_the_budget_answer_as_it_was():
     problem = parse_problem(ex.problem((0, 0), (30, 10), [ex.box("a", 10, 3, 2, 2)], settings={"max_expansions": 25}))
-    assert Planner(problem).run()["status"] == "budget"
+    planner = Planner(problem)
+    result = planner.run()
+    assert planner.scouted and result["status"] == "budget"
+    alone = NoScout(problem).run()
+    for key in ("status", "message", "cost", "segments", "end"):
+        assert result[key] == alone[key]
+
+
+@pytest.mark.parametrize("max_expansions", [205, 210, 3300])
+def test_the_scout_takes_nothing_from_the_searchs_own_expansions(max_expansions):
+    """A search that ends on its own within max_expansions still does, whatever the scout spent."""
+    if max_expansions < 1000:
+        problem = parse_problem(ex.problem((0, 0), (8, 0), [ex.box("u", 4, 0, 0.3, 4.0, height=2.0)]))
+    else:
+        problem = _field(max_expansions)
+    problem.settings.max_expansions = max_expansions
+    problem.settings.time_limit = 600
+    alone = NoScout(problem).run()
+    planner = Planner(problem)
+    result = planner.run()
+    if alone["stats"]["expansions"] > SCOUT_AFTER * max_expansions:
+        assert planner.scouted
+    for key in ("status", "cost", "segments"):
+        assert result[key] == alone[key]
+
+
+@pytest.mark.parametrize("name, weight, max_expansions", [("field", 1.1, 2000), ("05_carts", 2.0, 500)])
+def test_a_weighted_search_answers_within_its_weight_after_a_scout(name, weight, max_expansions):
+    """Once the queue's least g + w h reaches the scout's cost, the scout's plan is within the weight."""
+    if name == "field":
+        problem = _field(max_expansions)
+    else:
+        problem = load_problem(next(p for p in suite_files() if p.stem == name))
+        problem.settings.max_expansions, problem.settings.time_limit = max_expansions, 600
+    problem.settings.weight = weight
+    planner = Planner(problem)
+    result = planner.run()
+    assert planner.scouted and result["status"] == "found"
+    assert "stopped" not in result["message"]
+    assert check_plan(problem, result) == []
+    assert result["stats"]["bound"] <= weight + 1e-9
+    problem.settings.weight, problem.settings.max_expansions = 1.0, 10**6
+    cheapest = NoScout(problem).run()["cost"]
+    assert result["cost"] <= weight * cheapest + BATCH_F_WINDOW
 
 
 def test_progress_counts_the_scouts_expansions_and_cancel_stops_it():
@@ -89,4 +133,7 @@ def test_progress_counts_the_scouts_expansions_and_cancel_stops_it():
 
 
 def test_seed_mode_never_scouts():
-    assert SeedPlanner.scouts is False
+    planner = SeedPlanner(_field(100))
+    result = planner.run()
+    assert planner.expansions > SCOUT_AFTER * 100, "past where a search sends a scout"
+    assert not planner.scouted and "scout_weight" not in result["stats"]
