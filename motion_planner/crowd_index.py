@@ -518,36 +518,6 @@ class GoalClock:
         return ~inside | (t >= self.times[i, j])
 
 
-class GridHeuristic(DistanceHeuristic):
-    """The grid distance bound with each bucket of the backward search expanded toward all 16
-    neighbours in one pass (a crowd makes one per character: the per-neighbour loop was most of it)."""
-
-    def _resume(self, targets):
-        g, closed, blocked, tentative = self.g, self.closed, self.blocked, self.tentative
-        size = len(blocked)
-        offsets, steps = self.offsets[None, :], self.steps[None, :]
-        via_a, via_b = self.via[None, :, 0], self.via[None, :, 1]
-        knight = (self.via[:, 0] != self.via[:, 1])[None, :]
-        while not closed[targets].all():
-            low = tentative.min()
-            if not math.isfinite(low):
-                return
-            bucket = np.nonzero(tentative < low + self.cell)[0]
-            closed[bucket] = True
-            tentative[bucket] = math.inf
-            b = bucket[:, None]
-            n = b + offsets
-            ok = (n >= 0) & (n < size)
-            n = np.where(ok, n, 0)
-            ok &= ~blocked[n] & ~closed[n]
-            ok &= ~(knight & blocked[np.clip(b + via_a, 0, size - 1)] & blocked[np.clip(b + via_b, 0, size - 1)])
-            if not ok.any():
-                continue
-            n, reached = n[ok], (g[bucket][:, None] + steps)[ok]
-            np.minimum.at(g, n, reached)
-            tentative[n] = g[n]
-
-
 class Others:
     """The planner's hook (``Planner(..., others=...)``): other characters as moving disks.
 
@@ -767,7 +737,7 @@ class Others:
         one search per character, and the grid's backward search is most of a character's set-up)."""
         if len(blocking) <= 12:
             return VisibilityHeuristic(problem, blocking)
-        return GridHeuristic(problem, blocking, cell=HEURISTIC_CELL)
+        return DistanceHeuristic(problem, blocking, cell=HEURISTIC_CELL)
 
     def can_stay(self, planner, x, y, t):
         """Whether the character may end there at t (on its own clock) and stand for ever."""

@@ -111,37 +111,52 @@ class DistanceHeuristic:
         self.offsets = np.array([n[0] for n in neighbours], np.int64)
         self.steps = np.array([n[1] for n in neighbours])
         self.via = np.array([(n[2], n[3]) for n in neighbours], np.int64)
+        self.knight = self.via[:, 0] != self.via[:, 1]
+        self.knight_via = self.via[self.knight][None, :, :]  # (1, knight moves, the two cells between)
         gx, gy = np.meshgrid(cx, cy)
         d = np.hypot(gx - self.goal[0], gy - self.goal[1]).ravel()
         seeds = np.nonzero(d <= self.goal_radius + cell)[0]
         index = (seeds // nx + 1) * w + seeds % nx + 1
         keep = ~self.blocked[index]
         self.g[index[keep]] = self.tentative[index[keep]] = np.maximum(0.0, d[seeds[keep]] - self.goal_radius)
+        self.frontier = index[keep]  # the cells with a finite tentative g, so no bucket scans the whole grid
+        self.in_frontier = np.zeros(size, bool)
+        self.in_frontier[self.frontier] = True
 
     def _resume(self, targets):
-        """Make cells final, a bucket at a time, until every one of ``targets`` is (or nothing more is reachable)."""
-        g, closed, blocked, tentative = self.g, self.closed, self.blocked, self.tentative
+        """Make cells final, a bucket at a time, until every one of ``targets`` is (or nothing more is
+        reachable); each bucket toward all 16 neighbours in one pass."""
+        g, closed, blocked, tentative, in_frontier = self.g, self.closed, self.blocked, self.tentative, self.in_frontier
         size = len(blocked)
         while not closed[targets].all():
-            low = tentative.min()
-            if not math.isfinite(low):
+            frontier = self.frontier
+            if not len(frontier):
                 return
-            bucket = np.nonzero(tentative < low + self.cell)[0]
+            values = tentative[frontier]
+            take = values < values.min() + self.cell
+            bucket = frontier[take]
+            self.frontier = frontier[~take]
+            in_frontier[bucket] = False
             closed[bucket] = True
             tentative[bucket] = math.inf
             base = g[bucket]
-            for offset, step, (via_a, via_b) in zip(self.offsets, self.steps, self.via):
-                n = bucket + offset
-                ok = (n >= 0) & (n < size)
-                n = np.where(ok, n, 0)
-                ok &= ~blocked[n] & ~closed[n]
-                if via_a != via_b:  # a knight's move passes between two cells: one of them must be open
-                    ok &= ~(blocked[bucket + via_a] & blocked[bucket + via_b])
-                if not ok.any():
-                    continue
-                n, reached = n[ok], base[ok] + step
-                np.minimum.at(g, n, reached)
-                tentative[n] = g[n]
+            n = bucket[:, None] + self.offsets  # (bucket, move)
+            ok = (n >= 0) & (n < size)
+            n = np.where(ok, n, 0)
+            ok &= ~blocked[n] & ~closed[n]
+            # a knight's move passes between two cells: one of them must be open
+            between = bucket[:, None, None] + self.knight_via
+            ok[:, self.knight] &= ~(blocked[between[..., 0]] & blocked[between[..., 1]])
+            if not ok.any():
+                continue
+            n, reached = n[ok], (base[:, None] + self.steps)[ok]
+            np.minimum.at(g, n, reached)
+            tentative[n] = g[n]
+            fresh = n[~in_frontier[n]]
+            if len(fresh):
+                fresh = np.unique(fresh)
+                in_frontier[fresh] = True
+                self.frontier = np.concatenate([self.frontier, fresh])
 
     def lower_bounds(self, xs, ys):
         """Lower bounds of the path length from each point to the goal disk (inf: unreachable)."""
