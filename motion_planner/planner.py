@@ -44,8 +44,9 @@ NEAR_SHARE = 0.005  # states with f more than this share (and the batch window) 
 NEGATE = (1 << 63) - 1
 ID_MASK = (1 << KEY_FIELD) - 1
 # A search still running after SCOUT_AFTER of its time or expansion limit lets a scout, the same search at
-# SCOUT_WEIGHT times its weight, look for any plan with up to SCOUT_SHARE of them; the search then goes on
-# below that plan's cost, and answers with that plan (and how far from the cheapest it may be) at its limit.
+# SCOUT_WEIGHT times its weight, look for any plan with up to SCOUT_SHARE of them (its expansions on top of
+# the search's, its time not); the search then goes on below that plan's cost, and answers with that plan
+# (and how far from the cheapest it may be) at its limit, or once its queue's least g + w h reaches it.
 SCOUT_AFTER = 0.2
 SCOUT_SHARE = 0.3
 SCOUT_WEIGHT = 1.5

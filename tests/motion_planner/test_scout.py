@@ -1,5 +1,6 @@
-"""A search near its limits sends a scout: a plan to answer with where the search runs out, never a
-different answer where the search ends on its own."""
+"""A search near its limits sends a scout: a plan to answer with where the search runs out. At weight 1
+a search that ends on its own within its limits answers as it would alone; a weighted one may answer with
+the scout's plan, within its weight."""
 
 import pytest
 
@@ -74,7 +75,7 @@ def test_a_scout_without_a_plan_leaves_the_budget_answer_as_it_was():
         assert result[key] == alone[key]
 
 
-@pytest.mark.parametrize("max_expansions", [205, 210, 3300])
+@pytest.mark.parametrize("max_expansions", [150, 3300])
 def test_the_scout_takes_nothing_from_the_searchs_own_expansions(max_expansions):
     """A search that ends on its own within max_expansions still does, whatever the scout spent."""
     if max_expansions < 1000:
