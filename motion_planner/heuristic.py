@@ -110,9 +110,9 @@ class DistanceHeuristic:
         neighbours = self.neighbours
         self.offsets = np.array([n[0] for n in neighbours], np.int64)
         self.steps = np.array([n[1] for n in neighbours])
-        self.via = np.array([(n[2], n[3]) for n in neighbours], np.int64)
-        self.knight = self.via[:, 0] != self.via[:, 1]
-        self.knight_via = self.via[self.knight][None, :, :]  # (1, knight moves, the two cells between)
+        via = np.array([(n[2], n[3]) for n in neighbours], np.int64)
+        self.knight = via[:, 0] != via[:, 1]
+        self.knight_via = via[self.knight][None, :, :]  # (1, knight moves, the two cells between)
         gx, gy = np.meshgrid(cx, cy)
         d = np.hypot(gx - self.goal[0], gy - self.goal[1]).ravel()
         seeds = np.nonzero(d <= self.goal_radius + cell)[0]

@@ -505,6 +505,7 @@ class Planner:
         else:
             self.claim(start, self.h_start)
             self._push(start, self.h_start, h0)
+            self._near = _near_above(_key_f(self.open[0]))
 
     # --- set-up ----------------------------------------------------------------------------------
 
@@ -702,7 +703,7 @@ class Planner:
         least = float(f.min())
         if self.open:
             least = min(least, _key_f(self.open[0]))
-        self._near = least + BATCH_F_WINDOW + NEAR_SHARE * max(abs(least), 1.0)
+        self._near = _near_above(least)
         near = f < self._near
         keys = _queue_keys(f[near], g[near], distance[near], ids[near])
         if len(keys) > len(self.open):
@@ -873,8 +874,6 @@ class Planner:
         while done < max_expansions:
             if self._far_count and (not self.open or _key_f(self.open[0]) + BATCH_F_WINDOW >= self._near):
                 self._bring_near()
-            elif not math.isfinite(self._near) and self.open:
-                self._near = _key_f(self.open[0]) + BATCH_F_WINDOW + NEAR_SHARE * max(_key_f(self.open[0]), 1.0)
             if self.incumbent is not None and (not self.open or _key_f(self.open[0]) >= self.upper - 1e-9):
                 # nothing left that is cheaper than the scout's plan, or (weighted) that the weight's bound
                 # would have the search find before it: the queue's least g + w h bounds w x the optimum
@@ -1359,6 +1358,12 @@ def _queue_keys(f, g, distance, ids):
     fields[:, 3] = ids
     raw, size, from_bytes = fields.tobytes(), fields.shape[1] * 8, int.from_bytes
     return [from_bytes(raw[i : i + size], "big") for i in range(0, len(raw), size)]
+
+
+def _near_above(least):
+    """Where the far arrays begin when the least f queued is ``least``: beyond the batch window and
+    NEAR_SHARE of it."""
+    return least + BATCH_F_WINDOW + NEAR_SHARE * max(abs(least), 1.0)
 
 
 def _bits(value):

@@ -240,7 +240,6 @@ class RouteHeuristic:
     def _set_up_cone_grid(self, problem, grid):
         """Where :meth:`_cones` is asked most (a waypoint search asks it of every child), a grid of its
         values, one layer per disk, each tile of TILE x TILE cells worked out when first asked."""
-        self.cone = None
         if not self.count:
             return
         if grid is not None:

@@ -112,13 +112,12 @@ class MOTION_PLANNER_OT_plan_path(ModalRun, bpy.types.Operator):
 
     def _end(self, context, plan):
         finish(context, self._problem, plan, self._kept)
-        if plan["status"] == "found":
-            summary = context.scene.motion_planner.plan_summary
-            # a limit stopped the search with a plan not proved within the weight asked for
-            level = 'WARNING' if summary.bound > context.scene.motion_planner.weight + 1e-9 else 'INFO'
-            self.report({level}, summaries.plan_text(summary))
-            return {'FINISHED'}
         settings = context.scene.motion_planner
+        if plan["status"] == "found":
+            # a limit stopped the search with a plan not proved within the weight asked for
+            level = 'WARNING' if settings.plan_summary.bound > settings.weight + 1e-9 else 'INFO'
+            self.report({level}, summaries.plan_text(settings.plan_summary))
+            return {'FINISHED'}
         unreached = sorted({m.name for m in settings.motions} - reachable_motions(settings))
         entered = {edge.target for edge in settings.transitions}
         only_first = sorted({m.name for m in settings.motions} - entered - set(unreached))
