@@ -380,6 +380,7 @@ class CoverageCost:
         self.table = np.full((count, 1), math.inf)
         self.table[:, 0] = finish
         self.filled = 1
+        self._least = None
 
     def _fill(self, upto):
         """Extend the table to cover bins [0, upto)."""
@@ -403,6 +404,16 @@ class CoverageCost:
                 table[self.sources, start:stop] = np.minimum(current, best)
             start = stop
         self.filled = upto
+
+    def least(self, distances):
+        """The cheapest from any current motion, for distances (>= 0) of any shape."""
+        distances = np.asarray(distances, float)
+        index = np.minimum(distances / self.resolution, self.size - 1).astype(np.int64)  # inf -> the last bin
+        if index.size:
+            self._fill(int(index.max()) + 1 + self.chunk)
+        if self._least is None or len(self._least) < self.filled:
+            self._least = self.table.min(axis=0)
+        return self._least[index]
 
     def cost(self, motion, distances):
         """Vectorised lookup for states in ``motion`` with lower-bound distances left."""

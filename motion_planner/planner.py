@@ -22,7 +22,7 @@ from .heuristic import CoverageCost, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 from .reachability import ClearanceGrid, JumpCount, walled_off
-from .route import Route, RouteHeuristic, check_route, corridor_margin
+from .route import Route, RouteHeuristic, WaypointLegs, check_route, corridor_margin
 
 PLAN_FORMAT = "motion-planner-plan/1"
 SAMPLE_STEP_M = 0.08  # root path samples at most this far apart ...
@@ -422,9 +422,13 @@ class Planner:
             successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
             goal_motions=self.goal_motions,
         )
-        self.coverage = CoverageCost(
-            lengths=[trajectory.path_length(m) for m in p.motions], max_distance=self.heuristic.max_distance, **graph
-        )
+        lengths = [trajectory.path_length(m) for m in p.motions]
+        self.coverage = CoverageCost(lengths=lengths, max_distance=self.heuristic.max_distance, **graph)
+        self.legs = None
+        if p.waypoints:
+            any_end = dict(graph, goal_motions=None)  # a leg between waypoints may end in any motion
+            legs = CoverageCost(lengths=lengths, max_distance=self.heuristic.max_distance, **any_end)
+            self.legs = WaypointLegs(self.heuristic, legs.least, self.coverage.least)
         # With a goal heading, the same table over degrees: the cheapest way to turn far enough to face it.
         self.turning = None
         if p.goal_heading is not None:
@@ -447,6 +451,7 @@ class Planner:
         self._far: list[tuple[np.ndarray, ...]] = []  # ... the rest as arrays (f, g, distance, id), unsorted
         self._far_count = 0
         self._near = math.inf
+        self._raised: set[int] = set()  # states queued again at the waypoint legs' bound
         self.expansions = 0
         self.scout_expansions = 0  # apart: the batches grow with the search's own, and max_expansions holds them
         self.generated = 0
@@ -629,7 +634,7 @@ class Planner:
         """Hook: (distance lower bound, cost-to-go lower bound) at the start; inf when walled off."""
         x, y = self.problem.start_position
         distance = float(self.heuristic.lower_bounds([x], [y], [0])[0])
-        return distance, float(
+        cost = float(
             self._cost_to_go(
                 self.start_row,
                 np.array([distance]),
@@ -638,6 +643,9 @@ class Planner:
                 np.array([y]),
             )[0]
         )
+        if self.legs is not None:
+            cost = max(cost, float(self.legs.bounds(np.array([x]), np.array([y]), np.zeros(1, np.int64))[0]))
+        return distance, cost
 
     def _beyond_horizon(self, times, distances):
         """Which states cannot reach the goal without expanding a state later than the horizon: the last
@@ -929,6 +937,29 @@ class Planner:
             self.progress(self.status())
         return self.result
 
+    def _raise_by_legs(self, ids):
+        """The states of a batch whose bound the waypoint legs do not raise; the others go back to the
+        queue at their higher f. Children are queued on the cheaper bounds alone and only those that
+        leave the queue are asked (most never do), each once."""
+        st, raised = self.states, self._raised
+        fresh = np.fromiter((i not in raised for i in ids.tolist()), bool, len(ids))
+        ask = ids[fresh]
+        if not len(ask):
+            return ids
+        bound = self.legs.bounds(st.x[ask], st.y[ask], st.passed[ask])
+        higher = bound > st.estimate[ask] + 1e-9
+        if not higher.any():
+            return ids
+        up = ask[higher]
+        st.estimate[up] = bound[higher]
+        raised.update(up.tolist())
+        g = st.g[up]
+        distance = self.heuristic.lower_bounds(st.x[up], st.y[up], st.passed[up])
+        self._queue(g + self.settings.weight * st.estimate[up], g, distance, up)
+        keep = np.ones(len(ids), bool)
+        keep[np.nonzero(fresh)[0][higher]] = False
+        return ids[keep]
+
     def _out_of_budget(self, limit):
         if self.incumbent is not None:
             return self._scout_plan(limit)
@@ -1213,6 +1244,8 @@ class Planner:
             if not len(child.si):
                 return None
         child.bounds = self._cost_to_go(child.motions, child.distances, child.hs, child.xs, child.ys)
+        if self.legs is not None:
+            np.maximum(child.bounds, self.legs.bounds(child.xs, child.ys, child.passed), out=child.bounds)
         if self.others is not None:  # in a crowd, the goal may be taken until others have passed
             child.bounds = np.maximum(child.bounds, self.others.wait_cost(child.ts))
         return child

@@ -185,12 +185,12 @@ class RouteHeuristic:
     is 1-Lipschitz in where it starts, so with each disk's boundary sampled at TOUR_SAMPLES points no
     more than ``delta`` from any boundary point, the best tour over the samples, less 2 ``delta`` per disk,
     bounds every tour from below (a disk holding the query point may also be passed where it stands).
+    The set-up works that out from each sample; a search's states, of which there are many, take their
+    distance to the next disk plus the least tour on from its samples (the waypoint legs' bound in
+    :class:`WaypointLegs`, which knows more, is dearer to work out from every sample).
     """
 
     TOUR_SAMPLES = 96
-    CONE_CELL = 0.1  # m
-    TILE = 16  # nodes a side
-    MAX_CONE_NODES = 2_000_000  # 16 MB; beyond, the samples answer
 
     def __init__(self, problem, base, blocking, grid):
         self.base = base
@@ -207,10 +207,9 @@ class RouteHeuristic:
         self.sx = self.centre[:, 0, None] + self.radius[:, None] * np.cos(angles)
         self.sy = self.centre[:, 1, None] + self.radius[:, None] * np.sin(angles)
         self.rest = np.zeros((self.count, self.TOUR_SAMPLES))  # tour on from each sample of disk k (k passed)
-        self.cone = None
         for k in reversed(range(self.count)):
-            self.rest[k] = self._tour(self.sx[k], self.sy[k], np.full(self.TOUR_SAMPLES, k + 1))
-        self._set_up_cone_grid(problem, grid)
+            self.rest[k] = self._tour(self.sx[k], self.sy[k], np.full(self.TOUR_SAMPLES, k + 1), exact=True)
+        self.least_rest = self.rest.min(axis=1) if self.count else np.zeros(0)
         finite = self.rest[np.isfinite(self.rest)]
         longest = float(finite.max()) + 2 * float(self.radius.max()) if len(finite) else 0.0
         if grid is not None:
@@ -237,89 +236,26 @@ class RouteHeuristic:
         via += self.rest[k]
         return via.min(axis=1)
 
-    def _set_up_cone_grid(self, problem, grid):
-        """Where :meth:`_cones` is asked most (a waypoint search asks it of every child), a grid of its
-        values, one layer per disk, each tile of TILE x TILE cells worked out when first asked."""
-        if not self.count:
-            return
-        if grid is not None:
-            lo, hi = grid.extent(margin=self.CONE_CELL)
-        else:
-            points = np.vstack([self.centre, [problem.start_position, problem.goal_position]])
-            lo, hi = points.min(axis=0) - 5.0, points.max(axis=0) + 5.0
-        tiles = np.ceil((hi - lo) / (self.CONE_CELL * self.TILE)).astype(int)
-        if self.count * int(np.prod(tiles + 1)) * self.TILE**2 > self.MAX_CONE_NODES:
-            return
-        self.cone_origin = lo
-        self.tiles_across = int(tiles[0])
-        self.cone = np.full((self.count, tiles[1] * self.TILE + 1, tiles[0] * self.TILE + 1), np.nan)
-
-    def _fill_tiles(self, k, tiles):
-        """Work out the nodes of these tiles of layer k (row * tiles across + column; a tile's cells have
-        their four corners in it)."""
-        t = self.TILE
-        rows, cols = np.divmod(tiles, self.tiles_across)
-        local = np.arange(t + 1)
-        node_r = np.repeat(rows[:, None] * t + local, t + 1, axis=1).ravel()
-        node_c = np.tile(cols[:, None] * t + local, (1, t + 1)).ravel()
-        x = self.cone_origin[0] + node_c * self.CONE_CELL
-        y = self.cone_origin[1] + node_r * self.CONE_CELL
-        self.cone[k, node_r, node_c] = self._cones(k, x, y)
-
-    def _cones_from_grid(self, ks, px, py):
-        """A lower bound of :meth:`_cones` from the grid, for each point and its disk (nan where a point
-        lies off the grid): the least tour over the samples is 1-Lipschitz, so each corner of the point's
-        cell, less the distance to it, bounds it from below, and the best of the four counts."""
-        out = np.full(len(px), np.nan)
-        _, ny, nx = self.cone.shape
-        fx = (px - self.cone_origin[0]) * (1.0 / self.CONE_CELL)
-        fy = (py - self.cone_origin[1]) * (1.0 / self.CONE_CELL)
-        c0, r0 = np.floor(fx).astype(np.int64), np.floor(fy).astype(np.int64)
-        on = (c0 >= 0) & (r0 >= 0) & (c0 < nx - 1) & (r0 < ny - 1)
-        if not on.all():
-            ks, c0, r0, fx, fy = ks[on], c0[on], r0[on], fx[on], fy[on]
-        flat = self.cone.reshape(-1)
-        index = (ks * ny + r0) * nx + c0
-
-        def corners():
-            return flat[index], flat[index + 1], flat[index + nx], flat[index + nx + 1]
-
-        v = corners()
-        unknown = np.isnan(v[0]) | np.isnan(v[1]) | np.isnan(v[2]) | np.isnan(v[3])
-        if unknown.any():
-            t = self.TILE
-            tiles = (ks[unknown] * ny + r0[unknown] // t) * self.tiles_across + c0[unknown] // t
-            for k in np.unique(ks[unknown]).tolist():
-                mine = tiles[ks[unknown] == k] - k * ny * self.tiles_across
-                self._fill_tiles(k, np.unique(mine))
-            v = corners()
-        ex, ey = fx - c0, fy - r0
-        wx, wy = 1.0 - ex, 1.0 - ey
-        ex, ey, wx, wy = ex * ex, ey * ey, wx * wx, wy * wy
-        cell = self.CONE_CELL
-        best = v[0] - cell * np.sqrt(ex + ey)
-        np.maximum(best, v[1] - cell * np.sqrt(wx + ey), out=best)
-        np.maximum(best, v[2] - cell * np.sqrt(ex + wy), out=best)
-        np.maximum(best, v[3] - cell * np.sqrt(wx + wy), out=best)
-        out[on] = best
-        return out
-
-    def _tour(self, xs, ys, passed):
-        """Lower bounds of the tour from each point through the disks from ``passed`` on to the goal."""
+    def _tour(self, xs, ys, passed, exact=False):
+        """Lower bounds of the tour from each point through the disks from ``passed`` on to the goal:
+        over the next disk's samples where ``exact``, else by the distance to that disk (no more)."""
         out = self._to_goal(xs, ys)
         at = np.nonzero(passed < self.count)[0]
         if not len(at):
             return out
         ks, px, py = passed[at], xs[at], ys[at]
-        best = self._cones_from_grid(ks, px, py) if self.cone is not None else np.full(len(at), np.nan)
-        off = np.isnan(best)
-        for k in np.unique(ks[off]).tolist():
-            these = np.nonzero(off & (ks == k))[0]
-            best[these] = self._cones(k, px[these], py[these])
+        gap = np.hypot(px - self.centre[ks, 0], py - self.centre[ks, 1]) - self.radius[ks]
+        if exact:
+            best = np.empty(len(at))
+            for k in np.unique(ks).tolist():
+                these = np.nonzero(ks == k)[0]
+                best[these] = self._cones(k, px[these], py[these])
+        else:  # no sample lies nearer than the disk
+            best = np.maximum(gap, 0.0) + self.least_rest[ks]
         tour = np.maximum(best - 2.0 * self.delta[ks], 0.0)
-        inside = np.hypot(px - self.centre[ks, 0], py - self.centre[ks, 1]) <= self.radius[ks]
+        inside = gap <= 0.0
         if inside.any():  # the disk may be visited where the point stands
-            tour[inside] = np.minimum(tour[inside], self._tour(px[inside], py[inside], ks[inside] + 1))
+            tour[inside] = np.minimum(tour[inside], self._tour(px[inside], py[inside], ks[inside] + 1, exact))
         out[at] = np.maximum(out[at], tour)
         return out
 
@@ -332,6 +268,61 @@ class RouteHeuristic:
     def corridor_closed(self, x, y):
         """Whether the corridor field proves the goal unreachable from this point."""
         return self.field is not None and not math.isfinite(float(self.field.lower_bounds([x], [y])[0]))
+
+
+class WaypointLegs:
+    """Lower bounds of the cost left while waypoints are still to pass, that know motions come whole
+    between them.
+
+    A waypoint counts where a motion ends in its disk, so the motions after a state part into legs: to
+    a point in the next disk, from there to a point in the one after, and so on to the goal. A leg whose
+    root paths add up to L m spans at most L m, so it costs at least ``leg_cost`` of its straight span:
+    the cheapest chain of whole motions that covers it (5 m of 2 m jogs takes three, or two and a walk
+    with their transitions, which cost per metre alone does not know). Each disk's interior is sampled
+    on a square grid, every point of it within ``delta`` of a sample: spans between samples, less
+    ``delta`` at each end, are no longer than the true ones, and ``leg_cost`` grows with the span, so
+    the least sum over the samples bounds the legs after the next disk from below. A state's own leg
+    spans at least its distance to the disk, whichever sample the rest starts from: one lookup a state.
+    """
+
+    SPACING = 0.05  # m between samples, or wider where a disk would get more than SAMPLES
+    SAMPLES = 400
+
+    def __init__(self, heuristic, leg_cost, goal_cost):
+        """``leg_cost(span)``: the cheapest chain of motions covering the span, after any motion;
+        ``goal_cost(span)``: the same, ending the plan."""
+        self.count, self.leg_cost = heuristic.count, leg_cost
+        self.centre, self.radius = heuristic.centre, heuristic.radius
+        samples, deltas = [], []
+        for (cx, cy), r in zip(self.centre, self.radius):
+            spacing = max(self.SPACING, 2.0 * r * math.sqrt(1.0 / self.SAMPLES), 1e-6)
+            delta = spacing / math.sqrt(2.0)  # the farthest a point is from its square's nearest corner
+            u = np.arange(-math.floor(r / spacing) - 1, math.floor(r / spacing) + 2) * spacing
+            gx, gy = np.meshgrid(u, u)
+            keep = np.hypot(gx, gy) <= r + delta  # a disk point's nearest sample lies within delta of it
+            samples.append(np.stack([cx + gx[keep], cy + gy[keep]], axis=1))
+            deltas.append(delta)
+        last = samples[-1]
+        rest = goal_cost(np.maximum(heuristic._to_goal(last[:, 0], last[:, 1]) - deltas[-1], 0.0))
+        self.least_rest = np.zeros(self.count)  # from disk k on, over its samples
+        self.least_rest[-1] = rest.min()
+        for k in reversed(range(self.count - 1)):
+            here, there = samples[k], samples[k + 1]
+            span = np.hypot(here[:, None, 0] - there[None, :, 0], here[:, None, 1] - there[None, :, 1])
+            span -= deltas[k] + deltas[k + 1]
+            rest = (leg_cost(np.maximum(span, 0.0)) + rest[None, :]).min(axis=1)
+            self.least_rest[k] = rest.min()
+
+    def bounds(self, xs, ys, passed):
+        """Lower bounds of the cost left from (xs, ys) having passed ``passed`` (0 where all have been:
+        the goal's bounds are the planner's)."""
+        out = np.zeros(len(xs))
+        at = np.nonzero(passed < self.count)[0]
+        if len(at):
+            k = passed[at]
+            span = np.hypot(xs[at] - self.centre[k, 0], ys[at] - self.centre[k, 1]) - self.radius[k]
+            out[at] = self.leg_cost(np.maximum(span, 0.0)) + self.least_rest[k]
+        return out
 
 
 # What the planner adds to half_width's complement so that clear samples mean a clear path: a root path

@@ -162,30 +162,70 @@ def test_the_heuristic_is_admissible_along_plans_with_waypoints():
 
 
 @pytest.mark.parametrize("corridor", [False, True])
-def test_the_tour_bound_from_its_grid_stays_below_the_exact_one_and_close_to_it(corridor):
-    """The grid of tour bounds (worked out a tile at a time) answers for every point on it with at most
-    what the samples themselves give, and within a few centimetres of it; off the grid, the samples."""
+def test_a_states_tour_bound_is_at_most_the_one_over_the_disks_samples(corridor):
+    """A state's tour bound (its distance to the next disk plus the least tour on from that disk's samples)
+    never exceeds the set-up's bound over the samples themselves, inside the disks too."""
     data = ten_waypoints(6)
     if corridor:
         points = [[0, 0]] + [w["position"] for w in data["waypoints"]] + [[64, 0]]
         data["corridor"] = {"points": points, "half_width": 3.0}
     heuristic = Planner(parse_problem(data)).heuristic
-    assert heuristic.cone is not None
     rng = np.random.default_rng(7)
     xs, ys = rng.uniform(-10, 75, 4000), rng.uniform(-10, 10, 4000)
+    xs[:100], ys[:100] = 30.0 + rng.uniform(-0.5, 0.5, 100), data["waypoints"][4]["position"][1]  # in disk 4
     for k in (0, 4, 9):
         ks = np.full(len(xs), k)
-        grid = heuristic._cones_from_grid(ks, xs, ys)
-        exact = heuristic._cones(k, xs, ys)
-        on = ~np.isnan(grid)
-        assert 0.2 < on.mean() < 1.0, "some points on the grid and some off it"
-        assert np.all(grid[on] <= exact[on] + 1e-9)
-        assert np.all(grid[on] >= exact[on] - heuristic.CONE_CELL * math.sqrt(2.0) - 1e-9)  # 2 x a half diagonal
-        assert np.mean(exact[on] - grid[on]) < 0.02
-        both = heuristic.lower_bounds(xs, ys, ks)
-        heuristic_without = copy.copy(heuristic)
-        heuristic_without.cone = None
-        assert np.all(both <= heuristic_without.lower_bounds(xs, ys, ks) + 1e-9)
+        state = heuristic.lower_bounds(xs, ys, ks)
+        samples = heuristic._tour(xs, ys, ks, exact=True)
+        assert np.all(state <= samples + 1e-9)
+        assert np.all(state >= heuristic.lower_bounds(xs, ys))  # never below the goal's own bound
+
+
+def strides(length=2.0):
+    """One motion, a stride of ``length`` m that turns up to 90 degrees either way."""
+    root = ex._root(1.0, lambda t: length * t)
+    motion = {"name": "stride", "duration": 1.0, "cost": 1.0, "root": root, "speeds": [1.0]}
+    motion.update(turns=[-90.0, 90.0, 15.0], turn_mode="start")
+    return dict(motions=[motion], transitions=[{"from": "stride", "to": "stride", "cost": 0.0}], motion="stride")
+
+
+def test_the_waypoint_legs_know_strides_come_whole_between_waypoints():
+    """Three legs of 2.1 m between disk edges, in 2 m strides: each leg takes two strides, six in all,
+    where the route's 8.3 m at one stride per 2 m would say five. The start's bound says six, and the plan
+    takes six."""
+    data = ex.problem((0.0, 0.0), (8.8, 0.0), **strides())
+    data["goal"]["radius"] = 0.5
+    data["waypoints"] = [{"position": [2.6, 0.0], "radius": 0.5}, {"position": [5.7, 0.0], "radius": 0.5}]
+    planner = Planner(parse_problem(data))
+    result = planner.run()
+    assert result["status"] == "found" and len(result["waypoints_passed"]) == 2
+    assert planner.h_start == pytest.approx(6.0)
+    assert result["cost"] == pytest.approx(6.0)
+    assert planner.coverage.least(np.array([8.3]))[0] == pytest.approx(5.0)  # the route's length alone
+
+
+@pytest.mark.parametrize("seed", [31, 32])
+def test_estimates_along_random_route_plans_never_exceed_what_is_left(seed):
+    """On random routes with waypoints (random libraries, corridors, obstacles), every state of a found
+    plan was queued with a bound no higher than what the plan still cost from it."""
+    checked = 0
+    for index in range(40):
+        data = fuzz.random_route_problem(seed, index, max_expansions=5000)
+        if not data.get("waypoints"):
+            continue
+        try:
+            planner = Planner(parse_problem(data))
+        except ProblemError:
+            continue
+        result = planner.run()
+        if result["status"] != "found" or result.get("stats", {}).get("scout_weight"):
+            continue
+        states, state = planner.states, planner.final_state
+        while state >= 0:
+            assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9, (seed, index)
+            state = int(states.parent[state])
+        checked += 1
+    assert checked >= 8
 
 
 def test_a_waypoint_the_goal_lies_beyond_is_not_skipped():
