@@ -428,7 +428,7 @@ class Planner:
         if p.waypoints:
             any_end = dict(graph, goal_motions=None)  # a leg between waypoints may end in any motion
             legs = CoverageCost(lengths=lengths, max_distance=self.heuristic.max_distance, **any_end)
-            self.legs = WaypointLegs(self.heuristic, legs.least, self.coverage.least)
+            self.legs = WaypointLegs(self.heuristic, legs, self.coverage.least)
         # With a goal heading, the same table over degrees: the cheapest way to turn far enough to face it.
         self.turning = None
         if p.goal_heading is not None:
@@ -644,7 +644,8 @@ class Planner:
             )[0]
         )
         if self.legs is not None:
-            cost = max(cost, float(self.legs.bounds(np.array([x]), np.array([y]), np.zeros(1, np.int64))[0]))
+            start = np.array([self.start_row]), np.array([x]), np.array([y]), np.zeros(1, np.int64)
+            cost = max(cost, float(self.legs.bounds(*start)[0]))
         return distance, cost
 
     def _beyond_horizon(self, times, distances):
@@ -1245,7 +1246,8 @@ class Planner:
                 return None
         child.bounds = self._cost_to_go(child.motions, child.distances, child.hs, child.xs, child.ys)
         if self.legs is not None:
-            np.maximum(child.bounds, self.legs.bounds(child.xs, child.ys, child.passed), out=child.bounds)
+            legs = self.legs.bounds(child.motions, child.xs, child.ys, child.passed)
+            np.maximum(child.bounds, legs, out=child.bounds)
         if self.others is not None:  # in a crowd, the goal may be taken until others have passed
             child.bounds = np.maximum(child.bounds, self.others.wait_cost(child.ts))
         return child

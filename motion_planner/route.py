@@ -288,10 +288,11 @@ class WaypointLegs:
     SPACING = 0.05  # m between samples, or wider where a disk would get more than SAMPLES
     SAMPLES = 400
 
-    def __init__(self, heuristic, leg_cost, goal_cost):
-        """``leg_cost(span)``: the cheapest chain of motions covering the span, after any motion;
-        ``goal_cost(span)``: the same, ending the plan."""
-        self.count, self.leg_cost = heuristic.count, leg_cost
+    def __init__(self, heuristic, legs, goal_cost):
+        """``legs``: a :class:`CoverageCost` of chains that may end in any motion; ``goal_cost(span)``:
+        the cheapest chain covering the span that ends the plan, after any motion."""
+        self.count, self.first_leg = heuristic.count, legs.cost
+        leg_cost = legs.least
         self.centre, self.radius = heuristic.centre, heuristic.radius
         samples, deltas = [], []
         for (cx, cy), r in zip(self.centre, self.radius):
@@ -313,15 +314,15 @@ class WaypointLegs:
             rest = (leg_cost(np.maximum(span, 0.0)) + rest[None, :]).min(axis=1)
             self.least_rest[k] = rest.min()
 
-    def bounds(self, xs, ys, passed):
-        """Lower bounds of the cost left from (xs, ys) having passed ``passed`` (0 where all have been:
-        the goal's bounds are the planner's)."""
+    def bounds(self, rows, xs, ys, passed):
+        """Lower bounds of the cost left from states in these motions (rows of the coverage table) at
+        (xs, ys) having passed ``passed`` (0 where all have been: the goal's bounds are the planner's)."""
         out = np.zeros(len(xs))
         at = np.nonzero(passed < self.count)[0]
         if len(at):
             k = passed[at]
             span = np.hypot(xs[at] - self.centre[k, 0], ys[at] - self.centre[k, 1]) - self.radius[k]
-            out[at] = self.leg_cost(np.maximum(span, 0.0)) + self.least_rest[k]
+            out[at] = self.first_leg(rows[at], np.maximum(span, 0.0)) + self.least_rest[k]
         return out
 
 
