@@ -451,7 +451,6 @@ class Planner:
         self._far: list[tuple[np.ndarray, ...]] = []  # ... the rest as arrays (f, g, distance, id), unsorted
         self._far_count = 0
         self._near = math.inf
-        self._raised: set[int] = set()  # states queued again at the waypoint legs' bound
         self.expansions = 0
         self.scout_expansions = 0  # apart: the batches grow with the search's own, and max_expansions holds them
         self.generated = 0
@@ -937,29 +936,6 @@ class Planner:
         if self.progress is not None:
             self.progress(self.status())
         return self.result
-
-    def _raise_by_legs(self, ids):
-        """The states of a batch whose bound the waypoint legs do not raise; the others go back to the
-        queue at their higher f. Children are queued on the cheaper bounds alone and only those that
-        leave the queue are asked (most never do), each once."""
-        st, raised = self.states, self._raised
-        fresh = np.fromiter((i not in raised for i in ids.tolist()), bool, len(ids))
-        ask = ids[fresh]
-        if not len(ask):
-            return ids
-        bound = self.legs.bounds(st.x[ask], st.y[ask], st.passed[ask])
-        higher = bound > st.estimate[ask] + 1e-9
-        if not higher.any():
-            return ids
-        up = ask[higher]
-        st.estimate[up] = bound[higher]
-        raised.update(up.tolist())
-        g = st.g[up]
-        distance = self.heuristic.lower_bounds(st.x[up], st.y[up], st.passed[up])
-        self._queue(g + self.settings.weight * st.estimate[up], g, distance, up)
-        keep = np.ones(len(ids), bool)
-        keep[np.nonzero(fresh)[0][higher]] = False
-        return ids[keep]
 
     def _out_of_budget(self, limit):
         if self.incumbent is not None:

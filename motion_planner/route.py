@@ -281,8 +281,9 @@ class WaypointLegs:
     with their transitions, which cost per metre alone does not know). Each disk's interior is sampled
     on a square grid, every point of it within ``delta`` of a sample: spans between samples, less
     ``delta`` at each end, are no longer than the true ones, and ``leg_cost`` grows with the span, so
-    the least sum over the samples bounds the legs after the next disk from below. A state's own leg
-    spans at least its distance to the disk, whichever sample the rest starts from: one lookup a state.
+    the least sum over the samples bounds the legs after the next disk from below. A state's own leg,
+    from the motion it is in, spans at least its distance to the disk, whichever sample the rest starts
+    from: one lookup a state.
     """
 
     SPACING = 0.05  # m between samples, or wider where a disk would get more than SAMPLES
