@@ -632,7 +632,7 @@ class Planner:
     def estimate_start(self):
         """Hook: (distance lower bound, cost-to-go lower bound) at the start; inf when walled off."""
         x, y = self.problem.start_position
-        distance = float(self.heuristic.lower_bounds([x], [y], [0])[0])
+        distance = float(self.heuristic.lower_bounds([x], [y], [0], exact=True)[0])
         cost = float(
             self._cost_to_go(
                 self.start_row,

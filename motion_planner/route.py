@@ -259,10 +259,12 @@ class RouteHeuristic:
         out[at] = np.maximum(out[at], tour)
         return out
 
-    def lower_bounds(self, xs, ys, passed=None):
+    def lower_bounds(self, xs, ys, passed=None, exact=False):
+        """Lower bounds of the path length left, with the waypoints passed (``exact``: over the next
+        disk's samples, for a few points)."""
         xs, ys = np.asarray(xs, float), np.asarray(ys, float)
         if self.count and passed is not None:
-            return self._tour(xs, ys, np.asarray(passed))
+            return self._tour(xs, ys, np.asarray(passed), exact)
         return self._to_goal(xs, ys)
 
     def corridor_closed(self, x, y):
