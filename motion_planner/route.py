@@ -290,6 +290,7 @@ class WaypointLegs:
 
     SPACING = 0.05  # m between samples, or wider where a disk would get more than SAMPLES
     SAMPLES = 400
+    MAX_PAIRS = 2_000_000  # sample pairs over all legs at set-up: fewer samples a disk on long routes
 
     def __init__(self, heuristic, legs, goal_cost):
         """``legs``: a :class:`CoverageCost` of chains that may end in any motion; ``goal_cost(span)``:
@@ -298,8 +299,9 @@ class WaypointLegs:
         leg_cost = legs.least
         self.centre, self.radius = heuristic.centre, heuristic.radius
         samples, deltas = [], []
+        most = max(16.0, min(self.SAMPLES, math.sqrt(self.MAX_PAIRS / max(1, self.count - 1))))
         for (cx, cy), r in zip(self.centre, self.radius):
-            spacing = max(self.SPACING, 2.0 * r * math.sqrt(1.0 / self.SAMPLES), 1e-6)
+            spacing = max(self.SPACING, 2.0 * r * math.sqrt(1.0 / most), 1e-6)
             delta = spacing / math.sqrt(2.0)  # the farthest a point is from its square's nearest corner
             u = np.arange(-math.floor(r / spacing) - 1, math.floor(r / spacing) + 2) * spacing
             gx, gy = np.meshgrid(u, u)
