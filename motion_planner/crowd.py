@@ -27,6 +27,7 @@ from .crowd_round import SAMPLE_STEP, knots, plan_round, shifted
 from .geometry import ObstacleSet
 from .planner import COARSE, collision_margin, relative_step
 from .problem import PROBLEM_FORMAT, ProblemError, Track, _number, parse_problem
+from .route import check_route
 from .validate import check_plan
 
 CROWD_FORMAT = "motion-planner-crowd/1"
@@ -120,6 +121,7 @@ def parse_crowd(data):
                 problem_data[key] = raw[key]
         try:
             problem = parse_problem(problem_data)
+            check_route(problem)  # a waypoint in an obstacle, a corridor without the start: as the planner would
         except ProblemError as error:
             where = _character_path(error.path, i, own)
             detail = (

@@ -71,6 +71,14 @@ def assert_valid(data, result, statuses=("found",)):
             ["cannot stand"],
         ),
         (lambda d: d["motions"][1].update(duration=-1), "motions[1].duration", ["greater than 0"]),
+        (
+            lambda d: (
+                d.update(obstacles=[ex.box("hedge", 3.0, 4.0, 1.0, 1.0)]),
+                d["characters"][1].update(waypoints=[{"position": [3.0, 4.0], "radius": 0.3}]),
+            ),
+            "characters[1].waypoints[0].position",
+            ["\"B\"", "inside obstacle \"hedge\""],
+        ),
     ],
 )
 def test_bad_input_names_the_field_and_the_character(change, path, words):
