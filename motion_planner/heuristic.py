@@ -406,8 +406,8 @@ class CoverageCost:
         self.filled = upto
 
     def least(self, distances):
-        """The cheapest from any current motion, for distances (>= 0) of any shape."""
-        distances = np.asarray(distances, float)
+        """The cheapest from any current motion, for distances of any shape (below 0: as 0)."""
+        distances = np.maximum(np.asarray(distances, float), 0.0)
         index = np.minimum(distances / self.resolution, self.size - 1).astype(np.int64)  # inf -> the last bin
         if index.size:
             self._fill(int(index.max()) + 1 + self.chunk)

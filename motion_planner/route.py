@@ -295,7 +295,7 @@ class WaypointLegs:
     def __init__(self, heuristic, legs, goal_cost):
         """``legs``: a :class:`CoverageCost` of chains that may end in any motion; ``goal_cost(span)``:
         the cheapest chain covering the span that ends the plan, after any motion."""
-        self.count, self.first_leg = heuristic.count, legs.cost
+        self.count, self.first_leg, self.leg_cost = heuristic.count, legs.cost, legs.least
         leg_cost = legs.least
         self.centre, self.radius = heuristic.centre, heuristic.radius
         samples, deltas = [], []

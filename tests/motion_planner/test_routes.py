@@ -11,6 +11,7 @@ import pytest
 from motion_planner import examples as ex
 from motion_planner import fuzz
 from motion_planner.families import serpentine, winding_route
+from motion_planner.geometry import rect_distance
 from motion_planner.planner import Planner, plan
 from motion_planner.problem import ProblemError, parse_problem
 from motion_planner.route import polyline_distance, polyline_length
@@ -202,6 +203,71 @@ def test_the_waypoint_legs_know_strides_come_whole_between_waypoints():
     assert planner.h_start == pytest.approx(6.0)
     assert result["cost"] == pytest.approx(6.0)
     assert planner.coverage.least(np.array([8.3]))[0] == pytest.approx(5.0)  # the route's length alone
+
+
+def _dense_legs(planner, step):
+    """The legs bound after each disk over pass points ``step`` apart in the disks themselves and a
+    quarter of that apart on their edges, clear of the static obstacles (no sampling error), with the
+    planner's own chain costs: what its set-up, over samples less their spacing, must never exceed.
+    Also the points and their rest, per disk."""
+    legs, heuristic, problem = planner.legs, planner.heuristic, planner.problem
+    points = []
+    for centre, radius in zip(heuristic.centre, heuristic.radius):
+        u = np.arange(-radius, radius + step / 2, step)
+        x, y = np.meshgrid(u, u)
+        keep = np.hypot(x, y) <= radius
+        a = np.linspace(0.0, 2.0 * math.pi, int(8 * math.pi * radius / step) + 8, endpoint=False)
+        p = np.concatenate([np.stack([x[keep], y[keep]], axis=1), radius * np.stack([np.cos(a), np.sin(a)], axis=1)])
+        p += centre  # the edge too: where the nearest pass points lie
+        for o in problem.obstacles:
+            if o.track is None:
+                half = o.size[0] / 2, o.size[1] / 2
+                p = p[rect_distance(p[:, 0], p[:, 1], *o.center, o.angle, *half) >= problem.radius]
+        points.append(p)
+    rest = planner.coverage.least(heuristic.lower_bounds(points[-1][:, 0], points[-1][:, 1]))
+    rests = [rest]
+    for k in reversed(range(legs.count - 1)):
+        here, there, best = points[k], points[k + 1], np.empty(len(points[k]))
+        for s in range(0, len(here), 400):
+            span = np.hypot(*(here[s : s + 400, None, :] - there[None, :, :]).transpose(2, 0, 1))
+            best[s : s + 400] = (legs.leg_cost(span) + rest[None, :]).min(axis=1)
+        rest = best
+        rests.insert(0, rest)
+    return np.array([r.min() for r in rests]), points, rests
+
+
+def test_the_waypoint_legs_set_up_never_exceeds_the_legs_over_pass_points_a_centimetre_apart():
+    """Over pass points 1 cm apart in the disks themselves, the legs after each disk cost no less than the
+    set-up's bound, and neither does a state's whole bound from points around the next disk (random
+    layouts of three small disks, the demo library)."""
+    rng = np.random.default_rng(11)
+    for _ in range(24):
+        centres, x = [], 0.0
+        for _ in range(3):
+            x += float(rng.uniform(1.2, 4.5))
+            centres.append((x, float(rng.uniform(-1.5, 1.5))))
+        radii = rng.uniform(0.15, 0.3, 3)
+        data = ex.problem((0.0, 0.0), (x + float(rng.uniform(1.5, 4.0)), float(rng.uniform(-1, 1))))
+        data["waypoints"] = [{"position": list(c), "radius": float(r)} for c, r in zip(centres, radii)]
+        planner = Planner(parse_problem(data))
+        legs = planner.legs
+        least, points, rests = _dense_legs(planner, 0.01)
+        assert np.all(legs.least_rest <= least + 1e-9), (centres, radii, legs.least_rest, least)
+        xs, ys = centres[0][0] + rng.uniform(-3, 3, 40), centres[0][1] + rng.uniform(-3, 3, 40)
+        for row in range(len(planner.problem.motions) + 1):  # each motion, and the start's row
+            rows = np.full(len(xs), row)
+            bound = legs.bounds(rows, xs, ys, np.zeros(len(xs), np.int64))
+            span = np.hypot(xs[:, None] - points[0][None, :, 0], ys[:, None] - points[0][None, :, 1])
+            first = legs.first_leg(np.repeat(rows, span.shape[1]), span.ravel()).reshape(span.shape)
+            assert np.all(bound <= (first + rests[0][None, :]).min(axis=1) + 1e-9)
+
+
+def test_the_waypoint_legs_set_up_stays_below_pass_points_on_a_random_library():
+    """A random route problem (its own library, disks of 0.6-1 m, obstacles about) whose set-up bound
+    came out above the pass points' when the sampling error went unsubtracted."""
+    planner = Planner(parse_problem(fuzz.random_route_problem(6, 48)))
+    least, _, _ = _dense_legs(planner, 0.02)
+    assert np.all(planner.legs.least_rest <= least + 1e-9)
 
 
 @pytest.mark.parametrize("seed", [31, 32])
