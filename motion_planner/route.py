@@ -288,20 +288,19 @@ class WaypointLegs:
     from: one lookup a state.
     """
 
-    SPACING = 0.05  # m between samples, or wider where a disk would get more than SAMPLES
+    SPACING = 0.05  # m between samples, or wider where a disk would get more than SAMPLES ...
     SAMPLES = 400
-    MAX_PAIRS = 2_000_000  # sample pairs over all legs at set-up: fewer samples a disk on long routes
+    MAX_PAIRS = 2_000_000  # ... or more sample pairs over all legs than this (long routes)
 
     def __init__(self, heuristic, legs, goal_cost):
         """``legs``: a :class:`CoverageCost` of chains that may end in any motion; ``goal_cost(span)``:
         the cheapest chain covering the span that ends the plan, after any motion."""
         self.count, self.first_leg, self.leg_cost = heuristic.count, legs.cost, legs.least
-        leg_cost = legs.least
         self.centre, self.radius = heuristic.centre, heuristic.radius
         samples, deltas = [], []
-        most = max(16.0, min(self.SAMPLES, math.sqrt(self.MAX_PAIRS / max(1, self.count - 1))))
+        per_disk = max(16.0, min(self.SAMPLES, math.sqrt(self.MAX_PAIRS / max(1, self.count - 1))))
         for (cx, cy), r in zip(self.centre, self.radius):
-            spacing = max(self.SPACING, 2.0 * r * math.sqrt(1.0 / most), 1e-6)
+            spacing = max(self.SPACING, 2.0 * r * math.sqrt(1.0 / per_disk), 1e-6)
             delta = spacing / math.sqrt(2.0)  # the farthest a point is from its square's nearest corner
             u = np.arange(-math.floor(r / spacing) - 1, math.floor(r / spacing) + 2) * spacing
             gx, gy = np.meshgrid(u, u)
@@ -316,7 +315,7 @@ class WaypointLegs:
             here, there = samples[k], samples[k + 1]
             span = np.hypot(here[:, None, 0] - there[None, :, 0], here[:, None, 1] - there[None, :, 1])
             span -= deltas[k] + deltas[k + 1]
-            rest = (leg_cost(np.maximum(span, 0.0)) + rest[None, :]).min(axis=1)
+            rest = (self.leg_cost(span) + rest[None, :]).min(axis=1)
             self.least_rest[k] = rest.min()
 
     def bounds(self, rows, xs, ys, passed):
