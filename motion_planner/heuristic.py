@@ -405,12 +405,16 @@ class CoverageCost:
             start = stop
         self.filled = upto
 
-    def least(self, distances):
-        """The cheapest from any current motion, for distances of any shape (below 0: as 0)."""
-        distances = np.maximum(np.asarray(distances, float), 0.0)
-        index = np.minimum(distances / self.resolution, self.size - 1).astype(np.int64)  # inf -> the last bin
+    def _bins(self, distances):
+        """The table's columns for these distances (rounded down; inf and beyond it: the last), filled."""
+        index = np.minimum(distances / self.resolution, self.size - 1).astype(np.int64)
         if index.size:
             self._fill(int(index.max()) + 1 + self.chunk)
+        return index
+
+    def least(self, distances):
+        """The cheapest from any current motion, for distances of any shape (below 0: as 0)."""
+        index = self._bins(np.maximum(np.asarray(distances, float), 0.0))
         if self._least is None or len(self._least) < self.filled:
             self._least = self.table.min(axis=0)
         return self._least[index]
@@ -418,9 +422,7 @@ class CoverageCost:
     def cost(self, motion, distances):
         """Vectorised lookup for states in ``motion`` with lower-bound distances left."""
         distances = np.asarray(distances, float)
-        index = np.minimum(distances / self.resolution, self.size - 1).astype(np.int64)  # inf -> the last bin
-        if len(index):
-            self._fill(int(index.max()) + 1 + self.chunk)
+        index = self._bins(distances)  # before the table is read: filling it makes a new one
         result = self.table[motion, index]
         result[np.isinf(distances)] = math.inf
         return result
