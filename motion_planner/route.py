@@ -209,7 +209,7 @@ class RouteHeuristic:
         self.rest = np.zeros((self.count, self.TOUR_SAMPLES))  # tour on from each sample of disk k (k passed)
         for k in reversed(range(self.count)):
             self.rest[k] = self._tour(self.sx[k], self.sy[k], np.full(self.TOUR_SAMPLES, k + 1), exact=True)
-        self.least_rest = self.rest.min(axis=1) if self.count else np.zeros(0)
+        self.least_tour = self.rest.min(axis=1)  # a length, on from disk k
         finite = self.rest[np.isfinite(self.rest)]
         longest = float(finite.max()) + 2 * float(self.radius.max()) if len(finite) else 0.0
         if grid is not None:
@@ -251,7 +251,7 @@ class RouteHeuristic:
                 these = np.nonzero(ks == k)[0]
                 best[these] = self._cones(k, px[these], py[these])
         else:  # no sample lies nearer than the disk
-            best = np.maximum(gap, 0.0) + self.least_rest[ks]
+            best = np.maximum(gap, 0.0) + self.least_tour[ks]
         tour = np.maximum(best - 2.0 * self.delta[ks], 0.0)
         inside = gap <= 0.0
         if inside.any():  # the disk may be visited where the point stands
