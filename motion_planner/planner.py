@@ -43,13 +43,14 @@ KEY_FIELD = 64
 NEAR_SHARE = 0.005  # states with f more than this share (and the batch window) above the least wait in arrays
 NEGATE = (1 << 63) - 1
 ID_MASK = (1 << KEY_FIELD) - 1
-# A search still running after SCOUT_AFTER of its time or expansion limit lets a scout, the same search at
-# SCOUT_WEIGHT times its weight, look for any plan with up to SCOUT_SHARE of them (its expansions on top of
-# the search's, its time not); the search then goes on below that plan's cost, and answers with that plan
-# (and how far from the cheapest it may be) at its limit, or once its queue's least g + w h reaches it.
+# A search still running after SCOUT_AFTER of its time or expansion limit sends scouts, one after the other:
+# the same search at each SCOUTS weight times its own, with up to that share of the limits (expansions on
+# top of the search's, time not). The first, nearly greedy, finds some plan fast where the heuristic is far
+# below the cost (corridors); the next looks for a cheaper one below that plan's cost. The search goes on
+# below the best plan's cost, and answers with it (and how far from the cheapest it may be) at its limit,
+# or once its queue's least g + w h reaches it.
 SCOUT_AFTER = 0.2
-SCOUT_SHARE = 0.3
-SCOUT_WEIGHT = 1.5
+SCOUTS = ((10.0, 0.1), (1.5, 0.2))  # (weight factor, share of the limits)
 
 
 def relative_step(max_obstacle_speed):
@@ -242,7 +243,7 @@ class Planner:
     """
 
     batch_size = BATCH
-    scouts = True  # whether a search near its limits sends a scout (see SCOUT_AFTER)
+    scouts = True  # whether a search near its limits sends scouts (see SCOUT_AFTER)
 
     def __init__(
         self,
@@ -457,8 +458,8 @@ class Planner:
         self.result: dict | None = None
         self.closest = (math.inf, 0)
         self._scout: Planner | None = None
-        self.scouted = False
-        self.incumbent: dict | None = None  # the scout's plan
+        self.scouts_sent = 0
+        self.incumbent: dict | None = None  # the best scout's plan
         self._incumbent_of: Planner = self
         self.upper = math.inf  # its cost: nothing as dear is queued
         self.res_p = s.position_resolution
@@ -905,7 +906,7 @@ class Planner:
                 popped.append(pop(open_) & ID_MASK)
             ids = np.array(popped, np.int64)
             ids = ids[self.holders(ids)]  # the others lost their cell to a cheaper state after they were queued
-            if self.incumbent is not None:
+            if self.upper < math.inf:
                 ids = ids[self.states.g[ids] + self.states.estimate[ids] < self.upper - 1e-9]
             goal = self._goals(ids)
             if goal.any():
@@ -945,27 +946,32 @@ class Planner:
     # --- the scout: a plan to fall back on where the search nears its limits ------------------------
 
     def _scout_due(self):
-        if not self.scouts or self.scouted or self.others is not None:
+        if not self.scouts or self.scouts_sent == len(SCOUTS) or self.others is not None:
             return False
+        if self.scouts_sent:  # the next goes out as soon as the one before is back
+            return True
         s = self.settings
         elapsed = time.perf_counter() - self._clock
         return elapsed >= SCOUT_AFTER * s.time_limit or self.expansions >= SCOUT_AFTER * s.max_expansions
 
     def _send_scout(self):
-        """The same search at a higher weight, sharing every table made in the set-up, from the start."""
-        self.scouted = True
+        """The same search at a higher weight, sharing every table made in the set-up, from the start, and
+        looking only below the best plan so far."""
+        factor, share = SCOUTS[self.scouts_sent]
+        self.scouts_sent += 1
         s = self.settings
         scout = copy.copy(self)
         scout.scouts = False
         scout.progress = None
         scout.settings = dataclasses.replace(
             s,
-            weight=s.weight * SCOUT_WEIGHT,
-            time_limit=SCOUT_SHARE * s.time_limit,
-            max_expansions=max(1, int(SCOUT_SHARE * s.max_expansions)),
+            weight=s.weight * factor,
+            time_limit=share * s.time_limit,
+            max_expansions=max(1, int(share * s.max_expansions)),
         )
         scout._clock = time.perf_counter()
         scout._set_up_search()
+        scout.upper = self.upper  # it prunes by the best plan's cost; the plan stays the search's
         scout._start()
         self._scout = scout
 
@@ -983,7 +989,7 @@ class Planner:
         if result["status"] == "cancelled":
             self.result = self._finish("cancelled", self.closest[1], "planning was cancelled")
             return self.result
-        if result["status"] == "found":
+        if result["status"] == "found":  # below the best plan so far: the scout pruned the rest
             self.incumbent, self._incumbent_of = result, scout
             self.upper = float(result["cost"])
         return None
