@@ -15,6 +15,7 @@ import argparse
 import gc
 import json
 import multiprocessing
+import os
 import statistics
 import sys
 import time
@@ -24,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import crowd_bench, families
+from .crowd_workers import ONE_THREAD
 from .planner import invalid_plan, plan
 from .problem import ProblemError, load_problem, parse_problem
 from .seed import SEED_TIME_CAP, seed_plan
@@ -501,5 +503,16 @@ def _report(case, row, args):
         _write_found(args.found, case, row, problem)
 
 
+def one_core_restart(argv, environ):
+    """The command and environment to start the bench again with numpy's BLAS held to one thread, or None
+    where it already is. The targets are for one core: BLAS (the visibility heuristic's products) would
+    otherwise run a second thread on the other core, and its pool is fixed once numpy is imported."""
+    if all(environ.get(name) == value for name, value in ONE_THREAD.items()):
+        return None
+    return [sys.executable, "-m", "motion_planner.bench", *argv], {**environ, **ONE_THREAD}
+
+
 if __name__ == "__main__":
+    if restart := one_core_restart(sys.argv[1:], os.environ):
+        os.execve(sys.executable, *restart)
     sys.exit(main())

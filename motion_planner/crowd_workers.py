@@ -31,6 +31,9 @@ import traceback
 
 from .crowd_round import RoundIndex, cancelled_entry, kept, plan_character
 
+# numpy's BLAS held to one thread: each worker is one core's worth, and BLAS threads would fight each other
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
 PACKAGE = __package__  # "motion_planner", or the extension's "bl_ext.<repository>.<id>.motion_planner"
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # where the package is found
 BOOT = "import sys; sys.path.insert(0, sys.argv[1]); from motion_planner.crowd_workers import serve; serve(sys.argv[2])"
@@ -178,7 +181,7 @@ class WorkerPool:
         self.inbox = queue.Queue()
         self.workers = []
         self.round = 0
-        environment = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+        environment = dict(os.environ, **ONE_THREAD)
         payload = ("crowd", dataclasses.replace(crowd), speed, box, reach)  # without its planner cache
         try:
             for _ in range(count):
