@@ -144,7 +144,7 @@ class TrackTable:
             last.append(t[-1])
             start.append(start[-1] + len(t))
         self.times = np.concatenate(times)
-        self.values = np.stack([np.concatenate(xs), np.concatenate(ys), np.concatenate(angles)])
+        values = np.stack([np.concatenate(xs), np.concatenate(ys), np.concatenate(angles)], axis=1)
         self.first, self.last = np.array(first), np.array(last)
         self.start = np.array(start[:-1])
         self.end = np.array(start[1:]) - 1  # the last knot of each track
@@ -154,22 +154,33 @@ class TrackTable:
         span = self.last - self.first + 1.0
         self.offset = np.concatenate([[0.0], np.cumsum(span)[:-1]]) - self.first
         self.keys = self.times + np.repeat(self.offset, self.end - self.start + 1)
+        # One row per piece (by its first knot), so that a query gathers once: its start time, the pose
+        # there and the slopes (x, y, angle), and the cos and sin of its angle. A track's last knot starts
+        # no piece (queries never land on it), its row only fills the table.
+        slope = np.zeros_like(values)
+        slope[:-1] = (values[1:] - values[:-1]) / (self.times[1:] - self.times[:-1])[:, None]
+        slope[self.end] = 0.0
+        self.rotates = bool(np.any(slope[:, 2] != 0.0))
+        a = np.radians(values[:, 2])
+        self.pieces = np.column_stack([self.times, values, slope, np.cos(a), np.sin(a)])
 
     def poses(self, index, times):
         """Centre x, y and the cos and sin of the angle of obstacles ``index`` at ``times`` (broadcast)."""
         t, knot = self._pieces(np.asarray(index), np.asarray(times, float))
-        t0, t1 = self.times[knot], self.times[knot + 1]
-        v0, v1 = self.values[:, knot], self.values[:, knot + 1]
-        x, y, angle = (v1 - v0) / (t1 - t0) * (t - t0) + v0
-        a = np.radians(angle)
+        piece = self.pieces[knot]
+        dt = t - piece[..., 0]
+        x, y = piece[..., 4] * dt + piece[..., 1], piece[..., 5] * dt + piece[..., 2]
+        if not self.rotates:  # every angle is its piece's first
+            return x, y, piece[..., 7], piece[..., 8]
+        a = np.radians(piece[..., 6] * dt + piece[..., 3])
         return x, y, np.cos(a), np.sin(a)
 
     def centres(self, index, times):
         """Centre x, y of obstacles ``index`` at ``times`` (broadcast)."""
         t, knot = self._pieces(np.asarray(index), np.asarray(times, float))
-        t0, t1 = self.times[knot], self.times[knot + 1]
-        v0, v1 = self.values[:2, knot], self.values[:2, knot + 1]
-        return (v1 - v0) / (t1 - t0) * (t - t0) + v0
+        piece = self.pieces[knot]
+        dt = t - piece[..., 0]
+        return np.stack([piece[..., 4] * dt + piece[..., 1], piece[..., 5] * dt + piece[..., 2]])
 
     def _pieces(self, index, times):
         """The track time of each query and the knot that starts its piece."""
