@@ -262,7 +262,8 @@ class VisibilityHeuristic:
         reachable = np.isfinite(dist)
         self.points, self.point_distance = points[reachable], dist[reachable]
         self.shadows = tuple(s[:, :, reachable] for s in self.shadows)
-        self.shadow_matrix = self._shadow_matrix(self.shadows)
+        # Below this a half-plane's u . q leaves the shadow whatever the product's rounding.
+        self.outside = self.shadows[2] - 1e-9 * (1.0 + np.abs(self.shadows[2]))
 
     def _inside_any(self, p):
         """Points strictly inside any grown rectangle (their own rectangle's corners are on its edge)."""
@@ -323,6 +324,25 @@ class VisibilityHeuristic:
         inside = (q @ matrix > bound).reshape(len(q), 3, n_rects, n_points)
         return (inside[:, 0] & inside[:, 1] & inside[:, 2]).any(axis=1)
 
+    def _blocked_near(self, q):
+        """What :meth:`_blocked` answers for these query points, from only the shadows that reach their
+        bounding box: a shadow one of whose half-planes leaves out all of the box holds none of them (the
+        box is a few metres across, so most shadows of a wide scene drop out)."""
+        ux, uy, k = self.shadows  # (3, rectangles, points)
+        blocked = np.zeros((len(q), k.shape[2]), bool)
+        if not k.shape[1]:
+            return blocked
+        lo, hi = q.min(axis=0), q.max(axis=0)
+        most = np.maximum(ux * lo[0], ux * hi[0]) + np.maximum(uy * lo[1], uy * hi[1])  # u . q over the box
+        point, rect = np.nonzero(~(most < self.outside).any(axis=0).T)  # grouped by point
+        if not len(point):
+            return blocked
+        matrix = np.stack([ux[:, rect, point].ravel(), uy[:, rect, point].ravel()])
+        inside = (q @ matrix > k[:, rect, point].ravel()).reshape(len(q), 3, len(point)).all(axis=1)
+        starts = np.flatnonzero(np.r_[True, point[1:] != point[:-1]])
+        blocked[:, point[starts]] = np.logical_or.reduceat(inside, starts, axis=1)
+        return blocked
+
     def lower_bounds(self, xs, ys):
         """Lower bounds of the path length from each point to the goal disk (inf: unreachable)."""
         q = np.stack([np.asarray(xs, float).ravel(), np.asarray(ys, float).ravel()], axis=-1)
@@ -332,7 +352,7 @@ class VisibilityHeuristic:
             chunk = q[start : start + step]
             via = np.hypot(chunk[:, None, 0] - self.points[:, 0], chunk[:, None, 1] - self.points[:, 1])
             via += self.point_distance
-            via[self._blocked(chunk, self.shadow_matrix)] = math.inf
+            via[self._blocked_near(chunk)] = math.inf
             result[start : start + len(chunk)] = via.min(axis=1)
         return np.maximum(result - self.goal_radius, 0.0)
 

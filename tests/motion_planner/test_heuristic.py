@@ -103,6 +103,24 @@ def test_heuristic_never_exceeds_a_real_path_and_knows_the_walls(seed, kind):
         assert np.mean(real[reachable] - bound) < 0.15 * np.mean(real[reachable] - straight) + 0.3
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_visibility_queries_test_only_the_shadows_near_them_and_answer_the_same(seed):
+    """Each query's blocked sight lines from the shadows near the queries' box, against all of them."""
+    problem = random_problem(seed)
+    heuristic = VisibilityHeuristic(problem, ObstacleSet(problem.obstacles))
+    rng = np.random.default_rng(seed)
+    everything = VisibilityHeuristic._shadow_matrix(heuristic.shadows)
+    dropped = 0
+    for size in (0.5, 3.0, 20.0):
+        centre = rng.uniform((-2, -5), (12, 5))
+        q = centre + rng.uniform(-size / 2, size / 2, (200, 2))
+        q = np.vstack([q, heuristic.points[:5], heuristic.corners.reshape(-1, 2)[:8]])  # on shadow edges too
+        near = heuristic._blocked_near(q)
+        assert np.array_equal(near, VisibilityHeuristic._blocked(q, everything))
+        dropped += near.size - np.count_nonzero(near)
+    assert dropped, "some sight lines are open"
+
+
 def test_visibility_heuristic_goes_round_a_wall_exactly():
     """Straight to the wall's grown corner, then straight to the goal: the exact length of the taut string."""
     problem = parse_problem(ex.problem((0, 0), (6, 0), [ex.box("wall", 3, 0, 0.2, 4.0, height=2.0)], goal_radius=0.5))
