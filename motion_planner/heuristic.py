@@ -446,3 +446,59 @@ class CoverageCost:
         result = self.table[motion, index]
         result[np.isinf(distances)] = math.inf
         return result
+
+
+class HeadingDeficit:
+    """How much longer than the straight way a plan must be to end facing the goal heading, when every
+    motion that turns it also moves: a plan that must turn round (to arrive facing back where it came
+    from) sweeps through headings that make little or no way toward the goal.
+
+    Along the fixed direction u from a state to the goal, a plan's motions must make at least the
+    straight distance less the goal radius of way; each motion j makes chord_j cos(a_j) of it (a_j: its
+    chord's direction from u) and costs path_j of path length, path_j - chord_j cos(a_j) more than the
+    way it makes. So the plan's path length is at least the straight distance plus the least such
+    excess of any sequence of motions that turns the heading from the state's to the goal's, both
+    taken from u. ``table[goal bin, heading bin]`` is that least excess over bins of BIN degrees: each
+    step's excess is the least over its bin of headings, it may end in either bin its turn reaches, and
+    it ends where any heading of the goal's bin, within the tolerance, may lie; so it never overestimates.
+    ``motions``: (path length, chord length, chord direction, heading change) of each moving motion and
+    turn, degrees from the heading it starts in.
+    """
+
+    BIN = 5.0
+
+    def __init__(self, motions, tolerance):
+        path, chord, direction, turn = (np.asarray(column, float) for column in zip(*motions))
+        n = int(round(360.0 / self.BIN))
+        centre = -180.0 + self.BIN * (np.arange(n) + 0.5)
+        off = np.abs(_wrap(centre[:, None] + direction[None, :]))
+        excess = np.maximum(path - chord * np.cos(np.radians(np.maximum(off - self.BIN / 2, 0.0))), 0.0)
+        # (headings, motions): a step ends in this bin or the next (its headings span one bin's width);
+        # of the motions that end in the same bins, only the least excess counts
+        turns, group = np.unique(turn, return_inverse=True)
+        least = np.full((n, len(turns)), math.inf)
+        np.minimum.at(least, (slice(None), group), excess)
+        first, excess = self._bin(centre[:, None] - self.BIN / 2 + turns), least
+        done = np.abs(_wrap(centre[:, None] - centre[None, :])) <= self.BIN + tolerance + 1e-9  # (goal, heading)
+        table = np.where(done, 0.0, math.inf)
+        for _ in range(n + 1):
+            either = np.minimum(table, np.roll(table, -1, axis=1))  # bin b and b + 1
+            better = np.minimum(table, (either[:, first] + excess).min(axis=2))
+            if np.array_equal(better, table):
+                break
+            table = better
+        self.table = table
+        finite = table[np.isfinite(table)]
+        self.most = float(finite.max()) if finite.size else 0.0
+
+    def _bin(self, degrees):
+        return (np.floor((_wrap(degrees) + 180.0) / self.BIN).astype(np.int64)) % int(round(360.0 / self.BIN))
+
+    def excess(self, headings, goal_headings):
+        """The least excess path length (m) for states at these headings (degrees from u) to end facing
+        these goal headings (degrees from u)."""
+        return self.table[self._bin(goal_headings), self._bin(headings)]
+
+
+def _wrap(degrees):
+    return (np.asarray(degrees, float) + 180.0) % 360.0 - 180.0

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import trajectory
 from .geometry import ObstacleSet, TrackTable, buried_in, disk_outside_bounds, rect_distance, rect_excess, rects_hit
-from .heuristic import CoverageCost, distance_heuristic
+from .heuristic import CoverageCost, HeadingDeficit, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 from .reachability import ClearanceGrid, JumpCount, walled_off
@@ -35,6 +35,7 @@ JUMP_TOLERANCE = 1e-5  # m (and degrees): a cycle ending this near its start clo
 BATCH = 256  # at most this many states are expanded in one pass (64 where obstacles move: denser samples);
 BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
 WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is asked whether walls close it
+TURNING_BOUND_AFTER = 256  # expansions: from then on a goal heading's bound also charges turning on the way
 BATCH_F_WINDOW = 0.01  # a batch holds states whose f is within this of the least; plans cost at most this more
 # The queue holds one integer per state, which orders as the tuple (f, -g, distance to the goal, id) would,
 # and compares several times faster: the bits of f, of -g and of the distance (non-negative doubles order as
@@ -439,10 +440,45 @@ class Planner:
                 resolution=1.0,
                 **graph,
             )
+        self.deficit = self.free_coverage = None
+        self._deficit_inputs = (prims, lengths, graph["step_costs"])  # see TURNING_BOUND_AFTER
         self.start_row = count if self.start_motion == -1 else self.start_motion
         # For the horizon: no motion covers more path per second than the fastest, or more than the longest.
         self.fastest_speed = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
         self.longest_step = max(trajectory.path_length(m) for m in p.motions)
+
+    def _set_up_heading_deficit(self):
+        """With a goal heading: the excess path length that turning to it while moving costs (see
+        :class:`HeadingDeficit`), for plans whose motions all move; plans that also stand (an idle that
+        turns in place) cost at least the cheapest standing motion plus covering the rest in any order.
+        Made once the search has gone on a while: most searches end sooner than it pays."""
+        p, s = self.problem, self.settings
+        prims, lengths, step_costs = self._deficit_inputs
+        if p.goal_heading is None:
+            return
+        standing = [m for m, length in enumerate(lengths) if length < 0.5 * s.position_resolution]
+        moving = [
+            (lengths[m], math.hypot(x, y), math.degrees(math.atan2(y, x)), turn)
+            for m, prim in enumerate(prims)
+            if m not in standing
+            for x, y, turn in zip(prim.static.x[:, -1], prim.static.y[:, -1], prim.end_heading)
+        ]
+        if not moving:
+            return
+        self.deficit = HeadingDeficit(moving, p.goal_heading_tolerance)
+        if standing:
+            count = len(p.motions)
+            any_order = [[(b, 0.0) for b in range(count)] for _ in range(count + 1)]
+            self.free_coverage = CoverageCost(
+                lengths=lengths,
+                step_costs=step_costs,
+                successors=any_order,
+                goal_motions=None,
+                max_distance=self.heuristic.max_distance,
+                resolution=0.02,  # coarser than the graph's own: cheaper to fill, and a little lower
+            )
+            self.standing_cost = min(step_costs[m] for m in standing)
+            self.standing_length = max(lengths[m] for m in standing)
 
     def _set_up_search(self):
         s = self.settings
@@ -682,6 +718,28 @@ class Planner:
             p = self.problem
             off = np.abs((p.goal_heading - np.asarray(headings, float) + 180.0) % 360.0 - 180.0)
             cost = np.maximum(cost, self.turning.cost(motion_rows, np.maximum(off - p.goal_heading_tolerance, 0.0)))
+        if self.deficit is not None and x is not None:
+            cost = np.maximum(cost, self._turning_on_the_way(motion_rows, distances, headings, x, y))
+        return cost
+
+    def _turning_on_the_way(self, motion_rows, distances, headings, x, y):
+        """The cost of a plan that turns to the goal heading as it goes (:class:`HeadingDeficit`), or
+        stands to turn."""
+        p = self.problem
+        dx, dy = p.goal_position[0] - np.asarray(x, float), p.goal_position[1] - np.asarray(y, float)
+        straight = np.hypot(dx, dy) - p.goal_radius
+        cost = np.zeros(len(straight))
+        near = straight + self.deficit.most > distances  # elsewhere the way round obstacles is longer already
+        if not near.any():
+            return cost
+        toward = np.degrees(np.arctan2(dy[near], dx[near]))
+        excess = self.deficit.excess(np.asarray(headings, float)[near] - toward, p.goal_heading - toward)
+        rows = motion_rows[near] if np.ndim(motion_rows) else motion_rows
+        found = self.coverage.cost(rows, np.maximum(distances[near], straight[near] + excess))
+        if self.free_coverage is not None:
+            standing = self.free_coverage.least(distances[near] - self.standing_length) + self.standing_cost
+            found = np.minimum(found, standing)
+        cost[near] = found
         return cost
 
     def _push(self, state, h, distance):
@@ -891,6 +949,9 @@ class Planner:
             if not self.open:
                 self.result = self._finish("no_path", self.closest[1], self._exhausted_message())
                 return self.result
+            if self._deficit_inputs is not None and self.expansions >= TURNING_BOUND_AFTER:
+                self._set_up_heading_deficit()
+                self._deficit_inputs = None
             if not self._walls_checked and self.expansions >= WALLS_CHECKED_AFTER:
                 self._walls_checked = True
                 if walled_off(self.problem, self._clearance_grid()):

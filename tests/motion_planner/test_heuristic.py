@@ -9,7 +9,7 @@ import pytest
 
 from motion_planner import examples as ex
 from motion_planner.geometry import ObstacleSet, rect_distance
-from motion_planner.heuristic import DistanceHeuristic, VisibilityHeuristic
+from motion_planner.heuristic import DistanceHeuristic, HeadingDeficit, VisibilityHeuristic
 from motion_planner.lattice import Lattice
 from motion_planner.problem import parse_problem
 
@@ -173,3 +173,35 @@ def test_lattice_gives_each_code_one_slot_across_growth():
             assert seen.setdefault(code, slot) == slot
     assert len(set(seen.values())) == len(seen) == lattice.used
     assert np.all(np.isinf(lattice.best_f[: lattice.used]))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_heading_deficit_never_exceeds_the_excess_of_any_sequence_that_ends_facing_the_goal(seed):
+    """Every sequence of up to four motions from a random heading, ending within the tolerance of a
+    random goal heading (both from the way to the goal), makes at least the table's excess."""
+    rng = np.random.default_rng(seed)
+    motions = []
+    for _ in range(int(rng.integers(2, 4))):
+        path = float(rng.uniform(0.8, 2.5))
+        chord = path * float(rng.uniform(0.9, 1.0))
+        step = float(rng.uniform(10, 40))
+        bend, spread = float(rng.uniform(-5, 5)), bool(rng.random() < 0.5)
+        for turn in step * np.arange(-2, 3):
+            direction = turn / 2 if spread else turn  # a spread turn's chord points half way
+            motions.append((path, chord, direction + float(rng.uniform(-3, 3)), turn + bend))
+    tolerance = float(rng.uniform(0, 40))
+    deficit = HeadingDeficit(motions, tolerance)
+    path, chord, direction, turn = (np.array(c) for c in zip(*motions))
+    count = 150
+    starts, goals = rng.uniform(-180, 180, count), rng.uniform(-180, 180, count)
+    heading, excess = starts[:, None], np.zeros((count, 1))
+    needed = deficit.excess(starts, goals)
+    for _ in range(4):  # every sequence one motion longer: (start, sequence) flattened
+        excess = (excess[:, :, None] + path - chord * np.cos(np.radians(heading[:, :, None] + direction))).reshape(
+            count, -1
+        )
+        heading = (heading[:, :, None] + turn).reshape(count, -1)
+        facing = np.abs((heading - goals[:, None] + 180) % 360 - 180) <= tolerance
+        least = np.where(facing, excess, np.inf).min(axis=1)
+        assert np.all(needed <= least + 1e-9)
+    assert deficit.excess(np.array([0.0]), np.array([180.0]))[0] > 0, "turning round while moving costs way"

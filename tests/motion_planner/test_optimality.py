@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from motion_planner import examples as ex
-from motion_planner import trajectory
+from motion_planner import fuzz, trajectory
+from motion_planner import planner as planner_module
 from motion_planner.geometry import ObstacleSet
 from motion_planner.planner import Planner
-from motion_planner.problem import parse_problem
+from motion_planner.problem import ProblemError, parse_problem
 from motion_planner.validate import _collisions, check_plan
 
 MAX_DEPTH = 4
@@ -187,6 +188,52 @@ def test_goal_heading_is_within_2_percent_of_exhaustive_and_its_turning_bound_ad
     assert result["cost"] <= optimum * 1.02 + 1e-9
 
 
+@pytest.mark.parametrize("goal_heading", [180.0, -60.0])
+@pytest.mark.parametrize(
+    "case", [HAND_MADE[0], HAND_MADE[2]] + random_problems(2, seed=11), ids=["open", "wall", "r1", "r2"]
+)
+def test_turning_on_the_way_bound_is_admissible_and_keeps_the_plans(case, goal_heading, monkeypatch):
+    """The bound that charges a goal heading's turning while moving, from the first expansion on: at the
+    start and along the plan never above what is left (the exhaustive search's optimum at the start),
+    and the plan as cheap as without it."""
+    monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
+    problem = parse_problem(small_problem(*case, goal_heading=goal_heading))
+    optimum = exhaustive_optimum(problem)
+    planner = Planner(problem)
+    planner._set_up_heading_deficit()
+    (x, y), heading = problem.start_position, problem.start_heading
+    distance, _ = planner.estimate_start()
+    bound = planner._cost_to_go(planner.start_row, np.array([distance]), np.array([heading]), [x], [y])[0]
+    assert bound <= optimum + 1e-9
+    result = planner.run()
+    assert result["status"] == "found" and check_plan(problem, result) == []
+    assert result["cost"] <= optimum * 1.02 + 1e-9
+    states, state = planner.states, planner.final_state
+    while state >= 0:
+        assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9
+        state = int(states.parent[state])
+
+
+def test_turning_on_the_way_charges_for_arriving_facing_back():
+    """10 m of open field with the demo library, arriving facing back: turning round as it walks, or
+    standing to turn, costs more than covering the distance; the plan is the same, found sooner."""
+    data = ex.problem((0, 0), (10, 0), goal_heading=180.0)
+    planner = Planner(parse_problem(data))
+    planner._set_up_heading_deficit()
+    rows, distances = np.array([planner.start_row] * 2), np.array([9.5, 9.5])
+    plain = planner.coverage.cost(rows, distances)
+    charged = planner._cost_to_go(rows, distances, np.array([0.0, 180.0]), np.zeros(2), np.zeros(2))
+    assert charged[0] > plain[0] + 0.1, "facing the goal, it must still turn round on the way or stand"
+    assert charged[1] >= plain[1]
+    with_bound = Planner(parse_problem(data)).run()
+    monkeypatch = pytest.MonkeyPatch()
+    monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 10**9)
+    without = Planner(parse_problem(data)).run()
+    monkeypatch.undo()
+    assert with_bound["cost"] == pytest.approx(without["cost"])
+    assert with_bound["stats"]["expansions"] < 0.7 * without["stats"]["expansions"]
+
+
 def test_goal_heading_bound_counts_the_turn_still_needed():
     """In the goal disk, facing the wrong way: two idle turns of 90 degrees (0.5 each) are still to come."""
     planner = Planner(parse_problem(small_problem(0.0, (4.5, 0.0), [], goal_heading=180.0)))
@@ -211,3 +258,30 @@ def test_arrive_at_rest_matches_exhaustive():
     result = Planner(problem).run()
     assert result["segments"][-1]["motion"] == "idle"
     assert result["cost"] <= optimum * 1.02 + 1e-9
+
+
+@pytest.mark.parametrize("seed", [5])
+def test_turning_on_the_way_never_overestimates_along_random_plans(seed, monkeypatch):
+    """Random problems given a goal heading (random libraries, with and without an idle that turns in
+    place; obstacles low, tall and moving), the bound on from the first expansion: along every found
+    plan, each state's estimate is at most what the plan still costs from it."""
+    monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
+    checked = 0
+    for index in range(40):
+        data = fuzz.random_problem(seed, index, max_expansions=3000)
+        data["goal"]["heading"] = float(np.random.default_rng([seed, index]).uniform(-180, 180))
+        data["goal"]["heading_tolerance"] = 20.0
+        try:
+            planner = Planner(parse_problem(data))
+        except ProblemError:
+            continue
+        result = planner.run()
+        if result["status"] != "found" or result.get("stats", {}).get("scout_weight"):
+            continue
+        assert planner.deficit is not None
+        states, state = planner.states, planner.final_state
+        while state >= 0:
+            assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9, (seed, index)
+            state = int(states.parent[state])
+        checked += 1
+    assert checked >= 8
