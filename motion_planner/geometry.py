@@ -1,5 +1,7 @@
 """Obstacles as arrays: oriented rectangles, static or moving along tracks."""
 
+import math
+
 import numpy as np
 
 
@@ -20,6 +22,14 @@ class ObstacleSet:
 
     def __len__(self):
         return len(self.obstacles)
+
+    def hits(self, px, py, index, radius):
+        """Whether points lie closer than ``radius`` to obstacles ``index`` where they stand (static ones);
+        all arguments broadcast: ``index`` a column of obstacles against rows of points, or ``slice(None)``."""
+        c, half = self.center[index], self.half[index]
+        return rects_hit(
+            px, py, c[..., 0], c[..., 1], self.cos[index], self.sin[index], half[..., 0], half[..., 1], radius
+        )
 
     def poses_at(self, index, times):
         """Centre x, y and angle of obstacle ``index`` at ``times``; a part of the pose that never
@@ -178,6 +188,54 @@ class TrackTable:
         t = np.minimum(np.maximum(t, first), last)  # before and after a track that does not cycle: its ends
         knot = np.searchsorted(self.keys, t + self.offset[index], side="right") - 1
         return t, np.minimum(np.maximum(knot, self.start[index]), self.end[index] - 1)
+
+
+class RectCells:
+    """Rectangles bucketed on a uniform grid: each cell lists the rectangles that come within ``reach``
+    of some point of it, so a point's candidates are those of its own cell, however long a rectangle is.
+
+    A cell lists a rectangle where the cell's centre lies within ``reach`` plus half the cell's diagonal
+    of it (plus a slack for rounding), which holds wherever a point of the cell is closer than ``reach``.
+    A point off the grid is farther than that from every rectangle: it gets its nearest edge cell's list.
+    Cells are half the reach wide: narrower ones list each rectangle many more times for few fewer
+    candidates, wider ones give many more.
+    """
+
+    SLACK = 1e-6  # m: far above the rounding of a cell index or a rectangle distance
+    MAX_CELLS = 1 << 17  # cells are made wider where the grid, or its lists, would be about this long
+
+    def __init__(self, rects: ObstacleSet, reach: float):
+        extent = np.abs(rects.cos)[:, None] * rects.half + np.abs(rects.sin)[:, None] * rects.half[:, ::-1]
+        box = extent + reach  # half sizes of each rectangle's box grown by the reach
+        area = np.prod(np.ptp(np.r_[rects.center - box, rects.center + box], axis=0)) + 4 * np.sum(np.prod(box, axis=1))
+        self.cell = cell = max(reach / 2, math.sqrt(area / self.MAX_CELLS))
+        reach_cell = reach + cell * math.sqrt(0.5) + self.SLACK
+        lo, hi = rects.center - extent - reach_cell, rects.center + extent + reach_cell
+        self.origin = lo.min(axis=0)
+        first = np.floor((lo - self.origin) / cell).astype(np.intp)
+        last = np.floor((hi - self.origin) / cell).astype(np.intp)
+        self.shape = last.max(axis=0) + 1
+        # every (rectangle, cell) of each rectangle's box, its cells row by row
+        span = last - first + 1
+        count = span[:, 0] * span[:, 1]
+        rect = np.repeat(np.arange(len(rects)), count)
+        local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        ix, iy = first[rect, 0] + local // span[rect, 1], first[rect, 1] + local % span[rect, 1]
+        near = rects.hits(self.origin[0] + (ix + 0.5) * cell, self.origin[1] + (iy + 0.5) * cell, rect, reach_cell)
+        key = (ix * self.shape[1] + iy)[near]
+        order = np.argsort(key, kind="stable")  # by cell, each cell's rectangles in index order
+        self.members = rect[near][order]
+        self.count = np.bincount(key, minlength=self.shape[0] * self.shape[1])
+        self.start = np.cumsum(self.count) - self.count
+
+    def near(self, px, py):
+        """Candidate (point, rectangle) index pairs, sorted: every pair closer than ``reach``, and others."""
+        ix = np.clip(np.floor((px - self.origin[0]) / self.cell), 0, self.shape[0] - 1).astype(np.intp)
+        iy = np.clip(np.floor((py - self.origin[1]) / self.cell), 0, self.shape[1] - 1).astype(np.intp)
+        key = ix * self.shape[1] + iy
+        count = self.count[key]
+        first = np.repeat(self.start[key] - (np.cumsum(count) - count), count)
+        return np.repeat(np.arange(len(key)), count), self.members[first + np.arange(len(first))]
 
 
 def rect_excess(px, py, cx, cy, cos, sin, hx, hy):

@@ -17,7 +17,16 @@ from collections.abc import Callable
 import numpy as np
 
 from . import trajectory
-from .geometry import ObstacleSet, TrackTable, buried_in, disk_outside_bounds, rect_distance, rect_excess, rects_hit
+from .geometry import (
+    ObstacleSet,
+    RectCells,
+    TrackTable,
+    buried_in,
+    disk_outside_bounds,
+    rect_distance,
+    rect_excess,
+    rects_hit,
+)
 from .heuristic import CoverageCost, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
@@ -34,6 +43,7 @@ COARSE = 8  # moving obstacles: every COARSE-th sample first, the rest only wher
 JUMP_TOLERANCE = 1e-5  # m (and degrees): a cycle ending this near its start closes (well inside the margins)
 BATCH = 256  # at most this many states are expanded in one pass (64 where obstacles move: denser samples);
 BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one at a time: easy problems dive)
+STATIC_GRID_PAIRS = 4096  # (states x static obstacles) from which the obstacles' grid is faster than all pairs
 WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is asked whether walls close it
 BATCH_F_WINDOW = 0.01  # a batch holds states whose f is within this of the least; plans cost at most this more
 # The queue holds one integer per state, which orders as the tuple (f, -g, distance to the goal, id) would,
@@ -279,6 +289,7 @@ class Planner:
         """Static and moving obstacles, and the margins that make the samples' tests conservative."""
         p = self.problem
         self.static = ObstacleSet([o for o in p.obstacles if o.track is None])
+        self._static_cells: dict[float, RectCells] = {}  # by reach: made when first needed
         self.moving = ObstacleSet([o for o in p.obstacles if o.track is not None])
         self.dynamic = len(self.moving) > 0 or self.others is not None
         obstacle_speed = max((self.moving.max_speed(i) for i in range(len(self.moving))), default=0.0)
@@ -1070,51 +1081,30 @@ class Planner:
         static, r = self.static, self.radius_plan
         if not len(static):
             return
-        centre, half, cos, sin = static.center, static.half, static.cos, static.sin
-        s, j = np.nonzero(
-            rects_hit(
-                batch.px[:, None],
-                batch.py[:, None],
-                centre[:, 0],
-                centre[:, 1],
-                cos,
-                sin,
-                half[:, 0],
-                half[:, 1],
-                table.reach + r,
-            )
-        )
+        s, j = self._near_static(batch.px, batch.py, table.reach + r)
         if not len(s):
             return
-        pair, row = np.nonzero(
-            rects_hit(
-                batch.cx[s],
-                batch.cy[s],
-                centre[j, 0, None],
-                centre[j, 1, None],
-                cos[j, None],
-                sin[j, None],
-                half[j, 0, None],
-                half[j, 1, None],
-                table.circle_r + r,
-            )
-            & ok[s]
-        )
+        pair, row = np.nonzero(static.hits(batch.cx[s], batch.cy[s], j[:, None], table.circle_r + r) & ok[s])
         s, j = s[pair], j[pair]
-        hit = rects_hit(
-            *self._samples(batch, s, row, table),
-            centre[j, 0, None],
-            centre[j, 1, None],
-            cos[j, None],
-            sin[j, None],
-            half[j, 0, None],
-            half[j, 1, None],
-            r,
-        )
+        hit = static.hits(*self._samples(batch, s, row, table), j[:, None], r)
         if table.any_airborne:
             hit &= ~(table.airborne[row] & table.jump_static[row, j][:, None])
         hit = hit.any(axis=1)
         ok[s[hit], row[hit]] = False
+
+    def _near_static(self, px, py, reach):
+        """The (state, static obstacle) index pairs closer than ``reach``, sorted. Testing every pair costs
+        states x obstacles; where that is many, a grid of the obstacles (RectCells) picks candidates and
+        only those get the same test, so the pairs are the same."""
+        static = self.static
+        if len(px) * len(static) < STATIC_GRID_PAIRS:
+            return np.nonzero(static.hits(px[:, None], py[:, None], slice(None), reach))
+        cells = self._static_cells.get(reach)
+        if cells is None:
+            cells = self._static_cells[reach] = RectCells(static, reach)
+        s, j = cells.near(px, py)
+        near = static.hits(px[s], py[s], j, reach)
+        return s[near], j[near]
 
     def _reject_moving_hits(self, batch, table, valid):
         """Every sample lies within COARSE/2 sample steps (relative to the obstacle) of its nearest coarse

@@ -8,6 +8,7 @@ import pytest
 
 from motion_planner.geometry import (
     ObstacleSet,
+    RectCells,
     TrackTable,
     disk_outside_bounds,
     rect_distance,
@@ -109,6 +110,68 @@ def test_rects_hit_is_distance_below_radius_and_broadcasts():
     clear_cut = np.abs(distance - radius) > 1e-9
     assert (hit == (distance < radius))[clear_cut].all()
     assert hit.any() and not hit.all()
+
+
+def static_set(cx, cy, angle, hx, hy):
+    return ObstacleSet(
+        Obstacle(name=f"o{i}", center=(x, y), size=(2 * a, 2 * b), angle=t, height=1.0)
+        for i, (x, y, t, a, b) in enumerate(zip(cx, cy, angle, hx, hy))
+    )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_rect_cells_keep_every_pair_the_brute_force_finds(seed):
+    """Boxes and long walls at any angle, the reach of several tables; points anywhere (off the grid too),
+    on cell edges and corners, and just either side of the reach from rectangles' edges and corners."""
+    rng = np.random.default_rng(seed)
+    n = 60
+    cx, cy, angle, hx, hy = random_rects(rng, n)
+    long = rng.random(n) < 0.3
+    hx[long] = rng.uniform(5.0, 30.0, long.sum())  # walls spanning many cells
+    if seed == 0:
+        angle[:] = rng.choice([0.0, 90.0, 180.0, -90.0], n)  # axis-aligned: edges fall on cell edges
+    rects = static_set(cx, cy, angle, hx, hy)
+    for reach in (0.7, 2.4, rng.uniform(0.3, 4.0)):
+        cells = RectCells(rects, reach)
+        c = cells.cell
+        on_edges = cells.origin + c * rng.integers(-2, cells.shape + 2, (300, 2))
+        edge_x = cells.origin[0] + c * rng.integers(0, cells.shape[0], 300)
+        # points about ``reach`` from a rectangle: from its nearest point to a random one, out to that far
+        j = rng.integers(0, n, 600)
+        away = rng.uniform(-1.5, 1.5, (600, 2)) * (rects.half[j] + reach)
+        nearest = np.clip(away, -rects.half[j], rects.half[j])
+        out = away - nearest
+        out /= np.maximum(np.hypot(*out.T), 1e-12)[:, None]
+        local = nearest + out * reach * rng.choice([1.0 - 1e-9, 1.0, 1.0 + 1e-9], (600, 1))
+        near_rects = np.c_[
+            rects.center[j, 0] + rects.cos[j] * local[:, 0] - rects.sin[j] * local[:, 1],
+            rects.center[j, 1] + rects.sin[j] * local[:, 0] + rects.cos[j] * local[:, 1],
+        ]
+        points = np.vstack(
+            [
+                rng.uniform(-50, 50, (2000, 2)),
+                on_edges,
+                np.c_[edge_x, rng.uniform(-40, 40, 300)],
+                near_rects,
+            ]
+        )
+        px, py = points.T.copy()
+        s, j = cells.near(px, py)
+        kept = rects.hits(px[s], py[s], j, reach)
+        brute = np.nonzero(rects.hits(px[:, None], py[:, None], slice(None), reach))
+        assert len(brute[0]) > 100
+        assert np.array_equal(s[kept], brute[0]) and np.array_equal(j[kept], brute[1])
+        assert len(s) < len(px) * n / 5, "the grid leaves out most pairs"
+
+
+def test_rect_cells_grow_so_a_huge_rectangle_does_not_take_huge_lists():
+    rects = static_set([0.0, 3.0], [0.0, 2e4], [30.0, 0.0], [5e4, 0.5], [5e4, 0.5])
+    cells = RectCells(rects, 1.0)
+    assert cells.count.size <= 4 * RectCells.MAX_CELLS and len(cells.members) <= 4 * RectCells.MAX_CELLS
+    px, py = np.array([3.0, 3.0, 1e5]), np.array([2e4 + 1.2, 2e4 + 2.0, 1e5])
+    s, j = cells.near(px, py)
+    kept = rects.hits(px[s], py[s], j, 1.0)
+    assert list(zip(s[kept], j[kept])) == [(0, 0), (0, 1), (1, 0)]
 
 
 def test_rect_excess_along_the_rectangle_axes():

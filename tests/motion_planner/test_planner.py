@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from motion_planner import examples as ex
-from motion_planner import trajectory
+from motion_planner import families, planner, trajectory
 from motion_planner.planner import Planner, plan
 from motion_planner.problem import parse_problem
 from motion_planner.validate import check_plan
@@ -121,6 +121,18 @@ def test_same_problem_same_plan():
     for result in (first, second):
         del result["stats"]["seconds"]
     assert first == second
+
+
+@pytest.mark.parametrize("name", ["clutter-s12005-000", "grid-s11020-000"])
+def test_the_static_obstacles_grid_plans_as_testing_every_pair_does(name, monkeypatch):
+    problem = parse_problem(families.from_name(name).data)
+    results = []
+    for pairs in (0, 1 << 62):  # the grid for every batch, then for none
+        monkeypatch.setattr(planner, "STATIC_GRID_PAIRS", pairs)
+        results.append(plan(problem))
+        del results[-1]["stats"]["seconds"]
+    assert results[0] == results[1]
+    assert results[0]["status"] == "found"
 
 
 def test_cart_crossing_the_path_is_avoided_at_the_time_the_character_is_there():
