@@ -262,6 +262,7 @@ class VisibilityHeuristic:
         reachable = np.isfinite(dist)
         self.points, self.point_distance = points[reachable], dist[reachable]
         self.shadows = tuple(s[:, :, reachable] for s in self.shadows)
+        self.shadow_matrix = self._shadow_matrix(self.shadows)
         # Below this a half-plane's u . q leaves the shadow whatever the product's rounding.
         self.outside = self.shadows[2] - 1e-9 * (1.0 + np.abs(self.shadows[2]))
 
@@ -327,14 +328,23 @@ class VisibilityHeuristic:
     def _blocked_near(self, q):
         """What :meth:`_blocked` answers for these query points, from only the shadows that reach their
         bounding box: a shadow one of whose half-planes leaves out all of the box holds none of them (the
-        box is a few metres across, so most shadows of a wide scene drop out)."""
+        box is a few metres across, so most shadows of a wide scene drop out). Where most stay (a maze's
+        walls all round), the one product over all of them is cheaper than gathering the rest."""
         ux, uy, k = self.shadows  # (3, rectangles, points)
-        blocked = np.zeros((len(q), k.shape[2]), bool)
         if not k.shape[1]:
-            return blocked
+            return np.zeros((len(q), k.shape[2]), bool)
         lo, hi = q.min(axis=0), q.max(axis=0)
         most = np.maximum(ux * lo[0], ux * hi[0]) + np.maximum(uy * lo[1], uy * hi[1])  # u . q over the box
-        point, rect = np.nonzero(~(most < self.outside).any(axis=0).T)  # grouped by point
+        live = ~(most < self.outside).any(axis=0)
+        if np.count_nonzero(live) > live.size // 2:
+            return self._blocked(q, self.shadow_matrix)
+        return self._blocked_by(q, live)
+
+    def _blocked_by(self, q, live):
+        """What :meth:`_blocked` answers, from only the shadows ``live`` (rectangles, points) marks."""
+        ux, uy, k = self.shadows
+        blocked = np.zeros((len(q), k.shape[2]), bool)
+        point, rect = np.nonzero(live.T)  # grouped by point
         if not len(point):
             return blocked
         matrix = np.stack([ux[:, rect, point].ravel(), uy[:, rect, point].ravel()])

@@ -117,6 +117,8 @@ def test_visibility_queries_test_only_the_shadows_near_them_and_answer_the_same(
         q = np.vstack([q, heuristic.points[:5], heuristic.corners.reshape(-1, 2)[:8]])  # on shadow edges too
         near = heuristic._blocked_near(q)
         assert np.array_equal(near, VisibilityHeuristic._blocked(q, everything))
+        every = np.ones(heuristic.shadows[2].shape[1:], bool)  # the gathering path, with all shadows
+        assert np.array_equal(heuristic._blocked_by(q, every), near)
         dropped += near.size - np.count_nonzero(near)
     assert dropped, "some sight lines are open"
 
