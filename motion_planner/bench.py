@@ -503,16 +503,18 @@ def _report(case, row, args):
         _write_found(args.found, case, row, problem)
 
 
-def one_core_restart(argv, environ):
-    """The command and environment to start the bench again with numpy's BLAS held to one thread, or None
-    where it already is. The targets are for one core: BLAS (the visibility heuristic's products) would
-    otherwise run a second thread on the other core, and its pool is fixed once numpy is imported."""
+def one_core_restart(command, environ):
+    """The command line (the interpreter's own, as in sys.orig_argv: options and wrappers such as
+    ``-m cProfile`` kept) and environment to start the bench again with numpy's BLAS held to one
+    thread, or None where it already is. The targets are for one core: BLAS (the visibility heuristic's
+    products) would otherwise run a second thread on the other core, and its pool is fixed once numpy
+    is imported."""
     if all(environ.get(name) == value for name, value in ONE_THREAD.items()):
         return None
-    return [sys.executable, "-m", "motion_planner.bench", *argv], {**environ, **ONE_THREAD}
+    return [sys.executable, *command[1:]], {**environ, **ONE_THREAD}
 
 
 if __name__ == "__main__":
-    if restart := one_core_restart(sys.argv[1:], os.environ):
+    if restart := one_core_restart(sys.orig_argv, os.environ):
         os.execve(sys.executable, *restart)
     sys.exit(main())

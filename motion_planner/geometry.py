@@ -167,8 +167,10 @@ class TrackTable:
         # One row per piece (by its first knot), so that a query gathers once: its start time, the pose
         # there and the slopes (x, y, angle), and the cos and sin of its angle. A track's last knot starts
         # no piece (queries never land on it), its row only fills the table.
+        span = self.times[1:] - self.times[:-1]
+        span[self.end[:-1]] = 1.0  # from one track's last knot to the next one's first: no piece
         slope = np.zeros_like(values)
-        slope[:-1] = (values[1:] - values[:-1]) / (self.times[1:] - self.times[:-1])[:, None]
+        slope[:-1] = (values[1:] - values[:-1]) / span[:, None]
         slope[self.end] = 0.0
         self.rotates = bool(np.any(slope[:, 2] != 0.0))
         a = np.radians(values[:, 2])

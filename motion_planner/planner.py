@@ -255,6 +255,7 @@ class Planner:
 
     batch_size = BATCH
     scouts = True  # whether a search near its limits sends scouts (see SCOUT_AFTER)
+    turning_bound = True  # whether a goal heading's bound charges turning on the way (see TURNING_BOUND_AFTER)
 
     def __init__(
         self,
@@ -960,7 +961,7 @@ class Planner:
             if not self.open:
                 self.result = self._finish("no_path", self.closest[1], self._exhausted_message())
                 return self.result
-            if self._deficit_inputs is not None and self.expansions >= TURNING_BOUND_AFTER:
+            if self.turning_bound and self._deficit_inputs is not None and self.expansions >= TURNING_BOUND_AFTER:
                 self._set_up_heading_deficit()
                 self._deficit_inputs = None
             if not self._walls_checked and self.expansions >= WALLS_CHECKED_AFTER:

@@ -26,6 +26,7 @@ class SeedPlanner(Planner):
 
     batch_size = 1  # the original expanded one state at a time
     scouts = False  # the baseline searches as it always did
+    turning_bound = False  # its own heuristic: the planner's goal-heading tables would go unused
 
     def __init__(self, problem, **kwargs):
         self.best = {}

@@ -175,8 +175,10 @@ def test_written_cases_plan_the_same_from_the_command_line(tmp_path, capsys):
 
 
 def test_the_bench_run_as_a_command_holds_numpy_to_one_thread():
-    """Its targets are for one core: started without the thread settings, it starts itself again with them."""
-    command, env = bench.one_core_restart(["--families", "--seed", "3"], {"PATH": "/bin", "OPENBLAS_NUM_THREADS": "2"})
-    assert command[1:] == ["-m", "motion_planner.bench", "--families", "--seed", "3"]
+    """Its targets are for one core: started without the thread settings, it starts itself again with them,
+    with the interpreter's own options and wrappers (a profiler) as they were."""
+    line = ["python3", "-X", "importtime", "-m", "cProfile", "-m", "motion_planner.bench", "--families"]
+    command, env = bench.one_core_restart(line, {"PATH": "/bin", "OPENBLAS_NUM_THREADS": "2"})
+    assert command[1:] == line[1:]
     assert env["PATH"] == "/bin" and env["OPENBLAS_NUM_THREADS"] == env["OMP_NUM_THREADS"] == "1"
-    assert bench.one_core_restart([], env) is None, "once is enough"
+    assert bench.one_core_restart(line, env) is None, "once is enough"

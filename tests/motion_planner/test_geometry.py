@@ -2,6 +2,7 @@
 values, and the bounds the planner relies on (swept circle, track bend, max speed) on seeded random tracks."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -287,6 +288,22 @@ def test_track_table_poses_are_those_of_each_obstacle(seed):
         assert np.allclose(c[mine], np.cos(np.radians(angle)), atol=1e-9)
         assert np.allclose(s[mine], np.sin(np.radians(angle)), atol=1e-9)
         assert np.allclose(cx[mine, 0], ex, atol=1e-9) and np.allclose(cy[mine, 0], ey, atol=1e-9)
+
+
+def test_track_table_of_tracks_that_meet_in_time_warns_of_nothing():
+    """One track ending when the next begins (0-2 s, then 2-4 s): nothing divides across the two."""
+    group = ObstacleSet(
+        [
+            moving(track([0.0, 2.0], [[0.0, 0.0], [1.0, 0.0]], [0.0, 0.0], False), name="first"),
+            moving(track([2.0, 4.0], [[5.0, 0.0], [5.0, 1.0]], [0.0, 90.0], False), name="then"),
+        ]
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        table = TrackTable(group)
+        x, y, c, s = table.poses(np.array([0, 1, 1]), np.array([1.0, 3.0, 9.0]))
+    assert np.allclose(x, [0.5, 5.0, 5.0]) and np.allclose(y, [0.0, 0.5, 1.0])
+    assert np.allclose(c, np.cos(np.radians([0.0, 45.0, 90.0])))
 
 
 @pytest.mark.parametrize("seed", [21, 22, 23])

@@ -110,7 +110,6 @@ def test_visibility_queries_test_only_the_shadows_near_them_and_answer_the_same(
     heuristic = VisibilityHeuristic(problem, ObstacleSet(problem.obstacles))
     rng = np.random.default_rng(seed)
     everything = VisibilityHeuristic._shadow_matrix(heuristic.shadows)
-    dropped = 0
     for size in (0.5, 3.0, 20.0):
         centre = rng.uniform((-2, -5), (12, 5))
         q = centre + rng.uniform(-size / 2, size / 2, (200, 2))
@@ -119,8 +118,11 @@ def test_visibility_queries_test_only_the_shadows_near_them_and_answer_the_same(
         assert np.array_equal(near, VisibilityHeuristic._blocked(q, everything))
         every = np.ones(heuristic.shadows[2].shape[1:], bool)  # the gathering path, with all shadows
         assert np.array_equal(heuristic._blocked_by(q, every), near)
-        dropped += near.size - np.count_nonzero(near)
-    assert dropped, "some sight lines are open"
+    small = rng.uniform((-2, -5), (12, 5)) + rng.uniform(-0.1, 0.1, (20, 2))
+    ux, uy, _ = heuristic.shadows
+    lo, hi = small.min(axis=0), small.max(axis=0)
+    most = np.maximum(ux * lo[0], ux * hi[0]) + np.maximum(uy * lo[1], uy * hi[1])
+    assert (most < heuristic.outside).any(axis=0).any(), "a small box leaves some shadows out"
 
 
 def test_visibility_heuristic_goes_round_a_wall_exactly():
@@ -196,8 +198,11 @@ def test_heading_deficit_never_exceeds_the_excess_of_any_sequence_that_ends_faci
     path, chord, direction, turn = (np.array(c) for c in zip(*motions))
     count = 150
     starts, goals = rng.uniform(-180, 180, count), rng.uniform(-180, 180, count)
+    goals[:30] = starts[:30] + rng.uniform(-tolerance, tolerance, 30)  # some facing it already
     heading, excess = starts[:, None], np.zeros((count, 1))
     needed = deficit.excess(starts, goals)
+    facing = np.abs((starts - goals + 180) % 360 - 180) <= tolerance  # no motion needed at all
+    assert np.all(needed[facing] == 0.0)
     for _ in range(4):  # every sequence one motion longer: (start, sequence) flattened
         excess = (excess[:, :, None] + path - chord * np.cos(np.radians(heading[:, :, None] + direction))).reshape(
             count, -1

@@ -6,6 +6,7 @@ import random
 
 import numpy as np
 import pytest
+from estimates import assert_estimates_within_what_is_left
 
 from motion_planner import examples as ex
 from motion_planner import fuzz, trajectory
@@ -208,13 +209,28 @@ def test_turning_on_the_way_bound_is_admissible_and_keeps_the_plans(case, goal_h
     result = planner.run()
     assert result["status"] == "found" and check_plan(problem, result) == []
     assert result["cost"] <= optimum * 1.02 + 1e-9
-    states, state = planner.states, planner.final_state
-    while state >= 0:
-        assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9
-        state = int(states.parent[state])
+    assert_estimates_within_what_is_left(planner, result)
 
 
-def test_turning_on_the_way_charges_for_arriving_facing_back():
+def test_turning_on_the_way_lets_a_standing_turn_that_shuffles_cover_its_own_steps():
+    """An idle that shuffles 15 cm as it turns (standing, by the lattice) may be all that is left: facing
+    away 10 cm short of the goal disk, one idle turned round ends in it, facing the goal heading."""
+    data = small_problem(180.0, (0.5, 0.0), [], goal_heading=0.0)
+    data["goal"].update(radius=0.4, heading_tolerance=5.0)
+    idle = data["motions"][0]
+    idle["root"]["forward"] = [0.0, 0.075, 0.15]
+    idle["turns"] = [-180.0, 180.0, 90.0]
+    problem = parse_problem(data)
+    planner = Planner(problem)
+    planner._set_up_heading_deficit()
+    row = planner.names.index("idle")
+    bound = planner._cost_to_go(np.array([row]), np.array([0.1]), np.array([180.0]), [0.0], [0.0])[0]
+    result = planner.run()
+    assert result["status"] == "found" and [s["motion"] for s in result["segments"]] == ["idle"]
+    assert bound <= result["cost"] + 1e-9
+
+
+def test_turning_on_the_way_charges_for_arriving_facing_back(monkeypatch):
     """10 m of open field with the demo library, arriving facing back: turning round as it walks, or
     standing to turn, costs more than covering the distance; the plan is the same, found sooner."""
     data = ex.problem((0, 0), (10, 0), goal_heading=180.0)
@@ -226,10 +242,8 @@ def test_turning_on_the_way_charges_for_arriving_facing_back():
     assert charged[0] > plain[0] + 0.1, "facing the goal, it must still turn round on the way or stand"
     assert charged[1] >= plain[1]
     with_bound = Planner(parse_problem(data)).run()
-    monkeypatch = pytest.MonkeyPatch()
     monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 10**9)
     without = Planner(parse_problem(data)).run()
-    monkeypatch.undo()
     assert with_bound["cost"] == pytest.approx(without["cost"])
     assert with_bound["stats"]["expansions"] < 0.7 * without["stats"]["expansions"]
 
@@ -279,9 +293,6 @@ def test_turning_on_the_way_never_overestimates_along_random_plans(seed, monkeyp
         if result["status"] != "found" or result.get("stats", {}).get("scout_weight"):
             continue
         assert planner.deficit is not None
-        states, state = planner.states, planner.final_state
-        while state >= 0:
-            assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9, (seed, index)
-            state = int(states.parent[state])
+        assert_estimates_within_what_is_left(planner, result, (seed, index))
         checked += 1
     assert checked >= 8

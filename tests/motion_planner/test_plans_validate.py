@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from estimates import assert_estimates_within_what_is_left
 from paths import REPO_ROOT
 
 from motion_planner import fuzz, trajectory
@@ -186,10 +187,7 @@ def test_no_state_on_a_found_plan_is_estimated_dearer_than_the_rest_of_the_plan(
         if result["status"] != "found" or not result["segments"]:
             continue
         checked += 1
-        states, state = planner.states, planner.final_state
-        while state >= 0:
-            assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9
-            state = int(states.parent[state])
+        assert_estimates_within_what_is_left(planner, result)
     assert checked >= 10
 
 

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from estimates import assert_estimates_within_what_is_left
 
 from motion_planner import examples as ex
 from motion_planner import fuzz
@@ -156,10 +157,7 @@ def test_the_heuristic_is_admissible_along_plans_with_waypoints():
         planner = Planner(parse_problem(data))
         result = planner.run()
         assert result["status"] == "found"
-        states, state = planner.states, planner.final_state
-        while state >= 0:
-            assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9
-            state = int(states.parent[state])
+        assert_estimates_within_what_is_left(planner, result)
 
 
 @pytest.mark.parametrize("corridor", [False, True])
@@ -286,10 +284,7 @@ def test_estimates_along_random_route_plans_never_exceed_what_is_left(seed):
         result = planner.run()
         if result["status"] != "found" or result.get("stats", {}).get("scout_weight"):
             continue
-        states, state = planner.states, planner.final_state
-        while state >= 0:
-            assert states.estimate[state] <= result["cost"] - states.g[state] + 1e-9, (seed, index)
-            state = int(states.parent[state])
+        assert_estimates_within_what_is_left(planner, result, (seed, index))
         checked += 1
     assert checked >= 8
 
