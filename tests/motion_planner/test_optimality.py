@@ -6,14 +6,14 @@ import random
 
 import numpy as np
 import pytest
-from estimates import assert_estimates_within_what_is_left
+from estimates import assert_estimates_within_what_is_left, found_by_the_search
 
 from motion_planner import examples as ex
 from motion_planner import fuzz, trajectory
 from motion_planner import planner as planner_module
 from motion_planner.geometry import ObstacleSet
 from motion_planner.planner import Planner
-from motion_planner.problem import ProblemError, parse_problem
+from motion_planner.problem import parse_problem
 from motion_planner.validate import _collisions, check_plan
 
 MAX_DEPTH = 4
@@ -280,18 +280,15 @@ def test_turning_on_the_way_never_overestimates_along_random_plans(seed, monkeyp
     place; obstacles low, tall and moving), the bound on from the first expansion: along every found
     plan, each state's estimate is at most what the plan still costs from it."""
     monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
-    checked = 0
-    for index in range(40):
+
+    def given_a_goal_heading(index):
         data = fuzz.random_problem(seed, index, max_expansions=3000)
         data["goal"]["heading"] = float(np.random.default_rng([seed, index]).uniform(-180, 180))
         data["goal"]["heading_tolerance"] = 20.0
-        try:
-            planner = Planner(parse_problem(data))
-        except ProblemError:
-            continue
-        result = planner.run()
-        if result["status"] != "found" or result.get("stats", {}).get("scout_weight"):
-            continue
+        return data
+
+    checked = 0
+    for index, planner, result in found_by_the_search(given_a_goal_heading(i) for i in range(40)):
         assert planner.deficit is not None
         assert_estimates_within_what_is_left(planner, result, (seed, index))
         checked += 1

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from estimates import assert_estimates_within_what_is_left
+from estimates import assert_estimates_within_what_is_left, found_by_the_search
 
 from motion_planner import examples as ex
 from motion_planner import fuzz
@@ -272,18 +272,9 @@ def test_the_waypoint_legs_set_up_stays_below_pass_points_on_a_random_library():
 def test_estimates_along_random_route_plans_never_exceed_what_is_left(seed):
     """On random routes with waypoints (random libraries, corridors, obstacles), every state of a found
     plan was queued with a bound no higher than what the plan still cost from it."""
+    routes = (fuzz.random_route_problem(seed, index, max_expansions=5000) for index in range(40))
     checked = 0
-    for index in range(40):
-        data = fuzz.random_route_problem(seed, index, max_expansions=5000)
-        if not data.get("waypoints"):
-            continue
-        try:
-            planner = Planner(parse_problem(data))
-        except ProblemError:
-            continue
-        result = planner.run()
-        if result["status"] != "found" or result.get("stats", {}).get("scout_weight"):
-            continue
+    for index, planner, result in found_by_the_search(data if data.get("waypoints") else None for data in routes):
         assert_estimates_within_what_is_left(planner, result, (seed, index))
         checked += 1
     assert checked >= 8
