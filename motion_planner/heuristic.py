@@ -479,7 +479,7 @@ class HeadingDeficit:
 
     def __init__(self, motions, tolerance):
         path, chord, direction, turn = (np.asarray(column, float) for column in zip(*motions))
-        n = int(round(360.0 / self.BIN))
+        self.count = n = int(round(360.0 / self.BIN))
         centre = -180.0 + self.BIN * (np.arange(n) + 0.5)
         off = np.abs(_wrap(centre[:, None] + direction[None, :]))
         excess = np.maximum(path - chord * np.cos(np.radians(np.maximum(off - self.BIN / 2, 0.0))), 0.0)
@@ -502,7 +502,7 @@ class HeadingDeficit:
         self.most = float(finite.max()) if finite.size else 0.0
 
     def _bin(self, degrees):
-        return (np.floor((_wrap(degrees) + 180.0) / self.BIN).astype(np.int64)) % int(round(360.0 / self.BIN))
+        return (np.floor((_wrap(degrees) + 180.0) / self.BIN).astype(np.int64)) % self.count
 
     def excess(self, headings, goal_headings):
         """The least excess path length (m) for states at these headings (degrees from u) to end facing

@@ -689,11 +689,9 @@ class Planner:
                 np.array([self.problem.start_heading]),
                 np.array([x]),
                 np.array([y]),
+                np.zeros(1, np.int64),
             )[0]
         )
-        if self.legs is not None:
-            start = np.array([self.start_row]), np.array([x]), np.array([y]), np.zeros(1, np.int64)
-            cost = max(cost, float(self.legs.bounds(*start)[0]))
         return distance, cost
 
     def _beyond_horizon(self, times, distances):
@@ -709,10 +707,11 @@ class Planner:
         xmin, ymin, xmax, ymax = self.problem.bounds
         return bool((np.minimum(np.minimum(x - xmin, y - ymin), np.minimum(xmax - x, ymax - y)) < reach).any())
 
-    def _cost_to_go(self, motion_rows, distances, headings, x=None, y=None):
+    def _cost_to_go(self, motion_rows, distances, headings, x=None, y=None, passed=None):
         """Admissible cost-to-go for states in these motions (rows of the coverage tables) at these distances,
-        headings and positions (where given): the largest of what covering the distance, turning to the goal
-        heading and the jumps still needed cost.
+        headings and positions (where given), with ``passed`` waypoints behind them (where given): the
+        largest of what covering the distance, turning to the goal heading, the jumps still needed and the
+        legs between the waypoints still to pass cost.
 
         A plan with n >= k jumps (k: the fewest still needed) costs at least n J (J: the cheapest jump) plus
         the rest of the distance at the cheapest walking rate; every jump beyond k covers at most the
@@ -732,6 +731,9 @@ class Planner:
             cost = np.maximum(cost, self.turning.cost(motion_rows, np.maximum(off - p.goal_heading_tolerance, 0.0)))
         if self.deficit is not None and x is not None:
             cost = np.maximum(cost, self._turning_on_the_way(motion_rows, distances, headings, x, y))
+        if self.legs is not None and passed is not None:
+            rows = np.broadcast_to(motion_rows, distances.shape)
+            cost = np.maximum(cost, self.legs.bounds(rows, np.asarray(x, float), np.asarray(y, float), passed))
         return cost
 
     def _turning_on_the_way(self, motion_rows, distances, headings, x, y):
@@ -1278,10 +1280,7 @@ class Planner:
             child = child.where(~late)
             if not len(child.si):
                 return None
-        child.bounds = self._cost_to_go(child.motions, child.distances, child.hs, child.xs, child.ys)
-        if self.legs is not None:
-            legs = self.legs.bounds(child.motions, child.xs, child.ys, child.passed)
-            np.maximum(child.bounds, legs, out=child.bounds)
+        child.bounds = self._cost_to_go(child.motions, child.distances, child.hs, child.xs, child.ys, child.passed)
         if self.others is not None:  # in a crowd, the goal may be taken until others have passed
             child.bounds = np.maximum(child.bounds, self.others.wait_cost(child.ts))
         return child
