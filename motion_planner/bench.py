@@ -14,6 +14,7 @@ here asserts a time.
 import argparse
 import gc
 import json
+import math
 import multiprocessing
 import os
 import statistics
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import crowd_bench, families
+from . import crowd_bench, examples, families
 from .crowd_workers import ONE_THREAD
 from .planner import invalid_plan, plan
 from .problem import ProblemError, load_problem, parse_problem
@@ -82,7 +83,14 @@ def main(argv=None):
     parser.add_argument("--json", help="also write the numbers as JSON here")
     parser.add_argument("--routes", action="store_true", help="the route targets of issue #15 (with --seed, --count)")
     parser.add_argument("--weight", type=float, default=None, help="--routes: plan with this settings.weight")
+    parser.add_argument(
+        "--distances",
+        action="store_true",
+        help="open fields 25-400 m away (with --seed, --count): time against distance",
+    )
     args = parser.parse_args(argv)
+    if args.distances:
+        return distances_main(args)
     if args.families:
         return families_main(args)
     if args.routes:
@@ -413,6 +421,53 @@ def families_main(args):
         for r in rows:
             r.pop("plan", None)
         Path(args.json).write_text(json.dumps({"seed": seeds, "summaries": summaries, "rows": rows}, indent=1))
+    return 1 if failures else 0
+
+
+DISTANCES = (25.0, 50.0, 100.0, 200.0, 400.0)
+LIBRARIES = {
+    "demo": (examples.demo_motions, examples.demo_transitions),
+    "report": (examples.report_motions, examples.report_transitions),
+}
+
+
+def distances_main(args):
+    """Issue #11's open-field target: for each library, ``--count`` goals (default 6) at each distance in
+    random directions from ``--seed``, from a random start heading, no obstacles, no bounds, the horizon
+    long enough; the fastest of ``--repeat`` runs counts. Exit 1 when a problem is not found or its plan
+    fails the checker."""
+    count = args.count if args.count is not None else 6
+    rng = np.random.default_rng(args.seed)
+    failures = []
+    print(f"open fields, seed {args.seed}, {count} per distance, fastest of {max(1, args.repeat)} runs", flush=True)
+    print(f"{'library':<8} {'m':>5} {'found':>6} {'seconds p50/max':>17} {'expansions p50/max':>20} {'ms/s p50':>9}")
+    for name, (motions, transitions) in LIBRARIES.items():
+        for distance in DISTANCES:
+            seconds, expansions, rates, found = [], [], [], 0
+            for _ in range(count):
+                toward, heading = rng.uniform(-math.pi, math.pi), float(rng.uniform(-180.0, 180.0))
+                goal = (distance * math.cos(toward), distance * math.sin(toward))
+                settings = {"horizon": max(120.0, 4.0 * distance)}
+                data = examples.problem(
+                    (0.0, 0.0), goal, heading=heading, motions=motions(), transitions=transitions(), settings=settings
+                )
+                problem = parse_problem(data)
+                result = _fastest(plan, problem, max(1, args.repeat))
+                seconds.append(result["stats"]["seconds"])
+                expansions.append(result["stats"]["expansions"])
+                errors = check_plan(problem, result) if result["status"] == "found" else [result["message"]]
+                if errors:
+                    failures.append(f"{name} {distance:g} m: {errors[0]}")
+                else:
+                    found += 1
+                    rates.append(1000.0 * seconds[-1] / result["duration"])
+            print(
+                f"{name:<8} {distance:>5g} {found:>3}/{count:<2} {np.median(seconds):8.3f}/{max(seconds):<8.3f}"
+                f" {np.median(expansions):>10.0f}/{max(expansions):<9} {np.median(rates) if rates else math.nan:9.1f}",
+                flush=True,
+            )
+    for failure in failures:
+        print("FAIL", failure)
     return 1 if failures else 0
 
 

@@ -102,6 +102,46 @@ def demo_transitions():
     return [{"from": a, "to": b, "cost": c} for a, b, c in pairs]
 
 
+def report_motions():
+    """The library of issue #11's report: idle, walk, jog and jump, straight roots, turns to +-180 in
+    steps of 15 degrees at the start of each clip."""
+
+    def turnable(name, duration, distance, cost, **extra):
+        motion = {
+            "name": name,
+            "duration": duration,
+            "cost": cost,
+            "root": _root(duration, lambda t: distance / duration * t, samples=11),
+            "speeds": [1.0],
+            "turns": [-180.0, 180.0, 15.0],
+            "turn_mode": "start",
+        }
+        return {**motion, **extra}
+
+    return [
+        turnable("idle", 1.0, 0.0, 0.6),
+        turnable("walk", 1.1, 1.45, 1.0, speeds=[0.5, 1.0, 1.5]),
+        turnable("jog", 0.72, 2.0, 1.4),
+        turnable("jump", 1.0, 2.4, 2.5, airborne=[0.25, 0.75], clearance=0.6),
+    ]
+
+
+def report_transitions():
+    pairs = [
+        ("idle", "walk"),
+        ("walk", "walk"),
+        ("walk", "jog"),
+        ("jog", "jog"),
+        ("jog", "jump"),
+        ("jump", "jog"),
+        ("jump", "walk"),
+        ("walk", "idle"),
+        ("jog", "walk"),
+        ("idle", "idle"),
+    ]
+    return [{"from": a, "to": b, "cost": 0.1} for a, b in pairs]
+
+
 def box(name, x, y, sx, sy, height=1.5, angle=0.0, track=None):
     obstacle = {"name": name, "center": [x, y], "size": [sx, sy], "angle": angle, "height": height}
     if track is not None:

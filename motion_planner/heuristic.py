@@ -512,3 +512,69 @@ class HeadingDeficit:
 
 def _wrap(degrees):
     return (np.asarray(degrees, float) + 180.0) % 360.0 - 180.0
+
+
+class LatticeDirections:
+    """The zigzag a heading lattice forces: when every heading change of every motion is a multiple of
+    one period G (turns in whole steps, roots that end facing the way they started), a state's motions
+    travel only along chords at fixed angles from its heading, the same set every G degrees. A
+    displacement between two neighbouring directions of that set, a and b degrees from it, takes a path
+    at least (sin a + sin b) / sin(a + b) times its length: a zigzag of both. Clips whose roots drift
+    reach every direction over a few motions, and then nothing is made (:meth:`of` answers None).
+    """
+
+    SMALLEST_GAP = 3.0  # degrees: below it the factor is under 1.0004, not worth its time
+
+    def __init__(self, period, directions, slack):
+        self.period = period
+        self.slack = slack
+        lower = np.sort(np.unique(np.mod(directions, period)))
+        self.edges = np.concatenate(([lower[-1] - period], lower, [lower[0] + period]))
+
+    @classmethod
+    def of(cls, chords, turns, steps):
+        """``chords``: (x, y) of every moving motion's chord at every turn, in the frame of the heading
+        it starts in; ``turns``: every heading change (degrees) of every motion and turn; ``steps``: the
+        most motions a plan can have. The heading changes' rounding errors add up over at most so many
+        motions; the directions are widened by that much."""
+        period = heading_period(turns)
+        chords = np.asarray(chords, float).reshape(-1, 2)
+        moving = np.hypot(chords[:, 0], chords[:, 1]) > 1e-6
+        if period == 0.0 or not moving.any():
+            return None
+        residue = np.abs(np.asarray(turns, float) / period - np.round(np.asarray(turns, float) / period)) * period
+        directions = np.degrees(np.arctan2(chords[moving, 1], chords[moving, 0]))
+        made = cls(period, directions, float(residue.max(initial=0.0)) * steps + 1e-9)
+        gaps = np.diff(made.edges)
+        if gaps.max() < cls.SMALLEST_GAP or gaps.max() >= 170.0:
+            return None  # negligible, or so few directions that a factor this large deserves no trust
+        return made
+
+    def factors(self, angles, windows):
+        """The least path length per metre of displacement for displacements at these angles (degrees
+        from the state's heading) give or take ``windows`` degrees (the goal disk's width as seen from the
+        state)."""
+        angles = np.mod(np.asarray(angles, float), self.period)
+        # (the modulo of a tiny negative angle may round to the period itself: the last gap's top)
+        at = np.minimum(np.searchsorted(self.edges, angles, side="right") - 1, len(self.edges) - 2)
+        lower, upper = self.edges[at], self.edges[at + 1]
+        gap = np.maximum(upper - lower - 2.0 * self.slack, 0.0)
+        # Unimodal between the two directions: least at the window's end nearer to one of them.
+        near = np.minimum(angles - lower, upper - angles) - np.asarray(windows, float) - self.slack
+        near = np.radians(np.clip(near, 0.0, gap / 2.0))
+        gap = np.radians(gap)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            factor = (np.sin(near) + np.sin(gap - near)) / np.sin(gap)
+        return np.where(near > 0.0, factor, 1.0)
+
+
+def heading_period(turns, micro=1e6, tolerance=1e-3):
+    """The largest angle (degrees) that divides 360 and every heading change to within ``tolerance`` /
+    ``micro`` degrees, or 0 when some heading change is no whole number of millionths of a degree."""
+    period = round(360.0 * micro)
+    for turn in np.abs(np.asarray(turns, float)).ravel():
+        whole = round(turn * micro)
+        if abs(turn * micro - whole) > tolerance:
+            return 0.0
+        period = math.gcd(period, whole)
+    return period / micro

@@ -27,7 +27,7 @@ from .geometry import (
     rect_excess,
     rects_hit,
 )
-from .heuristic import CoverageCost, HeadingDeficit, distance_heuristic
+from .heuristic import CoverageCost, HeadingDeficit, LatticeDirections, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 from .reachability import ClearanceGrid, JumpCount, walled_off
@@ -454,6 +454,12 @@ class Planner:
             )
         self.deficit = self.free_coverage = None
         self._deficit_inputs = (prims, lengths, graph["step_costs"])  # see TURNING_BOUND_AFTER
+        shortest_step = min(m.duration / max(m.speeds) for m in p.motions)
+        self.directions = LatticeDirections.of(
+            [(x, y) for prim in prims for x, y in zip(prim.static.x[:, -1], prim.static.y[:, -1])],
+            [turn for prim in prims for turn in prim.end_heading],
+            steps=math.ceil(s.horizon / shortest_step) + 1,
+        )
         self.start_row = count if self.start_motion == -1 else self.start_motion
         # For the horizon: no motion covers more path per second than the fastest, or more than the longest.
         self.fastest_speed = max(trajectory.path_length(m) * max(m.speeds) / m.duration for m in p.motions)
@@ -718,6 +724,8 @@ class Planner:
         longest jump's length at J, so k J + min(walking, J / longest) x (distance - k longest) bounds all.
         """
         distances = np.asarray(distances, float)
+        if self.directions is not None and x is not None:
+            distances = np.maximum(distances, self._zigzag_length(headings, x, y))
         cost = np.maximum(self.coverage.cost(motion_rows, distances), distances * self.cost_per_metre)
         if self.jump_count is not None and x is not None:
             k = self.jump_count.at(x, y)
@@ -735,6 +743,16 @@ class Planner:
             rows = np.broadcast_to(motion_rows, distances.shape)
             cost = np.maximum(cost, self.legs.bounds(rows, np.asarray(x, float), np.asarray(y, float), passed))
         return cost
+
+    def _zigzag_length(self, headings, x, y):
+        """The path length a heading lattice needs from these states to the goal disk, obstacles aside
+        (:class:`LatticeDirections`)."""
+        p = self.problem
+        dx, dy = p.goal_position[0] - np.asarray(x, float), p.goal_position[1] - np.asarray(y, float)
+        away = np.hypot(dx, dy)
+        windows = np.degrees(np.arcsin(np.clip(p.goal_radius / np.maximum(away, 1e-12), 0.0, 1.0)))
+        angles = np.degrees(np.arctan2(dy, dx)) - np.asarray(headings, float)
+        return (away - p.goal_radius) * self.directions.factors(angles, windows)
 
     def _turning_on_the_way(self, motion_rows, distances, headings, x, y):
         """The cost of a plan that turns to the goal heading as it goes (:class:`HeadingDeficit`), or
@@ -1420,7 +1438,9 @@ class Planner:
 def _queue_keys(f, g, distance, ids):
     """The queue's keys (see KEY_FIELD) for states with these f, g, distances to the goal and ids."""
     fields = np.empty((len(ids), 4), ">i8")  # big-endian: each row's 32 bytes are its key
-    fields[:, 0] = (np.asarray(f, float) + 0.0).view(np.int64)  # + 0.0: no -0.0
+    # f to 1e-9: the same costs summed in another order differ in their last bits, and equal f must tie
+    # (then the deeper state first: along an exact bound the search dives instead of spreading out)
+    fields[:, 0] = (np.round(np.asarray(f, float), 9) + 0.0).view(np.int64)  # + 0.0: no -0.0
     fields[:, 1] = NEGATE - (np.asarray(g, float) + 0.0).view(np.int64)
     fields[:, 2] = (np.asarray(distance, float) + 0.0).view(np.int64)
     fields[:, 3] = ids

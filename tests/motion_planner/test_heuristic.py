@@ -9,7 +9,13 @@ import pytest
 
 from motion_planner import examples as ex
 from motion_planner.geometry import ObstacleSet, rect_distance
-from motion_planner.heuristic import DistanceHeuristic, HeadingDeficit, VisibilityHeuristic
+from motion_planner.heuristic import (
+    DistanceHeuristic,
+    HeadingDeficit,
+    LatticeDirections,
+    VisibilityHeuristic,
+    heading_period,
+)
 from motion_planner.lattice import Lattice
 from motion_planner.problem import parse_problem
 
@@ -212,3 +218,59 @@ def test_heading_deficit_never_exceeds_the_excess_of_any_sequence_that_ends_faci
         least = np.where(facing, excess, np.inf).min(axis=1)
         assert np.all(needed <= least + 1e-9)
     assert deficit.excess(np.array([0.0]), np.array([180.0]))[0] > 0, "turning round while moving costs way"
+
+
+def test_heading_period_is_the_largest_angle_dividing_every_turn_and_360():
+    assert heading_period([15.0, -30.0, 45.0, 0.0]) == 15.0
+    assert heading_period([21.0, 28.0, -84.0]) == 1.0  # 7 does not divide 360: round the circle, every degree
+    assert heading_period([12.5, 90.0]) == 2.5
+    assert heading_period([15.0, 30.0 + 1e-7]) == 0.0  # a root that drifts a ten-millionth of a degree
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_lattice_directions_never_ask_for_more_path_than_any_sequence_that_reaches_the_goal(seed):
+    """Every sequence of up to four motions from a random heading, whose end lies in a goal disk near
+    it, has at least the bound's length of chords."""
+    rng = np.random.default_rng(seed)
+    period = float(rng.choice([10.0, 12.0, 15.0, 20.0, 30.0, 45.0]))
+    chords, turns = [], []
+    for _ in range(int(rng.integers(1, 4))):
+        length, offset, spread = float(rng.uniform(0.5, 2.5)), float(rng.uniform(-4, 4)), rng.random() < 0.5
+        for turn in period * np.arange(-int(rng.integers(1, 4)), int(rng.integers(1, 4)) + 1):
+            direction = math.radians((turn / 2 if spread else turn) + offset)
+            chords.append((length * math.cos(direction), length * math.sin(direction)))
+            turns.append(turn)
+    turns.append(float(rng.choice([0.0, 2 * period])))  # a standing turn, or none
+    lattice = LatticeDirections.of(chords, turns, steps=4)
+    assert lattice is not None
+    chords, turns = np.array(chords), np.array(turns[: len(chords)])
+    start = float(rng.uniform(-180, 180))
+    heading, x, y, made = np.array([start]), np.zeros(1), np.zeros(1), np.zeros(1)
+    for _ in range(4):  # every sequence one motion longer
+        angle = np.radians(heading[:, None])
+        cos, sin = np.cos(angle), np.sin(angle)
+        x = (x[:, None] + cos * chords[:, 0] - sin * chords[:, 1]).ravel()
+        y = (y[:, None] + sin * chords[:, 0] + cos * chords[:, 1]).ravel()
+        made = (made[:, None] + np.hypot(chords[:, 0], chords[:, 1])).ravel()
+        heading = (heading[:, None] + turns).ravel()
+        radius = rng.uniform(0.01, 0.5, len(x))
+        towards = rng.uniform(0, 2 * np.pi, len(x))
+        gx, gy = x + radius * np.cos(towards) * 0.999, y + radius * np.sin(towards) * 0.999
+        away = np.hypot(gx, gy)
+        windows = np.degrees(np.arcsin(np.clip(radius / away, 0, 1)))
+        bound = (away - radius) * lattice.factors(np.degrees(np.arctan2(gy, gx)) - start, windows)
+        assert np.all(bound <= made + 1e-9)
+    edges = lattice.factors(np.array([-1e-17, 0.0, lattice.period, -lattice.period]), np.zeros(4))
+    assert np.all(edges >= 1.0)  # the modulo rounds a tiny negative angle up to the period itself
+
+
+def test_lattice_directions_ask_for_the_zigzag_between_two_directions_and_nothing_of_drifting_clips():
+    straight = [(1.0, 0.0), (math.cos(math.radians(30)), math.sin(math.radians(30)))]
+    lattice = LatticeDirections.of(straight, [0.0, 30.0], steps=100)
+    a, b = math.radians(10.0), math.radians(20.0)
+    expected = (math.sin(a) + math.sin(b)) / math.sin(a + b)
+    assert lattice.factors(np.array([10.0, 40.0, 0.0]), np.zeros(3)) == pytest.approx([expected, expected, 1.0])
+    assert lattice.factors(np.array([10.0]), np.array([10.0]))[0] == pytest.approx(1.0)  # the disk spans it
+    assert lattice.factors(np.array([-1e-17]), np.zeros(1))[0] == 1.0  # its modulo rounds up to the period
+    assert LatticeDirections.of(straight, [0.0, 30.0 + 0.37], steps=100) is None  # drift reaches every direction
+    assert LatticeDirections.of(straight, [0.0, 1.0], steps=100) is None  # directions 1 degree apart: negligible

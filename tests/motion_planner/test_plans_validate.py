@@ -9,7 +9,7 @@ from estimates import assert_estimates_within_what_is_left
 from paths import REPO_ROOT
 
 from motion_planner import fuzz, trajectory
-from motion_planner.examples import _root, box, problem
+from motion_planner.examples import box, problem, report_motions, report_transitions
 from motion_planner.geometry import ObstacleSet
 from motion_planner.planner import plan
 from motion_planner.problem import parse_problem
@@ -28,47 +28,15 @@ def test_random_problems_are_the_same_for_a_seed_and_differ_between_seeds():
     assert json.dumps(fuzz.random_problem(3, 7)) != json.dumps(fuzz.random_problem(4, 7))
 
 
-def _turnable(name, duration, distance, cost, **extra):
-    motion = {
-        "name": name,
-        "duration": duration,
-        "cost": cost,
-        "root": _root(duration, lambda t: distance / duration * t, samples=11),
-        "speeds": [1.0],
-        "turns": [-180.0, 180.0, 15.0],
-        "turn_mode": "start",
-    }
-    motion.update(extra)
-    return motion
-
-
 def test_a_jump_takes_off_clear_of_the_hurdle_between_two_samples():
     """Take-off between two root samples: the planner once tested the sample before (clear) and the one
     after (airborne) and missed the instant of take-off itself, 1 cm inside the hurdle."""
-    motions = [
-        _turnable("idle", 1.0, 0.0, 0.6),
-        _turnable("walk", 1.1, 1.45, 1.0, speeds=[0.5, 1.0, 1.5]),
-        _turnable("jog", 0.72, 2.0, 1.4),
-        _turnable("jump", 1.0, 2.4, 2.5, airborne=[0.25, 0.75], clearance=0.6),
-    ]
-    pairs = [
-        ("idle", "walk"),
-        ("walk", "walk"),
-        ("walk", "jog"),
-        ("jog", "jog"),
-        ("jog", "jump"),
-        ("jump", "jog"),
-        ("jump", "walk"),
-        ("walk", "idle"),
-        ("jog", "walk"),
-        ("idle", "idle"),
-    ]
     data = problem(
         (0, 0),
         (24, 0),
         [box(f"h{i}", x, 0, 0.3, 6, height=0.5) for i, x in enumerate([6, 12, 18])],
-        motions=motions,
-        transitions=[{"from": a, "to": b, "cost": 0.1} for a, b in pairs],
+        motions=report_motions(),
+        transitions=report_transitions(),
         bounds=(-3, -3, 28, 3),
         goal_radius=0.6,
     )
