@@ -1438,9 +1438,7 @@ class Planner:
 def _queue_keys(f, g, distance, ids):
     """The queue's keys (see KEY_FIELD) for states with these f, g, distances to the goal and ids."""
     fields = np.empty((len(ids), 4), ">i8")  # big-endian: each row's 32 bytes are its key
-    # f to 1e-9: the same costs summed in another order differ in their last bits, and equal f must tie
-    # (then the deeper state first: along an exact bound the search dives instead of spreading out)
-    fields[:, 0] = (np.round(np.asarray(f, float), 9) + 0.0).view(np.int64)  # + 0.0: no -0.0
+    fields[:, 0] = (np.asarray(f, float) + 0.0).view(np.int64)  # + 0.0: no -0.0
     fields[:, 1] = NEGATE - (np.asarray(g, float) + 0.0).view(np.int64)
     fields[:, 2] = (np.asarray(distance, float) + 0.0).view(np.int64)
     fields[:, 3] = ids
