@@ -95,7 +95,7 @@ class Recording(Planner):
 
 
 def test_the_scouts_go_out_one_after_the_other_each_looking_below_the_plan_before():
-    problem = _field(2000)
+    problem = _field(2500)  # the second scout's share (500) finds its plan; at 3000 the search ends on its own
     planner = Recording(problem)
     result = planner.run()
     assert [weight for weight, _, _ in planner.seen] == [factor for factor, _ in SCOUTS]
