@@ -510,6 +510,142 @@ class HeadingDeficit:
         return self.table[self._bin(goal_headings), self._bin(headings)]
 
 
+class ArrivalBound:
+    """What a plan costs beyond making its way, from the motion a state is in and its heading: each use
+    of motion b after motion a costs w = transition(a, b) + step(b) - rate x (the way its chord makes
+    along u, the direction from the state to the goal), and a plan costs rate x (its way) + the sum of
+    its w, its way at least the straight distance less the goal radius. ``rate`` is the least cost per
+    metre of path of any cycle of the behaviour graph (no cycle has a negative sum of w), so the least
+    sum of w of any sequence that ends in a goal motion facing the goal heading, over (motion, heading
+    bin), is a bound; an open sequence may make it negative (a cheap transition into a cheap motion).
+
+    A plan that makes way must also face it: for an angle A, either some step's chord lies within A of
+    u (then the least sum of w of sequences with such a step), or none does, and its chords add up to
+    at least the straight distance / cos(A), at no less than ``rate`` per metre beyond the least sum of
+    w of any sequence of the graph. The largest of these over ANGLES counts.
+    """
+
+    BIN = 5.0
+    ANGLES = (15.0, 40.0)
+
+    def __init__(self, moves, step_costs, successors, goal_motions, tolerance):
+        """``moves[b]``: (path length, chords (turns x 2, m, in the frame of the heading b starts in),
+        heading changes (degrees)) of motion b at each of its turns; ``successors[row]``: (b, transition
+        cost) for each row (the motions, then the start's); ``goal_motions``: the rows a plan may end in
+        (None: any); ``tolerance``: the goal heading's, degrees (None: no goal heading)."""
+        self.count = n = int(round(360.0 / self.BIN))
+        rows = len(successors)
+        # a hair below the least cycle's rate, so that no cycle's sum rounds to below 0
+        self.rate = _cycle_rate([m[0] for m in moves], step_costs, successors) * (1.0 - 1e-9)
+        centre = -180.0 + self.BIN * (np.arange(n) + 0.5)
+        self.steps = []  # per motion: (weights (turns, heading bins), next bins (turns, heading bins))
+        for b, (_, chords, turns) in enumerate(moves):
+            chords = np.asarray(chords, float).reshape(-1, 2)
+            length = np.hypot(chords[:, 0], chords[:, 1])
+            direction = np.degrees(np.arctan2(chords[:, 1], chords[:, 0]))
+            off = np.maximum(np.abs(_wrap(centre[None, :] + direction[:, None])) - self.BIN / 2, 0.0)
+            way = np.where(length[:, None] > 1e-9, length[:, None] * np.cos(np.radians(off)), 0.0)
+            first = self._bin(centre[None, :] - self.BIN / 2 + np.asarray(turns, float)[:, None])
+            self.steps.append((step_costs[b] - self.rate * way, first, length[:, None] > 1e-9, off))
+        self.successors = successors
+        ends = np.array([goal_motions is None or a in goal_motions for a in range(rows)])
+        goals = n if tolerance is not None else 1
+        terminal = np.full((goals, rows, n), math.inf)
+        if tolerance is None:
+            terminal[:, ends, :] = 0.0
+        else:
+            facing = np.abs(_wrap(centre[:, None] - centre[None, :])) <= self.BIN + tolerance + 1e-9  # (goal, heading)
+            terminal[:, ends, :] = np.where(facing, 0.0, math.inf)[:, None, :]
+        self.value = self._solve(terminal)
+        self.free = _walk_values([m[0] for m in moves], step_costs, successors, ends, self.rate)
+        self.phases = [(self._solve(np.full_like(terminal, math.inf), angle), angle) for angle in self.ANGLES]
+        self.most = max(_most(self.value), *(_most(v) for v, _ in self.phases))
+
+    def _bin(self, degrees):
+        return (np.floor((_wrap(degrees) + 180.0) / self.BIN).astype(np.int64)) % self.count
+
+    def _solve(self, terminal, angle=None):
+        """The least sum of w from every (goal bin, row, heading bin) to a terminal; with ``angle``, of
+        sequences that have a step within it of u, after which :attr:`value` holds."""
+        value = terminal
+        for _ in range(value[0].size + 1):  # Bellman-Ford: no cycle is negative, so each pass adds a step
+            reach = []
+            for b, (weight, first, moves, off) in enumerate(self.steps):
+                either = np.minimum(value[:, b, :], np.roll(value[:, b, :], -1, axis=1))  # (goal, bin) and bin + 1
+                onward = either[:, first]  # (goal, turn, heading)
+                if angle is not None:
+                    aligned = moves & (off < angle)
+                    done = np.minimum(self.value[:, b, :], np.roll(self.value[:, b, :], -1, axis=1))[:, first]
+                    onward = np.where(aligned[None], np.minimum(onward, done), onward)
+                reach.append((onward + weight[None]).min(axis=1))
+            better = value.copy()
+            for a, children in enumerate(self.successors):
+                for b, cost in children:
+                    better[:, a, :] = np.minimum(better[:, a, :], cost + reach[b])
+            if np.array_equal(better, value):
+                return value
+            value = better
+        raise ArithmeticError("the arrival bound did not settle")  # a negative cycle: never with the rate above
+
+    def extra(self, rows, headings, goal_headings, straight):
+        """The least cost beyond rate x straight (m) of plans from states in these rows (of
+        ``successors``) at these headings (degrees from u) to the goal heading (degrees from u; ignored
+        without one)."""
+        h = self._bin(headings)
+        g = self._bin(goal_headings) if self.value.shape[0] > 1 else np.zeros_like(h)
+        rows = np.broadcast_to(rows, h.shape)
+        direct = self.value[g, rows, h]
+        best = direct
+        for value, angle in self.phases:
+            spread = self.rate * np.maximum(straight, 0.0) * (1.0 / math.cos(math.radians(angle)) - 1.0)
+            best = np.maximum(best, np.minimum(value[g, rows, h], np.maximum(direct, spread + self.free[rows])))
+        return best
+
+
+def _cycle_rate(lengths, step_costs, successors, iterations=60):
+    """The least cost per metre of path of any cycle of the behaviour graph (by bisection: no cycle's sum
+    of transition + step - rate x length is negative)."""
+    edges = [(a, b, cost + step_costs[b], lengths[b]) for a, children in enumerate(successors) for b, cost in children]
+    per_metre = [c / length for _, _, c, length in edges if length > 0]
+    low, high = 0.0, max(per_metre, default=0.0)
+    for _ in range(iterations):
+        rate = (low + high) / 2
+        if _negative_cycle(len(successors), [(a, b, c - rate * length) for a, b, c, length in edges]):
+            high = rate
+        else:
+            low = rate
+    return low
+
+
+def _negative_cycle(count, edges):
+    distance = [0.0] * count
+    for _ in range(count + 1):
+        changed = False
+        for a, b, w in edges:
+            if distance[a] + w < distance[b] - 1e-12:
+                distance[b] = distance[a] + w
+                changed = True
+        if not changed:
+            return False
+    return True
+
+
+def _walk_values(lengths, step_costs, successors, ends, rate):
+    """The least sum of transition + step - rate x length of any sequence from each row that ends in a
+    goal motion (no cycle's is negative)."""
+    value = np.where(ends, 0.0, math.inf)
+    for _ in range(len(successors) + 1):
+        for a, children in enumerate(successors):
+            for b, cost in children:
+                value[a] = min(value[a], cost + step_costs[b] - rate * lengths[b] + value[b])
+    return value
+
+
+def _most(table):
+    finite = table[np.isfinite(table)]
+    return float(finite.max()) if finite.size else 0.0
+
+
 def _wrap(degrees):
     return (np.asarray(degrees, float) + 180.0) % 360.0 - 180.0
 
@@ -545,9 +681,10 @@ class LatticeDirections:
         residue = np.abs(np.asarray(turns, float) / period - np.round(np.asarray(turns, float) / period)) * period
         directions = np.degrees(np.arctan2(chords[moving, 1], chords[moving, 0]))
         made = cls(period, directions, float(residue.max(initial=0.0)) * steps + 1e-9)
-        gaps = np.diff(made.edges)
-        if gaps.max() < cls.SMALLEST_GAP or gaps.max() >= 170.0:
+        widest = float(np.diff(made.edges).max())
+        if widest < cls.SMALLEST_GAP or widest >= 170.0:
             return None  # negligible, or so few directions that a factor this large deserves no trust
+        made.most = 1.0 / math.cos(math.radians(widest / 2))  # half way across the widest gap
         return made
 
     def factors(self, angles, windows):

@@ -27,7 +27,7 @@ from .geometry import (
     rect_excess,
     rects_hit,
 )
-from .heuristic import CoverageCost, HeadingDeficit, LatticeDirections, distance_heuristic
+from .heuristic import ArrivalBound, CoverageCost, HeadingDeficit, LatticeDirections, distance_heuristic
 from .lattice import Lattice, States
 from .problem import Problem, ProblemError
 from .reachability import ClearanceGrid, JumpCount, walled_off
@@ -452,7 +452,7 @@ class Planner:
                 resolution=1.0,
                 **graph,
             )
-        self.deficit = self.free_coverage = None
+        self.deficit = self.free_coverage = self.arrival = None
         self._deficit_inputs = (prims, lengths, graph["step_costs"])  # see TURNING_BOUND_AFTER
         shortest_step = min(m.duration / max(m.speeds) for m in p.motions)
         self.directions = LatticeDirections.of(
@@ -497,6 +497,19 @@ class Planner:
             )
             self.standing_cost = min(step_costs[m] for m in standing)
             self.standing_length = max(lengths[m] for m in standing)
+
+    def _set_up_arrival(self):
+        """The cost of facing the way and arriving (:class:`ArrivalBound`), for every motion and heading."""
+        p = self.problem
+        prims, lengths, step_costs = self._deficit_inputs
+        moves = [
+            (lengths[m], np.column_stack((prim.static.x[:, -1], prim.static.y[:, -1])), prim.end_heading)
+            for m, prim in enumerate(prims)
+        ]
+        count = len(p.motions)
+        successors = [self.successors[m] for m in range(count)] + [self.successors[-1]]
+        tolerance = p.goal_heading_tolerance if p.goal_heading is not None else None
+        self.arrival = ArrivalBound(moves, step_costs, successors, self.goal_motions, tolerance)
 
     def _set_up_search(self):
         s = self.settings
@@ -713,7 +726,7 @@ class Planner:
         xmin, ymin, xmax, ymax = self.problem.bounds
         return bool((np.minimum(np.minimum(x - xmin, y - ymin), np.minimum(xmax - x, ymax - y)) < reach).any())
 
-    def _cost_to_go(self, motion_rows, distances, headings, x=None, y=None, passed=None):
+    def _cost_to_go(self, motion_rows, distances, headings, x=None, y=None, passed=None, arrival=True):
         """Admissible cost-to-go for states in these motions (rows of the coverage tables) at these distances,
         headings and positions (where given), with ``passed`` waypoints behind them (where given): the
         largest of what covering the distance, turning to the goal heading, the jumps still needed and the
@@ -725,7 +738,7 @@ class Planner:
         """
         distances = np.asarray(distances, float)
         if self.directions is not None and x is not None:
-            distances = np.maximum(distances, self._zigzag_length(headings, x, y))
+            distances = self._zigzag_length(np.broadcast_to(distances, np.shape(x)), headings, x, y)
         cost = np.maximum(self.coverage.cost(motion_rows, distances), distances * self.cost_per_metre)
         if self.jump_count is not None and x is not None:
             k = self.jump_count.at(x, y)
@@ -739,20 +752,45 @@ class Planner:
             cost = np.maximum(cost, self.turning.cost(motion_rows, np.maximum(off - p.goal_heading_tolerance, 0.0)))
         if self.deficit is not None and x is not None:
             cost = np.maximum(cost, self._turning_on_the_way(motion_rows, distances, headings, x, y))
+        if arrival and self.arrival is not None and x is not None:
+            cost = self._with_arrival_cost(cost, motion_rows, headings, x, y)
         if self.legs is not None and passed is not None:
             rows = np.broadcast_to(motion_rows, distances.shape)
             cost = np.maximum(cost, self.legs.bounds(rows, np.asarray(x, float), np.asarray(y, float), passed))
         return cost
 
-    def _zigzag_length(self, headings, x, y):
-        """The path length a heading lattice needs from these states to the goal disk, obstacles aside
-        (:class:`LatticeDirections`)."""
+    def _with_arrival_cost(self, cost, motion_rows, headings, x, y):
+        """``cost``, or where it is more, the cost of making the way to the goal at the graph's cheapest
+        rate, facing it and arriving (:class:`ArrivalBound`), obstacles aside."""
+        p, arrival = self.problem, self.arrival
+        dx, dy = p.goal_position[0] - np.asarray(x, float), p.goal_position[1] - np.asarray(y, float)
+        straight = np.hypot(dx, dy) - p.goal_radius
+        near = arrival.rate * straight + arrival.most > cost  # elsewhere the way round obstacles costs more already
+        if not near.any():
+            return cost
+        straight, rows = straight[near], motion_rows[near] if np.ndim(motion_rows) else motion_rows
+        toward = np.degrees(np.arctan2(dy[near], dx[near]))
+        headings = np.asarray(headings, float)[near] - toward
+        goal = headings if p.goal_heading is None else p.goal_heading - toward
+        cost = cost.copy()
+        cost[near] = np.maximum(cost[near], arrival.rate * straight + arrival.extra(rows, headings, goal, straight))
+        return cost
+
+    def _zigzag_length(self, distances, headings, x, y):
+        """``distances``, or where it is more, the path length a heading lattice needs from these states to
+        the goal disk, obstacles aside (:class:`LatticeDirections`)."""
         p = self.problem
         dx, dy = p.goal_position[0] - np.asarray(x, float), p.goal_position[1] - np.asarray(y, float)
         away = np.hypot(dx, dy)
+        near = (away - p.goal_radius) * self.directions.most > distances  # elsewhere the way round is longer
+        if not near.any():
+            return distances
+        away, dx, dy = away[near], dx[near], dy[near]
         windows = np.degrees(np.arcsin(np.clip(p.goal_radius / np.maximum(away, 1e-12), 0.0, 1.0)))
-        angles = np.degrees(np.arctan2(dy, dx)) - np.asarray(headings, float)
-        return (away - p.goal_radius) * self.directions.factors(angles, windows)
+        angles = np.degrees(np.arctan2(dy, dx)) - np.asarray(headings, float)[near]
+        distances = distances.copy()
+        distances[near] = np.maximum(distances[near], (away - p.goal_radius) * self.directions.factors(angles, windows))
+        return distances
 
     def _turning_on_the_way(self, motion_rows, distances, headings, x, y):
         """The cost of a plan that turns to the goal heading as it goes (:class:`HeadingDeficit`), or
@@ -983,6 +1021,7 @@ class Planner:
                 return self.result
             if self.turning_bound and self._deficit_inputs is not None and self.expansions >= TURNING_BOUND_AFTER:
                 self._set_up_heading_deficit()
+                self._set_up_arrival()
                 self._deficit_inputs = None
             if not self._walls_checked and self.expansions >= WALLS_CHECKED_AFTER:
                 self._walls_checked = True
@@ -1298,16 +1337,23 @@ class Planner:
             child = child.where(~late)
             if not len(child.si):
                 return None
-        child.bounds = self._cost_to_go(child.motions, child.distances, child.hs, child.xs, child.ys, child.passed)
+        child.bounds = self._cost_to_go(
+            child.motions, child.distances, child.hs, child.xs, child.ys, child.passed, arrival=False
+        )
         if self.others is not None:  # in a crowd, the goal may be taken until others have passed
             child.bounds = np.maximum(child.bounds, self.others.wait_cost(child.ts))
+        # Cells go to the least g + (the bound without the arrival's): that bound moves in 5-degree steps of
+        # heading, and poses a cell holds as equals would otherwise take it from each other by those steps.
+        child.claims = child.bounds
+        if self.arrival is not None:
+            child.bounds = self._with_arrival_cost(child.bounds, child.motions, child.hs, child.xs, child.ys)
         return child
 
     def _queue_best_per_cell(self, batch, table, child):
         """The cheapest child per lattice cell (the first of equals), where it beats the cell's holder,
         becomes a state, holds the cell and is queued."""
         st = self.states
-        fs = child.gs + child.bounds
+        fs = child.gs + child.claims
         gx, gy = self.problem.goal_position
         to_goal = np.hypot(child.xs - gx, child.ys - gy)
         codes = self._codes(child.xs, child.ys, child.hs, child.ts, child.motions, to_goal, child.passed)
@@ -1316,7 +1362,9 @@ class Planner:
         first[1:] = codes[order[1:]] != codes[order[:-1]]
         pick = np.sort(order[first])
         slots = self.lattice.slots(codes[pick])
-        better = fs[pick] < np.minimum(self.lattice.best_f[slots] - 1e-12, self.upper - 1e-9)
+        better = (fs[pick] < self.lattice.best_f[slots] - 1e-12) & (
+            child.gs[pick] + child.bounds[pick] < self.upper - 1e-9
+        )
         pick, slots = pick[better], slots[better]
         if not len(pick):
             return

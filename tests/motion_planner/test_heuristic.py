@@ -10,6 +10,7 @@ import pytest
 from motion_planner import examples as ex
 from motion_planner.geometry import ObstacleSet, rect_distance
 from motion_planner.heuristic import (
+    ArrivalBound,
     DistanceHeuristic,
     HeadingDeficit,
     LatticeDirections,
@@ -274,3 +275,85 @@ def test_lattice_directions_ask_for_the_zigzag_between_two_directions_and_nothin
     assert lattice.factors(np.array([-1e-17]), np.zeros(1))[0] == 1.0  # its modulo rounds up to the period
     assert LatticeDirections.of(straight, [0.0, 30.0 + 0.37], steps=100) is None  # drift reaches every direction
     assert LatticeDirections.of(straight, [0.0, 1.0], steps=100) is None  # directions 1 degree apart: negligible
+
+
+def _random_graph(rng):
+    """A random library as ArrivalBound takes it: (path length, chords, heading changes) per motion, step
+    costs, and successors per row (the motions, then the start's)."""
+    count = int(rng.integers(2, 5))
+    moves, steps = [], []
+    for m in range(count):
+        standing = m == 0 and rng.random() < 0.5
+        step = float(rng.uniform(5, 40))
+        turns = step * np.arange(-int(rng.integers(0, 4)), int(rng.integers(1, 4)) + 1) + float(rng.uniform(-3, 3))
+        length = 0.0 if standing else float(rng.uniform(0.5, 3.0))
+        spread = rng.random() < 0.5
+        direction = np.radians((turns / 2 if spread else turns) + rng.uniform(-2, 2, len(turns)))
+        chord = length * rng.uniform(0.9, 1.0, len(turns))
+        moves.append((length, np.column_stack((chord * np.cos(direction), chord * np.sin(direction))), turns))
+        steps.append(float(rng.uniform(0.3, 2.0)))
+    successors = []
+    for _ in range(count + 1):
+        children = [b for b in range(count) if rng.random() < 0.6] or [int(rng.integers(count))]
+        successors.append([(b, float(rng.choice([0.0, rng.uniform(0, 0.4)]))) for b in children])
+    return moves, steps, successors
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_arrival_bound_never_exceeds_what_any_sequence_that_arrives_costs(seed):
+    """Every sequence of up to four motions from a random row and heading costs at least the bound for
+    a goal disk and goal heading where it ends (its last motion one the goal allows)."""
+    rng = np.random.default_rng(seed)
+    moves, steps, successors = _random_graph(rng)
+    count = len(moves)
+    goal_motions = None if rng.random() < 0.5 else {int(b) for b in rng.choice(count, int(rng.integers(1, count + 1)))}
+    tolerance = None if rng.random() < 0.4 else float(rng.uniform(0, 40))
+    bound = ArrivalBound(moves, steps, successors, goal_motions, tolerance)
+    start_row, start_heading = int(rng.integers(count + 1)), float(rng.uniform(-180, 180))
+    # (row, heading, x, y, cost) of every sequence so far
+    frontier = [(start_row, start_heading, 0.0, 0.0, 0.0)]
+    checked = 0
+    for _ in range(4):
+        grown = []
+        for row, heading, x, y, cost in frontier:
+            for b, transition in successors[row]:
+                _, chords, turns = moves[b]
+                a = math.radians(heading)
+                for (cx, cy), turn in zip(chords, turns):
+                    nx = x + math.cos(a) * cx - math.sin(a) * cy
+                    ny = y + math.sin(a) * cx + math.cos(a) * cy
+                    grown.append((b, heading + turn, nx, ny, cost + transition + steps[b]))
+        frontier = grown[:3000]
+        for row, heading, x, y, cost in frontier:
+            if goal_motions is not None and row not in goal_motions:
+                continue
+            radius = float(rng.uniform(0.01, 0.1))
+            angle = float(rng.uniform(0, 2 * math.pi))
+            gx, gy = x + 0.99 * radius * math.cos(angle), y + 0.99 * radius * math.sin(angle)
+            toward = math.degrees(math.atan2(gy, gx))
+            straight = math.hypot(gx, gy) - radius
+            goal_heading = heading + (float(rng.uniform(-tolerance, tolerance)) if tolerance is not None else 0.0)
+            extra = bound.extra(
+                np.array([start_row]),
+                np.array([start_heading - toward]),
+                np.array([goal_heading - toward]),
+                np.array([straight]),
+            )[0]
+            assert bound.rate * straight + extra <= cost + 1e-9
+            checked += 1
+    assert checked > 0
+
+
+def test_arrival_bound_charges_turning_round_to_make_way():
+    """A walk that turns 30 degrees a step, facing away from a far goal, must turn round first: six
+    walks of little or negative way, on top of the rate."""
+    walk = (
+        1.0,
+        np.array([[math.cos(math.radians(t)), math.sin(math.radians(t))] for t in (-30, 0, 30)]),
+        [-30.0, 0.0, 30.0],
+    )
+    bound = ArrivalBound([walk], [1.0], [[(0, 0.0)], [(0, 0.0)]], None, None)
+    assert bound.rate == pytest.approx(1.0)
+    facing, away = bound.extra(np.array([0, 0]), np.array([0.0, 180.0]), np.array([0.0, 180.0]), np.array([50.0, 50.0]))
+    assert facing == pytest.approx(0.0, abs=1e-6)
+    assert away > 2.0

@@ -198,10 +198,15 @@ def test_turning_on_the_way_bound_is_admissible_and_keeps_the_plans(case, goal_h
     start and along the plan never above what is left (the exhaustive search's optimum at the start),
     and the plan as cheap as without it."""
     monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
-    problem = parse_problem(small_problem(*case, goal_heading=goal_heading))
+    _assert_admissible_from_the_start(parse_problem(small_problem(*case, goal_heading=goal_heading)), "heading_deficit")
+
+
+def _assert_admissible_from_the_start(problem, bound_name):
+    """With the bound set up before the first expansion: at the start never above the exhaustive
+    optimum, along the plan never above what is left, the plan within 2% of the optimum."""
     optimum = exhaustive_optimum(problem)
     planner = Planner(problem)
-    planner._set_up_heading_deficit()
+    getattr(planner, f"_set_up_{bound_name}")()
     (x, y), heading = problem.start_position, problem.start_heading
     distance, _ = planner.estimate_start()
     bound = planner._cost_to_go(planner.start_row, np.array([distance]), np.array([heading]), [x], [y])[0]
@@ -290,6 +295,35 @@ def test_turning_on_the_way_never_overestimates_along_random_plans(seed, monkeyp
     checked = 0
     for index, planner, result in found_by_the_search(given_a_goal_heading(i) for i in range(40)):
         assert planner.deficit is not None
+        assert_estimates_within_what_is_left(planner, result, (seed, index))
+        checked += 1
+    assert checked >= 8
+
+
+@pytest.mark.parametrize(
+    "goal", [{}, {"goal_motions": ["idle"]}, {"goal_heading": 150.0}], ids=["free", "rest", "back"]
+)
+@pytest.mark.parametrize(
+    "case", [HAND_MADE[0], HAND_MADE[2]] + random_problems(2, seed=13), ids=["open", "wall", "r1", "r2"]
+)
+def test_arrival_bound_is_admissible_and_keeps_the_plans(case, goal, monkeypatch):
+    """The bound on facing the way and arriving (ArrivalBound), from the first expansion on: at the start
+    never above the exhaustive search's optimum, along the plan never above what is left, and the plan
+    as cheap as the optimum allows."""
+    monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
+    _assert_admissible_from_the_start(parse_problem(small_problem(*case, **goal)), "arrival")
+
+
+@pytest.mark.parametrize("seed", [6])
+def test_arrival_bound_never_overestimates_along_random_plans(seed, monkeypatch):
+    """Random problems as the fuzzer makes them (random libraries and graphs, goal headings and goal
+    motions as it draws them; obstacles low, tall and moving), the arrival bound on from the first
+    expansion: along every found plan, each state's estimate is at most what the plan still costs."""
+    monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
+    checked = 0
+    problems = (fuzz.random_problem(seed, i, max_expansions=3000) for i in range(40))
+    for index, planner, result in found_by_the_search(problems):
+        assert planner.arrival is not None or planner.expansions == 0
         assert_estimates_within_what_is_left(planner, result, (seed, index))
         checked += 1
     assert checked >= 8

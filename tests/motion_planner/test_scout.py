@@ -13,7 +13,7 @@ from motion_planner.problem import load_problem, parse_problem
 from motion_planner.seed import SeedPlanner
 from motion_planner.validate import check_plan
 
-# The demo library on a 40 m diagonal: A* takes some 3 200 expansions, weight 1.5 a few hundred.
+# The demo library on a 40 m diagonal: A* takes some 2 100 expansions.
 FIELD = ((0, 0), (40, 12))
 
 
@@ -26,7 +26,7 @@ class NoScout(Planner):
 
 
 def test_a_search_out_of_expansions_answers_with_the_scouts_plan_and_its_bound():
-    problem = _field(2000)
+    problem = _field(1500)
     alone = NoScout(problem).run()
     assert alone["status"] == "budget"
 
@@ -35,7 +35,7 @@ def test_a_search_out_of_expansions_answers_with_the_scouts_plan_and_its_bound()
     assert check_plan(problem, result) == []
     stats = result["stats"]
     assert stats["scout_weight"] in [factor for factor, _ in SCOUTS]
-    assert stats["expansions"] > 2000, "the scout's expansions come on top of the search's max_expansions"
+    assert stats["expansions"] > 1500, "the scout's expansions come on top of the search's max_expansions"
     assert "settings.max_expansions" in result["message"] and "stats.bound" in result["message"]
     cheapest = NoScout(_field(10**6)).run()
     assert cheapest["status"] == "found"
@@ -95,14 +95,17 @@ class Recording(Planner):
 
 
 def test_the_scouts_go_out_one_after_the_other_each_looking_below_the_plan_before():
-    problem = _field(2500)  # the second scout's share (500) finds its plan; at 3000 the search ends on its own
+    """60 m of the demo library, where A* takes some 2 000 expansions and weight 1.5 about 300: with a
+    limit of 1 500 both scouts go out, the second below the first's plan, and the cheaper plan answers."""
+    problem = parse_problem(ex.problem((0, 0), (60, 18), settings={"max_expansions": 1500, "time_limit": 600}))
+    assert NoScout(problem).run()["status"] == "budget"
     planner = Recording(problem)
     result = planner.run()
     assert [weight for weight, _, _ in planner.seen] == [factor for factor, _ in SCOUTS]
     (_, first_upper, first), (_, second_upper, second) = planner.seen
     assert first_upper == float("inf") and first["status"] == "found"
     assert second_upper == first["cost"]
-    assert second["status"] == "found" and second["cost"] < first["cost"], "weight 1.5 beats 10 on a 40 m field"
+    assert second["status"] == "found" and second["cost"] < first["cost"], "weight 1.5 beats 10 on a 60 m field"
     assert result["status"] == "found" and result["cost"] == second["cost"]
     assert result["stats"]["scout_weight"] == SCOUTS[1][0]
     assert check_plan(problem, result) == []
@@ -162,7 +165,7 @@ def test_a_weighted_search_answers_within_its_weight_after_a_scout(name, weight,
 
 
 def test_progress_counts_the_scouts_expansions_and_cancel_stops_it():
-    problem = _field(2000)
+    problem = _field(1500)
     seen = []
     planner = Planner(problem, progress=seen.append)
     while planner.step(50) is None and planner._scout is None:
