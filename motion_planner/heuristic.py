@@ -10,7 +10,10 @@ Its distances come from a backward Dijkstra from the goal by buckets one cell wi
 each bucket is final at once, so it is expanded in array operations), resumed only as far as the
 planner's queries need.
 
-:class:`CoverageCost` turns a distance into the cheapest cost of covering it with whole motions.
+:class:`CoverageCost` turns a distance into the cheapest cost of covering it with whole motions. The
+rest bound what turning costs on top: :class:`HeadingDeficit` the path a goal heading takes while moving,
+:class:`LatticeDirections` the zigzag a heading lattice forces, and :class:`ArrivalBound` facing the way
+and arriving, over the behaviour graph.
 """
 
 import math

@@ -509,7 +509,10 @@ class Planner:
         count = len(p.motions)
         successors = [self.successors[m] for m in range(count)] + [self.successors[-1]]
         tolerance = p.goal_heading_tolerance if p.goal_heading is not None else None
-        self.arrival = ArrivalBound(moves, step_costs, successors, self.goal_motions, tolerance)
+        try:
+            self.arrival = ArrivalBound(moves, step_costs, successors, self.goal_motions, tolerance)
+        except ArithmeticError:  # rounding made a cycle's sum negative: plan without this bound
+            self.arrival = None
 
     def _set_up_search(self):
         s = self.settings
@@ -625,9 +628,35 @@ class Planner:
         p = self.problem
         if p.corridor is not None or p.waypoints:
             return self.route.exhausted_message(self.settings.horizon, self.states)
+        boxed_in = self._boxed_in_message()
+        if boxed_in is not None:
+            return boxed_in
         return (
             f"no path within the horizon of {self.settings.horizon:g} s: every reachable state was explored; "
             "move the goal, remove an obstacle, or allow more motions or turns"
+        )
+
+    def _boxed_in_message(self):
+        """Where no state the search reached lies more than one motion from the start: the start is boxed
+        in (say, facing a wall or the bounds with turns too small to get away). Names what is near it."""
+        p, st = self.problem, self.states
+        x0, y0 = p.start_position
+        reached = np.hypot(st.x[: st.count] - x0, st.y[: st.count] - y0)
+        if not st.count or reached.max() > self.longest_step + 1e-6:
+            return None
+        reach = self.longest_step + p.radius
+        static = self.static
+        gaps = np.hypot(static.center[:, 0] - x0, static.center[:, 1] - y0) - static.bounding_radius
+        near = [f'"{static.obstacles[i].name}"' for i in np.argsort(gaps)[:3] if gaps[i] < reach]
+        if p.bounds is not None and self._near_bounds(np.array([x0]), np.array([y0]), reach):
+            near.append("the bounds")
+        what = " or ".join([", ".join(near[:-1]), near[-1]] if len(near) > 1 else near) or "the obstacles round it"
+        turns = max(abs(t) for m in p.motions for t in m.turns)
+        return (
+            f"the character cannot get away from its start: every motion it can make from there (facing "
+            f"{p.start_heading:g} degrees, turning at most {turns:g} degrees a motion) runs into {what} within "
+            f"{self.longest_step:.2g} m; turn or move the start, move what is in the way, or add a motion that "
+            "turns further (an idle that turns on the spot)"
         )
 
     def _clearance_grid(self):
@@ -729,8 +758,9 @@ class Planner:
     def _cost_to_go(self, motion_rows, distances, headings, x=None, y=None, passed=None, arrival=True):
         """Admissible cost-to-go for states in these motions (rows of the coverage tables) at these distances,
         headings and positions (where given), with ``passed`` waypoints behind them (where given): the
-        largest of what covering the distance, turning to the goal heading, the jumps still needed and the
-        legs between the waypoints still to pass cost.
+        largest of what covering the distance (no less than the heading lattice's zigzag), turning to the
+        goal heading, the jumps still needed, facing the way and arriving (unless ``arrival`` is False) and
+        the legs between the waypoints still to pass cost.
 
         A plan with n >= k jumps (k: the fewest still needed) costs at least n J (J: the cheapest jump) plus
         the rest of the distance at the cheapest walking rate; every jump beyond k covers at most the
@@ -1350,8 +1380,9 @@ class Planner:
         return child
 
     def _queue_best_per_cell(self, batch, table, child):
-        """The cheapest child per lattice cell (the first of equals), where it beats the cell's holder,
-        becomes a state, holds the cell and is queued."""
+        """The cheapest child per lattice cell (the first of equals; by g + the bound without the arrival
+        part, see :meth:`_children`), where it beats the cell's holder, becomes a state, holds the cell and
+        is queued."""
         st = self.states
         fs = child.gs + child.claims
         gx, gy = self.problem.goal_position

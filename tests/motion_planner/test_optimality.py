@@ -327,3 +327,16 @@ def test_arrival_bound_never_overestimates_along_random_plans(seed, monkeypatch)
         assert_estimates_within_what_is_left(planner, result, (seed, index))
         checked += 1
     assert checked >= 8
+
+
+def test_a_search_whose_arrival_bound_does_not_settle_plans_without_it(monkeypatch):
+    def unsettled(*args, **kwargs):
+        raise ArithmeticError("the arrival bound did not settle")
+
+    monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
+    monkeypatch.setattr(planner_module, "ArrivalBound", unsettled)
+    problem = parse_problem(small_problem(*HAND_MADE[0]))
+    planner = Planner(problem)
+    result = planner.run()
+    assert result["status"] == "found" and check_plan(problem, result) == []
+    assert planner.arrival is None

@@ -94,6 +94,27 @@ def test_goal_walled_off_answers_no_path_at_once():
     assert "wall" in result["message"]
 
 
+def test_a_start_boxed_in_by_a_wall_and_the_bounds_says_so_and_what_to_change():
+    """Facing a wall 0.6 m ahead (a gap beside it), the bounds close behind and beside, and no motion that
+    turns more than 30 degrees: no motion leaves the start; the answer says that, not only that the
+    reachable space ran out."""
+    motions = [m for m in ex.demo_motions() if m["name"] in ("walk", "jog")]
+    for motion in motions:
+        motion["turns"] = [-30.0, 30.0, 15.0]
+    transitions = [t for t in ex.demo_transitions() if {t["from"], t["to"]} <= {"walk", "jog"}]
+    wall = [ex.box("wall", 0.9, -0.4, 0.2, 1.2, height=2)]  # a gap of 0.8 m above it: not walled off
+    data = ex.problem(
+        (0, 0), (5, 0), wall, motion="walk", motions=motions, transitions=transitions, bounds=(-0.5, -1.0, 8, 1.0)
+    )
+    problem, result = solve(data)
+    assert result["status"] == "no_path"
+    assert "cannot get away from its start" in result["message"]
+    assert '"wall"' in result["message"] and "the bounds" in result["message"] and "30 degrees" in result["message"]
+
+    data["obstacles"] = []  # away from the wall, the same library plans
+    assert solve(data)[1]["status"] == "found"
+
+
 def test_budget_run_out_returns_the_best_partial_plan():
     data = ex.problem((0, 0), (30, 10), [ex.box("a", 10, 3, 2, 2)], settings={"max_expansions": 25})
     problem, result = solve(data)
