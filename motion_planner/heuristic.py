@@ -538,8 +538,9 @@ class ArrivalBound:
         (None: any); ``tolerance``: the goal heading's, degrees (None: no goal heading)."""
         self.count = n = int(round(360.0 / self.BIN))
         rows = len(successors)
-        # a hair below the least cycle's rate, so that no cycle's sum rounds to below 0
-        self.rate = _cycle_rate([m[0] for m in moves], step_costs, successors) * (1.0 - 1e-9)
+        # a hair below the least cycle's rate (relative and absolute: cycles that cost nothing too), so
+        # that no cycle's sum rounds to below 0
+        self.rate = max(_cycle_rate([m[0] for m in moves], step_costs, successors) * (1.0 - 1e-9) - 1e-9, 0.0)
         centre = -180.0 + self.BIN * (np.arange(n) + 0.5)
         self.steps = []  # per motion: (weights (turns, heading bins), next bins (turns, heading bins))
         for b, (_, chords, turns) in enumerate(moves):
@@ -609,8 +610,9 @@ def _cycle_rate(lengths, step_costs, successors, iterations=60):
     """The least cost per metre of path of any cycle of the behaviour graph (by bisection: no cycle's sum
     of transition + step - rate x length is negative)."""
     edges = [(a, b, cost + step_costs[b], lengths[b]) for a, children in enumerate(successors) for b, cost in children]
-    per_metre = [c / length for _, _, c, length in edges if length > 0]
-    low, high = 0.0, max(per_metre, default=0.0)
+    shortest = min((length for *_, length in edges if length > 0), default=0.0)
+    # no simple cycle costs more than every edge together over less than the shortest length
+    low, high = 0.0, sum(c for _, _, c, _ in edges) / shortest if shortest > 0 else 0.0
     for _ in range(iterations):
         rate = (low + high) / 2
         if _negative_cycle(len(successors), [(a, b, c - rate * length) for a, b, c, length in edges]):

@@ -236,13 +236,11 @@ class _Batch:
 class _Children:
     """Candidate children of a batch, one entry per valid (state ``si``, variant ``vi``) pair."""
 
-    FIELDS = ("si", "vi", "xs", "ys", "hs", "ts", "gs", "motions", "passed", "distances")
-
     def __init__(self, **arrays):
         self.__dict__.update(arrays)
 
     def where(self, keep):
-        return _Children(**{name: getattr(self, name)[keep] for name in self.FIELDS})
+        return _Children(**{name: values[keep] for name, values in self.__dict__.items()})
 
 
 class Planner:
@@ -523,6 +521,7 @@ class Planner:
         self._far_count = 0
         self._near = math.inf
         self.expansions = 0
+        self.horizon_cut = False  # whether the horizon has kept a state from being made or expanded
         self.scout_expansions = 0  # apart: the batches grow with the search's own, and max_expansions holds them
         self.generated = 0
         self.result: dict | None = None
@@ -642,7 +641,7 @@ class Planner:
         p, st = self.problem, self.states
         x0, y0 = p.start_position
         reached = np.hypot(st.x[: st.count] - x0, st.y[: st.count] - y0)
-        if not st.count or reached.max() > self.longest_step + 1e-6:
+        if self.horizon_cut or not st.count or reached.max() > self.longest_step + 1e-6:
             return None
         reach = self.longest_step + p.radius
         static = self.static
@@ -1074,7 +1073,10 @@ class Planner:
             if goal.any():
                 self.result = self._finish("found", int(ids[np.argmax(goal)]), None)
                 return self.result
-            ids = ids[self.states.t[ids] <= s.horizon]
+            early = self.states.t[ids] <= s.horizon
+            if not early.all():
+                self.horizon_cut = True
+                ids = ids[early]
             if self.tables is None:
                 if len(ids):
                     self.expand(ids, self.children)
@@ -1364,6 +1366,7 @@ class Planner:
         child.distances = self.heuristic.lower_bounds(child.xs, child.ys, child.passed)
         late = self._beyond_horizon(child.ts, child.distances)
         if late.any():
+            self.horizon_cut = True
             child = child.where(~late)
             if not len(child.si):
                 return None
@@ -1384,6 +1387,10 @@ class Planner:
         part, see :meth:`_children`), where it beats the cell's holder, becomes a state, holds the cell and
         is queued."""
         st = self.states
+        if self.upper < math.inf:  # nothing as dear as the best plan found: before the cells are chosen
+            child = child.where(child.gs + child.bounds < self.upper - 1e-9)
+            if not len(child.si):
+                return
         fs = child.gs + child.claims
         gx, gy = self.problem.goal_position
         to_goal = np.hypot(child.xs - gx, child.ys - gy)
@@ -1393,9 +1400,13 @@ class Planner:
         first[1:] = codes[order[1:]] != codes[order[:-1]]
         pick = np.sort(order[first])
         slots = self.lattice.slots(codes[pick])
-        better = (fs[pick] < self.lattice.best_f[slots] - 1e-12) & (
-            child.gs[pick] + child.bounds[pick] < self.upper - 1e-9
-        )
+        better = fs[pick] < self.lattice.best_f[slots] - 1e-12
+        if self.upper < math.inf:  # a holder as dear as the best plan found holds its cell no more
+            holder = self.lattice.best_id[slots]
+            held = holder >= 0
+            gone = np.zeros(len(slots), bool)
+            gone[held] = st.g[holder[held]] + st.estimate[holder[held]] >= self.upper - 1e-9
+            better |= gone
         pick, slots = pick[better], slots[better]
         if not len(pick):
             return

@@ -299,17 +299,20 @@ def _random_graph(rng):
     return moves, steps, successors
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", range(16))
 def test_arrival_bound_never_exceeds_what_any_sequence_that_arrives_costs(seed):
     """Every sequence of up to four motions from a random row and heading costs at least the bound for
     a goal disk and goal heading where it ends (its last motion one the goal allows)."""
     rng = np.random.default_rng(seed)
     moves, steps, successors = _random_graph(rng)
     count = len(moves)
-    goal_motions = None if rng.random() < 0.5 else {int(b) for b in rng.choice(count, int(rng.integers(1, count + 1)))}
+    start_row, start_heading = int(rng.integers(count + 1)), float(rng.uniform(-180, 180))
+    goal_motions = None
+    if rng.random() < 0.5:  # some of them, one at least a step from the start
+        goal_motions = {int(b) for b in rng.choice(count, int(rng.integers(1, count + 1)))}
+        goal_motions.add(successors[start_row][0][0])
     tolerance = None if rng.random() < 0.4 else float(rng.uniform(0, 40))
     bound = ArrivalBound(moves, steps, successors, goal_motions, tolerance)
-    start_row, start_heading = int(rng.integers(count + 1)), float(rng.uniform(-180, 180))
     # (row, heading, x, y, cost) of every sequence so far
     frontier = [(start_row, start_heading, 0.0, 0.0, 0.0)]
     checked = 0
@@ -323,24 +326,28 @@ def test_arrival_bound_never_exceeds_what_any_sequence_that_arrives_costs(seed):
                     nx = x + math.cos(a) * cx - math.sin(a) * cy
                     ny = y + math.sin(a) * cx + math.cos(a) * cy
                     grown.append((b, heading + turn, nx, ny, cost + transition + steps[b]))
-        frontier = grown[:3000]
+        frontier = [grown[i] for i in rng.permutation(len(grown))[:3000]]
         for row, heading, x, y, cost in frontier:
             if goal_motions is not None and row not in goal_motions:
                 continue
-            radius = float(rng.uniform(0.01, 0.1))
+            # a small disk round the end, and a large one that holds it from anywhere round the start
+            radius = float(rng.choice([0.001, 0.01, 0.05])) * float(rng.uniform(1, 2))
             angle = float(rng.uniform(0, 2 * math.pi))
-            gx, gy = x + 0.99 * radius * math.cos(angle), y + 0.99 * radius * math.sin(angle)
-            toward = math.degrees(math.atan2(gy, gx))
-            straight = math.hypot(gx, gy) - radius
-            goal_heading = heading + (float(rng.uniform(-tolerance, tolerance)) if tolerance is not None else 0.0)
-            extra = bound.extra(
-                np.array([start_row]),
-                np.array([start_heading - toward]),
-                np.array([goal_heading - toward]),
-                np.array([straight]),
-            )[0]
-            assert bound.rate * straight + extra <= cost + 1e-9
-            checked += 1
+            near = (x + 0.99 * radius * math.cos(angle), y + 0.99 * radius * math.sin(angle), radius)
+            reach, angle = math.hypot(x, y) * float(rng.uniform(0.5, 1.5)), float(rng.uniform(0, 2 * math.pi))
+            far_x, far_y = reach * math.cos(angle), reach * math.sin(angle)
+            for gx, gy, radius in (near, (far_x, far_y, math.hypot(far_x - x, far_y - y) * 1.001 + 1e-6)):
+                toward = math.degrees(math.atan2(gy, gx))
+                straight = math.hypot(gx, gy) - radius
+                turn = float(rng.uniform(-tolerance, tolerance)) if tolerance is not None else 0.0
+                extra = bound.extra(
+                    np.array([start_row]),
+                    np.array([start_heading - toward]),
+                    np.array([heading + turn - toward]),
+                    np.array([straight]),
+                )[0]
+                assert bound.rate * straight + extra <= cost + 1e-9
+                checked += 1
     assert checked > 0
 
 
@@ -357,3 +364,25 @@ def test_arrival_bound_charges_turning_round_to_make_way():
     facing, away = bound.extra(np.array([0, 0]), np.array([0.0, 180.0]), np.array([0.0, 180.0]), np.array([50.0, 50.0]))
     assert facing == pytest.approx(0.0, abs=1e-6)
     assert away > 2.0
+
+
+def test_arrival_bound_allows_for_a_cheap_way_into_a_dear_cycle():
+    """A walk that cannot turn, entered from the start for nothing but from itself at 1.0: the graph's
+    rate is (0.1 + 1.0) per metre, so one walk from the start costs less than the rate says. Heading 20
+    degrees off the way to a goal disk that holds its end, no step lies within 15 degrees of the way;
+    the bound must still stay below the walk's 0.1."""
+    walk = (1.0, np.array([[1.0, 0.0]]), [0.0])
+    bound = ArrivalBound([walk], [0.1], [[(0, 1.0)], [(0, 0.0)]], None, None)
+    assert bound.rate == pytest.approx(1.1, rel=1e-6)
+    for walks in (1, 2, 3):
+        cost = 0.1 * walks + 1.0 * (walks - 1)
+        length = float(walks)  # the walks end at (length, 0); the disk round g holds that end
+        gx, gy = (
+            length * math.cos(math.radians(20)) ** 2,
+            -length * math.cos(math.radians(20)) * math.sin(math.radians(20)),
+        )
+        radius = math.hypot(length - gx, gy) + 1e-6
+        straight = math.hypot(gx, gy) - radius
+        toward = math.degrees(math.atan2(gy, gx))
+        extra = bound.extra(np.array([1]), np.array([-toward]), np.array([-toward]), np.array([straight]))[0]
+        assert bound.rate * straight + extra <= cost + 1e-9

@@ -306,12 +306,15 @@ def test_turning_on_the_way_never_overestimates_along_random_plans(seed, monkeyp
 @pytest.mark.parametrize(
     "case", [HAND_MADE[0], HAND_MADE[2]] + random_problems(2, seed=13), ids=["open", "wall", "r1", "r2"]
 )
-def test_arrival_bound_is_admissible_and_keeps_the_plans(case, goal, monkeypatch):
+@pytest.mark.parametrize("start_motion", ["idle", None], ids=["idle", "no-motion"])
+def test_arrival_bound_is_admissible_and_keeps_the_plans(case, goal, start_motion, monkeypatch):
     """The bound on facing the way and arriving (ArrivalBound), from the first expansion on: at the start
-    never above the exhaustive search's optimum, along the plan never above what is left, and the plan
-    as cheap as the optimum allows."""
+    (in a motion, or in none: the graph's start row) never above the exhaustive search's optimum, along
+    the plan never above what is left, and the plan as cheap as the optimum allows."""
     monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
-    _assert_admissible_from_the_start(parse_problem(small_problem(*case, **goal)), "arrival")
+    data = small_problem(*case, **goal)
+    data["character"]["motion"] = start_motion
+    _assert_admissible_from_the_start(parse_problem(data), "arrival")
 
 
 @pytest.mark.parametrize("seed", [6])

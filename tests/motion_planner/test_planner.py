@@ -1,13 +1,14 @@
 """The planner end to end on small problems: every plan it returns must pass the checker."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from motion_planner import examples as ex
 from motion_planner import families, planner, trajectory
-from motion_planner.planner import Planner, plan
+from motion_planner.planner import Planner, _Children, plan
 from motion_planner.problem import parse_problem
 from motion_planner.validate import check_plan
 
@@ -113,6 +114,11 @@ def test_a_start_boxed_in_by_a_wall_and_the_bounds_says_so_and_what_to_change():
 
     data["obstacles"] = []  # away from the wall, the same library plans
     assert solve(data)[1]["status"] == "found"
+
+    data["settings"]["horizon"] = 0.5  # the horizon, not the start, keeps it from the goal: it says so
+    _, result = solve(data)
+    assert result["status"] == "no_path"
+    assert "horizon" in result["message"] and "cannot get away" not in result["message"]
 
 
 def test_budget_run_out_returns_the_best_partial_plan():
@@ -293,3 +299,32 @@ def test_states_in_different_motions_expanded_together_get_the_children_their_ow
     assert together == children(False)
     walk_state = 2  # the second pose, in motion 1 (walk): walk goes on to walk, idle, jog and uturn, never jump
     assert {c[1] for c in together if c[0] == walk_state} == {"walk", "idle", "jog", "uturn"}
+
+
+def test_below_a_scouts_plan_a_cell_goes_to_a_child_cheaper_than_it():
+    """Cells are chosen by g + the bound without the arrival part; a child as dear as the best plan found
+    must not take a cell from (or keep it from) a child that is cheaper than that plan."""
+    planner = Planner(parse_problem(ex.problem((0, 0), (20, 0), [])))
+    walk = planner.names.index("walk")
+    variant = int(np.nonzero(planner.children.var_motion == walk)[0][0])
+    child = _Children(
+        si=np.array([0, 0]),
+        vi=np.array([variant, variant]),
+        xs=np.array([1.30, 1.3001]),
+        ys=np.zeros(2),
+        hs=np.array([0.0, 0.01]),
+        ts=np.ones(2),
+        gs=np.array([1.0, 1.05]),
+        motions=np.array([walk, walk]),
+        passed=np.zeros(2, np.int64),
+        distances=np.array([18.2, 18.2]),
+    )
+    child.claims = np.array([15.0, 15.0])  # the first would be the cell's pick ...
+    child.bounds = np.array([19.5, 18.0])  # ... but only the second is below the plan's cost
+    codes = planner._codes(child.xs, child.ys, child.hs, child.ts, child.motions, None, child.passed)
+    assert codes[0] == codes[1]
+    planner.upper = 20.0
+    before = planner.states.count
+    planner._queue_best_per_cell(SimpleNamespace(states=np.array([0])), planner.children, child)
+    assert planner.states.count == before + 1
+    assert planner.states.g[before] == pytest.approx(1.05)
