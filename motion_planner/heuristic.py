@@ -505,7 +505,7 @@ class HeadingDeficit:
         self.most = float(finite.max()) if finite.size else 0.0
 
     def _bin(self, degrees):
-        return (np.floor((_wrap(degrees) + 180.0) / self.BIN).astype(np.int64)) % self.count
+        return _heading_bins(degrees, self.BIN, self.count)
 
     def excess(self, headings, goal_headings):
         """The least excess path length (m) for states at these headings (degrees from u) to end facing
@@ -542,7 +542,9 @@ class ArrivalBound:
         # that no cycle's sum rounds to below 0
         self.rate = max(_cycle_rate([m[0] for m in moves], step_costs, successors) * (1.0 - 1e-9) - 1e-9, 0.0)
         centre = -180.0 + self.BIN * (np.arange(n) + 0.5)
-        self.steps = []  # per motion: (weights (turns, heading bins), next bins (turns, heading bins))
+        # per motion, each (turns, heading bins): w, the first bin the step may end in, whether it moves,
+        # and how far off u its chord may lie at best
+        self.steps = []
         for b, (_, chords, turns) in enumerate(moves):
             chords = np.asarray(chords, float).reshape(-1, 2)
             length = np.hypot(chords[:, 0], chords[:, 1])
@@ -566,21 +568,23 @@ class ArrivalBound:
         self.most = max(_most(self.value), *(_most(v) for v, _ in self.phases))
 
     def _bin(self, degrees):
-        return (np.floor((_wrap(degrees) + 180.0) / self.BIN).astype(np.int64)) % self.count
+        return _heading_bins(degrees, self.BIN, self.count)
 
     def _solve(self, terminal, angle=None):
         """The least sum of w from every (goal bin, row, heading bin) to a terminal; with ``angle``, of
         sequences that have a step within it of u, after which :attr:`value` holds."""
+        # with an angle, a step within it of u may go on to :attr:`value` (the same every pass)
+        done = [
+            None if angle is None else self._onward(self.value, b, moves & (off < angle))
+            for b, (_, _, moves, off) in enumerate(self.steps)
+        ]
         value = terminal
         for _ in range(value[0].size + 1):  # Bellman-Ford: no cycle is negative, so each pass adds a step
             reach = []
-            for b, (weight, first, moves, off) in enumerate(self.steps):
-                either = np.minimum(value[:, b, :], np.roll(value[:, b, :], -1, axis=1))  # (goal, bin) and bin + 1
-                onward = either[:, first]  # (goal, turn, heading)
-                if angle is not None:
-                    aligned = moves & (off < angle)
-                    done = np.minimum(self.value[:, b, :], np.roll(self.value[:, b, :], -1, axis=1))[:, first]
-                    onward = np.where(aligned[None], np.minimum(onward, done), onward)
+            for b, (weight, *_) in enumerate(self.steps):
+                onward = self._onward(value, b)
+                if done[b] is not None:
+                    onward = np.minimum(onward, done[b])
                 reach.append((onward + weight[None]).min(axis=1))
             better = value.copy()
             for a, children in enumerate(self.successors):
@@ -590,6 +594,14 @@ class ArrivalBound:
                 return value
             value = better
         raise ArithmeticError("the arrival bound did not settle")  # a negative cycle: never with the rate above
+
+    def _onward(self, value, b, where=None):
+        """(goal, turn, heading): the least of ``value`` where each turn of motion b may end (its first bin
+        or the next); with ``where`` (turn, heading), inf elsewhere."""
+        first = self.steps[b][1]
+        either = np.minimum(value[:, b, :], np.roll(value[:, b, :], -1, axis=1))
+        onward = either[:, first]
+        return onward if where is None else np.where(where[None], onward, math.inf)
 
     def extra(self, rows, headings, goal_headings, straight):
         """The least cost beyond rate x straight (m) of plans from states in these rows (of
@@ -655,6 +667,11 @@ def _wrap(degrees):
     return (np.asarray(degrees, float) + 180.0) % 360.0 - 180.0
 
 
+def _heading_bins(degrees, width, count):
+    """The bins of ``width`` degrees (``count`` round the circle, the first from -180) these headings lie in."""
+    return (np.floor((_wrap(degrees) + 180.0) / width).astype(np.int64)) % count
+
+
 class LatticeDirections:
     """The zigzag a heading lattice forces: when every heading change of every motion is a multiple of
     one period G (turns in whole steps, roots that end facing the way they started), a state's motions
@@ -671,6 +688,8 @@ class LatticeDirections:
         self.slack = slack
         lower = np.sort(np.unique(np.mod(directions, period)))
         self.edges = np.concatenate(([lower[-1] - period], lower, [lower[0] + period]))
+        self.widest = float(np.diff(self.edges).max())
+        self.most = 1.0 / math.cos(math.radians(min(self.widest, 179.0) / 2))  # half way across the widest gap
 
     @classmethod
     def of(cls, chords, turns, steps):
@@ -683,13 +702,12 @@ class LatticeDirections:
         moving = np.hypot(chords[:, 0], chords[:, 1]) > 1e-6
         if period == 0.0 or not moving.any():
             return None
-        residue = np.abs(np.asarray(turns, float) / period - np.round(np.asarray(turns, float) / period)) * period
+        whole = np.asarray(turns, float) / period
+        residue = np.abs(whole - np.round(whole)) * period
         directions = np.degrees(np.arctan2(chords[moving, 1], chords[moving, 0]))
         made = cls(period, directions, float(residue.max(initial=0.0)) * steps + 1e-9)
-        widest = float(np.diff(made.edges).max())
-        if widest < cls.SMALLEST_GAP or widest >= 170.0:
+        if made.widest < cls.SMALLEST_GAP or made.widest >= 170.0:
             return None  # negligible, or so few directions that a factor this large deserves no trust
-        made.most = 1.0 / math.cos(math.radians(widest / 2))  # half way across the widest gap
         return made
 
     def factors(self, angles, windows):

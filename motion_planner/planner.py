@@ -114,6 +114,7 @@ class Primitives:
         self.turns = np.asarray(motion.turns, float)
         self.static = Samples(motion, trajectory.sample_times(motion, SAMPLE_STEP_M, bend_tolerance=BEND_TOLERANCE))
         self.end_heading = self.static.heading[:, -1]
+        self.chords = np.column_stack((self.static.x[:, -1], self.static.y[:, -1]))  # (turns, 2): where each ends
         self.moving = None
         if dynamic:
             max_step_s = _moving_step(max_obstacle_speed) * min(motion.speeds)
@@ -451,11 +452,11 @@ class Planner:
                 **graph,
             )
         self.deficit = self.free_coverage = self.arrival = None
-        self._deficit_inputs = (prims, lengths, graph["step_costs"])  # see TURNING_BOUND_AFTER
+        self._deficit_inputs = (prims, lengths, graph["step_costs"], graph["successors"])  # see TURNING_BOUND_AFTER
         shortest_step = min(m.duration / max(m.speeds) for m in p.motions)
         self.directions = LatticeDirections.of(
-            [(x, y) for prim in prims for x, y in zip(prim.static.x[:, -1], prim.static.y[:, -1])],
-            [turn for prim in prims for turn in prim.end_heading],
+            np.concatenate([prim.chords for prim in prims]),
+            np.concatenate([prim.end_heading for prim in prims]),
             steps=math.ceil(s.horizon / shortest_step) + 1,
         )
         self.start_row = count if self.start_motion == -1 else self.start_motion
@@ -469,7 +470,7 @@ class Planner:
         turns in place) cost at least the cheapest standing motion plus covering the rest in any order.
         Made once the search has gone on a while: most searches end sooner than it pays."""
         p, s = self.problem, self.settings
-        prims, lengths, step_costs = self._deficit_inputs
+        prims, lengths, step_costs, _ = self._deficit_inputs
         if p.goal_heading is None:
             return
         standing = [m for m, length in enumerate(lengths) if length < 0.5 * s.position_resolution]
@@ -477,7 +478,7 @@ class Planner:
             (lengths[m], math.hypot(x, y), math.degrees(math.atan2(y, x)), turn)
             for m, prim in enumerate(prims)
             if m not in standing
-            for x, y, turn in zip(prim.static.x[:, -1], prim.static.y[:, -1], prim.end_heading)
+            for (x, y), turn in zip(prim.chords, prim.end_heading)
         ]
         if not moving:
             return
@@ -499,13 +500,8 @@ class Planner:
     def _set_up_arrival(self):
         """The cost of facing the way and arriving (:class:`ArrivalBound`), for every motion and heading."""
         p = self.problem
-        prims, lengths, step_costs = self._deficit_inputs
-        moves = [
-            (lengths[m], np.column_stack((prim.static.x[:, -1], prim.static.y[:, -1])), prim.end_heading)
-            for m, prim in enumerate(prims)
-        ]
-        count = len(p.motions)
-        successors = [self.successors[m] for m in range(count)] + [self.successors[-1]]
+        prims, lengths, step_costs, successors = self._deficit_inputs
+        moves = [(lengths[m], prim.chords, prim.end_heading) for m, prim in enumerate(prims)]
         tolerance = p.goal_heading_tolerance if p.goal_heading is not None else None
         try:
             self.arrival = ArrivalBound(moves, step_costs, successors, self.goal_motions, tolerance)
@@ -788,11 +784,16 @@ class Planner:
             cost = np.maximum(cost, self.legs.bounds(rows, np.asarray(x, float), np.asarray(y, float), passed))
         return cost
 
+    def _to_goal(self, x, y):
+        """The goal centre less these positions: (dx, dy) arrays."""
+        gx, gy = self.problem.goal_position
+        return gx - np.asarray(x, float), gy - np.asarray(y, float)
+
     def _with_arrival_cost(self, cost, motion_rows, headings, x, y):
         """``cost``, or where it is more, the cost of making the way to the goal at the graph's cheapest
         rate, facing it and arriving (:class:`ArrivalBound`), obstacles aside."""
         p, arrival = self.problem, self.arrival
-        dx, dy = p.goal_position[0] - np.asarray(x, float), p.goal_position[1] - np.asarray(y, float)
+        dx, dy = self._to_goal(x, y)
         straight = np.hypot(dx, dy) - p.goal_radius
         near = arrival.rate * straight + arrival.most > cost  # elsewhere the way round obstacles costs more already
         if not near.any():
@@ -809,7 +810,7 @@ class Planner:
         """``distances``, or where it is more, the path length a heading lattice needs from these states to
         the goal disk, obstacles aside (:class:`LatticeDirections`)."""
         p = self.problem
-        dx, dy = p.goal_position[0] - np.asarray(x, float), p.goal_position[1] - np.asarray(y, float)
+        dx, dy = self._to_goal(x, y)
         away = np.hypot(dx, dy)
         near = (away - p.goal_radius) * self.directions.most > distances  # elsewhere the way round is longer
         if not near.any():
@@ -825,7 +826,7 @@ class Planner:
         """The cost of a plan that turns to the goal heading as it goes (:class:`HeadingDeficit`), or
         stands to turn."""
         p = self.problem
-        dx, dy = p.goal_position[0] - np.asarray(x, float), p.goal_position[1] - np.asarray(y, float)
+        dx, dy = self._to_goal(x, y)
         straight = np.hypot(dx, dy) - p.goal_radius
         cost = np.zeros(len(straight))
         near = straight + self.deficit.most > distances  # elsewhere the way round obstacles is longer already
