@@ -46,11 +46,15 @@ BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one
 STATIC_GRID_PAIRS = 4096  # (states x static obstacles) from which the obstacles' grid is faster than all pairs
 WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is asked whether walls close it
 TURNING_BOUND_AFTER = 256  # expansions: from then on a goal heading's bound also charges turning on the way
-BATCH_F_WINDOW = 0.01  # a batch holds states whose f is within this of the least; plans cost at most this more
-# The queue holds one integer per state, which orders as the tuple (f, -g, distance to the goal, id) would,
-# and compares several times faster: the bits of f, of -g and of the distance (non-negative doubles order as
-# their bits do; -g as the largest int64 less g's), then the id, 64 bits each.
+BATCH_F_WINDOW = 0.01  # a batch: f less than this above the least bucket's floor (plans cost at most this more)
+# The queue holds one integer per state, which orders as the tuple (f's bucket, -g, distance to the goal, id)
+# would, and compares several times faster: the bits of the bucket's floor, of -g and of the distance
+# (non-negative doubles order as their bits do; -g as the largest int64 less g's), then the id, 64 bits each.
+# Within a bucket the deeper state goes first: f itself would order equals by the last bits of costs summed
+# in different orders.
 KEY_FIELD = 64
+BUCKETS = 4  # buckets to a batch window: a window of one bucket would hold half as many states on average
+BUCKET = BATCH_F_WINDOW / BUCKETS
 NEAR_SHARE = 0.005  # states with f more than this share (and the batch window) above the least wait in arrays
 NEGATE = (1 << 63) - 1
 ID_MASK = (1 << KEY_FIELD) - 1
@@ -435,6 +439,7 @@ class Planner:
             successors=[self.successors[m] for m in range(count)] + [self.successors[-1]],
             goal_motions=self.goal_motions,
         )
+        self.dive_step = 0.5 * min(graph["step_costs"])  # see _pop_batch
         lengths = [trajectory.path_length(m) for m in p.motions]
         self.coverage = CoverageCost(lengths=lengths, max_distance=self.heuristic.max_distance, **graph)
         self.legs = None
@@ -517,6 +522,8 @@ class Planner:
         self._far_count = 0
         self._near = math.inf
         self.expansions = 0
+        self._dive_bucket = -1  # the last batch's first bucket, and the deepest g expanded (see _pop_batch)
+        self._deepest = -math.inf
         self.horizon_cut = False  # whether the horizon has kept a state from being made or expanded
         self.scout_expansions = 0  # apart: the batches grow with the search's own, and max_expansions holds them
         self.generated = 0
@@ -843,8 +850,8 @@ class Planner:
         return cost
 
     def _push(self, state, h, distance):
-        """Queue by f; among equal f the deeper state, then the one nearer the goal, then the older (state
-        ids count up as states are made).
+        """Queue by f's bucket (see BUCKET); within one the deeper state, then the one nearer the goal, then
+        the older (state ids count up as states are made).
 
         (Children are queued in :meth:`_expand` with the same key.)
         """
@@ -1061,12 +1068,7 @@ class Planner:
             batch_size = max(1, min(self.batch_size, self.expansions // BATCH_GROWTH))
             if self.dynamic:
                 batch_size = min(batch_size, BATCH // 4)
-            room = min(batch_size, max_expansions - done, s.max_expansions - self.expansions)
-            last = (_bits(_key_f(self.open[0]) + BATCH_F_WINDOW) + 1) << 3 * KEY_FIELD  # f up to the window
-            popped, open_, pop = list[int](), self.open, heapq.heappop
-            while open_ and len(popped) < room and open_[0] < last:
-                popped.append(pop(open_) & ID_MASK)
-            ids = np.array(popped, np.int64)
+            ids = self._pop_batch(min(batch_size, max_expansions - done, s.max_expansions - self.expansions))
             ids = ids[self.holders(ids)]  # the others lost their cell to a cheaper state after they were queued
             if self.upper < math.inf:
                 ids = ids[self.states.g[ids] + self.states.estimate[ids] < self.upper - 1e-9]
@@ -1102,6 +1104,34 @@ class Planner:
         if self.progress is not None:
             self.progress(self.status())
         return self.result
+
+    def _pop_batch(self, room):
+        """Up to ``room`` states with f within the window of the least, deepest first in each bucket.
+
+        Where the least bucket's deepest state is deeper than any expanded so far, the search dives: the
+        bound is exact along the way, each batch's children come back to the same bucket a step deeper,
+        and a batch of the bucket's states within half the cheapest step of the deepest is enough;
+        siblings a step shallower are what a search that expands one state at a time would never reach.
+        Elsewhere (a broad search, whose deepest states are seldom new records) the whole window."""
+        open_, pop = self.open, heapq.heappop
+        head = open_[0]
+        bucket, deepest = head >> 3 * KEY_FIELD, float(self.states.g[head & ID_MASK])
+        diving = bucket == self._dive_bucket and deepest > self._deepest
+        self._dive_bucket = bucket
+        if diving:
+            last, lowest = bucket, deepest - self.dive_step
+        else:  # the head's bucket and the next BUCKETS - 1: f up to the window above the bucket's floor
+            floor = _key_f(head)
+            index = 0.0 if floor == 0.0 else round(floor / BUCKET + 0.5)
+            last, lowest = _bits(float(_floor_of(index + BUCKETS - 1))), -math.inf
+        g, popped = self.states.g, list[int]()
+        while open_ and len(popped) < room and open_[0] >> 3 * KEY_FIELD <= last:
+            if g[open_[0] & ID_MASK] < lowest:
+                break
+            popped.append(pop(open_) & ID_MASK)
+        if popped:
+            self._deepest = max(self._deepest, float(g[popped].max()))
+        return np.array(popped, np.int64)
 
     def _out_of_budget(self, limit):
         if self.incumbent is not None:
@@ -1384,24 +1414,34 @@ class Planner:
         return child
 
     def _queue_best_per_cell(self, batch, table, child):
-        """The cheapest child per lattice cell (the first of equals; by g + the bound without the arrival
-        part, see :meth:`_children`), where it beats the cell's holder, becomes a state, holds the cell and
-        is queued."""
+        """The cheapest child per lattice cell (by g + the bound without the arrival part, see
+        :meth:`_children`), where it beats the cell's holder, becomes a state, holds the cell and is queued.
+
+        Among equals (to 1e-9: the same costs summed in another order), the first made keeps the cell,
+        but in the fine zone round the goal the one nearer the goal does: there the goal test decides
+        between poses centimetres apart, and which of them came first depends on the order of the queue.
+        """
         st = self.states
         if self.upper < math.inf:  # nothing as dear as the best plan found: before the cells are chosen
             child = child.where(child.gs + child.bounds < self.upper - 1e-9)
             if not len(child.si):
                 return
-        fs = child.gs + child.claims
+        fs = np.round(child.gs + child.claims, 9)
         gx, gy = self.problem.goal_position
         to_goal = np.hypot(child.xs - gx, child.ys - gy)
         codes = self._codes(child.xs, child.ys, child.hs, child.ts, child.motions, to_goal, child.passed)
-        order = np.lexsort((fs, codes))
+        nearer = np.where(to_goal < self.fine_zone, to_goal, 0.0)  # 0: the first made of equals
+        order = np.lexsort((np.arange(len(fs)), nearer, fs, codes))
         first = np.ones(len(order), bool)
         first[1:] = codes[order[1:]] != codes[order[:-1]]
         pick = np.sort(order[first])
         slots = self.lattice.slots(codes[pick])
-        better = fs[pick] < self.lattice.best_f[slots] - 1e-12
+        held = self.lattice.best_f[slots]
+        better = fs[pick] < held - 1e-12
+        tie = ~better & (fs[pick] <= held + 1e-12) & (nearer[pick] > 0.0)
+        if tie.any():
+            holder = self.lattice.best_id[slots[tie]]
+            better[tie] = nearer[pick[tie]] < np.hypot(st.x[holder] - gx, st.y[holder] - gy) - 1e-9
         if self.upper < math.inf:  # a holder as dear as the best plan found holds its cell no more
             holder = self.lattice.best_id[slots]
             held = holder >= 0
@@ -1511,13 +1551,26 @@ class Planner:
             result["waypoints_passed"] = passed
         return result
 
+    def _least_queued_f(self):
+        """The least g + h in the heap: its least bucket's states are the subtree at its root whose keys
+        share the root's bucket (a key orders no lower than its parent's)."""
+        open_, st = self.open, self.states
+        bucket, least, todo = open_[0] >> 3 * KEY_FIELD, math.inf, [0]
+        while todo:
+            i = todo.pop()
+            if i < len(open_) and open_[i] >> 3 * KEY_FIELD == bucket:
+                state = open_[i] & ID_MASK
+                least = min(least, float(st.g[state] + st.estimate[state]))
+                todo += (2 * i + 1, 2 * i + 2)
+        return max(least, _key_f(open_[0]))  # the floor bounds it too
+
     def _bound(self, cost):
         """How far from the cheapest plan on this lattice a found plan may be, as a factor: every plan
         the search has not ruled out passes a queued state, whose g + h bounds its cost from below."""
         if not self.open and not self._far_count:
             return 1.0
-        if self.settings.weight == 1.0:  # the heap's head holds the least g + h, or else the far arrays
-            heads = [_key_f(self.open[0])] if self.open else []
+        if self.settings.weight == 1.0:  # the heap's least bucket holds the least g + h, or else the far arrays
+            heads = [self._least_queued_f()] if self.open else []
             lower = min([cost, *heads, *(float(part[0].min()) for part in self._far)])
         else:
             queued = np.fromiter((key & ID_MASK for key in self.open), np.int64, len(self.open))
@@ -1529,12 +1582,24 @@ class Planner:
 def _queue_keys(f, g, distance, ids):
     """The queue's keys (see KEY_FIELD) for states with these f, g, distances to the goal and ids."""
     fields = np.empty((len(ids), 4), ">i8")  # big-endian: each row's 32 bytes are its key
-    fields[:, 0] = (np.asarray(f, float) + 0.0).view(np.int64)  # + 0.0: no -0.0
+    fields[:, 0] = _bucket_floor(np.asarray(f, float)).view(np.int64)
     fields[:, 1] = NEGATE - (np.asarray(g, float) + 0.0).view(np.int64)
     fields[:, 2] = (np.asarray(distance, float) + 0.0).view(np.int64)
     fields[:, 3] = ids
     raw, size, from_bytes = fields.tobytes(), fields.shape[1] * 8, int.from_bytes
     return [from_bytes(raw[i : i + size], "big") for i in range(0, len(raw), size)]
+
+
+def _bucket_floor(f):
+    """Where the queue's f bucket of each f begins. Buckets are centred on BUCKET's multiples, where costs
+    that are sums of round numbers fall, give or take the last bits."""
+    return _floor_of(np.floor(f / BUCKET + 0.5))
+
+
+def _floor_of(index):
+    """Where the bucket centred on ``index`` times BUCKET begins (the first at 0, never -0.0: its bits
+    order below every positive double's)."""
+    return np.maximum((index - 0.5) * BUCKET, 0.0) + 0.0
 
 
 def _near_above(least):
@@ -1548,7 +1613,7 @@ def _bits(value):
 
 
 def _key_f(key):
-    """The f a queue key holds."""
+    """The floor of the f bucket a queue key holds (no more than its state's f, and within the window)."""
     return struct.unpack("<d", struct.pack("<q", key >> 3 * KEY_FIELD))[0]
 
 

@@ -328,3 +328,58 @@ def test_below_a_scouts_plan_a_cell_goes_to_a_child_cheaper_than_it():
     planner._queue_best_per_cell(SimpleNamespace(states=np.array([0])), planner.children, child)
     assert planner.states.count == before + 1
     assert planner.states.g[before] == pytest.approx(1.05)
+
+
+@pytest.mark.parametrize("together", [True, False])
+@pytest.mark.parametrize("nearer_first", [True, False])
+def test_near_the_goal_the_pose_nearer_it_keeps_a_cell_among_equals_whichever_came_first(together, nearer_first):
+    """Which of two equally cheap poses in one cell comes first depends on the queue's order; in the fine
+    zone round the goal, where the goal test decides between poses centimetres apart, the one nearer the
+    goal keeps the cell, made in one batch or in two."""
+    planner = Planner(parse_problem(ex.problem((0, 0), (1.5, 0), [], goal_radius=0.5)))
+    walk = planner.names.index("walk")
+    variant = int(np.nonzero(planner.children.var_motion == walk)[0][0])
+    xs = [0.70, 0.68] if nearer_first else [0.68, 0.70]
+
+    def children(rows):
+        child = _Children(
+            si=np.zeros(len(rows), np.int64),
+            vi=np.full(len(rows), variant),
+            xs=np.array([xs[i] for i in rows]),
+            ys=np.zeros(len(rows)),
+            hs=np.zeros(len(rows)),
+            ts=np.ones(len(rows)),
+            gs=np.full(len(rows), 1.0),
+            motions=np.full(len(rows), walk),
+            passed=np.zeros(len(rows), np.int64),
+            distances=np.full(len(rows), 0.3),
+        )
+        child.claims = child.bounds = np.array([0.5, 0.5 + 1e-13][: len(rows)])  # equal but for the last bits
+        return child
+
+    both = children([0, 1])
+    codes = planner._codes(both.xs, both.ys, both.hs, both.ts, both.motions, None, both.passed)
+    assert codes[0] == codes[1] and (np.abs(both.xs - 1.5) < planner.fine_zone).all()
+    batch = SimpleNamespace(states=np.array([0]))
+    for rows in [[0, 1]] if together else [[0], [1]]:
+        planner._queue_best_per_cell(batch, planner.children, children(rows))
+    holder = planner.lattice.best_id[planner.lattice.slots(codes[:1])][0]
+    assert planner.states.x[holder] == pytest.approx(0.70)
+
+
+def test_where_the_bound_is_exact_the_search_dives():
+    """On an open field whose plan costs what the start's bound says, the deepest states of the least f's
+    bucket are expanded first and a batch holds only those a step from the deepest: a few times what a
+    search expanding one state at a time needs, not the hundreds of siblings a full batch would hold."""
+
+    class OneAtATime(Planner):
+        batch_size = 1
+
+    for goal, heading in (((60, 0), 0.0), ((100, 0), 90.0), ((30, -25), 120.0)):
+        data = ex.problem(
+            (0, 0), goal, [], heading=heading, motions=ex.report_motions(), transitions=ex.report_transitions()
+        )
+        batched, single = Planner(parse_problem(data)).run(), OneAtATime(parse_problem(data)).run()
+        assert batched["cost"] == pytest.approx(single["cost"]) == pytest.approx(batched["stats"]["heuristic_start"])
+        assert single["stats"]["expansions"] <= 2 * len(single["segments"])
+        assert batched["stats"]["expansions"] <= 10 * single["stats"]["expansions"]

@@ -1,5 +1,8 @@
-"""The search's queue: integer keys that order as (f, -g, distance, id) tuples, and far states kept in
-arrays until the heap nears them, without changing what is expanded when."""
+"""The search's queue: integer keys that order as (f's bucket, -g, distance, id) tuples, and far states
+kept in arrays until the heap nears them, without changing what is expanded when."""
+
+import heapq
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -7,21 +10,26 @@ import pytest
 from motion_planner import examples as ex
 from motion_planner import planner as planner_module
 from motion_planner.bench import suite_files
-from motion_planner.planner import Planner, _key_f, _queue_keys
+from motion_planner.planner import BATCH_F_WINDOW, BUCKET, Planner, _key_f, _queue_keys
 from motion_planner.problem import load_problem, parse_problem
 
 
 def test_keys_order_as_the_tuples_do_with_ties_and_zeros():
     rng = np.random.default_rng(5)
     n = 3000
-    f = rng.choice([0.0, 1.5, 2.25, 7.0, 1e6], n) + rng.choice([0.0, 1e-12, 0.25], n)
+    f = rng.choice([0.0, 1.5, 2.25, 7.0, 1e6], n) + rng.choice([0.0, 1e-12, -1e-12, 0.001, 0.002, 0.25], n)
+    f = np.maximum(f, 0.0)
     g = rng.choice([0.0, 0.1 + 0.2, 0.3, 2.0, 1e5], n)
     distance = rng.choice([0.0, 0.5, 3.0, np.inf], n)
     ids = rng.permutation(n)
     keys = _queue_keys(f, g, distance, ids)
-    tuples = list(zip(f.tolist(), (-g).tolist(), distance.tolist(), ids.tolist()))
+    # buckets of 0.0025 centred on its multiples: 1.5 - 1e-12, 1.5 and 1.501 are equals, 1.502 is not
+    bucket = np.round(f / BUCKET).tolist()
+    tuples = list(zip(bucket, (-g).tolist(), distance.tolist(), ids.tolist()))
     assert sorted(range(n), key=keys.__getitem__) == sorted(range(n), key=tuples.__getitem__)
-    assert all(_key_f(k) == fk for k, fk in zip(keys, f.tolist()))
+    floors = np.array([_key_f(k) for k in keys])
+    assert np.all(floors <= f) and np.all(f < floors + BUCKET)
+    assert len(set(bucket)) > 10 and len(set((b, -x) for b, x in zip(bucket, g))) < n / 10  # ties to break
 
 
 def _run(problem):
@@ -45,3 +53,25 @@ def test_far_states_change_nothing_that_is_expanded(monkeypatch, name):
     whole, far_seen = _run(problem)
     assert far_seen == 0
     assert split == whole
+
+
+@pytest.mark.parametrize("least", [0.0, 0.0004, 1.5, 7.0012, 123.4567])
+def test_a_batch_spans_less_than_the_window_from_the_least(least):
+    """Whatever bucket the least f falls in (the first, at 0, is half as wide), no state popped with it
+    has an f BATCH_F_WINDOW or more above it."""
+    rng = np.random.default_rng(int(least * 1e4))
+    n = 2000
+    f = least + rng.uniform(0.0, 3 * BATCH_F_WINDOW, n)
+    f[0] = least
+    g = rng.uniform(0.0, 50.0, n)
+    queue = SimpleNamespace(
+        open=_queue_keys(f, g, np.ones(n), np.arange(n)),
+        states=SimpleNamespace(g=g),
+        _dive_bucket=-1,
+        _deepest=np.inf,
+        dive_step=0.5,
+    )
+    heapq.heapify(queue.open)
+    popped = Planner._pop_batch(queue, n)
+    assert 0 in popped and f[popped].max() < least + BATCH_F_WINDOW
+    assert f[popped].max() > least + 0.5 * BATCH_F_WINDOW  # the window is not a single bucket

@@ -13,12 +13,15 @@ from motion_planner.problem import load_problem, parse_problem
 from motion_planner.seed import SeedPlanner
 from motion_planner.validate import check_plan
 
-# The demo library on a 40 m diagonal: A* takes some 2 100 expansions.
+# Open fields of the demo library. A* on the 40 m diagonal takes some 1 100 expansions; where the start
+# faces the goal the search dives (A* on (50, 30) some 1 700, weight 1.5 under 100, weight 10 under 100),
+# where it faces away it is broad (A* on (70, -20) facing 135 degrees some 3 800).
 FIELD = ((0, 0), (40, 12))
 
 
-def _field(max_expansions):
-    return parse_problem(ex.problem(*FIELD, settings={"max_expansions": max_expansions, "time_limit": 600}))
+def _field(max_expansions, goal=FIELD[1], heading=0.0):
+    settings = {"max_expansions": max_expansions, "time_limit": 600}
+    return parse_problem(ex.problem(FIELD[0], goal, heading=heading, settings=settings))
 
 
 class NoScout(Planner):
@@ -26,7 +29,7 @@ class NoScout(Planner):
 
 
 def test_a_search_out_of_expansions_answers_with_the_scouts_plan_and_its_bound():
-    problem = _field(1500)
+    problem = _field(1300, (50, 30))
     alone = NoScout(problem).run()
     assert alone["status"] == "budget"
 
@@ -35,9 +38,9 @@ def test_a_search_out_of_expansions_answers_with_the_scouts_plan_and_its_bound()
     assert check_plan(problem, result) == []
     stats = result["stats"]
     assert stats["scout_weight"] in [factor for factor, _ in SCOUTS]
-    assert stats["expansions"] > 1500, "the scout's expansions come on top of the search's max_expansions"
+    assert stats["expansions"] > 1300, "the scout's expansions come on top of the search's max_expansions"
     assert "settings.max_expansions" in result["message"] and "stats.bound" in result["message"]
-    cheapest = NoScout(_field(10**6)).run()
+    cheapest = NoScout(_field(10**6, (50, 30))).run()
     assert cheapest["status"] == "found"
     # the bound is what the search has proved: the cheapest plan costs at least the plan over the bound
     assert result["cost"] / stats["bound"] <= cheapest["cost"] + 1e-9
@@ -45,7 +48,7 @@ def test_a_search_out_of_expansions_answers_with_the_scouts_plan_and_its_bound()
 
 
 def test_a_search_that_ends_on_its_own_after_a_scout_answers_as_it_would_alone():
-    problem = _field(10_000)
+    problem = _field(10_000, (70, -20), 135.0)
     alone = NoScout(problem).run()
     assert alone["stats"]["expansions"] > SCOUT_AFTER * 10_000, "the scout must be sent for this test"
     result = Planner(problem).run()
@@ -56,10 +59,11 @@ def test_a_search_that_ends_on_its_own_after_a_scout_answers_as_it_would_alone()
 
 
 def test_where_nothing_cheaper_is_left_the_scouts_plan_is_the_answer_with_bound_one():
-    # on an 80 m diagonal weight 1.5 finds the cheapest plan: the search then rules out all the rest
-    problem = parse_problem(ex.problem((0, 0), (80, 24), settings={"max_expansions": 6000, "time_limit": 600}))
+    # over the suite's hurdles the scouts find the cheapest plan at once: the search then rules out the rest
+    problem = load_problem(next(p for p in suite_files() if p.stem == "04_hurdles"))
+    problem.settings.max_expansions, problem.settings.time_limit = 1000, 600
     alone = NoScout(problem).run()
-    assert alone["stats"]["expansions"] > SCOUT_AFTER * 6000, "the scouts must be sent for this test"
+    assert alone["stats"]["expansions"] > SCOUT_AFTER * 1000, "the scouts must be sent for this test"
     result = Planner(problem).run()
     assert result["status"] == "found"
     assert result["stats"]["bound"] == 1.0 and "scout_weight" in result["stats"]
@@ -95,9 +99,9 @@ class Recording(Planner):
 
 
 def test_the_scouts_go_out_one_after_the_other_each_looking_below_the_plan_before():
-    """60 m of the demo library, where A* takes some 2 000 expansions and weight 1.5 about 300: with a
-    limit of 1 500 both scouts go out, the second below the first's plan, and the cheaper plan answers."""
-    problem = parse_problem(ex.problem((0, 0), (60, 18), settings={"max_expansions": 1500, "time_limit": 600}))
+    """A field where A* takes some 1 700 expansions and each scout under 100: with a limit of 1 300 both
+    scouts go out, the second below the first's plan, and the cheaper plan answers."""
+    problem = _field(1300, (50, 30))
     assert NoScout(problem).run()["status"] == "budget"
     planner = Recording(problem)
     result = planner.run()
