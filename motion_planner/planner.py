@@ -1551,18 +1551,23 @@ class Planner:
             result["waypoints_passed"] = passed
         return result
 
-    def _least_queued_f(self):
-        """The least g + h in the heap: its least bucket's states are the subtree at its root whose keys
-        share the root's bucket (a key orders no lower than its parent's)."""
+    def _least_queued_f(self, most=4096):
+        """A lower bound of the least g + h in the heap: the least of its head bucket's states, which are
+        the subtree at the root whose keys share the root's bucket (no key orders below its parent's),
+        or where more than ``most`` of them are queued (a search that dived leaves its siblings), the
+        bucket's floor."""
         open_, st = self.open, self.states
-        bucket, least, todo = open_[0] >> 3 * KEY_FIELD, math.inf, [0]
-        while todo:
-            i = todo.pop()
-            if i < len(open_) and open_[i] >> 3 * KEY_FIELD == bucket:
-                state = open_[i] & ID_MASK
-                least = min(least, float(st.g[state] + st.estimate[state]))
-                todo += (2 * i + 1, 2 * i + 2)
-        return max(least, _key_f(open_[0]))  # the floor bounds it too
+        limit = ((open_[0] >> 3 * KEY_FIELD) + 1) << 3 * KEY_FIELD  # the keys below it are the head's bucket
+        level, ids, size = [0], list[int](), len(open_)
+        while level and len(ids) <= most:
+            inside = [i for i in level if open_[i] < limit]
+            ids += [open_[i] & ID_MASK for i in inside]
+            level = [c for i in inside for c in (2 * i + 1, 2 * i + 2) if c < size]
+        floor = _key_f(open_[0])
+        if level:
+            return floor
+        states = np.array(ids, np.int64)
+        return max(float((st.g[states] + st.estimate[states]).min()), floor)
 
     def _bound(self, cost):
         """How far from the cheapest plan on this lattice a found plan may be, as a factor: every plan

@@ -75,3 +75,17 @@ def test_a_batch_spans_less_than_the_window_from_the_least(least):
     popped = Planner._pop_batch(queue, n)
     assert 0 in popped and f[popped].max() < least + BATCH_F_WINDOW
     assert f[popped].max() > least + 0.5 * BATCH_F_WINDOW  # the window is not a single bucket
+
+
+def test_the_least_queued_f_is_its_head_buckets_least_or_else_a_floor_below_it():
+    rng = np.random.default_rng(8)
+    n = 5000
+    f = 42.0 + rng.uniform(0.0, 0.05, n)
+    g = rng.uniform(0.0, 40.0, n)
+    queue = SimpleNamespace(
+        open=_queue_keys(f, g, np.ones(n), np.arange(n)), states=SimpleNamespace(g=g, estimate=f - g)
+    )
+    heapq.heapify(queue.open)
+    assert Planner._least_queued_f(queue, most=n) == pytest.approx(f.min(), abs=1e-12)
+    floor = Planner._least_queued_f(queue, most=10)  # more of the head's bucket queued than it looks through
+    assert floor == _key_f(queue.open[0]) and f.min() - BUCKET < floor <= f.min()
