@@ -10,7 +10,6 @@ import copy
 import dataclasses
 import heapq
 import math
-import struct
 import time
 from collections.abc import Callable
 
@@ -48,14 +47,13 @@ WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is 
 TURNING_BOUND_AFTER = 256  # expansions: from then on a goal heading's bound also charges turning on the way
 BATCH_F_WINDOW = 0.01  # a batch: f less than this above the least bucket's floor (plans cost at most this more)
 # The queue holds one integer per state, which orders as the tuple (f's bucket, -g, distance to the goal, id)
-# would, and compares several times faster: the bits of the bucket's floor, of -g and of the distance
-# (non-negative doubles order as their bits do; -g as the largest int64 less g's), then the id, 64 bits each.
-# Within a bucket the deeper state goes first: f itself would order equals by the last bits of costs summed
-# in different orders.
+# would, and compares several times faster: the bucket's index, the bits of -g and of the distance (non-negative
+# doubles order as their bits do; -g as the largest int64 less g's), then the id, 64 bits each. Within a bucket
+# the deeper state goes first: f itself would order equals by the last bits of costs summed in different orders.
 KEY_FIELD = 64
 BUCKETS = 4  # buckets to a batch window: a window of one bucket would hold half as many states on average
 BUCKET = BATCH_F_WINDOW / BUCKETS
-NEAR_SHARE = 0.005  # states with f more than this share (and the batch window) above the least wait in arrays
+NEAR_SHARE = 0.005  # states with f more than this share (and the window) above the least bucket wait in arrays
 NEGATE = (1 << 63) - 1
 ID_MASK = (1 << KEY_FIELD) - 1
 # A search still running after SCOUT_AFTER of its time or expansion limit sends scouts, one after the other:
@@ -522,6 +520,7 @@ class Planner:
         self._far_count = 0
         self._near = math.inf
         self.expansions = 0
+        self._unexpanded = np.zeros(0, np.int64)  # the batch that ended the search (see _bound)
         self._dive_bucket = -1  # the last batch's first bucket, and the deepest g expanded (see _pop_batch)
         self._deepest = -math.inf
         self.horizon_cut = False  # whether the horizon has kept a state from being made or expanded
@@ -861,7 +860,7 @@ class Planner:
     def _queue(self, f, g, distance, ids):
         """Queue states: those with f below ``_near`` in the heap, the rest in the far arrays, which cost
         next to nothing to add to (most of them are never expanded) and enter the heap once it nears them."""
-        far = f >= self._near
+        far = ~(f < self._near)  # (a NaN too: it never comes near)
         if far.any():
             self._far.append((f[far], g[far], distance[far], ids[far]))
             self._far_count += int(far.sum())
@@ -1034,8 +1033,8 @@ class Planner:
 
         States that leave the queue with f within ``BATCH_F_WINDOW`` of the least are expanded together
         (in one pass, or one per motion where obstacles move): one pass of array operations over many is
-        far cheaper than many passes over one each, and the goal, still tested in f order, costs at most
-        the window more than A*'s. The batch starts at one state, deepest first, which is what finds the
+        far cheaper than many passes over one each, and the cheapest goal of a batch costs at most the
+        window more than A*'s. The batch starts at one state, deepest first, which is what finds the
         goal fastest on easy problems, and grows as the search shows it is no easy one.
         """
         if self.result is not None:
@@ -1073,8 +1072,10 @@ class Planner:
             if self.upper < math.inf:
                 ids = ids[self.states.g[ids] + self.states.estimate[ids] < self.upper - 1e-9]
             goal = self._goals(ids)
-            if goal.any():
-                self.result = self._finish("found", int(ids[np.argmax(goal)]), None)
+            if goal.any():  # the cheapest of the batch's goals: within a bucket the deeper go first
+                reached = ids[goal]
+                self._unexpanded = ids
+                self.result = self._finish("found", int(reached[np.argmin(self.states.g[reached])]), None)
                 return self.result
             early = self.states.t[ids] <= s.horizon
             if not early.all():
@@ -1115,17 +1116,15 @@ class Planner:
         Elsewhere (a broad search, whose deepest states are seldom new records) the whole window."""
         open_, pop = self.open, heapq.heappop
         head = open_[0]
-        bucket, deepest = head >> 3 * KEY_FIELD, float(self.states.g[head & ID_MASK])
+        bucket, deepest = _key_bucket(head), float(self.states.g[head & ID_MASK])
         diving = bucket == self._dive_bucket and deepest > self._deepest
         self._dive_bucket = bucket
         if diving:
             last, lowest = bucket, deepest - self.dive_step
-        else:  # the head's bucket and the next BUCKETS - 1: f up to the window above the bucket's floor
-            floor = _key_f(head)
-            index = 0.0 if floor == 0.0 else round(floor / BUCKET + 0.5)
-            last, lowest = _bits(float(_floor_of(index + BUCKETS - 1))), -math.inf
+        else:  # the head's bucket and the next BUCKETS - 1: f less than the window above the bucket's floor
+            last, lowest = bucket + BUCKETS - 1, -math.inf
         g, popped = self.states.g, list[int]()
-        while open_ and len(popped) < room and open_[0] >> 3 * KEY_FIELD <= last:
+        while open_ and len(popped) < room and _key_bucket(open_[0]) <= last:
             if g[open_[0] & ID_MASK] < lowest:
                 break
             popped.append(pop(open_) & ID_MASK)
@@ -1417,9 +1416,9 @@ class Planner:
         """The cheapest child per lattice cell (by g + the bound without the arrival part, see
         :meth:`_children`), where it beats the cell's holder, becomes a state, holds the cell and is queued.
 
-        Among equals (to 1e-9: the same costs summed in another order), the first made keeps the cell,
-        but in the fine zone round the goal the one nearer the goal does: there the goal test decides
-        between poses centimetres apart, and which of them came first depends on the order of the queue.
+        Among equals (rounded to 9 decimals: the same costs summed in another order), the first made keeps
+        the cell, but in the fine zone round the goal the one nearer the goal does: there the goal test
+        decides between poses centimetres apart, and which of them came first depends on the queue's order.
         """
         st = self.states
         if self.upper < math.inf:  # nothing as dear as the best plan found: before the cells are chosen
@@ -1430,15 +1429,15 @@ class Planner:
         gx, gy = self.problem.goal_position
         to_goal = np.hypot(child.xs - gx, child.ys - gy)
         codes = self._codes(child.xs, child.ys, child.hs, child.ts, child.motions, to_goal, child.passed)
-        nearer = np.where(to_goal < self.fine_zone, to_goal, 0.0)  # 0: the first made of equals
+        nearer = np.where(to_goal < self.fine_zone, to_goal, np.inf)  # inf: the first made of equals
         order = np.lexsort((np.arange(len(fs)), nearer, fs, codes))
         first = np.ones(len(order), bool)
         first[1:] = codes[order[1:]] != codes[order[:-1]]
         pick = np.sort(order[first])
         slots = self.lattice.slots(codes[pick])
-        held = self.lattice.best_f[slots]
-        better = fs[pick] < held - 1e-12
-        tie = ~better & (fs[pick] <= held + 1e-12) & (nearer[pick] > 0.0)
+        held_f = self.lattice.best_f[slots]
+        better = fs[pick] < held_f - 1e-12
+        tie = ~better & (fs[pick] <= held_f + 1e-12) & np.isfinite(held_f) & np.isfinite(nearer[pick])
         if tie.any():
             holder = self.lattice.best_id[slots[tie]]
             better[tie] = nearer[pick[tie]] < np.hypot(st.x[holder] - gx, st.y[holder] - gy) - 1e-9
@@ -1479,7 +1478,9 @@ class Planner:
     def add_child(self, parent, *, x, y, h, t, motion, g, turn, speed, estimate, distance):
         """Make and queue one child of ``parent`` with f = g + ``estimate`` (for a subclass's
         :meth:`expand`; it keeps its own duplicate test); returns its id."""
-        child = self.states.add(x=x, y=y, h=h, t=t, motion=motion, g=g, parent=parent, turn=turn, speed=speed)
+        child = self.states.add(
+            x=x, y=y, h=h, t=t, motion=motion, g=g, parent=parent, turn=turn, speed=speed, estimate=estimate
+        )
         self.generated += 1
         to_goal = math.hypot(x - self.problem.goal_position[0], y - self.problem.goal_position[1])
         if to_goal < self.closest[0]:
@@ -1557,7 +1558,7 @@ class Planner:
         or where more than ``most`` of them are queued (a search that dived leaves its siblings), the
         bucket's floor."""
         open_, st = self.open, self.states
-        limit = ((open_[0] >> 3 * KEY_FIELD) + 1) << 3 * KEY_FIELD  # the keys below it are the head's bucket
+        limit = (_key_bucket(open_[0]) + 1) << 3 * KEY_FIELD  # the keys below it are the head's bucket
         level, ids, size = [0], list[int](), len(open_)
         while level and len(ids) <= most:
             inside = [i for i in level if open_[i] < limit]
@@ -1571,23 +1572,25 @@ class Planner:
 
     def _bound(self, cost):
         """How far from the cheapest plan on this lattice a found plan may be, as a factor: every plan
-        the search has not ruled out passes a queued state, whose g + h bounds its cost from below."""
-        if not self.open and not self._far_count:
-            return 1.0
+        the search has not ruled out passes a queued state or one of the batch that ended the search,
+        whose g + h bounds its cost from below."""
+        st, batch = self.states, self._unexpanded
+        lows = [cost, float((st.g[batch] + st.estimate[batch]).min())] if len(batch) else [cost]
         if self.settings.weight == 1.0:  # the heap's least bucket holds the least g + h, or else the far arrays
-            heads = [self._least_queued_f()] if self.open else []
-            lower = min([cost, *heads, *(float(part[0].min()) for part in self._far)])
-        else:
+            lows += [self._least_queued_f()] if self.open else []
+            lows += [float(part[0].min()) for part in self._far]
+        elif self.open or self._far_count:
             queued = np.fromiter((key & ID_MASK for key in self.open), np.int64, len(self.open))
             queued = np.concatenate([queued, *(part[3] for part in self._far)]).astype(np.int64)
-            lower = min(cost, float(np.min(self.states.g[queued] + self.states.estimate[queued])))
+            lows.append(float(np.min(st.g[queued] + st.estimate[queued])))
+        lower = min(lows)
         return cost / lower if lower > 0 else 1.0
 
 
 def _queue_keys(f, g, distance, ids):
     """The queue's keys (see KEY_FIELD) for states with these f, g, distances to the goal and ids."""
     fields = np.empty((len(ids), 4), ">i8")  # big-endian: each row's 32 bytes are its key
-    fields[:, 0] = _bucket_floor(np.asarray(f, float)).view(np.int64)
+    fields[:, 0] = _bucket_index(np.asarray(f, float))
     fields[:, 1] = NEGATE - (np.asarray(g, float) + 0.0).view(np.int64)
     fields[:, 2] = (np.asarray(distance, float) + 0.0).view(np.int64)
     fields[:, 3] = ids
@@ -1595,31 +1598,30 @@ def _queue_keys(f, g, distance, ids):
     return [from_bytes(raw[i : i + size], "big") for i in range(0, len(raw), size)]
 
 
-def _bucket_floor(f):
-    """Where the queue's f bucket of each f begins. Buckets are centred on BUCKET's multiples, where costs
-    that are sums of round numbers fall, give or take the last bits."""
-    return _floor_of(np.floor(f / BUCKET + 0.5))
+LAST_BUCKET = 1 << 62  # where an f too large for a bucket of its own (inf, NaN) is queued
 
 
-def _floor_of(index):
-    """Where the bucket centred on ``index`` times BUCKET begins (the first at 0, never -0.0: its bits
-    order below every positive double's)."""
-    return np.maximum((index - 0.5) * BUCKET, 0.0) + 0.0
+def _bucket_index(f):
+    """The queue's f bucket of each f: buckets are centred on BUCKET's multiples, where costs that are
+    sums of round numbers fall, give or take the last bits; the first, at 0, is half as wide."""
+    index = np.nan_to_num(np.floor(np.maximum(f, 0.0) / BUCKET + 0.5), nan=LAST_BUCKET, posinf=LAST_BUCKET)
+    return np.minimum(index, LAST_BUCKET).astype(np.int64)
 
 
-def _near_above(least):
-    """Where the far arrays begin when the least f queued is ``least``: beyond the batch window and
-    NEAR_SHARE of it."""
-    return least + BATCH_F_WINDOW + NEAR_SHARE * max(abs(least), 1.0)
-
-
-def _bits(value):
-    return struct.unpack("<q", struct.pack("<d", value + 0.0))[0]
+def _key_bucket(key):
+    """The f bucket a queue key holds."""
+    return key >> 3 * KEY_FIELD
 
 
 def _key_f(key):
-    """The floor of the f bucket a queue key holds (no more than its state's f, and within the window)."""
-    return struct.unpack("<d", struct.pack("<q", key >> 3 * KEY_FIELD))[0]
+    """Where the f bucket a queue key holds begins (its state's f is no less, to the last bit)."""
+    return max((_key_bucket(key) - 0.5) * BUCKET, 0.0)
+
+
+def _near_above(least):
+    """Where the far arrays begin when the least queued is ``least`` (the heap's least bucket's floor, or
+    a far state's f): beyond the batch window and NEAR_SHARE of it."""
+    return least + BATCH_F_WINDOW + NEAR_SHARE * max(abs(least), 1.0)
 
 
 def invalid_plan(error: ProblemError, seconds: float = 0.0) -> dict:

@@ -332,11 +332,14 @@ def test_below_a_scouts_plan_a_cell_goes_to_a_child_cheaper_than_it():
 
 @pytest.mark.parametrize("together", [True, False])
 @pytest.mark.parametrize("nearer_first", [True, False])
-def test_near_the_goal_the_pose_nearer_it_keeps_a_cell_among_equals_whichever_came_first(together, nearer_first):
+@pytest.mark.parametrize("goal_x", [1.5, 30.0])
+def test_near_the_goal_the_pose_nearer_it_keeps_a_cell_among_equals_whichever_came_first(
+    together, nearer_first, goal_x
+):
     """Which of two equally cheap poses in one cell comes first depends on the queue's order; in the fine
     zone round the goal, where the goal test decides between poses centimetres apart, the one nearer the
-    goal keeps the cell, made in one batch or in two."""
-    planner = Planner(parse_problem(ex.problem((0, 0), (1.5, 0), [], goal_radius=0.5)))
+    goal keeps the cell, made in one batch or in two; farther away the first made keeps it."""
+    planner = Planner(parse_problem(ex.problem((0, 0), (goal_x, 0), [], goal_radius=0.5)))
     walk = planner.names.index("walk")
     variant = int(np.nonzero(planner.children.var_motion == walk)[0][0])
     xs = [0.70, 0.68] if nearer_first else [0.68, 0.70]
@@ -354,17 +357,18 @@ def test_near_the_goal_the_pose_nearer_it_keeps_a_cell_among_equals_whichever_ca
             passed=np.zeros(len(rows), np.int64),
             distances=np.full(len(rows), 0.3),
         )
-        child.claims = child.bounds = np.array([0.5, 0.5 + 1e-13][: len(rows)])  # equal but for the last bits
+        child.claims = child.bounds = np.array([0.5, 0.5 + 1e-13])[rows]  # equal but for the last bits
         return child
 
     both = children([0, 1])
     codes = planner._codes(both.xs, both.ys, both.hs, both.ts, both.motions, None, both.passed)
-    assert codes[0] == codes[1] and (np.abs(both.xs - 1.5) < planner.fine_zone).all()
+    near = bool((np.abs(both.xs - goal_x) < planner.fine_zone).all())
+    assert codes[0] == codes[1] and near == (goal_x < 10)
     batch = SimpleNamespace(states=np.array([0]))
     for rows in [[0, 1]] if together else [[0], [1]]:
         planner._queue_best_per_cell(batch, planner.children, children(rows))
     holder = planner.lattice.best_id[planner.lattice.slots(codes[:1])][0]
-    assert planner.states.x[holder] == pytest.approx(0.70)
+    assert planner.states.x[holder] == pytest.approx(0.70 if near else xs[0])
 
 
 def test_where_the_bound_is_exact_the_search_dives():
@@ -383,3 +387,22 @@ def test_where_the_bound_is_exact_the_search_dives():
         assert batched["cost"] == pytest.approx(single["cost"]) == pytest.approx(batched["stats"]["heuristic_start"])
         assert single["stats"]["expansions"] <= 2 * len(single["segments"])
         assert batched["stats"]["expansions"] <= 10 * single["stats"]["expansions"]
+
+
+def test_of_the_goals_one_batch_reaches_the_cheapest_answers():
+    """Within a bucket the deeper state leaves the queue first: of two goal states in one batch, 0.002
+    apart, the plan is the cheaper one's, whichever was deeper."""
+
+    class EveryoneHolds(Planner):
+        def holders(self, ids):
+            return np.ones(len(ids), bool)
+
+    planner = EveryoneHolds(parse_problem(ex.problem((0, 0), (10, 0), [], goal_radius=0.5)))
+    planner.open.clear()
+    walk = planner.names.index("walk")
+    for g in (9.999, 10.001):
+        planner.add_child(0, x=10, y=0, h=0, t=8, motion=walk, g=g, turn=0, speed=1, estimate=0, distance=0)
+    planner.expansions = 100  # past where batches hold one state
+    result = planner.step(10)
+    assert result["status"] == "found" and result["cost"] == pytest.approx(9.999)
+    assert result["stats"]["bound"] == pytest.approx(1.0)

@@ -41,12 +41,17 @@ def _run(problem):
     return result, far_seen
 
 
-@pytest.mark.parametrize("name", ["07_maze", "08_field_40m", "05_carts", "field_80m"])
-def test_far_states_change_nothing_that_is_expanded(monkeypatch, name):
+@pytest.mark.parametrize(
+    "name, near_share",
+    [(n, None) for n in ("07_maze", "08_field_40m", "05_carts", "field_80m")] + [("08_field_40m", 0.0)],
+)
+def test_far_states_change_nothing_that_is_expanded(monkeypatch, name, near_share):
     if name == "field_80m":
         problem = parse_problem(ex.problem((0, 0), (80, 24)))
     else:
         problem = load_problem(next(p for p in suite_files() if p.stem == name))
+    if near_share is not None:  # the far arrays begin right at the window's end
+        monkeypatch.setattr(planner_module, "NEAR_SHARE", near_share)
     split, far_seen = _run(problem)
     assert far_seen > 0, "some states must wait in the far arrays for this test"
     monkeypatch.setattr(planner_module, "NEAR_SHARE", np.inf)
@@ -73,8 +78,36 @@ def test_a_batch_spans_less_than_the_window_from_the_least(least):
     )
     heapq.heapify(queue.open)
     popped = Planner._pop_batch(queue, n)
-    assert 0 in popped and f[popped].max() < least + BATCH_F_WINDOW
-    assert f[popped].max() > least + 0.5 * BATCH_F_WINDOW  # the window is not a single bucket
+    index = np.floor(f / BUCKET + 0.5)  # the least's bucket and the next three
+    assert sorted(popped.tolist()) == np.nonzero(index <= index[0] + 3)[0].tolist()
+    assert f[popped].max() < least + BATCH_F_WINDOW
+
+
+@pytest.mark.parametrize("record, same_bucket", [(True, True), (False, True), (True, False)])
+def test_a_dive_takes_the_least_buckets_deepest_where_they_are_deeper_than_any_before(record, same_bucket):
+    """A batch of the least bucket's states within dive_step of its deepest, where the last batch began
+    in the same bucket and that deepest state is deeper than any popped before; else the whole window."""
+    rng = np.random.default_rng(3)
+    n = 2000
+    f = 10.0 + rng.uniform(0.0, 3 * BATCH_F_WINDOW, n)
+    g = rng.uniform(0.0, 9.0, n)
+    index = np.floor(f / BUCKET + 0.5)
+    head = index == index.min()
+    deepest = g[head].max()
+    before = deepest - 1.0 if record else deepest + 1.0
+    queue = SimpleNamespace(
+        open=_queue_keys(f, g, np.ones(n), np.arange(n)),
+        states=SimpleNamespace(g=g),
+        _dive_bucket=int(index.min()) if same_bucket else -1,
+        _deepest=before,
+        dive_step=0.5,
+    )
+    heapq.heapify(queue.open)
+    popped = Planner._pop_batch(queue, n)
+    expected = head & (g >= deepest - 0.5) if record and same_bucket else index <= index.min() + 3
+    assert sorted(popped.tolist()) == np.nonzero(expected)[0].tolist()
+    assert 1 < len(popped) < n
+    assert queue._deepest == max(before, g[popped].max()) and queue._dive_bucket == index.min()
 
 
 def test_the_least_queued_f_is_its_head_buckets_least_or_else_a_floor_below_it():
