@@ -51,7 +51,7 @@ BATCH_F_WINDOW = 0.01  # a batch: f less than this above the least bucket's floo
 # doubles order as their bits do; -g as the largest int64 less g's), then the id, 64 bits each. Within a bucket
 # the deeper state goes first: f itself would order equals by the last bits of costs summed in different orders.
 KEY_FIELD = 64
-BUCKETS = 4  # buckets to a batch window: a window of one bucket would hold half as many states on average
+BUCKETS = 4  # buckets to a batch window (windows of one bucket made smaller batches: more passes for as many states)
 BUCKET = BATCH_F_WINDOW / BUCKETS
 NEAR_SHARE = 0.005  # states with f more than this share (and the window) above the least bucket wait in arrays
 NEGATE = (1 << 63) - 1

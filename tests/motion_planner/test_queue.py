@@ -62,8 +62,8 @@ def test_far_states_change_nothing_that_is_expanded(monkeypatch, name, near_shar
 
 @pytest.mark.parametrize("least", [0.0, 0.0004, 1.5, 7.0012, 123.4567])
 def test_a_batch_spans_less_than_the_window_from_the_least(least):
-    """Whatever bucket the least f falls in (the first, at 0, is half as wide), no state popped with it
-    has an f BATCH_F_WINDOW or more above it."""
+    """A batch is the least f's bucket and the next three, whatever bucket that is (the first, at 0, is
+    half as wide): no state popped with it has an f BATCH_F_WINDOW or more above it."""
     rng = np.random.default_rng(int(least * 1e4))
     n = 2000
     f = least + rng.uniform(0.0, 3 * BATCH_F_WINDOW, n)

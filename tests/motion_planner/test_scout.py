@@ -13,9 +13,9 @@ from motion_planner.problem import load_problem, parse_problem
 from motion_planner.seed import SeedPlanner
 from motion_planner.validate import check_plan
 
-# Open fields of the demo library. A* on the 40 m diagonal takes some 1 100 expansions; where the start
-# faces the goal the search dives (A* on (50, 30) some 1 700, weight 1.5 under 100, weight 10 under 100),
-# where it faces away it is broad (A* on (70, -20) facing 135 degrees some 3 800).
+# Open fields of the demo library from a start facing 0 degrees, unless given: A* on the 40 m diagonal
+# takes some 1 100 expansions, on (50, 30) some 1 700 (weights 1.5 and 10 under 100 each), on (70, -20)
+# from a start facing 135 degrees some 3 800.
 FIELD = ((0, 0), (40, 12))
 
 
