@@ -1435,14 +1435,13 @@ class Planner:
         first[1:] = codes[order[1:]] != codes[order[:-1]]
         pick = np.sort(order[first])
         slots = self.lattice.slots(codes[pick])
-        held_f = self.lattice.best_f[slots]
+        held_f, holder = self.lattice.best_f[slots], self.lattice.best_id[slots]
         better = fs[pick] < held_f - 1e-12
         tie = ~better & (fs[pick] <= held_f + 1e-12) & np.isfinite(held_f) & np.isfinite(nearer[pick])
         if tie.any():
-            holder = self.lattice.best_id[slots[tie]]
-            better[tie] = nearer[pick[tie]] < np.hypot(st.x[holder] - gx, st.y[holder] - gy) - 1e-9
+            rival = holder[tie]
+            better[tie] = nearer[pick[tie]] < np.hypot(st.x[rival] - gx, st.y[rival] - gy) - 1e-9
         if self.upper < math.inf:  # a holder as dear as the best plan found holds its cell no more
-            holder = self.lattice.best_id[slots]
             held = holder >= 0
             gone = np.zeros(len(slots), bool)
             gone[held] = st.g[holder[held]] + st.estimate[holder[held]] >= self.upper - 1e-9

@@ -60,6 +60,13 @@ def test_far_states_change_nothing_that_is_expanded(monkeypatch, name, near_shar
     assert split == whole
 
 
+def _heap(f, g, **planner):
+    """What Planner's queue methods read, for states with these f and g: the heap and the states."""
+    open_ = _queue_keys(f, g, np.ones(len(f)), np.arange(len(f)))
+    heapq.heapify(open_)
+    return SimpleNamespace(open=open_, states=SimpleNamespace(g=g, estimate=f - g), **planner)
+
+
 @pytest.mark.parametrize("least", [0.0, 0.0004, 1.5, 7.0012, 123.4567])
 def test_a_batch_spans_less_than_the_window_from_the_least(least):
     """A batch is the least f's bucket and the next three, whatever bucket that is (the first, at 0, is
@@ -69,14 +76,7 @@ def test_a_batch_spans_less_than_the_window_from_the_least(least):
     f = least + rng.uniform(0.0, 3 * BATCH_F_WINDOW, n)
     f[0] = least
     g = rng.uniform(0.0, 50.0, n)
-    queue = SimpleNamespace(
-        open=_queue_keys(f, g, np.ones(n), np.arange(n)),
-        states=SimpleNamespace(g=g),
-        _dive_bucket=-1,
-        _deepest=np.inf,
-        dive_step=0.5,
-    )
-    heapq.heapify(queue.open)
+    queue = _heap(f, g, _dive_bucket=-1, _deepest=np.inf, dive_step=0.5)
     popped = Planner._pop_batch(queue, n)
     index = np.floor(f / BUCKET + 0.5)  # the least's bucket and the next three
     assert sorted(popped.tolist()) == np.nonzero(index <= index[0] + 3)[0].tolist()
@@ -95,14 +95,7 @@ def test_a_dive_takes_the_least_buckets_deepest_where_they_are_deeper_than_any_b
     head = index == index.min()
     deepest = g[head].max()
     before = deepest - 1.0 if record else deepest + 1.0
-    queue = SimpleNamespace(
-        open=_queue_keys(f, g, np.ones(n), np.arange(n)),
-        states=SimpleNamespace(g=g),
-        _dive_bucket=int(index.min()) if same_bucket else -1,
-        _deepest=before,
-        dive_step=0.5,
-    )
-    heapq.heapify(queue.open)
+    queue = _heap(f, g, _dive_bucket=int(index.min()) if same_bucket else -1, _deepest=before, dive_step=0.5)
     popped = Planner._pop_batch(queue, n)
     expected = head & (g >= deepest - 0.5) if record and same_bucket else index <= index.min() + 3
     assert sorted(popped.tolist()) == np.nonzero(expected)[0].tolist()
@@ -115,10 +108,7 @@ def test_the_least_queued_f_is_its_head_buckets_least_or_else_a_floor_below_it()
     n = 5000
     f = 42.0 + rng.uniform(0.0, 0.05, n)
     g = rng.uniform(0.0, 40.0, n)
-    queue = SimpleNamespace(
-        open=_queue_keys(f, g, np.ones(n), np.arange(n)), states=SimpleNamespace(g=g, estimate=f - g)
-    )
-    heapq.heapify(queue.open)
+    queue = _heap(f, g)
     assert Planner._least_queued_f(queue, most=n) == pytest.approx(f.min(), abs=1e-12)
     floor = Planner._least_queued_f(queue, most=10)  # more of the head's bucket queued than it looks through
     assert floor == _key_f(queue.open[0]) and f.min() - BUCKET < floor <= f.min()
