@@ -518,42 +518,51 @@ class ArrivalBound:
     of motion b after motion a costs w = transition(a, b) + step(b) - rate x (the way its chord makes
     along u, the direction from the state to the goal), and a plan costs rate x (its way) + the sum of
     its w, its way at least the straight distance less the goal radius. ``rate`` is the least cost per
-    metre of path of any cycle of the behaviour graph (no cycle has a negative sum of w), so the least
-    sum of w of any sequence that ends in a goal motion facing the goal heading, over (motion, heading
-    bin), is a bound; an open sequence may make it negative (a cheap transition into a cheap motion).
+    metre of way of any cycle over (motion, heading bin), the most way each step's chord makes from its
+    bin (no cycle has a negative sum of w), so the least sum of w of any sequence that ends in a goal
+    motion facing the goal heading, over (motion, heading bin), is a bound; an open sequence may make it
+    negative (a cheap transition into a cheap motion). That rate is at least the least cost per metre of
+    path of any cycle of the behaviour graph (``path_rate``), and more where roots drift or turns keep
+    the chords off u; made without ``way_rate`` it is that one.
 
     A plan that makes way must also face it: for an angle A, either some step's chord lies within A of
     u (then the least sum of w of sequences with such a step), or none does, and its chords add up to
-    at least the straight distance / cos(A), at no less than ``rate`` per metre beyond the least sum of
-    w of any sequence of the graph. The largest of these over ANGLES counts.
+    at least the straight distance / cos(A), at no less than ``path_rate`` per metre beyond the least
+    sum of (transition + step - path_rate x path length) of any sequence of the graph. The largest of
+    these over ANGLES counts.
     """
 
     BIN = 5.0
     ANGLES = (15.0, 40.0)
 
-    def __init__(self, moves, step_costs, successors, goal_motions, tolerance):
+    def __init__(self, moves, step_costs, successors, goal_motions, tolerance, way_rate=True):
         """``moves[b]``: (path length, chords (turns x 2, m, in the frame of the heading b starts in),
         heading changes (degrees)) of motion b at each of its turns; ``successors[row]``: (b, transition
         cost) for each row (the motions, then the start's); ``goal_motions``: the rows a plan may end in
-        (None: any); ``tolerance``: the goal heading's, degrees (None: no goal heading)."""
+        (None: any); ``tolerance``: the goal heading's, degrees (None: no goal heading); ``way_rate``:
+        whether to raise the rate to the least per metre of way (see :func:`_way_rate`; it costs some
+        10-50 ms), else the least per metre of path."""
         self.count = n = int(round(360.0 / self.BIN))
         rows = len(successors)
-        # a hair below the least cycle's rate (relative and absolute: cycles that cost nothing too), so
-        # that no cycle's sum rounds to below 0
-        self.rate = max(_cycle_rate([m[0] for m in moves], step_costs, successors) * (1.0 - 1e-9) - 1e-9, 0.0)
         centre = -180.0 + self.BIN * (np.arange(n) + 0.5)
-        # per motion, each (turns, heading bins): w, the first bin the step may end in, whether it moves,
-        # and how far off u its chord may lie at best
-        self.steps = []
-        for b, (_, chords, turns) in enumerate(moves):
+        # per motion, each (turns, heading bins): the most way its chord may make, the first bin the step
+        # may end in, whether it moves, and how far off u its chord may lie at best
+        ways = []
+        for _, chords, turns in moves:
             chords = np.asarray(chords, float).reshape(-1, 2)
             length = np.hypot(chords[:, 0], chords[:, 1])
             direction = np.degrees(np.arctan2(chords[:, 1], chords[:, 0]))
             off = np.maximum(np.abs(_wrap(centre[None, :] + direction[:, None])) - self.BIN / 2, 0.0)
             way = np.where(length[:, None] > 1e-9, length[:, None] * np.cos(np.radians(off)), 0.0)
             first = self._bin(centre[None, :] - self.BIN / 2 + np.asarray(turns, float)[:, None])
-            self.steps.append((step_costs[b] - self.rate * way, first, length[:, None] > 1e-9, off))
+            ways.append((way, first, length[:, None] > 1e-9, off))
         self.successors = successors
+        # a hair below the least cycle's rate (relative and absolute: cycles that cost nothing too), so
+        # that no cycle's sum rounds to below 0
+        self.path_rate = max(_cycle_rate([m[0] for m in moves], step_costs, successors) * (1.0 - 1e-9) - 1e-9, 0.0)
+        rate = _way_rate(ways, step_costs, successors, self.path_rate) if way_rate else self.path_rate
+        self.rate = max(rate * (1.0 - 1e-9) - 1e-9, self.path_rate)
+        self.steps = [(cost - self.rate * way, *rest) for cost, (way, *rest) in zip(step_costs, ways)]
         ends = np.array([goal_motions is None or a in goal_motions for a in range(rows)])
         goals = n if tolerance is not None else 1
         terminal = np.full((goals, rows, n), math.inf)
@@ -563,7 +572,7 @@ class ArrivalBound:
             facing = np.abs(_wrap(centre[:, None] - centre[None, :])) <= self.BIN + tolerance + 1e-9  # (goal, heading)
             terminal[:, ends, :] = np.where(facing, 0.0, math.inf)[:, None, :]
         self.value = self._solve(terminal)
-        self.free = _walk_values([m[0] for m in moves], step_costs, successors, ends, self.rate)
+        self.free = _walk_values([m[0] for m in moves], step_costs, successors, ends, self.path_rate)
         self.phases = [(self._solve(np.full_like(terminal, math.inf), angle), angle) for angle in self.ANGLES]
         self.most = max(_most(self.value), *(_most(v) for v, _ in self.phases))
 
@@ -613,7 +622,8 @@ class ArrivalBound:
         direct = self.value[g, rows, h]
         best = direct
         for value, angle in self.phases:
-            spread = self.rate * np.maximum(straight, 0.0) * (1.0 / math.cos(math.radians(angle)) - 1.0)
+            # no step within the angle: a path of at least straight / cos(angle) at the path rate
+            spread = np.maximum(straight, 0.0) * (self.path_rate / math.cos(math.radians(angle)) - self.rate)
             best = np.maximum(best, np.minimum(value[g, rows, h], np.maximum(direct, spread + self.free[rows])))
         return best
 
@@ -632,6 +642,59 @@ def _cycle_rate(lengths, step_costs, successors, iterations=60):
         else:
             low = rate
     return low
+
+
+def _way_rate(ways, step_costs, successors, low, rounds=5, tries=7, passes=16):
+    """The least cost per metre of way along u of any cycle over (row, heading bin), the graph the
+    arrival bound's tables run on (at least ``low``, the cost per metre of path): more than the path's
+    where a clip's root drifts or the heading lattice keeps the chords off u. A rate is taken only where
+    the least sums of (step - rate x way) settle within ``passes`` (then no cycle's is negative); each
+    round tries ``tries`` rates at once: above the highest taken, in a span that doubles from 1% until
+    one fails, then between the highest taken and the lowest failed."""
+    rows, n = len(successors), ways[0][0].shape[1] if ways else 0
+    if not n or low <= 0.0:
+        return low
+    high, span = None, 0.01 * low
+    for _ in range(rounds):
+        rates = np.linspace(low, low + span if high is None else high, tries + 1)[1:]
+        settled = _settles(rates, ways, step_costs, successors, rows, n, passes)
+        if settled.all():
+            low, span = float(rates[-1]), 2.0 * span
+        else:
+            first = int(np.argmin(settled))
+            low, high = (float(rates[first - 1]) if first else low), float(rates[first])
+    return low
+
+
+def _settles(rates, ways, step_costs, successors, rows, n, passes):
+    """For each rate, whether the least sums of (transition + step - rate x way) of sequences from every
+    (row, heading bin), which may stop anywhere, settle within ``passes`` Bellman-Ford passes."""
+    count, most = len(ways), max(len(way) for way, *_ in ways)
+    way = np.zeros((count, most, n))
+    first = np.zeros((count, most, n), np.int64)
+    step = np.full((count, most, 1), math.inf)  # inf: no such turn
+    for b, (w, f, *_) in enumerate(ways):
+        way[b, : len(w)], first[b, : len(f)], step[b, : len(w)] = w, f, step_costs[b]
+    weight = step[None] - rates[:, None, None, None] * way[None]  # (rates, motions, turns, bins)
+    edges = sorted((a, b, cost) for a, children in enumerate(successors) for b, cost in children)
+    source = np.array([a for a, _, _ in edges], np.int64)
+    target = np.array([b for _, b, _ in edges], np.int64)
+    cost = np.array([c for _, _, c in edges])[None, :, None]
+    starts = np.flatnonzero(np.r_[True, source[1:] != source[:-1]])
+    motion = np.arange(count)[:, None, None]
+    value = np.zeros((len(rates), rows, n))
+    for _ in range(passes):
+        either = np.minimum(value[:, :count], np.roll(value[:, :count], -1, axis=2))
+        reach = (weight + either[:, motion, first]).min(axis=2)  # (rates, motions, bins)
+        better = np.minimum(value, 0.0)
+        better[:, source[starts]] = np.minimum(
+            better[:, source[starts]], np.minimum.reduceat(cost + reach[:, target], starts, axis=1)
+        )
+        if np.array_equal(better, value):
+            return np.ones(len(rates), bool)
+        settled = (better == value).all(axis=(1, 2))
+        value = better
+    return settled
 
 
 def _negative_cycle(count, edges):

@@ -45,6 +45,7 @@ BATCH_GROWTH = 2  # the batch grows by one every this many expansions (first one
 STATIC_GRID_PAIRS = 4096  # (states x static obstacles) from which the obstacles' grid is faster than all pairs
 WALLS_CHECKED_AFTER = 256  # expansions: a search that has not ended by then is asked whether walls close it
 TURNING_BOUND_AFTER = 256  # expansions: from then on a goal heading's bound also charges turning on the way
+WAY_RATE_AFTER = 16384  # expansions: from then on the arrival bound charges per metre of way (see ArrivalBound)
 BATCH_F_WINDOW = 0.01  # a batch: f less than this above the least bucket's floor (plans cost at most this more)
 # The queue holds one integer per state, which orders as the tuple (f's bucket, -g, distance to the goal, id)
 # would, and compares several times faster: the bucket's index, the bits of -g and of the distance (non-negative
@@ -456,6 +457,7 @@ class Planner:
             )
         self.deficit = self.free_coverage = self.arrival = None
         self._deficit_inputs = (prims, lengths, graph["step_costs"], graph["successors"])  # see TURNING_BOUND_AFTER
+        self._arrival_inputs = None  # the same, until the arrival bound charges per metre of way (WAY_RATE_AFTER)
         shortest_step = min(m.duration / max(m.speeds) for m in p.motions)
         self.directions = LatticeDirections.of(
             np.concatenate([prim.chords for prim in prims]),
@@ -500,16 +502,18 @@ class Planner:
             self.standing_cost = min(step_costs[m] for m in standing)
             self.standing_length = max(lengths[m] for m in standing)
 
-    def _set_up_arrival(self):
-        """The cost of facing the way and arriving (:class:`ArrivalBound`), for every motion and heading."""
+    def _set_up_arrival(self, way_rate=True):
+        """The cost of facing the way and arriving (:class:`ArrivalBound`), for every motion and heading;
+        ``way_rate`` only in a search that has gone on a long while, for what it costs to make."""
         p = self.problem
-        prims, lengths, step_costs, successors = self._deficit_inputs
+        prims, lengths, step_costs, successors = self._deficit_inputs or self._arrival_inputs
         moves = [(lengths[m], prim.chords, prim.end_heading) for m, prim in enumerate(prims)]
         tolerance = p.goal_heading_tolerance if p.goal_heading is not None else None
         try:
-            self.arrival = ArrivalBound(moves, step_costs, successors, self.goal_motions, tolerance)
-        except ArithmeticError:  # rounding made a cycle's sum negative: plan without this bound
-            self.arrival = None
+            self.arrival = ArrivalBound(moves, step_costs, successors, self.goal_motions, tolerance, way_rate)
+        except ArithmeticError:  # rounding made a cycle's sum negative: plan without this bound (or this rate)
+            if not way_rate:
+                self.arrival = None
 
     def _set_up_search(self):
         s = self.settings
@@ -1057,8 +1061,11 @@ class Planner:
                 return self.result
             if self.turning_bound and self._deficit_inputs is not None and self.expansions >= TURNING_BOUND_AFTER:
                 self._set_up_heading_deficit()
-                self._set_up_arrival()
-                self._deficit_inputs = None
+                self._set_up_arrival(way_rate=False)
+                self._arrival_inputs, self._deficit_inputs = self._deficit_inputs, None
+            if self._arrival_inputs is not None and self.expansions >= WAY_RATE_AFTER:
+                self._set_up_arrival(way_rate=True)
+                self._arrival_inputs = None
             if not self._walls_checked and self.expansions >= WALLS_CHECKED_AFTER:
                 self._walls_checked = True
                 if walled_off(self.problem, self._clearance_grid()):

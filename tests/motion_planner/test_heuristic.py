@@ -386,3 +386,99 @@ def test_arrival_bound_allows_for_a_cheap_way_into_a_dear_cycle():
         toward = math.degrees(math.atan2(gy, gx))
         extra = bound.extra(np.array([1]), np.array([-toward]), np.array([-toward]), np.array([straight]))[0]
         assert bound.rate * straight + extra <= cost + 1e-9
+
+
+def _drifting_walk(drift, step=30.0):
+    """A walk 1.5 m long whose root turns ``drift`` degrees over the clip, turned at its start by
+    -2 .. 2 steps: (path length, chords, heading changes) as ArrivalBound takes them."""
+    turns = step * np.arange(-2, 3)
+    half = math.radians(drift) / 2
+    chord = 1.5 * math.sin(half) / half if drift else 1.5  # an arc's chord
+    direction = np.radians(turns + drift / 2)
+    chords = np.column_stack((chord * np.cos(direction), chord * np.sin(direction)))
+    return 1.5, chords, turns + drift
+
+
+def _periodic_ratios(moves, steps, successors, longest=5):
+    """Cost per metre of displacement of every sequence of up to ``longest`` (motion, turn) pairs whose
+    heading changes add up to a whole turn, so that repeating it goes on straight: what a plan that
+    repeats it for ever pays per metre it makes at best."""
+    pairs = [(b, k) for b, (_, chords, _) in enumerate(moves) for k in range(len(chords))]
+    cost_of = {(a, b): c for a, children in enumerate(successors[: len(moves)]) for b, c in children}
+    ratios = []
+
+    def grow(sequence):
+        if sequence:
+            heading, x, y, cost = 0.0, 0.0, 0.0, 0.0
+            for (a, _), (b, k) in zip(sequence[-1:] + sequence[:-1], sequence):
+                if (a, b) not in cost_of:
+                    break
+                cx, cy = moves[b][1][k]
+                r = math.radians(heading)
+                x, y = x + math.cos(r) * cx - math.sin(r) * cy, y + math.sin(r) * cx + math.cos(r) * cy
+                heading += moves[b][2][k]
+                cost += cost_of[(a, b)] + steps[b]
+            else:
+                turned = (heading + 180.0) % 360.0 - 180.0
+                if abs(turned) < 1e-6 and math.hypot(x, y) > 1e-9:
+                    ratios.append(cost / math.hypot(x, y))
+        if len(sequence) < longest:
+            for pair in pairs:
+                grow(sequence + [pair])
+
+    grow([])
+    return ratios
+
+
+@pytest.mark.parametrize("drift", [-10.0, 0.0, 10.0])
+def test_arrival_rate_counts_the_way_chords_make_not_their_length(drift):
+    """Where a walk's root drifts, or its turns keep its chords off the way, no straight run makes a
+    metre of way per metre of path: the arrival bound's rate is the least cost per metre of way of any
+    cycle (more than per metre of path), and still no more than a repeated sequence of motions pays."""
+    walk = _drifting_walk(drift)
+    stand = (0.0, np.zeros((3, 2)), [-90.0, 0.0, 90.0])
+    moves, steps = [walk, stand], [1.0, 0.4]
+    successors = [[(0, 0.05), (1, 0.1)], [(0, 0.2), (1, 0.0)], [(0, 0.0), (1, 0.0)]]
+    bound = ArrivalBound(moves, steps, successors, None, None)
+    ratios = _periodic_ratios(moves, steps, successors)
+    assert ratios
+    assert bound.rate <= min(ratios) + 1e-9
+    assert bound.rate >= 0.99 * min(ratios)  # the 5-degree heading bins give a little away
+    assert bound.path_rate == pytest.approx(1.05 / 1.5, rel=1e-6)
+    if drift:
+        assert bound.rate > bound.path_rate * 1.003
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_arrival_bound_holds_along_long_straight_runs(seed):
+    """The rate holds over many motions: a run of 40 motions from a random library, each chosen to make
+    much way toward a far point for its cost, ending in a goal disk round its end, costs at least the
+    bound (the property test above stops at four motions, where a rate a few percent too high would
+    not show; these runs show 2% in some seeds)."""
+    rng = np.random.default_rng(1000 + seed)
+    moves, steps, successors = _random_graph(rng)
+    bound = ArrivalBound(moves, steps, successors, None, None)
+    count = len(moves)
+    for _ in range(20):
+        aim = math.radians(float(rng.uniform(-180, 180)))
+        start_heading = float(rng.uniform(-180, 180))
+        row, heading, x, y, cost = count, start_heading, 0.0, 0.0, 0.0
+        for _ in range(40):
+            best = None
+            for b, transition in successors[row]:
+                _, chords, turns = moves[b]
+                a = math.radians(heading)
+                for (cx, cy), turn in zip(chords, turns):
+                    nx = x + math.cos(a) * cx - math.sin(a) * cy
+                    ny = y + math.sin(a) * cx + math.cos(a) * cy
+                    step = transition + steps[b]
+                    way = (nx - x) * math.cos(aim) + (ny - y) * math.sin(aim)
+                    score = way - step * float(rng.uniform(0.0, 0.3)) + float(rng.normal(0.0, 0.05))
+                    if best is None or score > best[0]:
+                        best = (score, b, heading + turn, nx, ny, cost + step)
+            _, row, heading, x, y, cost = best
+        toward = math.degrees(math.atan2(y, x))
+        straight = math.hypot(x, y) - 0.01  # a goal disk of 1 cm round the end
+        heading = np.array([start_heading - toward])
+        extra = bound.extra(np.array([count]), heading, heading, np.array([straight]))[0]
+        assert bound.rate * straight + extra <= cost + 1e-9

@@ -310,8 +310,10 @@ def test_turning_on_the_way_never_overestimates_along_random_plans(seed, monkeyp
 def test_arrival_bound_is_admissible_and_keeps_the_plans(case, goal, start_motion, monkeypatch):
     """The bound on facing the way and arriving (ArrivalBound), from the first expansion on: at the start
     (in a motion, or in none: the graph's start row) never above the exhaustive search's optimum, along
-    the plan never above what is left, and the plan as cheap as the optimum allows."""
+    the plan never above what is left, and the plan as cheap as the optimum allows; charged per metre of
+    way, as a long search's is."""
     monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
+    monkeypatch.setattr(planner_module, "WAY_RATE_AFTER", 0)
     data = small_problem(*case, **goal)
     data["character"]["motion"] = start_motion
     _assert_admissible_from_the_start(parse_problem(data), "arrival")
@@ -321,8 +323,10 @@ def test_arrival_bound_is_admissible_and_keeps_the_plans(case, goal, start_motio
 def test_arrival_bound_never_overestimates_along_random_plans(seed, monkeypatch):
     """Random problems as the fuzzer makes them (random libraries and graphs, goal headings and goal
     motions as it draws them; obstacles low, tall and moving), the arrival bound on from the first
-    expansion: along every found plan, each state's estimate is at most what the plan still costs."""
+    expansion (charged per metre of way, as a long search's is): along every found plan, each state's
+    estimate is at most what the plan still costs."""
     monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
+    monkeypatch.setattr(planner_module, "WAY_RATE_AFTER", 0)
     checked = 0
     problems = (fuzz.random_problem(seed, i, max_expansions=3000) for i in range(40))
     for index, planner, result in found_by_the_search(problems):

@@ -406,3 +406,53 @@ def test_of_the_goals_one_batch_reaches_the_cheapest_answers():
     result = planner.step(10)
     assert result["status"] == "found" and result["cost"] == pytest.approx(9.999)
     assert result["stats"]["bound"] == pytest.approx(1.0)
+
+
+def _drifting_walk_problem(goal):
+    """An open field and one walk whose root turns 10 degrees to the left over the clip, turned at its
+    start in steps of 30 degrees: no run of it heads straight at a goal, so each metre of way costs more
+    than a metre of path does."""
+    walk = {
+        "name": "walk",
+        "duration": 1.0,
+        "cost": 1.0,
+        "root": ex._root(1.0, lambda t: 1.4 * t, turn=lambda t: 10.0 * t),
+        "speeds": [1.0],
+        "turns": [-60.0, 60.0, 30.0],
+        "turn_mode": "start",
+    }
+    return ex.problem(
+        (0.0, 0.0),
+        goal,
+        heading=0.0,
+        motion="walk",
+        motions=[walk],
+        transitions=[{"from": "walk", "to": "walk", "cost": 0.1}],
+        settings={"horizon": 200.0},
+    )
+
+
+def test_a_long_search_charges_per_metre_of_way(monkeypatch):
+    """Past WAY_RATE_AFTER expansions the arrival bound charges per metre of way, not of path: with a
+    walk whose root drifts that rate is higher, the plan the same and the estimates along it still at
+    most what is left of it."""
+    data = _drifting_walk_problem((60.0, 14.0))
+    monkeypatch.setattr(planner, "TURNING_BOUND_AFTER", 0)
+    plans = {}
+    for after in (10**9, 0):
+        monkeypatch.setattr(planner, "WAY_RATE_AFTER", after)
+        search = Planner(parse_problem(data))
+        result = search.run()
+        assert result["status"] == "found" and check_plan(parse_problem(data), result) == []
+        plans[after] = (search, result)
+    (path, by_path), (way, by_way) = plans[10**9], plans[0]
+    assert path.arrival.rate == pytest.approx(path.arrival.path_rate)
+    assert way.arrival.rate > way.arrival.path_rate * 1.003
+    assert by_way["cost"] == pytest.approx(by_path["cost"], abs=planner.BATCH_F_WINDOW)
+    assert by_way["stats"]["expansions"] < by_path["stats"]["expansions"]
+    st = way.states
+    chain = [way.final_state]
+    while st.parent[chain[-1]] >= 0:
+        chain.append(int(st.parent[chain[-1]]))
+    left = by_way["cost"] - st.g[chain]
+    assert np.all(st.estimate[chain] <= left + 1e-9)
