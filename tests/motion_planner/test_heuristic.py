@@ -299,6 +299,16 @@ def _random_graph(rng):
     return moves, steps, successors
 
 
+def _one_motion_on(moves, steps, successors, row, heading, x, y):
+    """(motion, heading, x, y after it, its cost) of every motion and turn that may follow a state."""
+    a = math.radians(heading)
+    for b, transition in successors[row]:
+        _, chords, turns = moves[b]
+        for (cx, cy), turn in zip(chords, turns):
+            nx, ny = x + math.cos(a) * cx - math.sin(a) * cy, y + math.sin(a) * cx + math.cos(a) * cy
+            yield b, heading + turn, nx, ny, transition + steps[b]
+
+
 @pytest.mark.parametrize("seed", range(16))
 def test_arrival_bound_never_exceeds_what_any_sequence_that_arrives_costs(seed):
     """Every sequence of up to four motions from a random row and heading costs at least the bound for
@@ -319,13 +329,8 @@ def test_arrival_bound_never_exceeds_what_any_sequence_that_arrives_costs(seed):
     for _ in range(4):
         grown = []
         for row, heading, x, y, cost in frontier:
-            for b, transition in successors[row]:
-                _, chords, turns = moves[b]
-                a = math.radians(heading)
-                for (cx, cy), turn in zip(chords, turns):
-                    nx = x + math.cos(a) * cx - math.sin(a) * cy
-                    ny = y + math.sin(a) * cx + math.cos(a) * cy
-                    grown.append((b, heading + turn, nx, ny, cost + transition + steps[b]))
+            for b, turned, nx, ny, step in _one_motion_on(moves, steps, successors, row, heading, x, y):
+                grown.append((b, turned, nx, ny, cost + step))
         frontier = [grown[i] for i in rng.permutation(len(grown))[:3000]]
         for row, heading, x, y, cost in frontier:
             if goal_motions is not None and row not in goal_motions:
@@ -465,17 +470,11 @@ def test_arrival_bound_holds_along_long_straight_runs(seed):
         row, heading, x, y, cost = count, start_heading, 0.0, 0.0, 0.0
         for _ in range(40):
             best = None
-            for b, transition in successors[row]:
-                _, chords, turns = moves[b]
-                a = math.radians(heading)
-                for (cx, cy), turn in zip(chords, turns):
-                    nx = x + math.cos(a) * cx - math.sin(a) * cy
-                    ny = y + math.sin(a) * cx + math.cos(a) * cy
-                    step = transition + steps[b]
-                    way = (nx - x) * math.cos(aim) + (ny - y) * math.sin(aim)
-                    score = way - step * float(rng.uniform(0.0, 0.3)) + float(rng.normal(0.0, 0.05))
-                    if best is None or score > best[0]:
-                        best = (score, b, heading + turn, nx, ny, cost + step)
+            for b, turned, nx, ny, step in _one_motion_on(moves, steps, successors, row, heading, x, y):
+                way = (nx - x) * math.cos(aim) + (ny - y) * math.sin(aim)
+                score = way - step * float(rng.uniform(0.0, 0.3)) + float(rng.normal(0.0, 0.05))
+                if best is None or score > best[0]:
+                    best = (score, b, turned, nx, ny, cost + step)
             _, row, heading, x, y, cost = best
         toward = math.degrees(math.atan2(y, x))
         straight = math.hypot(x, y) - 0.01  # a goal disk of 1 cm round the end
