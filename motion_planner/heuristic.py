@@ -523,7 +523,9 @@ class ArrivalBound:
     motion facing the goal heading, over (motion, heading bin), is a bound; an open sequence may make it
     negative (a cheap transition into a cheap motion). That rate is at least the least cost per metre of
     path of any cycle of the behaviour graph (``path_rate``), and more where roots drift or turns keep
-    the chords off u; made without ``way_rate`` it is that one.
+    the chords off u; made without ``way_rate`` it is that one. A higher rate is not a higher bound
+    everywhere: near the goal, sequences that make more way than the straight distance are credited
+    more for it.
 
     A plan that makes way must also face it: for an angle A, either some step's chord lies within A of
     u (then the least sum of w of sequences with such a step), or none does, and its chords add up to
@@ -541,7 +543,7 @@ class ArrivalBound:
         cost) for each row (the motions, then the start's); ``goal_motions``: the rows a plan may end in
         (None: any); ``tolerance``: the goal heading's, degrees (None: no goal heading); ``way_rate``:
         whether to raise the rate to the least per metre of way (see :func:`_way_rate`; it costs some
-        10-50 ms), else the least per metre of path."""
+        3-80 ms), else the least per metre of path."""
         self.count = n = int(round(360.0 / self.BIN))
         rows = len(successors)
         centre = -180.0 + self.BIN * (np.arange(n) + 0.5)
@@ -650,13 +652,14 @@ def _way_rate(ways, step_costs, successors, low, rounds=5, tries=7, passes=16):
     where a clip's root drifts or the heading lattice keeps the chords off u. A rate is taken only where
     the least sums of (step - rate x way) settle within ``passes`` (then no cycle's is negative); each
     round tries ``tries`` rates at once: above the highest taken, in a span that doubles from 1% until
-    one fails, then between the highest taken and the lowest failed."""
+    one fails (so at most 31% above ``low``), then strictly between the highest taken and the lowest
+    failed. Only rates that settled are kept, so the answer is never above the true least rate."""
     rows, n = len(successors), ways[0][0].shape[1] if ways else 0
     if not n or low <= 0.0:
         return low
     high, span = None, 0.01 * low
     for _ in range(rounds):
-        rates = np.linspace(low, low + span if high is None else high, tries + 1)[1:]
+        rates = np.linspace(low, low + span, tries + 1)[1:] if high is None else np.linspace(low, high, tries + 2)[1:-1]
         settled = _settles(rates, ways, step_costs, successors, rows, n, passes)
         if settled.all():
             low, span = float(rates[-1]), 2.0 * span

@@ -502,7 +502,7 @@ class Planner:
             self.standing_cost = min(step_costs[m] for m in standing)
             self.standing_length = max(lengths[m] for m in standing)
 
-    def _set_up_arrival(self, way_rate=True):
+    def _set_up_arrival(self, *, way_rate):
         """The cost of facing the way and arriving (:class:`ArrivalBound`), for every motion and heading;
         ``way_rate`` only in a search that has gone on a long while, for what it costs to make."""
         p = self.problem
@@ -510,7 +510,7 @@ class Planner:
         moves = [(lengths[m], prim.chords, prim.end_heading) for m, prim in enumerate(prims)]
         tolerance = p.goal_heading_tolerance if p.goal_heading is not None else None
         try:
-            self.arrival = ArrivalBound(moves, step_costs, successors, self.goal_motions, tolerance, way_rate)
+            self.arrival = ArrivalBound(moves, step_costs, successors, self.goal_motions, tolerance, way_rate=way_rate)
         except ArithmeticError:  # rounding made a cycle's sum negative: plan without this bound (or this rate)
             if not way_rate:
                 self.arrival = None

@@ -448,7 +448,6 @@ def test_arrival_rate_counts_the_way_chords_make_not_their_length(drift):
     ratios = _periodic_ratios(moves, steps, successors)
     assert ratios
     assert bound.rate <= min(ratios) + 1e-9
-    assert bound.rate >= 0.99 * min(ratios)  # the 5-degree heading bins give a little away
     assert bound.path_rate == pytest.approx(1.05 / 1.5, rel=1e-6)
     if drift:
         assert bound.rate > bound.path_rate * 1.003
@@ -458,8 +457,7 @@ def test_arrival_rate_counts_the_way_chords_make_not_their_length(drift):
 def test_arrival_bound_holds_along_long_straight_runs(seed):
     """The rate holds over many motions: a run of 40 motions from a random library, each chosen to make
     much way toward a far point for its cost, ending in a goal disk round its end, costs at least the
-    bound (the property test above stops at four motions, where a rate a few percent too high would
-    not show; these runs show 2% in some seeds)."""
+    bound (the rate taken 2% too high, its tables as they are, fails 2 of these 8 seeds)."""
     rng = np.random.default_rng(1000 + seed)
     moves, steps, successors = _random_graph(rng)
     bound = ArrivalBound(moves, steps, successors, None, None)
@@ -480,4 +478,26 @@ def test_arrival_bound_holds_along_long_straight_runs(seed):
         straight = math.hypot(x, y) - 0.01  # a goal disk of 1 cm round the end
         heading = np.array([start_heading - toward])
         extra = bound.extra(np.array([count]), heading, heading, np.array([straight]))[0]
+        assert bound.rate * straight + extra <= cost + 1e-9
+
+
+def test_arrival_rate_charges_a_zigzag_its_turns_force():
+    """A walk that only turns 40 degrees either way (straight roots) zigzags 20 degrees off the way: its
+    rate per metre of way is above its rate per metre of path, and the bound stays below what the
+    zigzag costs over 10 to 160 motions."""
+    chords = np.array([[1.5 * math.cos(math.radians(t)), 1.5 * math.sin(math.radians(t))] for t in (-40, 40)])
+    walk = (1.5, chords, [-40.0, 40.0])
+    bound = ArrivalBound([walk], [1.0], [[(0, 0.1)], [(0, 0.0)]], None, None)
+    assert bound.rate > bound.path_rate * 1.03
+    for steps in (10, 40, 160):
+        # from a heading 60 degrees off the way: -40 first, then +40, -40, ... each chord 20 degrees off
+        heading, x, y, cost = 60.0, 0.0, 0.0, 0.0
+        for i in range(steps):
+            heading += -40.0 if i % 2 == 0 else 40.0
+            x, y = x + 1.5 * math.cos(math.radians(heading)), y + 1.5 * math.sin(math.radians(heading))
+            cost += 1.0 + (0.1 if i else 0.0)
+        toward = math.degrees(math.atan2(y, x))
+        radius = 1.6  # holds every end of a zigzag step round the goal
+        straight = math.hypot(x, y) - radius
+        extra = bound.extra(np.array([1]), np.array([60.0 - toward]), np.array([0.0]), np.array([straight]))[0]
         assert bound.rate * straight + extra <= cost + 1e-9

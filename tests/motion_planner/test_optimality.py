@@ -201,12 +201,12 @@ def test_turning_on_the_way_bound_is_admissible_and_keeps_the_plans(case, goal_h
     _assert_admissible_from_the_start(parse_problem(small_problem(*case, goal_heading=goal_heading)), "heading_deficit")
 
 
-def _assert_admissible_from_the_start(problem, bound_name):
-    """With the bound set up before the first expansion: at the start never above the exhaustive
-    optimum, along the plan never above what is left, the plan within 2% of the optimum."""
+def _assert_admissible_from_the_start(problem, bound_name, **options):
+    """With the bound set up before the first expansion (with these options): at the start never above
+    the exhaustive optimum, along the plan never above what is left, the plan within 2% of the optimum."""
     optimum = exhaustive_optimum(problem)
     planner = Planner(problem)
-    getattr(planner, f"_set_up_{bound_name}")()
+    getattr(planner, f"_set_up_{bound_name}")(**options)
     (x, y), heading = problem.start_position, problem.start_heading
     distance, _ = planner.estimate_start()
     bound = planner._cost_to_go(planner.start_row, np.array([distance]), np.array([heading]), [x], [y])[0]
@@ -316,7 +316,7 @@ def test_arrival_bound_is_admissible_and_keeps_the_plans(case, goal, start_motio
     monkeypatch.setattr(planner_module, "WAY_RATE_AFTER", 0)
     data = small_problem(*case, **goal)
     data["character"]["motion"] = start_motion
-    _assert_admissible_from_the_start(parse_problem(data), "arrival")
+    _assert_admissible_from_the_start(parse_problem(data), "arrival", way_rate=True)
 
 
 @pytest.mark.parametrize("seed", [6])
@@ -347,3 +347,23 @@ def test_a_search_whose_arrival_bound_does_not_settle_plans_without_it(monkeypat
     result = planner.run()
     assert result["status"] == "found" and check_plan(problem, result) == []
     assert planner.arrival is None
+
+
+def test_a_way_rate_that_does_not_settle_leaves_the_path_rate_bound(monkeypatch):
+    """Where the bound at the way's rate does not settle, a long search keeps the one at the path's."""
+    made = planner_module.ArrivalBound
+
+    def unsettled_at_the_way_rate(*args, way_rate=True):
+        if way_rate:
+            raise ArithmeticError("the arrival bound did not settle")
+        return made(*args, way_rate=way_rate)
+
+    monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
+    monkeypatch.setattr(planner_module, "WAY_RATE_AFTER", 50)
+    monkeypatch.setattr(planner_module, "ArrivalBound", unsettled_at_the_way_rate)
+    problem = parse_problem(small_problem(*HAND_MADE[1]))
+    planner = Planner(problem)
+    result = planner.run()
+    assert result["status"] == "found" and check_plan(problem, result) == []
+    assert planner.expansions > 50 and planner.arrival is not None
+    assert planner.arrival.rate == pytest.approx(planner.arrival.path_rate)
