@@ -336,34 +336,26 @@ def test_arrival_bound_never_overestimates_along_random_plans(seed, monkeypatch)
     assert checked >= 8
 
 
-def test_a_search_whose_arrival_bound_does_not_settle_plans_without_it(monkeypatch):
-    def unsettled(*args, **kwargs):
-        raise ArithmeticError("the arrival bound did not settle")
-
-    monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
-    monkeypatch.setattr(planner_module, "ArrivalBound", unsettled)
-    problem = parse_problem(small_problem(*HAND_MADE[0]))
-    planner = Planner(problem)
-    result = planner.run()
-    assert result["status"] == "found" and check_plan(problem, result) == []
-    assert planner.arrival is None
-
-
-def test_a_way_rate_that_does_not_settle_leaves_the_path_rate_bound(monkeypatch):
-    """Where the bound at the way's rate does not settle, a long search keeps the one at the path's."""
+@pytest.mark.parametrize("failing", ["any rate", "the way rate"])
+def test_an_arrival_bound_that_does_not_settle_is_planned_without(failing, monkeypatch):
+    """Where the arrival bound does not settle the search plans without it; where only the one at the
+    way's rate does not, a long search keeps the one at the path's."""
     made = planner_module.ArrivalBound
 
-    def unsettled_at_the_way_rate(*args, way_rate=True):
-        if way_rate:
+    def unsettled(*args, way_rate=True):
+        if way_rate or failing == "any rate":
             raise ArithmeticError("the arrival bound did not settle")
         return made(*args, way_rate=way_rate)
 
     monkeypatch.setattr(planner_module, "TURNING_BOUND_AFTER", 0)
     monkeypatch.setattr(planner_module, "WAY_RATE_AFTER", 50)
-    monkeypatch.setattr(planner_module, "ArrivalBound", unsettled_at_the_way_rate)
+    monkeypatch.setattr(planner_module, "ArrivalBound", unsettled)
     problem = parse_problem(small_problem(*HAND_MADE[1]))
     planner = Planner(problem)
     result = planner.run()
     assert result["status"] == "found" and check_plan(problem, result) == []
-    assert planner.expansions > 50 and planner.arrival is not None
-    assert planner.arrival.rate == pytest.approx(planner.arrival.path_rate)
+    assert planner.expansions > 50
+    if failing == "any rate":
+        assert planner.arrival is None
+    else:
+        assert planner.arrival.rate == pytest.approx(planner.arrival.path_rate)
