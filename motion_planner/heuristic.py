@@ -654,13 +654,13 @@ def _way_rate(ways, step_costs, successors, low, rounds=5, tries=7, passes=16):
     round tries ``tries`` rates at once: above the highest taken, in a span that doubles from 1% until
     one fails (so at most 31% above ``low``), then strictly between the highest taken and the lowest
     failed. Only rates that settled are kept, so the answer is never above the true least rate."""
-    rows, n = len(successors), ways[0][0].shape[1] if ways else 0
-    if not n or low <= 0.0:
+    if not ways or low <= 0.0:
         return low
+    graph = _WayGraph(ways, step_costs, successors)
     high, span = None, 0.01 * low
     for _ in range(rounds):
         rates = np.linspace(low, low + span, tries + 1)[1:] if high is None else np.linspace(low, high, tries + 2)[1:-1]
-        settled = _settles(rates, ways, step_costs, successors, rows, n, passes)
+        settled = graph.settles(rates, passes)
         if settled.all():
             low, span = float(rates[-1]), 2.0 * span
         else:
@@ -669,35 +669,41 @@ def _way_rate(ways, step_costs, successors, low, rounds=5, tries=7, passes=16):
     return low
 
 
-def _settles(rates, ways, step_costs, successors, rows, n, passes):
-    """For each rate, whether the least sums of (transition + step - rate x way) of sequences from every
-    (row, heading bin), which may stop anywhere, settle within ``passes`` Bellman-Ford passes."""
-    count, most = len(ways), max(len(way) for way, *_ in ways)
-    way = np.zeros((count, most, n))
-    first = np.zeros((count, most, n), np.int64)
-    step = np.full((count, most, 1), math.inf)  # inf: no such turn
-    for b, (w, f, *_) in enumerate(ways):
-        way[b, : len(w)], first[b, : len(f)], step[b, : len(w)] = w, f, step_costs[b]
-    weight = step[None] - rates[:, None, None, None] * way[None]  # (rates, motions, turns, bins)
-    edges = sorted((a, b, cost) for a, children in enumerate(successors) for b, cost in children)
-    source = np.array([a for a, _, _ in edges], np.int64)
-    target = np.array([b for _, b, _ in edges], np.int64)
-    cost = np.array([c for _, _, c in edges])[None, :, None]
-    starts = np.flatnonzero(np.r_[True, source[1:] != source[:-1]])
-    motion = np.arange(count)[:, None, None]
-    value = np.zeros((len(rates), rows, n))
-    for _ in range(passes):
-        either = np.minimum(value[:, :count], np.roll(value[:, :count], -1, axis=2))
-        reach = (weight + either[:, motion, first]).min(axis=2)  # (rates, motions, bins)
-        better = np.minimum(value, 0.0)
-        better[:, source[starts]] = np.minimum(
-            better[:, source[starts]], np.minimum.reduceat(cost + reach[:, target], starts, axis=1)
-        )
-        if np.array_equal(better, value):
-            return np.ones(len(rates), bool)
-        settled = (better == value).all(axis=(1, 2))
-        value = better
-    return settled
+class _WayGraph:
+    """The (row, heading bin) graph of :func:`_way_rate` as padded arrays, made once for all its rounds."""
+
+    def __init__(self, ways, step_costs, successors):
+        self.rows, self.count, n = len(successors), len(ways), ways[0][0].shape[1]
+        most = max(len(way) for way, *_ in ways)
+        self.way = np.zeros((self.count, most, n))
+        self.first = np.zeros((self.count, most, n), np.int64)
+        self.step = np.full((self.count, most, 1), math.inf)  # inf: no such turn
+        for b, (w, f, *_) in enumerate(ways):
+            self.way[b, : len(w)], self.first[b, : len(f)], self.step[b, : len(w)] = w, f, step_costs[b]
+        edges = sorted((a, b, cost) for a, children in enumerate(successors) for b, cost in children)
+        self.source = np.array([a for a, _, _ in edges], np.int64)
+        self.target = np.array([b for _, b, _ in edges], np.int64)
+        self.cost = np.array([c for _, _, c in edges])[None, :, None]
+        self.starts = np.flatnonzero(np.r_[True, self.source[1:] != self.source[:-1]])
+
+    def settles(self, rates, passes):
+        """For each rate, whether the least sums of (transition + step - rate x way) of sequences from every
+        (row, heading bin), which may stop anywhere, settle within ``passes`` Bellman-Ford passes."""
+        weight = self.step[None] - rates[:, None, None, None] * self.way[None]  # (rates, motions, turns, bins)
+        motion, sources = np.arange(self.count)[:, None, None], self.source[self.starts]
+        value = np.zeros((len(rates), self.rows, self.way.shape[2]))
+        settled = np.zeros(len(rates), bool)
+        for _ in range(passes):
+            either = np.minimum(value[:, : self.count], np.roll(value[:, : self.count], -1, axis=2))
+            reach = (weight + either[:, motion, self.first]).min(axis=2)  # (rates, motions, bins)
+            better = np.minimum(value, 0.0)
+            onward = np.minimum.reduceat(self.cost + reach[:, self.target], self.starts, axis=1)
+            better[:, sources] = np.minimum(better[:, sources], onward)
+            if np.array_equal(better, value):
+                return np.ones(len(rates), bool)
+            settled = (better == value).all(axis=(1, 2))
+            value = better
+        return settled
 
 
 def _negative_cycle(count, edges):
